@@ -1,0 +1,81 @@
+"""The ``gaitcore`` command line: one entry point, one subcommand per job.
+
+Each subcommand lives in its own module, which provides ``configure(parser)`` and
+``run(args) -> int``; the module is imported only when its subcommand runs, so ``--help``
+stays fast and a missing optional tool only affects the command that needs it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# name -> (module, one-line help, longer description)
+COMMANDS: dict[str, tuple[str, str, str]] = {
+    "verilog": (
+        "gaitcore.cosim.verilog_cli",
+        "write Verilog and a JSON port map for each core",
+        "Convert cores to Verilog with stable module and port names. For each core CORE, "
+        "writes DIR/CORE.v and DIR/CORE.json (ports, widths, fixed-point formats, units, "
+        "handshake and latency). With no CORE, writes every core.",
+    ),
+    "bench": (
+        "gaitcore.cosim.bench",
+        "run a benchmark and report its figures (optionally as JSON)",
+        "Measure accuracy, latency, throughput and simulation speed of a part of the "
+        "project. `gaitcore bench --list` shows the benchmarks.",
+    ),
+    "formats": (
+        "gaitcore.cosim.formats_cli",
+        "list every fixed-point format of the project",
+        "Print the table of fixed-point formats (the source of docs/fixed-point.md), "
+        "or write it as Markdown with --markdown FILE.",
+    ),
+}
+
+
+class UsageError(Exception):
+    """Bad input from the user: printed as one clear line, exit status 2."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="gaitcore",
+        description="gaitcore: a learning gait controller for a small humanoid robot, as "
+                    "fixed-point hardware. Each subcommand has its own --help.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name, (module, help_, desc) in COMMANDS.items():
+        p = sub.add_parser(name, help=help_, description=desc)
+        p.set_defaults(_module=module)
+        p.set_defaults(_configured=False)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    # Parse the command name first, then let the command's module add its own options.
+    if argv and argv[0] in COMMANDS:
+        name = argv[0]
+        module = importlib.import_module(COMMANDS[name][0])
+        sub = argparse.ArgumentParser(prog=f"gaitcore {name}", description=COMMANDS[name][2])
+        module.configure(sub)
+        args = sub.parse_args(argv[1:])
+        try:
+            return int(module.run(args) or 0)
+        except (UsageError, ValueError, FileNotFoundError, PermissionError,
+                NotADirectoryError, IsADirectoryError) as exc:
+            print(f"gaitcore {name}: error: {exc}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print(f"gaitcore {name}: interrupted", file=sys.stderr)
+            return 130
+    parser.parse_args(argv)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""Synthesizable Amaranth cores of the gait controller."""

@@ -1,0 +1,57 @@
+"""Amaranth view of :mod:`gaitcore.golden.fixedpoint` formats.
+
+The HDL never states a width, a fraction split or a rounding rule of its own: it asks the
+format object.  These helpers build the matching shapes, constants and expressions.
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Const, Mux, Shape, signed, unsigned
+
+from gaitcore.golden.fixedpoint import Fixed
+
+__all__ = ["shape", "const", "const_code", "saturate", "round_shift", "rails"]
+
+
+def shape(fmt: Fixed) -> Shape:
+    """The Amaranth shape of a format."""
+    return signed(fmt.width) if fmt.signed else unsigned(fmt.width)
+
+
+def const(fmt: Fixed, value: float) -> Const:
+    """A constant holding ``value`` in ``fmt`` (rounded and saturated as the models do)."""
+    return Const(fmt.to_int(value), shape(fmt))
+
+
+def const_code(fmt: Fixed, code: int) -> Const:
+    """A constant from an integer code, checked against the format."""
+    fmt.check_code(code, f"constant for {fmt.name or fmt.describe()}")
+    return Const(code, shape(fmt))
+
+
+def rails(fmt: Fixed):
+    """``(min, max)`` codes of a format as constants of its shape."""
+    return Const(fmt.min_int, shape(fmt)), Const(fmt.max_int, shape(fmt))
+
+
+def saturate(value, fmt: Fixed):
+    """Expression: ``value`` (any width, signed if it may be negative) clipped to ``fmt``.
+
+    Returns a value of ``fmt``'s shape.  This is the HDL twin of :meth:`Fixed.saturate`.
+    """
+    lo, hi = rails(fmt)
+    return Mux(value > fmt.max_int, hi,
+               Mux(value < fmt.min_int, lo, value[:fmt.width])).as_signed() \
+        if fmt.signed else \
+        Mux(value > fmt.max_int, hi, Mux(value < 0, lo, value[:fmt.width]))
+
+
+def round_shift(value, amount: int):
+    """Expression: arithmetic right shift with round half up (twin of the model's helper).
+
+    The result is one bit wider than ``value >> amount`` so that the rounding carry is kept.
+    """
+    if amount <= 0:
+        return value << (-amount)
+    half = 1 << (amount - 1)
+    return (value + half) >> amount

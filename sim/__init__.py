@@ -1,0 +1,1 @@
+"""MuJoCo humanoid, training field and automatic training platform."""
