@@ -13,6 +13,12 @@ import sys
 
 # name -> (module, one-line help, longer description)
 COMMANDS: dict[str, tuple[str, str, str]] = {
+    "demo": (
+        "gaitcore.cosim.demo",
+        "the main job: build, check and report into a run folder",
+        "Run the main job of the README's first command and write its plots and report "
+        "under --out.",
+    ),
     "verilog": (
         "gaitcore.cosim.verilog_cli",
         "write Verilog and a JSON port map for each core",
