@@ -485,6 +485,15 @@ class FloatGait:
     def done(self) -> bool:
         return self._seq.done
 
+    def peek(self, u: float) -> tuple[float, ...]:
+        """Coordinates (:class:`Coord` order) of the current phase at ``u`` in [0, 1].
+
+        ``peek(1.0)`` after the last tick of a phase is where the phase ends, which the
+        first tick of the next phase must equal (continuity checks, fine plots).
+        """
+        u = _check_range("u", u, 0.0, 1.0)
+        return tuple(a + b * float(eval_basis(basis, u)) for a, b, basis in self._coef)
+
     # --- stepping ------------------------------------------------------------------------
     def _stride_values(self) -> StrideValues:
         p = self.params
