@@ -1,0 +1,47 @@
+"""The cores ``gaitcore verilog`` knows: name -> factory of the default configuration.
+
+Entries are ``"module:factory"`` strings, imported only when the core is asked for, so a
+core that fails to import or elaborate breaks only itself.  Each core is emitted as Verilog
+module ``gaitcore_<name>``.  Add a core with one line here.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from amaranth.lib import wiring
+
+__all__ = ["CORES", "module_name", "load_core", "check_names"]
+
+CORES: dict[str, str] = {
+    "cordic": "gaitcore.hdl.cordic:default_core",
+    "isqrt": "gaitcore.hdl.isqrt:default_core",
+}
+
+
+def module_name(core: str) -> str:
+    """The Verilog module name of a registered core."""
+    check_names([core])
+    return f"gaitcore_{core}"
+
+
+def check_names(names) -> list[str]:
+    """Return ``names`` as a list, or raise ``ValueError`` listing the valid core names."""
+    names = list(names)
+    unknown = [n for n in names if n not in CORES]
+    if unknown:
+        raise ValueError(f"CORE: unknown core {', '.join(map(repr, unknown))}; valid cores: "
+                         f"{', '.join(sorted(CORES))}")
+    return names
+
+
+def load_core(core: str) -> wiring.Component:
+    """Build the default configuration of a registered core."""
+    check_names([core])
+    module_path, _, factory = CORES[core].partition(":")
+    module = importlib.import_module(module_path)
+    component = getattr(module, factory)()
+    if not isinstance(component, wiring.Component):
+        raise TypeError(f"core {core}: {CORES[core]} returned {component!r}, "
+                        f"not a wiring.Component")
+    return component
