@@ -1,0 +1,242 @@
+"""Scenarios for the learner core, and their Amaranth-simulator backend.
+
+A *scenario* is a list of operations, the same for every backend (this module's Amaranth
+testbench, and the cocotb testbench in :mod:`gaitcore.cosim.learner_cocotb`):
+
+* ``("cfg", addr, value)`` -- a register write (:class:`gaitcore.hdl.learner.Reg`);
+* ``("clear",)`` -- the clear strobe (the backend waits until the core is idle again);
+* ``("tick", n)`` -- ``n`` cycles with the timer tick high;
+* ``("exp", Experience)`` -- an experience (its ``ticks`` are emitted as a ``tick`` op
+  before it by :func:`expand`);
+* ``("act", s)`` -- an action request, answered by ``(a, explored, error)``;
+* ``("load", s, row)`` -- write a row; ``("dump", s)`` -- read a row, answered by
+  ``(row, error)``.
+
+:func:`expected` runs the bit-true model over a scenario and returns the answers it must
+give and the final table; the backends return what the core answered, the cycle at which
+each experience was accepted, the error flags and the table read back at the end.
+Consecutive experiences are offered back to back (``valid`` held high), so the accept
+cycles measure sustained throughput.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gaitcore.golden.learner import (
+    PARAM_FMT, PARAM_ONE, Q_FMT, Experience, Kind, LearnerConfig, LearnerParams)
+from gaitcore.golden.learner_bittrue import LearnerBitTrue
+
+__all__ = ["param_ops", "expand", "expected", "Outcome", "run_amaranth", "random_experiences"]
+
+
+def param_ops(params: LearnerParams, seed: int | None = None) -> list[tuple]:
+    """Register writes that put ``params`` (and optionally an LFSR seed) into the core."""
+    from gaitcore.hdl.learner import Reg
+    c = params.codes()
+    ops = [("cfg", Reg.ALPHA, c["alpha"]), ("cfg", Reg.GAMMA, c["gamma"]),
+           ("cfg", Reg.LAMBDA, c["lam"]), ("cfg", Reg.EPSILON, c["epsilon"]),
+           ("cfg", Reg.ALGORITHM, int(params.algorithm)),
+           ("cfg", Reg.TRACE_MODE, int(params.trace_mode))]
+    if seed is not None:
+        ops.append(("cfg", Reg.SEED, seed))
+    return ops
+
+
+def expand(ops) -> list[tuple]:
+    """Split each experience's ``ticks`` into a ``tick`` op before it."""
+    out = []
+    for op in ops:
+        if op[0] == "exp" and op[1].ticks:
+            out.append(("tick", int(op[1].ticks)))
+            out.append(("exp", op[1]._replace(ticks=0)))
+        else:
+            out.append(op)
+    return out
+
+
+def expected(config: LearnerConfig, ops) -> tuple[list, np.ndarray]:
+    """Answers of the bit-true model to a scenario (starting from reset) and its final table.
+
+    Register writes are applied as the core applies them; out-of-range register values
+    are refused, as in the core.
+    """
+    from gaitcore.hdl.learner import Reg
+    model = LearnerBitTrue(config, LearnerParams())
+    regs = dict(model.params.codes())
+    alg, mode = model.params.algorithm, model.params.trace_mode
+    answers = []
+    names = {Reg.ALPHA: "alpha", Reg.GAMMA: "gamma", Reg.LAMBDA: "lam",
+             Reg.EPSILON: "epsilon"}
+    dirty = False
+    for op in ops:
+        kind = op[0]
+        if kind == "cfg":
+            addr, value = op[1], op[2]
+            dirty = True
+            if addr in names and value <= PARAM_ONE:
+                regs[names[addr]] = value
+            elif addr == Reg.ALGORITHM and value < 4:
+                alg = value
+            elif addr == Reg.TRACE_MODE and value < 2:
+                mode = value
+            elif addr == Reg.SEED and value != 0:
+                model.reseed(value)
+            continue
+        if kind == "clear":
+            model.clear()
+            continue
+        if dirty:
+            model.set_params(LearnerParams(
+                alpha=PARAM_FMT.to_float(regs["alpha"]),
+                gamma=PARAM_FMT.to_float(regs["gamma"]),
+                lam=PARAM_FMT.to_float(regs["lam"]),
+                epsilon=PARAM_FMT.to_float(regs["epsilon"]), algorithm=alg, trace_mode=mode))
+            dirty = False
+        if kind == "tick":
+            model.tick(op[1])
+        elif kind == "exp":
+            model.update(op[1])
+        elif kind == "act":
+            answers.append((*model.act(op[1]), False))
+        elif kind == "load":
+            model.load_row(op[1], op[2])
+        elif kind == "dump":
+            answers.append((tuple(int(v) for v in model.q[op[1]]), False))
+        else:
+            raise ValueError(f"unknown scenario operation {op!r}")
+    return answers, model.q.copy()
+
+
+@dataclass
+class Outcome:
+    """What a backend saw: answers in order, accept cycle of each experience, flags, table."""
+    answers: list = field(default_factory=list)
+    exp_cycles: list = field(default_factory=list)
+    error: int = 0
+    table: np.ndarray | None = None
+    cycles: int = 0
+
+
+def _row_codes(view_value, n_actions: int) -> tuple[int, ...]:
+    return tuple(Q_FMT.wrap(int(view_value[i])) for i in range(n_actions))
+
+
+def run_amaranth(config: LearnerConfig, ops, vcd: str | None = None) -> Outcome:
+    """Run a scenario on the Amaranth simulator; the table is dumped at the end."""
+    from amaranth.hdl import Module, Signal
+    from amaranth.sim import Simulator
+
+    from gaitcore.hdl.learner import Learner
+
+    dut = Learner(config)
+    top = Module()
+    top.submodules.dut = dut
+    cycle = Signal(32)
+    top.d.sync += cycle.eq(cycle + 1)
+    na = config.n_actions
+    out = Outcome()
+    ops = expand(ops)
+
+    async def put(ctx, port, fields):
+        for name, value in fields.items():
+            ctx.set(getattr(port.payload, name), value)
+        ctx.set(port.valid, 1)
+        (now,) = await ctx.tick().sample(cycle).until(port.ready)
+        return now
+
+    async def get(ctx, port):
+        ctx.set(port.ready, 1)
+        (value,) = await ctx.tick().sample(port.payload).until(port.valid)
+        ctx.set(port.ready, 0)
+        return value
+
+    async def bench(ctx):
+        for k, op in enumerate(ops):
+            kind = op[0]
+            following = ops[k + 1][0] if k + 1 < len(ops) else None
+            if kind == "cfg":
+                await put(ctx, dut.cfg, {"addr": op[1], "data": op[2]})
+                ctx.set(dut.cfg.valid, 0)
+            elif kind == "clear":
+                ctx.set(dut.clear, 1)
+                await ctx.tick()
+                ctx.set(dut.clear, 0)
+                await ctx.tick().until(~dut.busy)
+            elif kind == "tick":
+                ctx.set(dut.tick, 1)
+                await ctx.tick().repeat(op[1])
+                ctx.set(dut.tick, 0)
+            elif kind == "exp":
+                x = op[1]
+                now = await put(ctx, dut.exp, {
+                    "s": x.s, "a": x.a, "kind": int(x.kind), "s_next": x.s_next,
+                    "a_next": x.a_next, "r": int(x.r), "terminal": int(bool(x.terminal))})
+                out.exp_cycles.append(now)
+                if following != "exp":
+                    ctx.set(dut.exp.valid, 0)
+            elif kind == "act":
+                await put(ctx, dut.action_req, {"s": op[1]})
+                ctx.set(dut.action_req.valid, 0)
+                p = await get(ctx, dut.action)
+                out.answers.append((int(p.a), bool(p.explored), bool(p.error)))
+            elif kind == "load":
+                await put(ctx, dut.load, {"s": op[1], "q": [int(v) for v in op[2]]})
+                ctx.set(dut.load.valid, 0)
+            elif kind == "dump":
+                await put(ctx, dut.dump_req, {"s": op[1]})
+                ctx.set(dut.dump_req.valid, 0)
+                p = await get(ctx, dut.dump)
+                out.answers.append((_row_codes(p.q, na), bool(p.error)))
+            else:
+                raise ValueError(f"unknown scenario operation {op!r}")
+        await ctx.tick().until(~dut.busy)
+        out.error = ctx.get(dut.error)
+        out.cycles = ctx.get(cycle)
+        table = np.zeros((config.n_states, na), dtype=np.int64)
+        for s in range(config.n_states):
+            await put(ctx, dut.dump_req, {"s": s})
+            ctx.set(dut.dump_req.valid, 0)
+            table[s] = _row_codes((await get(ctx, dut.dump)).q, na)
+        out.table = table
+
+    sim = Simulator(top)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    if vcd:
+        with sim.write_vcd(vcd):
+            sim.run()
+    else:
+        sim.run()
+    return out
+
+
+def random_experiences(config: LearnerConfig, n: int, rng: np.random.Generator, *,
+                       terminal_rate: float = 0.1, tick_max: int = 3,
+                       hot_states: int | None = None) -> list[Experience]:
+    """Random experiences: all kinds, terminals, given rewards across the whole range.
+
+    ``hot_states`` restricts states to a few so that rows saturate and pairs repeat (trace
+    list hits, ties).
+    """
+    ns = hot_states or config.n_states
+    out = []
+    for _ in range(n):
+        u = rng.random()
+        if u < terminal_rate / 2:
+            kind = Kind.TARGET
+        elif u < terminal_rate:
+            kind = Kind.DANGER
+        elif u < 0.3:
+            kind = Kind.GIVEN
+        else:
+            kind = Kind.NORMAL
+        out.append(Experience(
+            s=int(rng.integers(ns)), a=int(rng.integers(config.n_actions)), kind=kind,
+            s_next=int(rng.integers(ns)), a_next=int(rng.integers(config.n_actions)),
+            r=int(rng.integers(Q_FMT.min_int, Q_FMT.max_int + 1)) if rng.random() < 0.2
+            else int(rng.integers(-(1 << 17), 1 << 17)),
+            terminal=bool(rng.random() < 0.1), ticks=int(rng.integers(0, tick_max + 1))))
+    return out
