@@ -158,7 +158,8 @@ class IKConfig:
 
     @property
     def b_bits(self) -> int:
-        """``B`` saturates here: wherever ``A > 0``, ``B <= a_max`` anyway."""
+        """``A`` and ``B`` saturate at these widths: wherever both are positive, neither
+        exceeds ``a_max``, so the product is unchanged."""
         return self.a_bits
 
     @cached_property
@@ -260,7 +261,8 @@ def ik_bittrue(cfg: IKConfig, lx, ly, lz, yaw, side=0) -> dict:
     # Triangle: exact r^2, then A, B, S and the two (N, S) vectors.
     r2 = lx * lx + ly * ly + lz * lz
     unreachable = (r2 > cfg.r2_max) | (r2 < cfg.r2_min) | (lz <= 0)
-    a = np.maximum(round_shift(cfg.r2_max - r2, cfg.ab_shift), 0)
+    a = np.minimum(np.maximum(round_shift(cfg.r2_max - r2, cfg.ab_shift), 0),
+                   (1 << cfg.a_bits) - 1)
     b = np.minimum(np.maximum(round_shift(r2 - cfg.r2_min, cfg.ab_shift), 0),
                    (1 << cfg.b_bits) - 1)
     s = isqrt_bittrue(cfg.isqrt, a * b)

@@ -1,0 +1,407 @@
+"""Leg inverse kinematics core on the shared CORDIC engine.
+
+Computes, bit for bit, :func:`gaitcore.golden.ik_bittrue.ik_bittrue`: per leg one ROTATE and
+four VECTOR operations on one :class:`~gaitcore.hdl.cordic.Cordic` and one rounded square
+root on one :class:`~gaitcore.hdl.isqrt.Isqrt`, shared by ``lanes`` leg solvers.
+
+Structure
+---------
+* Dispatcher: leg ``k`` goes to lane ``k mod lanes``; the collector hands results out in the
+  same order, so the output stream is in input order.
+* Each lane holds one leg: three set-up cycles (``r^2`` from three squares, then ``A``,
+  ``B`` and the triangle vectors, then ``A * B``), then it requests its square root and its
+  five CORDIC operations as their operands become ready.  ROTATE needs only the input; the
+  roll VECTOR waits for ROTATE, the gamma VECTOR for the roll VECTOR; the alpha and beta
+  VECTORs wait for the square root.
+* Arbiters give the CORDIC and the square root to the lowest-numbered requesting lane and
+  push ``(lane, operation)`` into a tag FIFO; results come back in issue order, so the tag at
+  the FIFO's head says where each result goes.  The engines' outputs are always taken.
+"""
+
+from __future__ import annotations
+
+import operator
+
+from amaranth.hdl import Const, Module, Mux, Signal, signed, unsigned
+from amaranth.lib import data, fifo, stream, wiring
+from amaranth.lib.wiring import In, Out
+
+from gaitcore.golden.cordic import Mode
+from gaitcore.golden.ik import JOINTS, SIDES
+from gaitcore.golden.ik_bittrue import CORDIC_OPS_PER_LEG, DEFAULT_IK, GOAL, IKConfig
+
+from .cordic import Cordic
+from .fixed import round_shift, saturate, shape
+from .isqrt import Isqrt
+
+__all__ = ["LegIK", "ARCHS", "default_core", "iterative_core"]
+
+#: ``pipelined``: pipelined CORDIC and square root, two lanes (both legs in flight at once).
+#: ``iterative``: iterative CORDIC and square root, one lane (one leg at a time).
+ARCHS = ("pipelined", "iterative")
+_DEFAULT_LANES = {"pipelined": 2, "iterative": 1}
+
+# CORDIC operations of one leg, in request priority (the ROTATE-roll-gamma chain first).
+OP_ROTATE, OP_ROLL, OP_GAMMA, OP_ALPHA, OP_BETA = range(CORDIC_OPS_PER_LEG)
+_SETUP_CYCLES = 3
+
+
+def input_layout(cfg: IKConfig) -> data.StructLayout:
+    return data.StructLayout({
+        "side": unsigned(1),
+        "lx": shape(cfg.length),
+        "ly": shape(cfg.length),
+        "lz": shape(cfg.length),
+        "yaw": shape(cfg.angle),
+    })
+
+
+def output_layout(cfg: IKConfig) -> data.StructLayout:
+    return data.StructLayout({
+        "side": unsigned(1),
+        "unreachable": unsigned(1),
+        "angles": data.StructLayout({j: shape(cfg.angle) for j in JOINTS}),
+        "goals": data.StructLayout({j: shape(GOAL) for j in JOINTS}),
+    })
+
+
+class _Lane:
+    """Registers of one leg solver (plain signals; the logic is built by :class:`LegIK`)."""
+
+    def __init__(self, cfg: IKConfig, k: int):
+        din = cfg.cordic.data_in
+        ang = shape(cfg.angle)
+        n = self.prefix = f"lane{k}"
+        self.busy = Signal(name=f"{n}_busy")
+        self.setup = Signal(range(_SETUP_CYCLES + 1), name=f"{n}_setup")
+        self.leg = Signal(input_layout(cfg), name=f"{n}_leg")
+        self.r2 = Signal(unsigned(cfg.r2_bits), name=f"{n}_r2")
+        self.flag = Signal(name=f"{n}_flag")
+        self.a = Signal(unsigned(cfg.a_bits), name=f"{n}_a")
+        self.b = Signal(unsigned(cfg.b_bits), name=f"{n}_b")
+        self.n1 = Signal(shape(din), name=f"{n}_n1")
+        self.n2 = Signal(shape(din), name=f"{n}_n2")
+        self.ab = Signal(unsigned(cfg.isqrt.width), name=f"{n}_ab")
+        self.sq_issued = Signal(name=f"{n}_sq_issued")
+        self.sq_done = Signal(name=f"{n}_sq_done")
+        self.s = Signal(shape(din), name=f"{n}_s")
+        self.issued = Signal(CORDIC_OPS_PER_LEG, name=f"{n}_issued")
+        self.done = Signal(CORDIC_OPS_PER_LEG, name=f"{n}_done")
+        self.lxp = Signal(shape(din), name=f"{n}_lxp")
+        self.lyp = Signal(shape(din), name=f"{n}_lyp")
+        self.lzp = Signal(shape(din), name=f"{n}_lzp")
+        self.roll = Signal(ang, name=f"{n}_roll")
+        self.gamma = Signal(ang, name=f"{n}_gamma")
+        self.alpha = Signal(ang, name=f"{n}_alpha")
+        self.beta = Signal(ang, name=f"{n}_beta")
+        self.full = Signal(name=f"{n}_full")
+        self.result = Signal(output_layout(cfg), name=f"{n}_result")
+        # Combinational: this lane's CORDIC request.
+        self.req = Signal(name=f"{n}_req")
+        self.req_op = Signal(range(CORDIC_OPS_PER_LEG), name=f"{n}_req_op")
+        self.req_x = Signal(shape(din), name=f"{n}_req_x")
+        self.req_y = Signal(shape(din), name=f"{n}_req_y")
+        self.req_z = Signal(ang, name=f"{n}_req_z")
+        self.req_mode = Signal(2, name=f"{n}_req_mode")
+        self.sq_req = Signal(name=f"{n}_sq_req")
+
+
+class LegIK(wiring.Component):
+    """Inverse kinematics of one leg per transaction: ankle position to joint angles and
+    servo goal positions, with the reach flag.
+
+    Parameters
+    ----------
+    config : IKConfig
+        Geometry, CORDIC configuration, servo map and internal widths.
+    arch : str
+        ``"pipelined"`` or ``"iterative"``: the architecture of the shared CORDIC and
+        square root (see :data:`ARCHS`).
+    lanes : int or None
+        Leg solvers sharing the engines, 1 to 4 (legs in flight at once).  ``None``: 2 for
+        ``pipelined``, 1 for ``iterative``.
+
+    Members
+    -------
+    i : In(stream.Signature(StructLayout{side, lx, ly, lz, yaw}))
+        ``side`` 0 = left, 1 = right (selects servo signs and offsets); ``lx, ly, lz`` in
+        ``config.length`` (ankle relative to the hip, ``lz`` downwards); ``yaw`` (hip yaw)
+        in ``config.angle``.
+    o : Out(stream.Signature(StructLayout{side, unreachable, angles, goals}))
+        ``angles.<joint>`` in ``config.angle`` (binary angle), ``goals.<joint>`` 12-bit goal
+        positions, ``unreachable`` set when the target was out of reach (or ``lz <= 0``)
+        and the leg was saturated to the reach limit.  In input order.
+
+    Attributes
+    ----------
+    latency : None
+        Variable (lanes share the engines); :mod:`gaitcore.cosim.bench_ik` measures it.
+    """
+
+    def __init__(self, config: IKConfig = DEFAULT_IK, arch: str = "pipelined",
+                 lanes: int | None = None):
+        if not isinstance(config, IKConfig):
+            raise TypeError(f"config must be an IKConfig, got {config!r}")
+        if arch not in ARCHS:
+            raise ValueError(f"arch must be one of {ARCHS}, got {arch!r}")
+        lanes = _DEFAULT_LANES[arch] if lanes is None else lanes
+        try:
+            lanes = operator.index(lanes)
+        except TypeError:
+            raise TypeError(f"lanes must be an integer, got {lanes!r}") from None
+        if not 1 <= lanes <= 4:
+            raise ValueError(f"lanes must be in [1, 4], got {lanes}")
+        self._cfg = config
+        self._arch = arch
+        self._lanes = lanes
+        super().__init__({
+            "i": In(stream.Signature(input_layout(config))),
+            "o": Out(stream.Signature(output_layout(config))),
+        })
+
+    @property
+    def config(self) -> IKConfig:
+        return self._cfg
+
+    @property
+    def arch(self) -> str:
+        return self._arch
+
+    @property
+    def lanes(self) -> int:
+        return self._lanes
+
+    @property
+    def latency(self):
+        return None
+
+    def port_docs(self) -> dict:
+        cfg = self._cfg
+        docs = {
+            "i.payload.side": {"format": None, "unit": "",
+                               "meaning": "0 left leg, 1 right leg (servo signs, offsets)"},
+            "i.payload.lx": {"format": cfg.length, "unit": "m",
+                             "meaning": "ankle x relative to the hip (forward)"},
+            "i.payload.ly": {"format": cfg.length, "unit": "m",
+                             "meaning": "ankle y relative to the hip (left)"},
+            "i.payload.lz": {"format": cfg.length, "unit": "m",
+                             "meaning": "hip-to-ankle vertical distance, downwards, > 0"},
+            "i.payload.yaw": {"format": cfg.angle, "unit": "pi rad",
+                              "meaning": "hip yaw from the gait's turning oscillator"},
+            "o.payload.side": {"format": None, "unit": "", "meaning": "the input's side"},
+            "o.payload.unreachable": {"format": None, "unit": "",
+                                      "meaning": "target out of reach or lz <= 0: saturated "
+                                                 "to the reach limit"},
+        }
+        for j in JOINTS:
+            docs[f"o.payload.angles.{j}"] = {"format": cfg.angle, "unit": "pi rad",
+                                             "meaning": f"{j} joint angle (docs/ik.md)"}
+            docs[f"o.payload.goals.{j}"] = {"format": GOAL, "unit": "tick",
+                                            "meaning": f"{j} servo goal position"}
+        return docs
+
+    # --- pieces ---------------------------------------------------------------------------
+    def _setup(self, m, lane):
+        """Three cycles after the leg is taken: r^2, then A, B, N1, N2, then A * B."""
+        cfg = self._cfg
+        din = cfg.cordic.data_in
+        leg = lane.leg
+        with m.If(lane.busy & (lane.setup < _SETUP_CYCLES)):
+            m.d.sync += lane.setup.eq(lane.setup + 1)
+        with m.If(lane.busy & (lane.setup == 0)):
+            m.d.sync += lane.r2.eq(leg.lx * leg.lx + leg.ly * leg.ly + leg.lz * leg.lz)
+        with m.If(lane.busy & (lane.setup == 1)):
+            a = round_shift(Const(cfg.r2_max, signed(cfg.r2_bits + 2)) - lane.r2, cfg.ab_shift)
+            b = round_shift(lane.r2 - Const(cfg.r2_min, signed(cfg.r2_bits + 2)), cfg.ab_shift)
+            a_max, b_max = (1 << cfg.a_bits) - 1, (1 << cfg.b_bits) - 1
+            c1 = Const(cfg.c1, signed(max(cfg.r2_bits, abs(cfg.c1).bit_length()) + 2))
+            shift = cfg.r2_frac - cfg.nq
+            m.d.sync += [
+                lane.a.eq(Mux(a < 0, 0, Mux(a > a_max, a_max, a))),
+                lane.b.eq(Mux(b < 0, 0, Mux(b > b_max, b_max, b))),
+                lane.n1.eq(saturate(round_shift(lane.r2 + c1, shift), din)),
+                lane.n2.eq(saturate(round_shift(lane.r2 - c1, shift), din)),
+                lane.flag.eq((lane.r2 > cfg.r2_max) | (lane.r2 < cfg.r2_min) | (leg.lz <= 0)),
+            ]
+        with m.If(lane.busy & (lane.setup == 2)):
+            m.d.sync += lane.ab.eq(lane.a * lane.b)
+
+    def _request(self, m, lane):
+        """The lane's next CORDIC operation whose operands are ready (combinational)."""
+        leg = lane.leg
+        ready = [
+            lane.busy,
+            lane.done[OP_ROTATE],
+            lane.done[OP_ROLL],
+            lane.sq_done,
+            lane.sq_done,
+        ]
+        operands = [
+            (Mode.ROTATE, leg.lx, leg.ly, (-leg.yaw)[:len(leg.yaw)].as_signed()),
+            (Mode.VECTOR, leg.lz, lane.lyp, 0),
+            (Mode.VECTOR, lane.lzp, lane.lxp, 0),
+            (Mode.VECTOR, lane.n1, lane.s, 0),
+            (Mode.VECTOR, lane.n2, lane.s, 0),
+        ]
+        chosen = m.If
+        for op in range(CORDIC_OPS_PER_LEG):
+            mode, x, y, z = operands[op]
+            with chosen(ready[op] & ~lane.issued[op]):
+                m.d.comb += [lane.req.eq(1), lane.req_op.eq(op), lane.req_mode.eq(int(mode)),
+                             lane.req_x.eq(x), lane.req_y.eq(y), lane.req_z.eq(z)]
+            chosen = m.Elif
+        m.d.comb += lane.sq_req.eq(lane.busy & (lane.setup == _SETUP_CYCLES)
+                                   & ~lane.sq_issued)
+
+    def _finish(self, m, lane):
+        """All five results in: the joint angles, goal positions and flag, held for output."""
+        cfg = self._cfg
+        aw = cfg.angle.width
+        angles = {
+            "hip_yaw": lane.leg.yaw,
+            "hip_roll": lane.roll,
+            "hip_pitch": (lane.alpha + lane.gamma)[:aw].as_signed(),
+            "knee": (lane.alpha + lane.beta)[:aw].as_signed(),
+            "ankle_pitch": (lane.beta - lane.gamma)[:aw].as_signed(),
+            "ankle_roll": lane.roll,
+        }
+        complete = lane.busy & ~lane.full & (lane.done == (1 << CORDIC_OPS_PER_LEG) - 1)
+        with m.If(complete):
+            m.d.sync += [lane.full.eq(1), lane.result.side.eq(lane.leg.side),
+                         lane.result.unreachable.eq(lane.flag)]
+            for k, j in enumerate(JOINTS):
+                code = Signal(shape(cfg.angle), name=f"{lane.prefix}_{j}")
+                m.d.comb += code.eq(angles[j])
+                m.d.sync += lane.result.angles[j].eq(code)
+                goal = [self._goal(m, code, side, k, f"{lane.prefix}_{j}_{side}")
+                        for side in SIDES]
+                m.d.sync += lane.result.goals[j].eq(Mux(lane.leg.side, goal[1], goal[0]))
+
+    def _goal(self, m, code, side, joint, name):
+        cfg = self._cfg
+        sign = int(cfg.servo_map.sign(side)[joint])
+        bias = int(cfg.goal_bias(side)[joint])
+        signed_code = Signal(signed(len(code) + 1), name=f"{name}_signed")
+        m.d.comb += signed_code.eq(code if sign > 0 else -code)
+        raw = Signal(signed(len(code) + 3), name=f"{name}_raw")
+        m.d.comb += raw.eq((signed_code + bias) >> cfg.goal_shift)
+        top = GOAL.max_int
+        goal = Signal(shape(GOAL), name=f"{name}_goal")
+        m.d.comb += goal.eq(Mux(raw < 0, 0, Mux(raw > top, top, raw[:GOAL.width])))
+        return goal
+
+    # --- top ------------------------------------------------------------------------------
+    def elaborate(self, platform):
+        cfg = self._cfg
+        m = Module()
+        n = self._lanes
+        m.submodules.cordic = cordic = Cordic(cfg.cordic, arch=self._arch,
+                                              modes=cfg.cordic_modes)
+        m.submodules.isqrt = isqrt = Isqrt(cfg.isqrt, arch=self._arch)
+        lane_bits = max(1, (n - 1).bit_length())
+        op_bits = (CORDIC_OPS_PER_LEG - 1).bit_length()
+        m.submodules.cordic_tags = ctags = fifo.SyncFIFO(width=lane_bits + op_bits,
+                                                         depth=n * CORDIC_OPS_PER_LEG)
+        m.submodules.isqrt_tags = stags = fifo.SyncFIFO(width=lane_bits, depth=n)
+        lanes = [_Lane(cfg, k) for k in range(n)]
+        din = cfg.cordic.data_in
+
+        def one_hot(index):
+            return Const(1, CORDIC_OPS_PER_LEG) << index
+
+        in_ptr = Signal(range(n), name="in_ptr")
+        out_ptr = Signal(range(n), name="out_ptr")
+
+        # Dispatcher: the next leg goes to lane in_ptr once it is free.
+        for k, lane in enumerate(lanes):
+            with m.If(in_ptr == k):
+                m.d.comb += self.i.ready.eq(~lane.busy)
+        with m.If(self.i.valid & self.i.ready):
+            m.d.sync += in_ptr.eq(Mux(in_ptr == n - 1, 0, in_ptr + 1))
+            for k, lane in enumerate(lanes):
+                with m.If(in_ptr == k):
+                    m.d.sync += [lane.leg.eq(self.i.payload), lane.busy.eq(1),
+                                 lane.setup.eq(0), lane.issued.eq(0), lane.done.eq(0),
+                                 lane.sq_issued.eq(0), lane.sq_done.eq(0)]
+
+        for lane in lanes:
+            self._setup(m, lane)
+            self._request(m, lane)
+            self._finish(m, lane)
+
+        # CORDIC arbiter: lowest-numbered requesting lane.
+        chosen = m.If
+        for k, lane in enumerate(lanes):
+            with chosen(lane.req):
+                p = cordic.i.payload
+                m.d.comb += [cordic.i.valid.eq(1), p.mode.eq(lane.req_mode),
+                             p.x.eq(lane.req_x), p.y.eq(lane.req_y), p.z.eq(lane.req_z),
+                             ctags.w_data.eq(k | (lane.req_op << lane_bits))]
+                with m.If(cordic.i.ready):
+                    m.d.comb += ctags.w_en.eq(1)
+                    m.d.sync += lane.issued.eq(lane.issued | one_hot(lane.req_op))
+            chosen = m.Elif
+
+        # CORDIC results, routed by the tag at the FIFO head.
+        m.d.comb += cordic.o.ready.eq(1)
+        tag_lane = ctags.r_data[:lane_bits]
+        tag_op = ctags.r_data[lane_bits:]
+        res = cordic.o.payload
+        with m.If(cordic.o.valid):
+            m.d.comb += ctags.r_en.eq(1)
+            for k, lane in enumerate(lanes):
+                with m.If(tag_lane == k if n > 1 else 1):
+                    m.d.sync += lane.done.eq(lane.done | one_hot(tag_op))
+                    with m.Switch(tag_op):
+                        with m.Case(OP_ROTATE):
+                            m.d.sync += [lane.lxp.eq(saturate(res.x, din)),
+                                         lane.lyp.eq(saturate(res.y, din))]
+                        with m.Case(OP_ROLL):
+                            m.d.sync += [lane.lzp.eq(saturate(res.x, din)),
+                                         lane.roll.eq(res.z)]
+                        with m.Case(OP_GAMMA):
+                            m.d.sync += lane.gamma.eq(res.z)
+                        with m.Case(OP_ALPHA):
+                            m.d.sync += lane.alpha.eq(res.z)
+                        with m.Case(OP_BETA):
+                            m.d.sync += lane.beta.eq(res.z)
+
+        # Square-root arbiter and results.
+        chosen = m.If
+        for k, lane in enumerate(lanes):
+            with chosen(lane.sq_req):
+                m.d.comb += [isqrt.i.valid.eq(1), isqrt.i.payload.x.eq(lane.ab),
+                             stags.w_data.eq(k)]
+                with m.If(isqrt.i.ready):
+                    m.d.comb += stags.w_en.eq(1)
+                    m.d.sync += lane.sq_issued.eq(1)
+            chosen = m.Elif
+        m.d.comb += isqrt.o.ready.eq(1)
+        s_scaled = saturate(round_shift(isqrt.o.payload.r, cfg.sq_frac - cfg.nq), din)
+        with m.If(isqrt.o.valid):
+            m.d.comb += stags.r_en.eq(1)
+            for k, lane in enumerate(lanes):
+                with m.If(stags.r_data == k if n > 1 else 1):
+                    m.d.sync += [lane.s.eq(s_scaled), lane.sq_done.eq(1)]
+
+        # Collector: results in input order.
+        for k, lane in enumerate(lanes):
+            with m.If(out_ptr == k):
+                m.d.comb += [self.o.valid.eq(lane.full), self.o.payload.eq(lane.result)]
+        with m.If(self.o.valid & self.o.ready):
+            m.d.sync += out_ptr.eq(Mux(out_ptr == n - 1, 0, out_ptr + 1))
+            for k, lane in enumerate(lanes):
+                with m.If(out_ptr == k):
+                    m.d.sync += [lane.full.eq(0), lane.busy.eq(0)]
+        return m
+
+
+def default_core() -> LegIK:
+    """The default configuration (pipelined engines, two lanes), as ``gaitcore verilog``
+    emits it."""
+    return LegIK(DEFAULT_IK, arch="pipelined")
+
+
+def iterative_core() -> LegIK:
+    """The small configuration: iterative engines, one leg at a time."""
+    return LegIK(DEFAULT_IK, arch="iterative")
