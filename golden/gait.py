@@ -38,8 +38,8 @@ from gaitcore.golden.geometry import DEFAULT_LEG
 __all__ = [
     "PHI_UNIT", "NINE_ACTIONS", "DEFAULT_TOML",
     "GaitParams", "GaitSample", "FloatGait", "Basis", "Kind", "Coord", "PhaseInfo",
-    "PHASES", "phase_plan", "eval_basis", "trajectory", "heading_from_yaw",
-    "yaw_split",
+    "PHASES", "phase_plan", "eval_basis", "trajectory", "drive", "samples_to_arrays",
+    "heading_from_yaw", "yaw_split", "Sequencer", "StrideValues",
 ]
 
 #: Unit of the turning command phi: degrees of hip yaw.
@@ -530,9 +530,62 @@ class FloatGait:
                           tuple(out[3:7]), tuple(out[7:11]), new_stride, self._phi)
 
 
+def drive(gait, phis: Sequence[float],
+          strides: Sequence[tuple[float, float]] | None = None, on_sample=None) -> list:
+    """Walk ``gait`` (a FloatGait or BitTrueGait): start, one gait cycle per phi, end.
+
+    The command for cycle ``k + 1`` is given right after cycle ``k``'s boundary tick (so it
+    is pending when the next boundary latches it); the stop is requested the same way after
+    the last cycle's boundary.  Returns the samples; ``on_sample(sample)`` sees each one.
+    """
+    p = gait.params
+    phis = [p.check_phi(x) for x in phis]
+    if strides is not None:
+        strides = [p.check_stride(s, h) for s, h in strides]
+        if len(strides) != len(phis):
+            raise ValueError(f"strides must have one entry per gait cycle ({len(phis)}), "
+                             f"got {len(strides)}")
+    if strides:
+        gait.set_stride(*strides[0])
+    if not phis:
+        gait.request_stop()
+    rows = []
+    while True:
+        s = gait.tick()
+        if s.phase == 0:
+            return rows
+        rows.append(s)
+        if on_sample is not None:
+            on_sample(s)
+        if s.stride_boundary and s.mode == "gait":
+            k = s.stride  # gait cycle k (1-based) has just latched phis[k-1]
+            if k < len(phis):
+                gait.set_phi(phis[k])
+                if strides:
+                    gait.set_stride(*strides[k])
+            else:
+                gait.request_stop()
+
+
+def samples_to_arrays(rows: Sequence[GaitSample]) -> dict[str, np.ndarray]:
+    """Samples as one numpy array per field (see :func:`trajectory`)."""
+    return {
+        "t": np.array([r.t for r in rows]),
+        "phase": np.array([r.phase for r in rows], dtype=np.int64),
+        "stride": np.array([r.stride for r in rows], dtype=np.int64),
+        "mode": np.array([r.mode for r in rows]),
+        "swing": np.array([r.swing or "" for r in rows]),
+        "boundary": np.array([r.stride_boundary for r in rows], dtype=bool),
+        "phi": np.array([r.phi for r in rows]),
+        "waist": np.array([r.waist for r in rows]).reshape(-1, 3),
+        "left": np.array([r.left for r in rows]).reshape(-1, 4),
+        "right": np.array([r.right for r in rows]).reshape(-1, 4),
+    }
+
+
 def trajectory(params: GaitParams, phis: Sequence[float],
                strides: Sequence[tuple[float, float]] | None = None) -> dict[str, np.ndarray]:
-    """A whole walk: start, one gait cycle per entry of ``phis``, end.
+    """A whole walk of the float model: start, one gait cycle per entry of ``phis``, end.
 
     Parameters
     ----------
@@ -550,43 +603,8 @@ def trajectory(params: GaitParams, phis: Sequence[float],
         ``swing`` ("L"/"R"/""), ``boundary`` (bool), ``phi`` (deg), ``waist`` (N, 3),
         ``left`` (N, 4) and ``right`` (N, 4) (x, y, z in m, yaw in rad).
     """
-    phis = [params.check_phi(p) for p in phis]
-    if strides is not None:
-        strides = [params.check_stride(s, h) for s, h in strides]
-        if len(strides) != len(phis):
-            raise ValueError(f"strides must have one entry per gait cycle ({len(phis)}), "
-                             f"got {len(strides)}")
-    gait = FloatGait(params, phi=phis[0] if phis else 0.0)
-    if strides:
-        gait.set_stride(*strides[0])
-    if not phis:
-        gait.request_stop()
-    rows = []
-    while True:
-        s = gait.tick()
-        if s.phase == 0:
-            break
-        rows.append(s)
-        if s.stride_boundary and s.mode == "gait":
-            k = s.stride  # gait cycle k (1-based) has just latched phis[k-1]
-            if k < len(phis):
-                gait.set_phi(phis[k])
-                if strides:
-                    gait.set_stride(*strides[k])
-            else:
-                gait.request_stop()
-    return {
-        "t": np.array([r.t for r in rows]),
-        "phase": np.array([r.phase for r in rows], dtype=np.int64),
-        "stride": np.array([r.stride for r in rows], dtype=np.int64),
-        "mode": np.array([r.mode for r in rows]),
-        "swing": np.array([r.swing or "" for r in rows]),
-        "boundary": np.array([r.stride_boundary for r in rows]),
-        "phi": np.array([r.phi for r in rows]),
-        "waist": np.array([r.waist for r in rows]),
-        "left": np.array([r.left for r in rows]),
-        "right": np.array([r.right for r in rows]),
-    }
+    gait = FloatGait(params, phi=params.check_phi(phis[0]) if len(phis) else 0.0)
+    return samples_to_arrays(drive(gait, phis, strides))
 
 
 def heading_from_yaw(traj: dict[str, np.ndarray]) -> np.ndarray:

@@ -1,0 +1,293 @@
+"""Walk scenarios for the oscillator core, and their Amaranth-simulator backend.
+
+The oscillator is not a one-in, one-out stream core (it has a configuration stream, control
+pulses, per-stride command inputs and a sample stream out), so it has its own bench in the
+harness's style: :class:`WalkBench` is the simulator-free part shared by the Amaranth
+backend here and the cocotb test (:mod:`gaitcore.cosim.oscillator_cocotb`).  Per
+transaction (one control tick):
+
+* driver: pulses ``tick`` after a random gap (or lets the core's divider tick), and after a
+  stride-boundary sample sets the next cycle's ``phi``/``stride``/``lift`` or pulses
+  ``stop``, exactly as :func:`gaitcore.golden.gait.drive` does with the models;
+* monitor: holds ``ready`` low for a random number of cycles, checking that ``valid`` and
+  the payload hold still, then takes the sample;
+* scoreboard: compares every sample, bit for bit and in order, with the bit-true model.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from gaitcore.golden.gait import PHASES, Coord, GaitParams
+from gaitcore.golden.gait_bittrue import (
+    DEFAULT_OSC, PHI, POS, BitTrueGait, CodeSample, OscConfig, encode_params)
+
+__all__ = ["WalkScenario", "WalkBench", "expected_payload", "run_amaranth", "WalkResult",
+           "payload_codec"]
+
+
+def payload_codec():
+    from gaitcore.cosim.harness import PayloadCodec
+    from gaitcore.hdl.oscillator import SAMPLE_LAYOUT
+    return PayloadCodec.from_layout(SAMPLE_LAYOUT)
+
+
+def cfg_codec():
+    from gaitcore.cosim.harness import PayloadCodec
+    from gaitcore.hdl.oscillator import PARAM_LAYOUT
+    return PayloadCodec.from_layout(PARAM_LAYOUT)
+
+
+@dataclass
+class WalkScenario:
+    """One walk: parameters, per-cycle commands and the handshake randomness.
+
+    Parameters
+    ----------
+    params : GaitParams
+    phis : sequence of float
+        Turning direction of each gait cycle (deg).
+    strides : sequence of (length, lift), optional
+        Per-cycle stride and lift (m); default: the parameters'.
+    seed : int
+        Seed of the stall and gap pattern.
+    out_stall : float
+        Probability per cycle that ``ready`` stays low while a sample waits, [0, 0.95].
+    max_gap : int
+        Most idle cycles between taking a sample and the next tick.
+    tick_div : int
+        0: the bench pulses ``tick``; else the core's divider ticks every ``tick_div``
+        cycles (the bench then never stalls longer than the divider allows).
+    """
+
+    params: GaitParams
+    phis: Sequence[float]
+    strides: Sequence[tuple[float, float]] | None = None
+    seed: int = 0
+    out_stall: float = 0.3
+    max_gap: int = 5
+    tick_div: int = 0
+    config: OscConfig = DEFAULT_OSC
+    name: str = "walk"
+
+    def __post_init__(self):
+        if not 0.0 <= self.out_stall <= 0.95:
+            raise ValueError(f"out_stall must be in [0, 0.95], got {self.out_stall!r}")
+        self.phis = [self.params.check_phi(p) for p in self.phis]
+        if self.strides is not None:
+            if len(self.strides) != len(self.phis):
+                raise ValueError(f"strides must have one entry per gait cycle "
+                                 f"({len(self.phis)}), got {len(self.strides)}")
+            self.strides = [self.params.check_stride(s, h) for s, h in self.strides]
+
+    def command_codes(self, k: int) -> tuple[int, int, int]:
+        """(phi, stride, lift) codes for gait cycle ``k + 1`` (0-based ``k``)."""
+        p = self.params
+        phi = self.phis[k] if k < len(self.phis) else (self.phis[-1] if self.phis else 0.0)
+        s, h = (self.strides[k] if self.strides and k < len(self.strides)
+                else (self.strides[-1] if self.strides else (p.stride, p.lift_gait)))
+        return PHI.to_int(phi), POS.to_int(s), POS.to_int(h)
+
+    def cfg(self) -> dict:
+        from gaitcore.hdl.oscillator import cfg_payload
+        return cfg_payload(encode_params(self.params), self.tick_div)
+
+    def expected(self) -> list[CodeSample]:
+        """The bit-true model's samples for this walk, commands given as the bench does."""
+        gait = BitTrueGait(self.params, cfg=self.config)
+        gait.set_codes(*self.command_codes(0))
+        if not self.phis:
+            gait.request_stop()
+        out = []
+        while True:
+            s = gait.tick_codes()
+            if s is None:
+                return out
+            out.append(s)
+            if s.boundary and PHASES[s.phase].mode == "gait":
+                if s.stride < len(self.phis):
+                    gait.set_codes(*self.command_codes(s.stride))
+                else:
+                    gait.request_stop()
+
+
+def expected_payload(s: CodeSample) -> dict:
+    """A model sample as the nested payload dict of the core's output."""
+    from gaitcore.hdl.oscillator import MODE_CODES, SWING_CODES
+    c = s.codes
+    info = PHASES[s.phase]
+    return {
+        "waist": {"x": c[Coord.WX], "y": c[Coord.WY], "z": c[Coord.WZ]},
+        "left": {"x": c[Coord.LX], "y": c[Coord.LY], "z": c[Coord.LZ], "yaw": c[Coord.LYAW]},
+        "right": {"x": c[Coord.RX], "y": c[Coord.RY], "z": c[Coord.RZ],
+                  "yaw": c[Coord.RYAW]},
+        "phase": s.phase, "mode": MODE_CODES[info.mode], "swing": SWING_CODES[info.swing],
+        "stride": s.stride, "boundary": int(s.boundary), "last": int(s.last),
+    }
+
+
+def payload_codes(p: dict) -> tuple[int, ...]:
+    """The eleven coordinate codes of a payload dict, in Coord order."""
+    w, l, r = p["waist"], p["left"], p["right"]
+    return (w["x"], w["y"], w["z"], l["x"], l["y"], l["z"], l["yaw"],
+            r["x"], r["y"], r["z"], r["yaw"])
+
+
+class WalkBench:
+    """Simulator-free driver decisions, monitor rules and scoreboard of one walk."""
+
+    def __init__(self, scenario: WalkScenario, expected: list[CodeSample] | None = None):
+        self.sc = scenario
+        self.codec = payload_codec()
+        exp = scenario.expected() if expected is None else expected
+        self.expected = [expected_payload(s) for s in exp]
+        self.rng = random.Random(scenario.seed)
+        self.got: list[dict] = []
+        self.errors: list[str] = []
+        self.cycles_to_valid: list[int] = []
+
+    def initial(self) -> tuple[tuple[int, int, int], bool]:
+        """Commands on the inputs before ``start``, and whether to pulse ``stop`` at once."""
+        return self.sc.command_codes(0), not self.sc.phis
+
+    def stall(self) -> int:
+        n = 0
+        while self.rng.random() < self.sc.out_stall and n < 50:
+            n += 1
+        return n
+
+    def gap(self) -> int:
+        return self.rng.randint(0, self.sc.max_gap)
+
+    def taken(self, payload: dict):
+        """Score a taken sample; return ``(commands or None, pulse_stop)`` for the driver."""
+        k = len(self.got)
+        self.got.append(payload)
+        if k >= len(self.expected):
+            self.errors.append(f"sample {k}: beyond the {len(self.expected)} expected")
+            return None, False
+        diff = self.codec.diff(payload, self.expected[k])
+        if diff:
+            self.errors.append(f"sample {k} (phase {self.expected[k]['phase']}): "
+                               + "; ".join(diff[:4]))
+        if payload["boundary"] and payload["mode"] == 2:
+            stride = payload["stride"]
+            if stride < len(self.sc.phis):
+                return self.sc.command_codes(stride), False
+            return None, True
+        return None, False
+
+    def stalled(self, cycle: int, valid: int, payload_bits: int, held_bits: int):
+        if not valid:
+            self.errors.append(f"sample {len(self.got)}: valid dropped while waiting "
+                               f"({cycle} cycles into the stall)")
+        elif payload_bits != held_bits:
+            self.errors.append(f"sample {len(self.got)}: payload changed while waiting")
+
+    @property
+    def done(self) -> bool:
+        return bool(self.got) and bool(self.got[-1]["last"])
+
+    def check_complete(self):
+        if len(self.got) != len(self.expected) and not self.errors:
+            self.errors.append(f"got {len(self.got)} samples, expected {len(self.expected)}")
+
+
+@dataclass
+class WalkResult:
+    samples: list[dict]
+    errors: list[str]
+    cycles_to_valid: list[int] = field(default_factory=list)
+    overrun: int = 0
+    busy_after: int = 0
+
+    def codes(self) -> np.ndarray:
+        return np.array([payload_codes(p) for p in self.samples], dtype=np.int64)
+
+
+def run_amaranth(scenario: WalkScenario, *, measure: bool = False,
+                 vcd: str | None = None) -> WalkResult:
+    """Run the walk on the Amaranth simulator.
+
+    ``measure`` counts the clock cycles from each tick to ``valid`` (slower: one wake-up a
+    cycle while waiting); otherwise the bench waits with ``tick().until(...)``.
+    """
+    from amaranth.sim import Simulator
+
+    from gaitcore.hdl.oscillator import Oscillator
+
+    dut = Oscillator(scenario.config)
+    bench = WalkBench(scenario)
+    cfg_bits = cfg_codec().pack(scenario.cfg(), "cfg")
+    out_bits = dut.o.payload.as_value()
+    result = WalkResult([], bench.errors)
+
+    async def testbench(ctx):
+        ctx.set(dut.cfg.payload.as_value(), cfg_bits)
+        ctx.set(dut.cfg.valid, 1)
+        await ctx.tick().until(dut.cfg.ready)
+        ctx.set(dut.cfg.valid, 0)
+        (phi, stride, lift), stop_now = bench.initial()
+        ctx.set(dut.phi, phi)
+        ctx.set(dut.stride, stride)
+        ctx.set(dut.lift, lift)
+        ctx.set(dut.start, 1)
+        await ctx.tick()
+        ctx.set(dut.start, 0)
+        if stop_now:
+            ctx.set(dut.stop, 1)
+            await ctx.tick()
+            ctx.set(dut.stop, 0)
+        while not bench.done and len(bench.got) <= len(bench.expected):
+            if scenario.tick_div == 0:
+                await ctx.tick().repeat(bench.gap() + 1)
+                ctx.set(dut.tick, 1)
+                await ctx.tick()
+                ctx.set(dut.tick, 0)
+            if measure:
+                n = 0
+                while not ctx.get(dut.o.valid):
+                    await ctx.tick()
+                    n += 1
+                bench.cycles_to_valid.append(n)
+            elif not ctx.get(dut.o.valid):
+                await ctx.tick().until(dut.o.valid)
+            held = ctx.get(out_bits)
+            for c in range(bench.stall()):
+                await ctx.tick()
+                bench.stalled(c, ctx.get(dut.o.valid), ctx.get(out_bits), held)
+            payload = bench.codec.unpack(ctx.get(out_bits))
+            ctx.set(dut.o.ready, 1)
+            await ctx.tick()
+            ctx.set(dut.o.ready, 0)
+            cmds, stop = bench.taken(payload)
+            if cmds is not None:
+                ctx.set(dut.phi, cmds[0])
+                ctx.set(dut.stride, cmds[1])
+                ctx.set(dut.lift, cmds[2])
+            if stop:
+                ctx.set(dut.stop, 1)
+                await ctx.tick()
+                ctx.set(dut.stop, 0)
+            if bench.errors:
+                break
+        await ctx.tick()
+        result.overrun = ctx.get(dut.overrun)
+        result.busy_after = ctx.get(dut.busy)
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(testbench)
+    if vcd:
+        with sim.write_vcd(vcd):
+            sim.run()
+    else:
+        sim.run()
+    bench.check_complete()
+    result.samples = bench.got
+    result.cycles_to_valid = bench.cycles_to_valid
+    return result
