@@ -16,6 +16,7 @@ __all__ = ["CORES", "module_name", "load_core", "check_names"]
 CORES: dict[str, str] = {
     "cordic": "gaitcore.hdl.cordic:default_core",
     "isqrt": "gaitcore.hdl.isqrt:default_core",
+    "oscillator": "gaitcore.hdl.oscillator:default_core",
 }
 
 
