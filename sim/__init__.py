@@ -1,1 +1,19 @@
-"""MuJoCo humanoid, training field and automatic training platform."""
+"""MuJoCo humanoid, training field and automatic training platform.
+
+Importing this package registers the Gymnasium environment ``gaitcore/StraightWalk-v0``
+(:class:`gaitcore.sim.env.StraightWalkEnv`); MuJoCo and the robot load only when it is made.
+"""
+
+import os
+
+# Every picture this package makes is rendered offscreen; without a display MuJoCo's default
+# (GLFW) fails, so unless the user chose a backend, take OSMesa.  It must be set before
+# mujoco is first imported.
+os.environ.setdefault("MUJOCO_GL", "osmesa")
+
+import gymnasium  # noqa: E402
+
+ENV_ID = "gaitcore/StraightWalk-v0"
+
+if ENV_ID not in gymnasium.registry:
+    gymnasium.register(id=ENV_ID, entry_point="gaitcore.sim.env:StraightWalkEnv")

@@ -82,8 +82,8 @@ class PlatformConfig:
         in the area band (start), before the next state (s), >= 0.
     """
 
-    kp: float = 0.02
-    kd: float = 0.0008
+    kp: float = 0.05
+    kd: float = 0.001
     omega_c: float = 0.12
     follow_depth: tuple[float, float] = (0.25, 0.30)
     lift_height: float = 1.0
@@ -208,6 +208,7 @@ class Platform:
                  event.source.value if event.source else "-", state.value, reason)
         self.state = state
         self._still_since = None
+        self._next_frame = -math.inf
         self._pd = (_Pd(), _Pd())
         if state is PlatformState.OPERATION:
             self.operation_start = float(self.data.time)
@@ -277,7 +278,11 @@ class Platform:
                                "begin_operation()")
         now = float(self.data.time)
         if now + 1e-9 >= self._next_frame:
-            self._next_frame = now + self.frame_dt
+            # Frames on a fixed clock (not "now + dt"), so that the rate stays the camera's
+            # when the control tick does not divide the frame period.
+            self._next_frame += self.frame_dt
+            if self._next_frame <= now:
+                self._next_frame = now + self.frame_dt
             self._frame(now, fallen)
         self.data.ctrl[self.handles.gantry_act] = self._command
 

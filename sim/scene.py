@@ -375,9 +375,7 @@ class SceneHandles:
 
 def _tendon_limit_force(model: mujoco.MjModel, data: mujoco.MjData, tendon: int) -> float:
     """Force of the tendon's limit constraint (N), from the active constraint rows."""
-    total = 0.0
-    for i in range(data.nefc):
-        if data.efc_type[i] == mujoco.mjtConstraint.mjCNSTR_LIMIT_TENDON and \
-                data.efc_id[i] == tendon:
-            total += float(data.efc_force[i])
-    return total
+    n = data.nefc
+    rows = (data.efc_type[:n] == mujoco.mjtConstraint.mjCNSTR_LIMIT_TENDON) & \
+        (data.efc_id[:n] == tendon)
+    return float(data.efc_force[:n][rows].sum())

@@ -1,0 +1,259 @@
+"""Gymnasium environment of paper 000's learning task: walk straight to the target region.
+
+``gaitcore/StraightWalk-v0`` (registered when :mod:`gaitcore.sim` is imported):
+
+* **observation** ``Discrete(60)``: the paper's state s = 12 dy + dx + 1 (eq. 20) from the
+  platform's two infrared sensors, minus one (Gymnasium counts from 0: observation 24 is
+  the start state 25).  On the step that ends an episode in the boundary ring, it is the
+  state cell nearest to the reading (the one the robot left);
+* **action** ``Discrete(9)``: the turning direction phi in
+  ``PHI_ACTIONS = (-7, -4, -2, -1, 0, +1, +2, +4, +7)`` degrees of hip yaw (paper Table 5:
+  urgent, major, middle, minor right; straight; minor ... urgent left);
+* **one step = one stride** (one gait cycle) of the walker; the first also walks the gait's
+  start mode;
+* **reward** eq. 21: ``60 / t`` on reaching the target region (t = seconds since the
+  episode's walk began), ``-1`` on entering the danger region, 0 otherwise (a fall in a
+  normal cell gives ``fall_reward``, 0 by default as eq. 21 has no term for it);
+* the episode **terminates** at the target, in danger or on a fall (the platform's end
+  state), and is **truncated** after ``max_strides`` strides.
+
+The robot walks in the training scene under the platform (ideal tracking by default).  Reset
+``"place"`` (default) stands the robot on the start cell directly with the gantry over it;
+reset ``"platform"`` has the platform lift the robot where the last episode ended, carry it
+back and lower it onto the start cell, the paper's cycle, and the walk restarts from where
+the robot was set down.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from gaitcore.golden.gait import GaitParams
+from gaitcore.sim import ENV_ID
+from gaitcore.sim.field import DEFAULT_FIELD, FieldConfig, RangeSensorConfig
+from gaitcore.sim.platform import Platform, PlatformConfig, PlatformState
+from gaitcore.sim.scene import DEFAULT_GANTRY, GantryConfig, build_scene_mjcf
+from gaitcore.sim.tracking import CameraConfig
+
+__all__ = ["ENV_ID", "PHI_ACTIONS", "RESET_MODES", "StraightWalkEnv"]
+
+PHI_ACTIONS = (-7, -4, -2, -1, 0, 1, 2, 4, 7)
+RESET_MODES = ("place", "platform")
+
+# Longest the platform may take to lift, carry back and lower the robot (s of sim time).
+_CYCLE_TIMEOUT = 60.0
+
+
+class StraightWalkEnv(gym.Env):
+    """Walk-straight task on the simulated training platform.
+
+    Parameters
+    ----------
+    instance : RobotInstance, optional
+        The robot's mechanism error (default: part A's default instance).
+    gait : GaitParams, optional
+        Gait parameters (default: ``GaitParams()``).
+    field : FieldConfig
+        Field geometry.
+    sensors : RangeSensorConfig
+        Infrared sensor noise.
+    platform : PlatformConfig
+        Platform controller gains.
+    gantry : GantryConfig
+        Gantry geometry and drives.
+    tracking : str
+        ``"ideal"`` (default) or ``"camera"``.
+    camera : CameraConfig
+        Gantry camera resolution and frame rate.
+    reset_mode : str
+        ``"place"`` or ``"platform"``.
+    max_strides : int
+        Truncation limit, 1..1000 strides.
+    fall_reward : float
+        Reward for a fall outside the target and danger regions.
+    render_mode : str, optional
+        ``"rgb_array"``: :meth:`render` returns the overview camera's image.
+    render_size : tuple of int
+        (height, width) of rendered frames.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(self, instance=None, gait: GaitParams | None = None,
+                 field: FieldConfig = DEFAULT_FIELD,
+                 sensors: RangeSensorConfig = RangeSensorConfig(),
+                 platform: PlatformConfig = PlatformConfig(),
+                 gantry: GantryConfig = DEFAULT_GANTRY, tracking: str = "ideal",
+                 camera: CameraConfig = CameraConfig(), reset_mode: str = "place",
+                 max_strides: int = 60, fall_reward: float = 0.0,
+                 render_mode: str | None = None, render_size: tuple[int, int] = (480, 640)):
+        from gaitcore.sim.mechanism import default_instance
+        from gaitcore.sim.robot import build_robot_mjcf
+        from gaitcore.sim.walker import Walker, WalkerConfig
+
+        if reset_mode not in RESET_MODES:
+            raise ValueError(f"reset_mode must be one of {RESET_MODES}, got {reset_mode!r}")
+        if isinstance(max_strides, bool) or not isinstance(max_strides, int) \
+                or not 1 <= max_strides <= 1000:
+            raise ValueError(f"max_strides must be an integer in 1..1000, got {max_strides!r}")
+        if not (isinstance(fall_reward, (int, float)) and math.isfinite(fall_reward)):
+            raise ValueError(f"fall_reward must be a finite number, got {fall_reward!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of "
+                             f"{self.metadata['render_modes']}, got {render_mode!r}")
+        if len(render_size) != 2 or not all(isinstance(v, int) and 16 <= v <= 960
+                                            for v in render_size):
+            raise ValueError(f"render_size must be (height, width), integers in 16..960, "
+                             f"got {render_size!r}")
+        self.instance = default_instance() if instance is None else instance
+        self.gait = GaitParams() if gait is None else gait
+        self.field = field
+        self.reset_mode = reset_mode
+        self.max_strides = max_strides
+        self.fall_reward = float(fall_reward)
+        self.render_mode = render_mode
+        self.render_size = render_size
+
+        xml = build_scene_mjcf(build_robot_mjcf(self.instance, stand_height=self.gait.height),
+                               field=field, gantry=gantry)
+        self.model = mujoco.MjModel.from_xml_string(xml)
+        self.data = mujoco.MjData(self.model)
+        self.walker = Walker(self.model, self.data, self.instance, self.gait,
+                             WalkerConfig(ctrl_dt=self.gait.dt), seed=0)
+        self.platform = Platform(self.model, self.data, platform, tracking=tracking,
+                                 camera=camera, field=field, sensors=sensors)
+        self.handles = self.platform.handles
+
+        self.observation_space = spaces.Discrete(field.n_states)
+        self.action_space = spaces.Discrete(len(PHI_ACTIONS))
+        self._renderer: mujoco.Renderer | None = None
+        self._strides = 0
+        self._done = True
+        self._placed_once = False
+
+    # -- helpers -------------------------------------------------------------------------
+    def _gantry_over_robot(self) -> None:
+        """Put the camera over the marker, in the middle of the follow band."""
+        near, far = self.platform.config.follow_depth
+        mk = self.handles.marker_pos(self.data)
+        self.handles.set_gantry(self.data, mk[0], mk[1], mk[2] + 0.5 * (near + far))
+        mujoco.mj_forward(self.model, self.data)
+
+    def _hold_home(self) -> None:
+        """Servos hold the home pose for one control tick (the robot hangs or stands)."""
+        w = self.walker
+        w.view.set_ctrl(self.data, w.servos.ctrl(w.home_goals))
+        mujoco.mj_step(self.model, self.data, nstep=w.config.n_substeps)
+
+    def carry_back(self, on_tick=None) -> None:
+        """Run the platform until it has lifted the robot, carried it to the start cell and
+        set it down (state ``OPERATION`` again); ``on_tick()`` is called every control tick.
+        """
+        p = self.platform
+        if p.state is PlatformState.OPERATION:
+            p.end("reset")
+        deadline = self.data.time + _CYCLE_TIMEOUT
+        while p.state is not PlatformState.OPERATION:
+            if self.data.time > deadline:
+                raise RuntimeError(f"the platform did not bring the robot back within "
+                                   f"{_CYCLE_TIMEOUT} s (stuck in state {p.state.value})")
+            self._hold_home()
+            p.update()
+            if on_tick is not None:
+                on_tick()
+
+    def _observation(self) -> np.int64:
+        return np.int64(self.field.nearest_state(*self.platform.reading) - 1)
+
+    def _info(self) -> dict:
+        p = self.platform
+        return {
+            "state": int(self._observation()) + 1,
+            "region": p.region.name.lower(),
+            "reading": p.reading,
+            "t": p.elapsed,
+            "torso_xy": tuple(float(v) for v in self.walker.torso_xy()),
+            "torso_yaw": float(self.walker.torso_yaw()),
+            "strides": self._strides,
+            "end_reason": p.end_reason,
+        }
+
+    # -- Gymnasium API ---------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        walker_seed, sensor_seed = (int(v) for v in self.np_random.integers(0, 2**31 - 1, 2))
+        self.platform.sensors.reseed(sensor_seed)
+        w, p = self.walker, self.platform
+        if self.reset_mode == "platform" and self._placed_once:
+            self.carry_back()
+            x, y = (float(v) for v in w.torso_xy())
+            yaw = float(w.torso_yaw())
+        else:
+            (x, y), yaw = self.field.start, self.field.start_yaw
+        w.seed = walker_seed
+        w.reset(x, y, yaw)
+        self._gantry_over_robot()
+        p.begin_operation("robot set down on the start cell" if self._placed_once else
+                          "robot placed on the start cell")
+        self._placed_once = True
+        self._strides = 0
+        self._done = False
+        return self._observation(), self._info()
+
+    def step(self, action):
+        if self._done:
+            raise RuntimeError("step() called on a finished episode: call reset() first")
+        if not self.action_space.contains(action):
+            raise ValueError(f"action must be an integer in 0..{len(PHI_ACTIONS) - 1} "
+                             f"(index into PHI_ACTIONS), got {action!r}")
+        phi = float(PHI_ACTIONS[int(action)])
+        w, p = self.walker, self.platform
+        w.gait.set_phi(phi)
+        fell = False
+        # One stride: up to and including the boundary tick that latches phi, then the
+        # rest of the cycle (the next tick is the next stride's boundary), as Walker.stride.
+        latched, left = False, 2 * self.gait.ticks_gait - 1
+        while p.state is PlatformState.OPERATION:
+            w.tick()
+            fell = w.fallen()
+            p.update(fallen=fell)
+            if not latched:
+                latched = bool(w.sample.stride_boundary and w.sample.mode == "gait")
+                continue
+            left -= 1
+            if left == 0:
+                break
+        self._strides += 1
+        terminated = p.state is not PlatformState.OPERATION
+        if not terminated:
+            reward = 0.0
+        elif p.end_reason == "target":
+            reward = 60.0 / max(p.elapsed, 1e-9)
+        elif p.end_reason == "danger":
+            reward = -1.0
+        else:
+            reward = self.fall_reward
+        truncated = not terminated and self._strides >= self.max_strides
+        self._done = terminated or truncated
+        info = self._info()
+        info.update(phi=phi, fell=fell)
+        return self._observation(), float(reward), terminated, truncated, info
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, *self.render_size)
+        self._renderer.update_scene(self.data, camera="overview")
+        return self._renderer.render()
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        self.platform.close()
