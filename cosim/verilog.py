@@ -42,6 +42,8 @@ VERILATOR_WAIVERS = [
     "-Wno-UNUSEDSIGNAL",  # unused high bits of intermediate wires, payload views
     "-Wno-PROCASSINIT",   # registers get their reset value as a declaration initialiser
     "-Wno-DECLFILENAME",  # files are named after the core, modules gaitcore_<core>
+    "-Wno-CASEINCOMPLETE",  # a Switch becomes a casez without default after a default
+                            # assignment: uncovered values keep it, no latch
 ]
 
 _PORT_DECL = re.compile(
@@ -58,8 +60,18 @@ def convert(component: wiring.Component, name: str) -> str:
     return amaranth_verilog.convert(component, name=name, emit_src=False)
 
 
-def verilog_ports(text: str) -> dict[str, dict]:
-    """Ports declared in Yosys Verilog: name -> {"direction", "width"}."""
+def verilog_ports(text: str, module: str | None = None) -> dict[str, dict]:
+    """Ports declared in Yosys Verilog: name -> {"direction", "width"}.
+
+    With ``module``, only that module's declarations count: a design with submodules has
+    their ports in the same text, often under the same names (``i__payload``).
+    """
+    if module is not None:
+        found = re.search(rf"^module\s+\\?{re.escape(module)}\s*\(.*?^endmodule",
+                          text, re.MULTILINE | re.DOTALL)
+        if found is None:
+            raise ValueError(f"module {module} is not in the Verilog")
+        text = found.group(0)
     ports = {}
     for direction, msb, lsb, name in _PORT_DECL.findall(text):
         width = abs(int(msb) - int(lsb)) + 1 if msb else 1
@@ -122,7 +134,7 @@ def port_map(component: wiring.Component, name: str, verilog_text: str,
     """
     docs = component.port_docs() if hasattr(component, "port_docs") else {}
     used: set = set()
-    declared = verilog_ports(verilog_text)
+    declared = verilog_ports(verilog_text, name)
     ports = []
     seen = set()
     for path, member, value in component.signature.flatten(component):
