@@ -16,6 +16,7 @@ transaction (one control tick):
 
 from __future__ import annotations
 
+import dataclasses
 import random
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -24,9 +25,9 @@ import numpy as np
 
 from gaitcore.golden.gait import PHASES, Coord, GaitParams
 from gaitcore.golden.gait_bittrue import (
-    DEFAULT_OSC, PHI, POS, BitTrueGait, CodeSample, OscConfig, encode_params)
+    DEFAULT_OSC, PHI, POS, BitTrueGait, CodeSample, OscConfig, ParamCodes, encode_params)
 
-__all__ = ["WalkScenario", "WalkBench", "expected_payload", "run_amaranth", "WalkResult",
+__all__ = ["random_walk", "float_errors", "phase_runs", "WalkScenario", "WalkBench", "expected_payload", "run_amaranth", "WalkResult",
            "payload_codec"]
 
 
@@ -61,7 +62,14 @@ class WalkScenario:
         Most idle cycles between taking a sample and the next tick.
     tick_div : int
         0: the bench pulses ``tick``; else the core's divider ticks every ``tick_div``
-        cycles (the bench then never stalls longer than the divider allows).
+        cycles (stalls must then stay short of the divider, or ticks are lost).
+    config : OscConfig
+        Sine table of the core and the model.
+    codes : ParamCodes, optional
+        Raw register image to load instead of ``encode_params(params)`` (rails tests);
+        ``params`` then only validates the commands.
+    name : str
+        Case name (build folder of the cocotb backends).
     """
 
     params: GaitParams
@@ -72,6 +80,7 @@ class WalkScenario:
     max_gap: int = 5
     tick_div: int = 0
     config: OscConfig = DEFAULT_OSC
+    codes: ParamCodes | None = None
     name: str = "walk"
 
     def __post_init__(self):
@@ -94,11 +103,30 @@ class WalkScenario:
 
     def cfg(self) -> dict:
         from gaitcore.hdl.oscillator import cfg_payload
-        return cfg_payload(encode_params(self.params), self.tick_div)
+        return cfg_payload(self.param_codes(), self.tick_div)
+
+    def param_codes(self) -> ParamCodes:
+        return encode_params(self.params) if self.codes is None else self.codes
+
+    def to_json(self) -> dict:
+        """Plain data for the cocotb process (see :meth:`from_json`)."""
+        return {"params": dataclasses.asdict(self.params), "phis": list(self.phis),
+                "strides": [list(x) for x in self.strides] if self.strides else None,
+                "seed": self.seed, "out_stall": self.out_stall, "max_gap": self.max_gap,
+                "tick_div": self.tick_div, "table_bits": self.config.table_bits,
+                "codes": list(self.codes) if self.codes else None, "name": self.name}
+
+    @classmethod
+    def from_json(cls, d: dict) -> "WalkScenario":
+        return cls(GaitParams(**d["params"]), d["phis"],
+                   [tuple(x) for x in d["strides"]] if d["strides"] else None,
+                   d["seed"], d["out_stall"], d["max_gap"], d["tick_div"],
+                   OscConfig(d["table_bits"]),
+                   ParamCodes(*d["codes"]) if d["codes"] else None, d["name"])
 
     def expected(self) -> list[CodeSample]:
         """The bit-true model's samples for this walk, commands given as the bench does."""
-        gait = BitTrueGait(self.params, cfg=self.config)
+        gait = BitTrueGait(self.params, cfg=self.config, codes=self.param_codes())
         gait.set_codes(*self.command_codes(0))
         if not self.phis:
             gait.request_stop()
@@ -113,6 +141,31 @@ class WalkScenario:
                     gait.set_codes(*self.command_codes(s.stride))
                 else:
                     gait.request_stop()
+
+
+def random_walk(seed: int, *, max_ticks_half: int = 8, cycles: int = 9,
+                name: str | None = None) -> WalkScenario:
+    """A random valid walk: parameters, strides, and phi over all nine actions.
+
+    The first nine gait cycles take the nine actions in a random order (more cycles repeat
+    random actions); ``max_ticks_half`` bounds the phase length to keep simulations short.
+    """
+    from gaitcore.golden.gait import NINE_ACTIONS
+    rng = random.Random(seed)
+    rate = rng.choice([50.0, 83.3, 100.0, 200.0, 500.0, 1000.0])
+    ticks_half = rng.randint(2, max_ticks_half)
+    params = GaitParams(
+        period=2 * ticks_half / rate, stride=rng.uniform(0.0, 0.12),
+        sway_y=rng.uniform(0.0, 0.04), sway_x=rng.uniform(-0.02, 0.02),
+        bob_z=rng.uniform(0.0, 0.01), lift_start=rng.uniform(0.0, 0.03),
+        lift_gait=rng.uniform(0.0, 0.03), lift_end=rng.uniform(0.0, 0.03),
+        height=rng.uniform(0.16, 0.2), tick_rate=rate)
+    phis = list(NINE_ACTIONS)
+    rng.shuffle(phis)
+    phis = (phis + [rng.choice(NINE_ACTIONS) for _ in range(cycles)])[:cycles]
+    strides = [(rng.uniform(0.0, 0.1), rng.uniform(0.0, 0.03)) for _ in phis]
+    return WalkScenario(params, phis, strides, seed=seed, out_stall=rng.uniform(0.0, 0.6),
+                        max_gap=rng.randint(0, 6), name=name or f"random{seed}")
 
 
 def expected_payload(s: CodeSample) -> dict:
@@ -209,75 +262,103 @@ class WalkResult:
         return np.array([payload_codes(p) for p in self.samples], dtype=np.int64)
 
 
-def run_amaranth(scenario: WalkScenario, *, measure: bool = False,
-                 vcd: str | None = None) -> WalkResult:
-    """Run the walk on the Amaranth simulator.
+async def _walk_amaranth(ctx, dut, bench: WalkBench, measure: bool, busy_cfg: int | None):
+    """One walk: load the parameters, start, then one transaction per tick."""
+    sc = bench.sc
+    ctx.set(dut.cfg.payload.as_value(), cfg_codec().pack(sc.cfg(), "cfg"))
+    ctx.set(dut.cfg.valid, 1)
+    await ctx.tick().until(dut.cfg.ready)
+    ctx.set(dut.cfg.valid, 0)
+    (phi, stride, lift), stop_now = bench.initial()
+    ctx.set(dut.phi, phi)
+    ctx.set(dut.stride, stride)
+    ctx.set(dut.lift, lift)
+    ctx.set(dut.start, 1)
+    await ctx.tick()
+    ctx.set(dut.start, 0)
+    if busy_cfg is not None:
+        # Offered all walk long, it must not be taken before the walk is over.
+        ctx.set(dut.cfg.payload.as_value(), busy_cfg)
+        ctx.set(dut.cfg.valid, 1)
+    if stop_now:
+        ctx.set(dut.stop, 1)
+        await ctx.tick()
+        ctx.set(dut.stop, 0)
+    out_bits = dut.o.payload.as_value()
+    while not bench.done and len(bench.got) <= len(bench.expected):
+        if sc.tick_div == 0:
+            await ctx.tick().repeat(bench.gap() + 1)
+            ctx.set(dut.tick, 1)
+            await ctx.tick()
+            ctx.set(dut.tick, 0)
+        if measure:
+            n = 0
+            while not ctx.get(dut.o.valid):
+                await ctx.tick()
+                n += 1
+            bench.cycles_to_valid.append(n)
+        elif not ctx.get(dut.o.valid):
+            await ctx.tick().until(dut.o.valid)
+        if ctx.get(dut.cfg.ready):
+            bench.errors.append(f"sample {len(bench.got)}: cfg.ready high during a walk")
+        held = ctx.get(out_bits)
+        for c in range(bench.stall()):
+            await ctx.tick()
+            bench.stalled(c, ctx.get(dut.o.valid), ctx.get(out_bits), held)
+        payload = bench.codec.unpack(ctx.get(out_bits))
+        ctx.set(dut.o.ready, 1)
+        await ctx.tick()
+        ctx.set(dut.o.ready, 0)
+        cmds, stop = bench.taken(payload)
+        if cmds is not None:
+            ctx.set(dut.phi, cmds[0])
+            ctx.set(dut.stride, cmds[1])
+            ctx.set(dut.lift, cmds[2])
+        if stop:
+            ctx.set(dut.stop, 1)
+            await ctx.tick()
+            ctx.set(dut.stop, 0)
+        if bench.errors:
+            break
+    await ctx.tick()
+    ctx.set(dut.cfg.valid, 0)
+    bench.check_complete()
+    return WalkResult(bench.got, bench.errors, bench.cycles_to_valid,
+                      overrun=ctx.get(dut.overrun), busy_after=ctx.get(dut.busy))
 
+
+def run_amaranth(scenarios: WalkScenario | Sequence[WalkScenario], *, measure: bool = False,
+                 busy_cfg: bool = True, vcd: str | None = None):
+    """Run walks back to back on one Amaranth simulation of the core.
+
+    Each walk loads its own parameters while the core is idle (a new gait, no new
+    elaboration).  With ``busy_cfg`` a different configuration is offered on ``cfg`` for
+    the whole of each walk; the core must leave it alone until the walk is over.
     ``measure`` counts the clock cycles from each tick to ``valid`` (slower: one wake-up a
-    cycle while waiting); otherwise the bench waits with ``tick().until(...)``.
+    cycle while waiting).  Returns one :class:`WalkResult` per scenario (or the single one
+    for a single scenario).
     """
     from amaranth.sim import Simulator
 
     from gaitcore.hdl.oscillator import Oscillator
 
-    dut = Oscillator(scenario.config)
-    bench = WalkBench(scenario)
-    cfg_bits = cfg_codec().pack(scenario.cfg(), "cfg")
-    out_bits = dut.o.payload.as_value()
-    result = WalkResult([], bench.errors)
+    single = isinstance(scenarios, WalkScenario)
+    scenarios = [scenarios] if single else list(scenarios)
+    configs = {sc.config for sc in scenarios}
+    if len(configs) != 1:
+        raise ValueError(f"scenarios of one run must share one OscConfig, got {configs}")
+    dut = Oscillator(scenarios[0].config)
+    benches = [WalkBench(sc) for sc in scenarios]
+    results: list[WalkResult] = []
 
     async def testbench(ctx):
-        ctx.set(dut.cfg.payload.as_value(), cfg_bits)
-        ctx.set(dut.cfg.valid, 1)
-        await ctx.tick().until(dut.cfg.ready)
-        ctx.set(dut.cfg.valid, 0)
-        (phi, stride, lift), stop_now = bench.initial()
-        ctx.set(dut.phi, phi)
-        ctx.set(dut.stride, stride)
-        ctx.set(dut.lift, lift)
-        ctx.set(dut.start, 1)
-        await ctx.tick()
-        ctx.set(dut.start, 0)
-        if stop_now:
-            ctx.set(dut.stop, 1)
-            await ctx.tick()
-            ctx.set(dut.stop, 0)
-        while not bench.done and len(bench.got) <= len(bench.expected):
-            if scenario.tick_div == 0:
-                await ctx.tick().repeat(bench.gap() + 1)
-                ctx.set(dut.tick, 1)
-                await ctx.tick()
-                ctx.set(dut.tick, 0)
-            if measure:
-                n = 0
-                while not ctx.get(dut.o.valid):
-                    await ctx.tick()
-                    n += 1
-                bench.cycles_to_valid.append(n)
-            elif not ctx.get(dut.o.valid):
-                await ctx.tick().until(dut.o.valid)
-            held = ctx.get(out_bits)
-            for c in range(bench.stall()):
-                await ctx.tick()
-                bench.stalled(c, ctx.get(dut.o.valid), ctx.get(out_bits), held)
-            payload = bench.codec.unpack(ctx.get(out_bits))
-            ctx.set(dut.o.ready, 1)
-            await ctx.tick()
-            ctx.set(dut.o.ready, 0)
-            cmds, stop = bench.taken(payload)
-            if cmds is not None:
-                ctx.set(dut.phi, cmds[0])
-                ctx.set(dut.stride, cmds[1])
-                ctx.set(dut.lift, cmds[2])
-            if stop:
-                ctx.set(dut.stop, 1)
-                await ctx.tick()
-                ctx.set(dut.stop, 0)
-            if bench.errors:
-                break
-        await ctx.tick()
-        result.overrun = ctx.get(dut.overrun)
-        result.busy_after = ctx.get(dut.busy)
+        for bench in benches:
+            decoy = None
+            if busy_cfg:
+                p = bench.sc.params
+                other = encode_params(p.replace(height=0.17 if p.height > 0.18 else 0.195))
+                decoy = cfg_codec().pack({**bench.sc.cfg(), **other._asdict()}, "cfg")
+            results.append(await _walk_amaranth(ctx, dut, bench, measure, decoy))
 
     sim = Simulator(dut)
     sim.add_clock(1e-8)
@@ -287,7 +368,34 @@ def run_amaranth(scenario: WalkScenario, *, measure: bool = False,
             sim.run()
     else:
         sim.run()
-    bench.check_complete()
-    result.samples = bench.got
-    result.cycles_to_valid = bench.cycles_to_valid
-    return result
+    return results[0] if single else results
+
+
+def float_errors(scenario: WalkScenario, codes: np.ndarray) -> tuple[float, float]:
+    """Largest distance of the core's samples from the float model: (mm, degrees).
+
+    Positions: the largest coordinate error of any sample; yaw: of either hip.
+    """
+    from gaitcore.golden.gait import trajectory
+    from gaitcore.golden.gait_bittrue import YAW
+    ref = trajectory(scenario.params, scenario.phis, scenario.strides)
+    want = np.hstack([ref["waist"], ref["left"], ref["right"]])
+    if len(want) != len(codes):
+        raise AssertionError(f"{len(codes)} samples, the float model has {len(want)}")
+    yaw = [Coord.LYAW, Coord.RYAW]
+    pos = [c for c in Coord if c not in yaw]
+    got = np.empty_like(want)
+    got[:, pos] = POS.to_float(codes[:, pos])
+    got[:, yaw] = YAW.to_float(codes[:, yaw])
+    err = np.abs(got - want)
+    return float(err[:, pos].max() * 1e3), float(np.degrees(err[:, yaw].max()))
+
+
+def phase_runs(samples: list[dict]) -> list[tuple[int, int]]:
+    """``(phase, ticks)`` for each run of equal phases in a walk."""
+    runs: list[list[int]] = []
+    for s in samples:
+        if not runs or runs[-1][0] != s["phase"]:
+            runs.append([s["phase"], 0])
+        runs[-1][1] += 1
+    return [tuple(r) for r in runs]

@@ -7,8 +7,8 @@ values: the three cannot disagree on the reading of Table 3.
 
 Datapath: one tick runs the sequencer (one cycle), at a phase start the plan sets ``A``,
 ``B`` of all eleven coordinates at once (one cycle), then the eleven coordinates are
-evaluated one after the other through one quarter-wave sine table with linear
-interpolation and one multiply-add (four cycles each).  The sample is then offered on the
+evaluated one after the other, one a clock, through a four-stage pipeline: one quarter-wave
+sine table with linear interpolation and one multiply-add.  The sample is then offered on the
 output stream and held until taken.
 """
 
@@ -68,8 +68,8 @@ _COORD_FIELDS = [("waist", "x"), ("waist", "y"), ("waist", "z"),
                  ("left", "x"), ("left", "y"), ("left", "z"), ("left", "yaw"),
                  ("right", "x"), ("right", "y"), ("right", "z"), ("right", "yaw")]
 
-# Cycles per coordinate in the evaluation loop (angle, table, interpolate, multiply-add).
-_STEPS = 4
+# Pipeline stages of the evaluation (angle, table, interpolate, multiply-add).
+_STAGES = 4
 
 
 def cfg_payload(codes: ParamCodes, tick_div: int = 0) -> dict:
@@ -149,8 +149,8 @@ class Oscillator(wiring.Component):
 
     @property
     def max_cycles_per_sample(self) -> int:
-        # sequencer + plan + evaluation loop
-        return 2 + _STEPS * len(Coord)
+        # sequencer, plan, one coordinate a clock, pipeline drain
+        return 2 + len(Coord) + _STAGES - 1
 
     def port_docs(self) -> dict:
         docs = {
@@ -202,12 +202,15 @@ class Oscillator(wiring.Component):
         return docs
 
     # --- pieces ----------------------------------------------------------------------------
-    def _sine(self, m, angle, stage_regs):
-        """The interpolated sine of ``angle`` over three clocked steps (see the model)."""
+    def _sine(self, m, angle, issue, kidx):
+        """Interpolated sine of ``angle`` in a three-stage pipeline (see the model).
+
+        ``issue`` marks a valid angle for coordinate ``kidx``; returns the registered sine
+        with its valid bit and coordinate index, three clocks later.
+        """
         cfg = self._cfg
         fb = cfg.frac_bits
         n = 1 << cfg.table_bits
-        i_r, f_r, neg_r, t0_r, d_r, s_r, step = stage_regs
         quadrant = angle[PHASE_BITS - 2:PHASE_BITS]
         r = angle[:PHASE_BITS - 2]
         rr = Signal(PHASE_BITS - 1, name="sine_r")
@@ -216,14 +219,27 @@ class Oscillator(wiring.Component):
         m.d.comb += idx.eq(rr >> fb)
         i_sat = Mux(idx == n, n - 1, idx)[:cfg.table_bits]
         table = Array(Const(v, shape(SHAPE)) for v in cfg.table)
-        with m.If(step == 0):
-            m.d.sync += [i_r.eq(i_sat), f_r.eq(rr - (i_sat << fb)), neg_r.eq(quadrant[1])]
-        with m.If(step == 1):
-            m.d.sync += [t0_r.eq(table[i_r]), d_r.eq(table[i_r + 1] - table[i_r])]
-        with m.If(step == 2):
-            s = t0_r + round_shift(d_r * f_r, fb)
-            m.d.sync += s_r.eq(Mux(neg_r, -s, s))
-        return s_r
+
+        # Stage 1: table index, interpolation fraction, sign.
+        v1, k1 = Signal(name="v1"), Signal.like(kidx, name="k1")
+        i_r = Signal(cfg.table_bits, name="sine_i")
+        f_r = Signal(fb + 1, name="sine_f")
+        neg_r = Signal(name="sine_neg")
+        m.d.sync += [v1.eq(issue), k1.eq(kidx), i_r.eq(i_sat), f_r.eq(rr - (i_sat << fb)),
+                     neg_r.eq(quadrant[1])]
+        # Stage 2: the two table entries.
+        v2, k2 = Signal(name="v2"), Signal.like(kidx, name="k2")
+        t0_r = Signal(shape(SHAPE), name="sine_t0")
+        d_r = Signal(signed(SHAPE.width + 1), name="sine_d")
+        f2, neg2 = Signal.like(f_r, name="sine_f2"), Signal(name="sine_neg2")
+        m.d.sync += [v2.eq(v1), k2.eq(k1), t0_r.eq(table[i_r]),
+                     d_r.eq(table[i_r + 1] - table[i_r]), f2.eq(f_r), neg2.eq(neg_r)]
+        # Stage 3: interpolation.
+        v3, k3 = Signal(name="v3"), Signal.like(kidx, name="k3")
+        s_r = Signal(shape(SHAPE), name="sine_s")
+        interp = t0_r + round_shift(d_r * f2, fb)
+        m.d.sync += [v3.eq(v2), k3.eq(k2), s_r.eq(Mux(neg2, -interp, interp))]
+        return s_r, v3, k3
 
     # --- the core ------------------------------------------------------------------------
     def elaborate(self, platform):
@@ -278,13 +294,9 @@ class Oscillator(wiring.Component):
         with m.If(self.busy & self.stop):
             m.d.sync += stop_req.eq(1)
 
-        # Evaluation loop state.
+        # Evaluation pipeline: coordinate k enters, three clocks later its sine is ready.
         k = Signal(range(ncoord), name="coord")
-        step = Signal(range(_STEPS), name="step")
-        stage = (Signal(cfg.table_bits, name="sine_i"), Signal(cfg.frac_bits + 1, name="sine_f"),
-                 Signal(name="sine_neg"), Signal(shape(SHAPE), name="sine_t0"),
-                 Signal(signed(SHAPE.width + 1), name="sine_d"),
-                 Signal(shape(SHAPE), name="sine_s"), step)
+        issue = Signal(name="issue")
 
         acc_q = acc >> 2
         acc_h = acc >> 1
@@ -301,9 +313,14 @@ class Oscillator(wiring.Component):
                 m.d.comb += angle.eq(acc_h + QUARTER_TURN)
             with m.Default():
                 m.d.comb += angle.eq(acc)
-        s_r = self._sine(m, angle, stage)
-        value = saturate(_widened(m, round_shift((Array(coef_a)[k] << SHAPE.frac_bits)
-                                     + Array(coef_b)[k] * s_r, EVAL_SHIFT), POS, "v"), POS)
+        s_r, s_valid, s_k = self._sine(m, angle, issue, k)
+        value = saturate(_widened(m, round_shift((Array(coef_a)[s_k] << SHAPE.frac_bits)
+                                     + Array(coef_b)[s_k] * s_r, EVAL_SHIFT), POS, "v"), POS)
+        with m.If(s_valid):
+            with m.Switch(s_k):
+                for c in Coord:
+                    with m.Case(c):
+                        m.d.sync += out[c].eq(value)
 
         half_phase = Signal(name="half_phase")
         m.d.comb += half_phase.eq((phase == 1) | (phase == 2) | (phase == 5) | (phase == 6))
@@ -375,22 +392,19 @@ class Oscillator(wiring.Component):
 
             with m.State("PLAN"):
                 self._plan(m, phase, prm, phi_l, stride_l, lift_l, end, coef_a, coef_b, basis)
-                m.d.sync += [k.eq(0), step.eq(0)]
                 m.next = "EVAL"
 
             with m.State("EVAL"):
-                m.d.sync += step.eq(step + 1)
-                with m.If(step == _STEPS - 1):
-                    m.d.sync += step.eq(0)
-                    with m.Switch(k):
-                        for c in Coord:
-                            with m.Case(c):
-                                m.d.sync += out[c].eq(value)
-                    with m.If(k == ncoord - 1):
-                        m.d.sync += k.eq(0)
-                        m.next = "OUT"
-                    with m.Else():
-                        m.d.sync += k.eq(k + 1)
+                m.d.comb += issue.eq(1)
+                with m.If(k == ncoord - 1):
+                    m.d.sync += k.eq(0)
+                    m.next = "DRAIN"
+                with m.Else():
+                    m.d.sync += k.eq(k + 1)
+
+            with m.State("DRAIN"):
+                with m.If(s_valid & (s_k == ncoord - 1)):
+                    m.next = "OUT"
 
             with m.State("OUT"):
                 m.d.comb += self.o.valid.eq(1)
