@@ -362,8 +362,9 @@ class RobotView:
                 play_dof=int(model.jnt_dofadr[p]) if p >= 0 else None,
                 actuator=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, prefix + j))
         root = jid("root")
-        self._root_qpos = int(model.jnt_qposadr[root])
-        self._root_dof = int(model.jnt_dofadr[root])
+        # A robot bolted to the world (no free joint) is allowed: poses then skip the root.
+        self._root_qpos = int(model.jnt_qposadr[root]) if root >= 0 else None
+        self._root_dof = int(model.jnt_dofadr[root]) if root >= 0 else None
         self.torso_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, prefix + "torso")
         self.head_marker_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE,
                                                 prefix + "head_marker")
@@ -438,15 +439,15 @@ class RobotView:
             raise ValueError(f"angles must name every joint; missing {sorted(missing)}")
         z = stand_height + geometry.ankle_to_sole if z is None else z
         r = self._root_qpos
-        data.qpos[r:r + 3] = (x, y, z)
-        data.qpos[r + 3:r + 7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+        if r is not None:
+            data.qpos[r:r + 3] = (x, y, z)
+            data.qpos[r + 3:r + 7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+            data.qvel[self._root_dof:self._root_dof + 6] = 0.0
         for j in JOINTS:
             a = self._adr[j]
             data.qpos[a.qpos] = angles[j]
             if a.play_qpos is not None:
                 data.qpos[a.play_qpos] = 0.0
-        d = self._root_dof
-        data.qvel[d:d + 6] = 0.0
         for j in JOINTS:
             a = self._adr[j]
             data.qvel[a.dof] = 0.0

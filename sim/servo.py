@@ -112,34 +112,36 @@ class ServoBank:
 
     def _check_goals(self, goals) -> np.ndarray:
         g = np.asarray(goals)
-        if g.shape != (len(self.joints),) or not np.issubdtype(g.dtype, np.integer):
-            raise ValueError(f"goals: need {len(self.joints)} integer goal positions, got "
-                             f"shape {g.shape}, dtype {g.dtype}")
+        if g.ndim < 1 or g.shape[-1] != len(self.joints) \
+                or not np.issubdtype(g.dtype, np.integer):
+            raise ValueError(f"goals: need {len(self.joints)} integer goal positions per row, "
+                             f"got shape {g.shape}, dtype {g.dtype}")
         if np.any((g < 0) | (g >= SERVO_TICKS_PER_TURN)):
             raise ValueError(f"goals must lie in [0, {SERVO_TICKS_PER_TURN - 1}], got "
                              f"{g.min()}..{g.max()}")
         return g
 
     def goals(self, angles) -> np.ndarray:
-        """Goal positions (int64) for joint angles (rad) in :data:`~gaitcore.sim.robot.JOINTS`
-        order."""
+        """Goal positions (int64) for joint angles (rad), shape (..., 23) in
+        :data:`~gaitcore.sim.robot.JOINTS` order."""
         a = np.asarray(angles, dtype=np.float64)
-        if a.shape != (len(self.joints),):
-            raise ValueError(f"angles: need {len(self.joints)} joint angles, got {a.shape}")
-        g = np.empty(len(self.joints), dtype=np.int64)
-        g[self.left] = angle_to_goal(a[self.left], "L")
-        g[self.right] = angle_to_goal(a[self.right], "R")
-        other = np.floor(SERVO_CENTRE + a[self.other] / SERVO_RAD_PER_TICK + 0.5)
-        g[self.other] = np.clip(other, 0, SERVO_TICKS_PER_TURN - 1)
+        if a.ndim < 1 or a.shape[-1] != len(self.joints):
+            raise ValueError(f"angles: need {len(self.joints)} joint angles per row, "
+                             f"got shape {a.shape}")
+        g = np.empty(a.shape, dtype=np.int64)
+        g[..., self.left] = angle_to_goal(a[..., self.left], "L")
+        g[..., self.right] = angle_to_goal(a[..., self.right], "R")
+        other = np.floor(SERVO_CENTRE + a[..., self.other] / SERVO_RAD_PER_TICK + 0.5)
+        g[..., self.other] = np.clip(other, 0, SERVO_TICKS_PER_TURN - 1)
         return g
 
     def commanded_angles(self, goals) -> np.ndarray:
         """Joint angles (rad) the goals ask for, clipped to the joint ranges."""
         g = self._check_goals(goals)
-        a = np.empty(len(self.joints), dtype=np.float64)
-        a[self.left] = goal_to_angle(g[self.left], "L")
-        a[self.right] = goal_to_angle(g[self.right], "R")
-        a[self.other] = (g[self.other] - SERVO_CENTRE) * SERVO_RAD_PER_TICK
+        a = np.empty(g.shape, dtype=np.float64)
+        a[..., self.left] = goal_to_angle(g[..., self.left], "L")
+        a[..., self.right] = goal_to_angle(g[..., self.right], "R")
+        a[..., self.other] = (g[..., self.other] - SERVO_CENTRE) * SERVO_RAD_PER_TICK
         return np.clip(a, self.lo, self.hi)
 
     def ctrl(self, goals) -> np.ndarray:

@@ -18,6 +18,7 @@ both off: the walk is then a pure function of instance, gait and phis.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,6 +27,7 @@ import mujoco
 import numpy as np
 
 from gaitcore.golden.gait import FloatGait, GaitParams
+from gaitcore.golden.geometry import SERVO_TICKS_PER_TURN
 from gaitcore.golden.ik import legs_from_gait
 from gaitcore.sim.robot import (DEFAULT_LEG, JOINTS, SIM_DT, RobotView, add_floor,
                                 build_robot_mjcf, home_joint_angles)
@@ -166,6 +168,7 @@ class Walker:
         if n:
             mujoco.mj_step(self.model, self.data, nstep=n)
         self.gait = FloatGait(self.params)
+        self._block_ctrl, self._k = (), 0
         self.goals = self.home_goals.copy()
         self.unreachable = False
         self.sample = None
@@ -184,21 +187,49 @@ class Walker:
         stride boundary latches (the gait never changes it mid-stride)."""
         if phi is not None:
             self.gait.set_phi(phi)
-        s = self.gait.tick()
-        self.sample = s
-        goals = self.home_goals.copy()
-        angles, unreachable = legs_from_gait(s.waist, s.left[:3], s.right[:3],
-                                             s.left[3], s.right[3])
-        self.unreachable = bool(np.any(unreachable))
-        goals[self._leg] = self.servos.goals(_leg_vector(self._home_angles, self._leg,
-                                                         angles))[self._leg]
-        if self._rng is not None and self.config.goal_noise_ticks:
-            n = self.config.goal_noise_ticks
-            goals = np.clip(goals + self._rng.integers(-n, n + 1, goals.shape), 0, 4095)
-        self.goals = goals
-        self.view.set_ctrl(self.data, self.servos.ctrl(goals))
+        if self._k >= len(self._block_ctrl):
+            self._plan_block()
+        self.sample = self.gait.tick()
+        k = self._k
+        self._k += 1
+        self.goals = self._block_goals[k]
+        self.unreachable = bool(self._block_unreachable[k])
+        self.view.set_ctrl(self.data, self._block_ctrl[k])
         mujoco.mj_step(self.model, self.data, nstep=self.config.n_substeps)
         self.ticks += 1
+
+    def _plan_block(self) -> None:
+        """Servo controls for every tick up to the next stride boundary, in one go.
+
+        Commands only take effect at a stride boundary, so the ticks before the next one
+        are fixed: a copy of the gait runs ahead and the IK, goal and servo maps run
+        vectorised over the block (per-tick calls would cost more than the physics).
+        """
+        ahead = copy.deepcopy(self.gait)
+        samples = []
+        while True:
+            s = ahead.tick()
+            if samples and (s.stride_boundary or s.phase == 0):
+                break
+            samples.append(s)
+            if s.phase == 0:
+                break
+        waist = np.array([s.waist for s in samples])
+        left = np.array([s.left for s in samples])
+        right = np.array([s.right for s in samples])
+        angles, unreachable = legs_from_gait(waist, left[:, :3], right[:, :3],
+                                             left[:, 3], right[:, 3])
+        all_angles = np.broadcast_to(self._home_angles, (len(samples), len(JOINTS))).copy()
+        all_angles[:, self._leg] = angles.reshape(len(samples), -1)
+        goals = self.servos.goals(all_angles)
+        if self._rng is not None and self.config.goal_noise_ticks:
+            n = self.config.goal_noise_ticks
+            goals = np.clip(goals + self._rng.integers(-n, n + 1, goals.shape), 0,
+                            SERVO_TICKS_PER_TURN - 1)
+        self._block_goals = goals
+        self._block_unreachable = np.any(unreachable, axis=-1)
+        self._block_ctrl = self.servos.ctrl(goals)
+        self._k = 0
 
     def stride(self, phi: float = 0.0) -> None:
         """Walk one whole gait cycle with turning direction ``phi`` (deg of hip yaw).
@@ -238,13 +269,6 @@ class Walker:
 
     def torso_yaw(self) -> float:
         return self.view.torso_yaw(self.data)
-
-
-def _leg_vector(home: np.ndarray, leg: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """All 23 joint angles: home, with the legs' twelve from the IK (left, then right)."""
-    out = home.copy()
-    out[leg] = angles.reshape(-1)
-    return out
 
 
 @dataclass
@@ -336,6 +360,62 @@ def walk(instance, gait_params: GaitParams, phis, *, seed: int | None = None,
         if w.fallen():
             fell = True
             break
+    if not fell:
+        stride_xy.append(torso[-1][:2])
     w.strides_done = completed
     return WalkResult(t=np.array(t), torso=np.array(torso), yaw=np.array(yaws),
                       stride_xy=np.array(stride_xy), fell=fell, strides=completed)
+
+
+@dataclass(frozen=True)
+class StraightWalk:
+    """Figures of one untrained (phi = 0) walk from the start cell towards the target line.
+
+    Attributes
+    ----------
+    fell : bool
+    distance : float
+        Path walked (m), stride by stride (:attr:`WalkResult.distance`).
+    x_distance : float
+        Progress along +x from the start (m), as paper 000 measures walking distance.
+    max_lateral : float
+        Largest ``|y - y_start|`` at a stride boundary before the target line (m).
+    lateral_at : float
+        ``|y - y_start|`` at the first stride boundary where the path walked reached
+        ``distance_mark`` (m); NaN if it never did.
+    reached_line : bool
+        The torso crossed ``x = target_line_x``.
+    """
+
+    fell: bool
+    distance: float
+    x_distance: float
+    max_lateral: float
+    lateral_at: float
+    reached_line: bool
+    result: WalkResult
+
+
+def straight_walk(instance, *, seed: int | None = None, gait_params: GaitParams = WALK_GAIT,
+                  field=None, max_strides: int = 40, distance_mark: float = 1.5,
+                  model_data=None) -> StraightWalk:
+    """Walk with phi = 0 from the field's start cell until the target line, a fall, or
+    ``max_strides`` gait cycles (the robot alone on a flat floor: no boundary stops it)."""
+    from gaitcore.sim.field import DEFAULT_FIELD
+
+    field = DEFAULT_FIELD if field is None else field
+    x0, y0 = field.start
+    r = walk(instance, gait_params, [0.0] * max_strides, seed=seed, x=x0, y=y0,
+             yaw=field.start_yaw, stop_x=field.target_line_x, model_data=model_data)
+    # Offsets are read stride by stride: each stride starts with the waist mid-sway, so
+    # the side-to-side sway of the torso within a stride does not count as drift.
+    xy = r.stride_xy
+    before = xy[:, 0] < field.target_line_x
+    lateral = np.abs(xy[:, 1] - y0)
+    path = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+    hit = np.nonzero(path >= distance_mark)[0]
+    return StraightWalk(
+        fell=r.fell, distance=r.distance, x_distance=float(xy[-1, 0] - x0),
+        max_lateral=float(lateral[before].max()),
+        lateral_at=float(lateral[hit[0]]) if len(hit) else float("nan"),
+        reached_line=bool(r.torso[:, 0].max() >= field.target_line_x), result=r)
