@@ -219,8 +219,19 @@ class Platform:
         self._enter(PlatformState.START, reason)
 
     def begin_operation(self, reason: str = "robot placed on the start cell") -> None:
-        """Enter ``OPERATION`` directly (the robot was placed standing, the rope slack)."""
+        """Enter ``OPERATION`` directly (the robot was placed standing, the rope slack).
+
+        Already in ``OPERATION`` (the start state has just set the robot down), this only
+        restarts the episode clock and the frame clock: the walker's reset sets the
+        simulation time back to zero.
+        """
         self._read_sensors()
+        if self.state is PlatformState.OPERATION:
+            self.operation_start = float(self.data.time)
+            self._next_frame = -math.inf
+            self._pd = (_Pd(), _Pd())
+            log.debug("t=%.2f s platform operation restarts (%s)", self.data.time, reason)
+            return
         self._enter(PlatformState.OPERATION, reason)
 
     def end(self, reason: str) -> None:

@@ -11,10 +11,11 @@ need no walking) and adds the world around it:
   sliding along x, a carriage sliding along y on the bridge, and a vertical rod sliding
   along z in the carriage.  Each slide has a velocity actuator (the platform commands
   velocities, eq. 11-13).  The rod carries the down-looking camera ``gantry_cam`` and the
-  rope anchor;
-* the rope: a spatial tendon from the anchor to the robot's ``head_marker`` site with an
-  upper length limit.  Below the limit it exerts nothing (slack while the robot walks);
-  at the limit it holds, so a falling robot is caught and a rising gantry lifts it.
+  rope anchors;
+* the rope: two strands (spatial tendons) from anchors on the rod to the sides of the
+  robot's head, each with an upper length limit.  Below the limit they exert nothing (slack
+  while the robot walks); at the limit they hold, so a falling robot is caught and a rising
+  gantry lifts it; hanging, the pair keeps the robot's heading.
 
 The gantry's slide positions are the camera's world coordinates (the joints' ``ref`` values
 are set so), and the gantry's degrees of freedom and actuators come after the robot's, so
@@ -87,6 +88,8 @@ class GantryConfig:
 DEFAULT_GANTRY = GantryConfig()
 
 _ROPE_ANCHOR_BELOW_CAMERA = 0.01
+_STRAND_HALF_SPACING = 0.035
+_STRAND_DROP = 0.02  # attach points on the head, this far below the marker
 #: Tendon group of the rope (hidden from the tracking camera).
 ROPE_GROUP = 3
 _VISUAL = dict(contype="0", conaffinity="0", group="0", mass="0")
@@ -225,18 +228,21 @@ def _add_gantry(default: ET.Element, world: ET.Element, tendon: ET.Element,
     # Default camera frame: looks along its -z, image right = +x, image up = +y, so a
     # camera with identity orientation looks straight down with the field's axes.
     _sub(rod, "camera", name="gantry_cam", pos="0 0 0", fovy="60")
-    # The anchor is on the optical axis, so a hanging robot hangs centred in the image.
-    _sub(rod, "site", name="gantry_rope_anchor", pos=_f(0, 0, -_ROPE_ANCHOR_BELOW_CAMERA),
-         size="0.004", rgba="0.9 0.9 0.9 1")
-
-    # Tendon group ROPE_GROUP: the tracking camera leaves it out (seen end-on from 1 cm it
-    # would be drawn as a disc over the image centre; the real rope is thin and out of
-    # focus that close to the lens), every other view draws it.
-    rope = _sub(tendon, "spatial", name="gantry_rope", limited="true",
-                range=_f(0, g.rope_length), width="0.002", rgba="0.92 0.92 0.85 1",
-                solreflimit="0.01 1", group=str(ROPE_GROUP))
-    _sub(rope, "site", site="gantry_rope_anchor")
-    _sub(rope, "site", site="head_marker")
+    # Two strands (a bifilar hanger): hanging, the pair holds the robot's heading to the
+    # gantry's, so it is set down facing +x again.  Their anchors straddle the optical
+    # axis, so a hanging robot hangs centred in the image.
+    for side, sy in (("left", 1.0), ("right", -1.0)):
+        _sub(rod, "site", name=f"gantry_rope_anchor_{side}",
+             pos=_f(0, sy * _STRAND_HALF_SPACING, -_ROPE_ANCHOR_BELOW_CAMERA), size="0.004",
+             rgba="0.9 0.9 0.9 1")
+        # Tendon group ROPE_GROUP: the tracking camera leaves the rope out (seen end-on
+        # from 1 cm it would be drawn as a blot over the image; the real one is thin and out
+        # of focus that close to the lens), every other view draws it.
+        rope = _sub(tendon, "spatial", name=f"gantry_rope_{side}", limited="true",
+                    range=_f(0, g.rope_length), width="0.0015", rgba="0.92 0.92 0.85 1",
+                    solreflimit="0.01 1", group=str(ROPE_GROUP))
+        _sub(rope, "site", site=f"gantry_rope_anchor_{side}")
+        _sub(rope, "site", site=f"gantry_rope_attach_{side}")
 
     for axis in "xyz":
         _sub(actuator, "velocity", name=f"gantry_{axis}", joint=f"gantry_{axis}",
@@ -286,6 +292,14 @@ def build_scene_mjcf(robot_xml: str, field: FieldConfig = DEFAULT_FIELD,
     z0 = 0.5 * (gantry.z_min + gantry.z_max) if walk_height is None else float(walk_height)
     if not gantry.z_min <= z0 <= gantry.z_max:
         raise ValueError(f"walk_height must be in [{gantry.z_min}, {gantry.z_max}] m, got {z0}")
+
+    head = next(b for b in root.iter("body") if b.find("site[@name='head_marker']") is not None)
+    mx, my, mz = (float(v) for v in head.find("site[@name='head_marker']").get("pos",
+                                                                                "0 0 0").split())
+    for side, sy in (("left", 1.0), ("right", -1.0)):
+        _sub(head, "site", name=f"gantry_rope_attach_{side}",
+             pos=_f(mx, my + sy * _STRAND_HALF_SPACING, mz - _STRAND_DROP), size="0.003",
+             rgba="0.9 0.9 0.9 1")
 
     root.set("model", f"training_field_{root.get('model', 'robot')}")
     compiler = _section(root, "compiler")
@@ -342,8 +356,10 @@ class SceneHandles:
         if marker_geom < 0:
             raise ValueError("the scene has no geom 'head_marker' (the blue marker)")
         self.marker_radius = float(model.geom_size[marker_geom, 0])
-        self.rope = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, "gantry_rope")
-        self.rope_length = float(model.tendon_range[self.rope, 1])
+        self.ropes = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON,
+                                                 f"gantry_rope_{side}")
+                               for side in ("left", "right")])
+        self.rope_length = float(model.tendon_range[self.ropes[0], 1])
         self.torso = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "torso")
         fovy = float(model.cam_fovy[self.camera])
         self.camera_fovy = math.radians(fovy)
@@ -361,21 +377,17 @@ class SceneHandles:
         return data.qpos[self.gantry_qpos]
 
     def rope_tension(self, data: mujoco.MjData) -> float:
-        """Force in the rope (N, >= 0): zero while it is slack."""
-        return _tendon_limit_force(self.model, data, self.rope)
+        """Force in the rope, both strands (N, >= 0): zero while it is slack."""
+        n = data.nefc
+        rows = (data.efc_type[:n] == mujoco.mjtConstraint.mjCNSTR_LIMIT_TENDON) & \
+            np.isin(data.efc_id[:n], self.ropes)
+        return float(data.efc_force[:n][rows].sum())
 
     def rope_slack(self, data: mujoco.MjData) -> float:
-        """How much shorter than its length the anchor-to-head distance is (m)."""
-        return self.rope_length - float(data.ten_length[self.rope])
+        """How much shorter than its length the tauter strand is (m); <= 0 when taut."""
+        return self.rope_length - float(data.ten_length[self.ropes].max())
 
     def set_gantry(self, data: mujoco.MjData, x: float, y: float, z: float) -> None:
         data.qpos[self.gantry_qpos] = (x, y, z)
         data.qvel[self.gantry_dof] = 0.0
 
-
-def _tendon_limit_force(model: mujoco.MjModel, data: mujoco.MjData, tendon: int) -> float:
-    """Force of the tendon's limit constraint (N), from the active constraint rows."""
-    n = data.nefc
-    rows = (data.efc_type[:n] == mujoco.mjtConstraint.mjCNSTR_LIMIT_TENDON) & \
-        (data.efc_id[:n] == tendon)
-    return float(data.efc_force[:n][rows].sum())
