@@ -37,6 +37,7 @@ import re
 import shutil
 import subprocess
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -85,9 +86,18 @@ class Outputs(list):
         ``valid`` low with inputs left); ``out_backpressure`` (output ``valid & ~ready``: the
         monitor stalled the core); ``in_cycles`` / ``out_cycles`` (cycle index of every
         transfer).
+    sim_seconds : float
+        Wall-clock time of the simulation loop alone (no conversion, build or simulator
+        start-up): ``cycles / sim_seconds`` is the simulator's speed on this case.
     """
 
     stats: dict
+    sim_seconds: float
+
+    @property
+    def cycles(self) -> int:
+        """Clock cycles simulated (after reset)."""
+        return self.stats["cycles"]
 
 
 # --- payload packing ------------------------------------------------------------------------
@@ -219,14 +229,18 @@ class StreamBench:
         self._done_at = None
         self._stalled_payload = None
         self._stopped = False
+        self._refill = True
 
     def drive(self) -> tuple[int, int, int]:
+        if self._refill:
+            # One filler per idle stretch: garbage enough to catch a core that reads an
+            # invalid payload, without rewriting the payload port every idle cycle.
+            self._refill = False
+            self.payload = self._rng_in.getrandbits(self.in_width) if self.in_width else 0
         if not self.holding and self.next_in < len(self.inputs):
             if self._rng_in.random() >= self.in_stall:
                 self.holding = True
                 self.payload = self.inputs[self.next_in]
-        if not self.holding:
-            self.payload = self._rng_in.getrandbits(self.in_width) if self.in_width else 0
         self.ready = int(self._rng_out.random() >= self.out_stall)
         return int(self.holding), self.payload, self.ready
 
@@ -236,6 +250,7 @@ class StreamBench:
         if self.holding:
             if in_ready:
                 self.holding = False
+                self._refill = True
                 self.next_in += 1
                 st["in_transfers"] += 1
                 st["in_cycles"].append(c)
@@ -418,10 +433,11 @@ def waves_requested() -> bool:
 
 
 def _finish(case: StreamCase, backend: str, prep: _Prepared, bits: list[int], stats: dict,
-            errors: list[str], rerun_with_waves: Callable[[], Path | None],
+            sim_seconds: float, errors: list[str], rerun_with_waves: Callable[[], Path | None],
             vcd: Path | None) -> Outputs:
     outputs = Outputs(prep.out_codec.unpack(b) for b in bits)
     outputs.stats = stats
+    outputs.sim_seconds = sim_seconds
     errors = list(errors)
     if not errors and len(outputs) != len(case.expected):
         errors.append(f"got {len(outputs)} outputs, expected {len(case.expected)}")
@@ -462,12 +478,13 @@ def _simulate_amaranth(case: StreamCase, prep: _Prepared, core, vcd: Path | None
     sim = Simulator(core)
     sim.add_clock(1e-8)
     sim.add_testbench(testbench)
+    t0 = time.perf_counter()
     if vcd is None:
         sim.run()
     else:
         with sim.write_vcd(str(vcd)):
             sim.run()
-    return bench
+    return bench, time.perf_counter() - t0
 
 
 def run_amaranth(case: StreamCase, seed: int = 0, in_stall: float = 0.3,
@@ -495,7 +512,7 @@ def run_amaranth(case: StreamCase, seed: int = 0, in_stall: float = 0.3,
     folder = case_dir(case.name, "amaranth")
     vcd_path = folder / f"{case.name}.vcd"
     first_vcd = vcd_path if waves_requested() else None
-    bench = _simulate_amaranth(case, prep, prep.core, first_vcd)
+    bench, seconds = _simulate_amaranth(case, prep, prep.core, first_vcd)
 
     def rerun():
         # The same seed reproduces the run exactly; a fresh core gets fresh signals.
@@ -504,8 +521,8 @@ def run_amaranth(case: StreamCase, seed: int = 0, in_stall: float = 0.3,
 
     if first_vcd is None and vcd_path.exists():
         vcd_path.unlink()
-    return _finish(case, "amaranth", prep, bench.outputs, bench.stats, bench.errors, rerun,
-                   first_vcd)
+    return _finish(case, "amaranth", prep, bench.outputs, bench.stats, seconds, bench.errors,
+                   rerun, first_vcd)
 
 
 # --- backend: cocotb over the generated Verilog ---------------------------------------------
@@ -606,5 +623,5 @@ def run_cocotb(case: StreamCase, simulator: str = "icarus", seed: int = 0,
         simulate(True)
         return vcd_path if vcd_path.exists() else None
 
-    return _finish(case, simulator, prep, res["outputs"], res["stats"], res["errors"], rerun,
-                   vcd_path if waves else None)
+    return _finish(case, simulator, prep, res["outputs"], res["stats"], res["sim_seconds"],
+                   res["errors"], rerun, vcd_path if waves else None)

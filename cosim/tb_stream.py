@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 
 import cocotb
 from cocotb.clock import Clock
@@ -52,11 +53,12 @@ class TB:
         self.i_payload = dut.i__payload
         self.o_valid, self.o_ready = dut.o__valid, dut.o__ready
         self.o_payload = dut.o__payload
+        self.sim_seconds = 0.0
 
     def _read(self, handle, name: str, cycle: int):
         """Integer value of a port, or an error for X/Z (Icarus shows them, Verilator not)."""
         try:
-            return int(handle.value.to_unsigned()) if len(handle) > 1 else int(handle.value)
+            return int(handle.value)
         except ValueError:
             self.bench.errors.append(f"cycle {cycle}: {name} is {handle.value} (X or Z)")
             return 0
@@ -74,23 +76,32 @@ class TB:
         edge = RisingEdge(self.dut.clk)
         read_only = ReadOnly()
         bench = self.bench
+        t0 = time.perf_counter()
+        last = (None, None, None)
         while not bench.done:
             await edge
-            valid, payload, ready = bench.drive()
-            self.i_valid.value = valid
-            self.i_payload.value = payload
-            self.o_ready.value = ready
+            valid, payload, ready = now = bench.drive()
+            # Writes cost more than the comparison: only ports whose value changes.
+            if valid != last[0]:
+                self.i_valid.value = valid
+            if payload != last[1]:
+                self.i_payload.value = payload
+            if ready != last[2]:
+                self.o_ready.value = ready
+            last = now
             await read_only
             c = bench.cycle
             in_ready = self._read(self.i_ready, "i__ready", c)
             out_valid = self._read(self.o_valid, "o__valid", c)
             out_bits = self._read(self.o_payload, "o__payload", c) if out_valid else 0
             bench.sample(in_ready, out_valid, out_bits)
+        self.sim_seconds = time.perf_counter() - t0
 
     def write_result(self):
         b = self.bench
         with open(self.spec["result"], "w") as f:
-            json.dump({"outputs": b.outputs, "stats": b.stats, "errors": b.errors}, f)
+            json.dump({"outputs": b.outputs, "stats": b.stats, "errors": b.errors,
+                       "sim_seconds": self.sim_seconds}, f)
 
 
 @cocotb.test()
