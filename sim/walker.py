@@ -305,10 +305,18 @@ class WalkResult:
         d = np.diff(self.stride_xy, axis=0)
         self.distance = float(np.sum(np.hypot(d[:, 0], d[:, 1])))
 
-    def lateral_offset(self, y0: float | None = None) -> np.ndarray:
-        """Sideways offset of each tick from the start line ``y = y0`` (start y by default)."""
-        y0 = self.stride_xy[0, 1] if y0 is None else y0
-        return self.torso[:, 1] - y0
+    def smoothed_xy(self, window: int) -> np.ndarray:
+        """Torso ``(x, y)`` per tick, averaged over ``window`` ticks centred on each (fewer
+        at the ends): with ``window`` one gait cycle, the side-to-side sway averages out
+        and what is left is where the robot is going."""
+        if isinstance(window, bool) or not isinstance(window, int) or window < 1:
+            raise ValueError(f"window must be an integer >= 1 (ticks), got {window!r}")
+        xy = self.torso[:, :2]
+        c = np.concatenate([np.zeros((1, 2)), np.cumsum(xy, axis=0)])
+        n = len(xy)
+        lo = np.clip(np.arange(n) - window // 2, 0, n)
+        hi = np.clip(np.arange(n) + (window - window // 2), 0, n)
+        return (c[hi] - c[lo]) / (hi - lo)[:, None]
 
 
 def robot_alone(instance, gait_params: GaitParams | None = None):
@@ -379,10 +387,11 @@ class StraightWalk:
     x_distance : float
         Progress along +x from the start (m), as paper 000 measures walking distance.
     max_lateral : float
-        Largest ``|y - y_start|`` at a stride boundary before the target line (m).
+        Largest ``|y - y_start|`` of the torso before it crossed the target line, on its
+        path averaged over one gait cycle (m).
     lateral_at : float
-        ``|y - y_start|`` at the first stride boundary where the path walked reached
-        ``distance_mark`` (m); NaN if it never did.
+        ``|y - y_start|`` on that path where it first reached ``distance_mark`` of length
+        (m); NaN if it never did.
     reached_line : bool
         The torso crossed ``x = target_line_x``.
     """
@@ -407,15 +416,15 @@ def straight_walk(instance, *, seed: int | None = None, gait_params: GaitParams 
     x0, y0 = field.start
     r = walk(instance, gait_params, [0.0] * max_strides, seed=seed, x=x0, y=y0,
              yaw=field.start_yaw, stop_x=field.target_line_x, model_data=model_data)
-    # Offsets are read stride by stride: each stride starts with the waist mid-sway, so
-    # the side-to-side sway of the torso within a stride does not count as drift.
-    xy = r.stride_xy
-    before = xy[:, 0] < field.target_line_x
+    # The torso sways about 3 cm to each side within a stride: offsets are read on its
+    # path averaged over one gait cycle, so that only the drift counts.
+    xy = r.smoothed_xy(2 * gait_params.ticks_gait)
+    before = r.torso[:, 0] < field.target_line_x
     lateral = np.abs(xy[:, 1] - y0)
     path = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
     hit = np.nonzero(path >= distance_mark)[0]
     return StraightWalk(
-        fell=r.fell, distance=r.distance, x_distance=float(xy[-1, 0] - x0),
+        fell=r.fell, distance=r.distance, x_distance=float(r.stride_xy[-1, 0] - x0),
         max_lateral=float(lateral[before].max()),
         lateral_at=float(lateral[hit[0]]) if len(hit) else float("nan"),
         reached_line=bool(r.torso[:, 0].max() >= field.target_line_x), result=r)

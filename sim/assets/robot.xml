@@ -63,27 +63,27 @@
         </body>
       </body>
       <body name="right_hip_yaw_link" pos="0 -0.035 0">
-        <joint name="right_hip_yaw" class="mx64" pos="0 0 0" axis="0 0 1" range="-0.8 0.8" frictionloss="0.065" />
+        <joint name="right_hip_yaw" class="mx64" pos="0 0 0" axis="0 0 1" range="-0.8 0.8" frictionloss="0.0625" />
         <joint name="right_hip_yaw_play" class="play" pos="0 0 0" axis="0 0 1" range="-0.00443579 0.00443579" />
         <geom class="visual" type="box" size="0.012 0.016 0.012" pos="0 0 0.018" mass="0.1" />
         <body name="right_hip_roll_link">
-          <joint name="right_hip_roll" class="mx64" pos="0 0 0" axis="1 0 0" range="-0.6 0.6" frictionloss="0.065" />
+          <joint name="right_hip_roll" class="mx64" pos="0 0 0" axis="1 0 0" range="-0.6 0.6" frictionloss="0.0625" />
           <joint name="right_hip_roll_play" class="play" pos="0 0 0" axis="1 0 0" range="-0.00731996 0.00731996" />
           <geom class="visual" type="box" size="0.02 0.012 0.012" mass="0.1" />
           <body name="right_thigh">
-            <joint name="right_hip_pitch" class="mx64" pos="0 0 0" axis="0 -1 0" range="-1.2 1.8" frictionloss="0.065" />
+            <joint name="right_hip_pitch" class="mx64" pos="0 0 0" axis="0 -1 0" range="-1.2 1.8" frictionloss="0.0625" />
             <joint name="right_hip_pitch_play" class="play" pos="0 0 0" axis="0 -1 0" range="-0.00717996 0.00717996" />
             <geom name="right_thigh" type="capsule" size="0.02" fromto="0 0 -0.02 0 0 -0.09" mass="0.35" />
             <body name="right_calf" pos="0 0 -0.11">
-              <joint name="right_knee" class="mx64" pos="0 0 0" axis="0 1 0" range="-0.05 2.6" frictionloss="0.065" />
+              <joint name="right_knee" class="mx64" pos="0 0 0" axis="0 1 0" range="-0.05 2.6" frictionloss="0.0625" />
               <joint name="right_knee_play" class="play" pos="0 0 0" axis="0 1 0" range="-0.00742097 0.00742097" />
               <geom name="right_calf" type="capsule" size="0.018" fromto="0 0 -0.01 0 0 -0.09" mass="0.25" />
               <body name="right_ankle_link" pos="0 0 -0.11">
-                <joint name="right_ankle_pitch" class="mx64" pos="0 0 0" axis="0 -1 0" range="-1.2 1.2" frictionloss="0.065" />
+                <joint name="right_ankle_pitch" class="mx64" pos="0 0 0" axis="0 -1 0" range="-1.2 1.2" frictionloss="0.0625" />
                 <joint name="right_ankle_pitch_play" class="play" pos="0 0 0" axis="0 -1 0" range="-0.00441513 0.00441513" />
                 <geom class="visual" type="box" size="0.014 0.02 0.012" mass="0.1" />
                 <body name="right_foot">
-                  <joint name="right_ankle_roll" class="mx64" pos="0 0 0" axis="-1 0 0" range="-0.6 0.6" frictionloss="0.065" />
+                  <joint name="right_ankle_roll" class="mx64" pos="0 0 0" axis="-1 0 0" range="-0.6 0.6" frictionloss="0.0625" />
                   <joint name="right_ankle_roll_play" class="play" pos="0 0 0" axis="-1 0 0" range="-0.0050597 0.0050597" />
                   <site name="right_ankle" />
                   <geom name="right_sole" type="box" rgba="0.2 0.2 0.2 1" size="0.065 0.04 0.005" pos="0 -0.006 -0.025" mass="0.2" friction="1.0 0.005 0.0001" />
@@ -97,43 +97,34 @@
       </body>
       <body name="chest" pos="0 0 0.08">
         <joint name="waist_yaw" class="mx28" pos="0 0 0" axis="0 0 1" range="-1.2 1.2" frictionloss="0.03" />
-        <joint name="waist_yaw_play" class="play" pos="0 0 0" axis="0 0 1" range="-0.0102355 0.0102355" />
         <geom name="chest" type="box" size="0.045 0.07 0.06" pos="0 0 0.07" mass="1.0" rgba="0.25 0.27 0.30 1" />
         <body name="left_shoulder_link" pos="0 0.085 0.11">
           <joint name="left_shoulder_pitch" class="mx28" pos="0 0 0" axis="0 1 0" range="-3 3" frictionloss="0.03" />
-          <joint name="left_shoulder_pitch_play" class="play" pos="0 0 0" axis="0 1 0" range="-0.0121971 0.0121971" />
           <geom class="visual" type="box" size="0.012 0.012 0.012" mass="0.05" />
           <body name="left_arm_roll_link">
             <joint name="left_shoulder_roll" class="mx28" pos="0 0 0" axis="1 0 0" range="-0.3 2.8" frictionloss="0.03" />
-            <joint name="left_shoulder_roll_play" class="play" pos="0 0 0" axis="1 0 0" range="-0.00783795 0.00783795" />
             <geom class="visual" type="sphere" size="0.012" mass="0.03" />
             <body name="left_upper_arm">
               <joint name="left_upper_arm_yaw" class="mx28" pos="0 0 0" axis="0 0 1" range="-1.6 1.6" frictionloss="0.03" />
-              <joint name="left_upper_arm_yaw_play" class="play" pos="0 0 0" axis="0 0 1" range="-0.00963795 0.00963795" />
               <geom name="left_upper_arm" type="capsule" size="0.015" fromto="0 0 -0.015 0 0 -0.08" mass="0.12" />
               <body name="left_forearm" pos="0 0 -0.09">
                 <joint name="left_elbow" class="mx28" pos="0 0 0" axis="0 1 0" range="-2.4 0.1" frictionloss="0.03" />
-                <joint name="left_elbow_play" class="play" pos="0 0 0" axis="0 1 0" range="-0.0105211 0.0105211" />
                 <geom name="left_forearm" type="capsule" size="0.014" fromto="0 0 -0.01 0 0 -0.09" mass="0.1" />
               </body>
             </body>
           </body>
         </body>
         <body name="right_shoulder_link" pos="0 -0.085 0.11">
-          <joint name="right_shoulder_pitch" class="mx28" pos="0 0 0" axis="0 1 0" range="-3 3" frictionloss="0.039" />
-          <joint name="right_shoulder_pitch_play" class="play" pos="0 0 0" axis="0 1 0" range="-0.0089149 0.0089149" />
+          <joint name="right_shoulder_pitch" class="mx28" pos="0 0 0" axis="0 1 0" range="-3 3" frictionloss="0.0375" />
           <geom class="visual" type="box" size="0.012 0.012 0.012" mass="0.05" />
           <body name="right_arm_roll_link">
-            <joint name="right_shoulder_roll" class="mx28" pos="0 0 0" axis="1 0 0" range="-2.8 0.3" frictionloss="0.039" />
-            <joint name="right_shoulder_roll_play" class="play" pos="0 0 0" axis="1 0 0" range="-0.00950832 0.00950832" />
+            <joint name="right_shoulder_roll" class="mx28" pos="0 0 0" axis="1 0 0" range="-2.8 0.3" frictionloss="0.0375" />
             <geom class="visual" type="sphere" size="0.012" mass="0.03" />
             <body name="right_upper_arm">
-              <joint name="right_upper_arm_yaw" class="mx28" pos="0 0 0" axis="0 0 1" range="-1.6 1.6" frictionloss="0.039" />
-              <joint name="right_upper_arm_yaw_play" class="play" pos="0 0 0" axis="0 0 1" range="-0.0123218 0.0123218" />
+              <joint name="right_upper_arm_yaw" class="mx28" pos="0 0 0" axis="0 0 1" range="-1.6 1.6" frictionloss="0.0375" />
               <geom name="right_upper_arm" type="capsule" size="0.015" fromto="0 0 -0.015 0 0 -0.08" mass="0.12" />
               <body name="right_forearm" pos="0 0 -0.09">
-                <joint name="right_elbow" class="mx28" pos="0 0 0" axis="0 1 0" range="-2.4 0.1" frictionloss="0.039" />
-                <joint name="right_elbow_play" class="play" pos="0 0 0" axis="0 1 0" range="-0.00972481 0.00972481" />
+                <joint name="right_elbow" class="mx28" pos="0 0 0" axis="0 1 0" range="-2.4 0.1" frictionloss="0.0375" />
                 <geom name="right_forearm" type="capsule" size="0.014" fromto="0 0 -0.01 0 0 -0.09" mass="0.1" />
               </body>
             </body>
@@ -141,11 +132,9 @@
         </body>
         <body name="neck" pos="0 0 0.13">
           <joint name="head_yaw" class="mx28" pos="0 0 0" axis="0 0 1" range="-1.6 1.6" frictionloss="0.03" />
-          <joint name="head_yaw_play" class="play" pos="0 0 0" axis="0 0 1" range="-0.0102391 0.0102391" />
           <geom class="visual" type="cylinder" size="0.012 0.01" mass="0.05" />
           <body name="head" pos="0 0 0.015">
             <joint name="head_pitch" class="mx28" pos="0 0 0" axis="0 1 0" range="-0.8 1.2" frictionloss="0.03" />
-            <joint name="head_pitch_play" class="play" pos="0 0 0" axis="0 1 0" range="-0.00764128 0.00764128" />
             <geom name="head" type="sphere" size="0.04" pos="0 0 0.04" mass="0.25" rgba="0.25 0.27 0.30 1" />
             <geom name="head_marker" class="marker" type="sphere" size="0.012" pos="0 0 0.086" mass="0.0" />
             <site name="head_marker" pos="0 0 0.086" />
@@ -186,6 +175,6 @@
     <framepos name="head_marker_pos" objtype="site" objname="head_marker" />
   </sensor>
   <keyframe>
-    <key name="home" qpos="0 0 0.22 1 0 0 0 -0.0107386 0 -0.00846629 0 0.532153 0 1.05091 0 0.541073 0 0.0129239 0 0.0179879 0 -0.000260738 0 0.572194 0 1.04766 0 0.520194 0 0.000813031 0 0.00357475 0 -0.0510658 0 -0.0027593 0 0.0202744 0 0.0270428 0 0.0130758 0 0.0299424 0 0.00579915 0 0.0110253 0 0.0210623 0 0.0355298 0" ctrl="0.0210623 0.0355298 -0.0510658 -0.0027593 0.0202744 0.0270428 0.0130758 0.0299424 0.00579915 0.0110253 0.00357475 -0.0107386 -0.00846629 0.532153 1.05091 0.541073 0.0129239 0.0179879 -0.000260738 0.572194 1.04766 0.520194 0.000813031" />
+    <key name="home" qpos="0 0 0.22 1 0 0 0 -0.0107386 0 -0.00846629 0 0.532153 0 1.05091 0 0.541073 0 0.0129239 0 0.0179879 0 -0.000260738 0 0.542194 0 1.04766 0 0.520194 0 0.000813031 0 0.00357475 -0.0510658 -0.0027593 0.0202744 0.0270428 0.0130758 0.0299424 0.00579915 0.0110253 0.0210623 0.0355298" ctrl="0.0210623 0.0355298 -0.0510658 -0.0027593 0.0202744 0.0270428 0.0130758 0.0299424 0.00579915 0.0110253 0.00357475 -0.0107386 -0.00846629 0.532153 1.05091 0.541073 0.0129239 0.0179879 -0.000260738 0.542194 1.04766 0.520194 0.000813031" />
   </keyframe>
 </mujoco>
