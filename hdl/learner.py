@@ -166,7 +166,10 @@ class Learner(wiring.Component):
 
     def port_docs(self) -> dict:
         idx = {"format": None, "unit": "index"}
-        return {
+        rows = {f"{port}.payload.q.{a}": {"format": Q_FMT, "unit": "reward",
+                                          "meaning": f"Q(s, {a})"}
+                for port in ("load", "dump") for a in range(self._cfg.n_actions)}
+        return {**rows,
             "action_req.payload.s": {**idx, "meaning": "state, zero-based (paper's s - 1)"},
             "action.payload.a": {**idx, "meaning": "action index (ACTION_PHI gives phi)"},
             "action.payload.explored": {"format": None, "unit": "flag",
@@ -185,12 +188,8 @@ class Learner(wiring.Component):
             "exp.payload.terminal": {"format": None, "unit": "flag",
                                      "meaning": "episode ends, kind 3 only"},
             "load.payload.s": {**idx, "meaning": "row to write"},
-            "load.payload.q": {"format": Q_FMT, "unit": "reward",
-                               "meaning": "Q(s, a) for a = 0..n_actions-1"},
             "dump_req.payload.s": {**idx, "meaning": "row to read"},
             "dump.payload.s": {**idx, "meaning": "row read"},
-            "dump.payload.q": {"format": Q_FMT, "unit": "reward",
-                               "meaning": "Q(s, a) for a = 0..n_actions-1"},
             "dump.payload.error": {"format": None, "unit": "flag",
                                    "meaning": "1 if s was out of range"},
             "cfg.payload.addr": {"format": None, "unit": "register",
