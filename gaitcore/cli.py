@@ -38,6 +38,21 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "Print the table of fixed-point formats (the source of docs/fixed-point.md), "
         "or write it as Markdown with --markdown FILE.",
     ),
+    "render": (
+        "gaitcore.sim.render",
+        "film an episode of the training platform offscreen (MP4)",
+        "Film one episode offscreen: the field with its grid and regions, the gantry and "
+        "its rope, the robot walking from the start cell until target, danger or a fall, "
+        "then the platform lifting it, carrying it back and lowering it. Writes FILE.mp4, "
+        "FILE.json (outcome and platform events) and optionally a still PNG.",
+    ),
+    "walk": (
+        "gaitcore.sim.walk_cli",
+        "walk robot instances untrained (phi = 0) and plot their drift",
+        "Seeded open-loop walks of the MuJoCo robot from the start cell towards the target "
+        "line, alone on a flat floor. Writes DIR/walk.json, DIR/walk.csv (distance walked, "
+        "falls, sideways offset per run) and DIR/drift.png (top view of every path).",
+    ),
 }
 
 

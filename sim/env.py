@@ -132,6 +132,9 @@ class StraightWalkEnv(gym.Env):
         self.observation_space = spaces.Discrete(field.n_states)
         self.action_space = spaces.Discrete(len(PHI_ACTIONS))
         self._renderer: mujoco.Renderer | None = None
+        #: Called with no arguments after every control tick of step() and carry_back()
+        #: (filming, logging); None for nothing.
+        self.on_tick = None
         self._strides = 0
         self._done = True
         self._placed_once = False
@@ -150,10 +153,9 @@ class StraightWalkEnv(gym.Env):
         w.view.set_ctrl(self.data, w.servos.ctrl(w.home_goals))
         mujoco.mj_step(self.model, self.data, nstep=w.config.n_substeps)
 
-    def carry_back(self, on_tick=None) -> None:
+    def carry_back(self) -> None:
         """Run the platform until it has lifted the robot, carried it to the start cell and
-        set it down (state ``OPERATION`` again); ``on_tick()`` is called every control tick.
-        """
+        set it down (state ``OPERATION`` again)."""
         p = self.platform
         if p.state is PlatformState.OPERATION:
             p.end("reset")
@@ -164,8 +166,8 @@ class StraightWalkEnv(gym.Env):
                                    f"{_CYCLE_TIMEOUT} s (stuck in state {p.state.value})")
             self._hold_home()
             p.update()
-            if on_tick is not None:
-                on_tick()
+            if self.on_tick is not None:
+                self.on_tick()
 
     def _observation(self) -> np.int64:
         return np.int64(self.field.nearest_state(*self.platform.reading) - 1)
@@ -222,6 +224,8 @@ class StraightWalkEnv(gym.Env):
             w.tick()
             fell = w.fallen()
             p.update(fallen=fell)
+            if self.on_tick is not None:
+                self.on_tick()
             if not latched:
                 latched = bool(w.sample.stride_boundary and w.sample.mode == "gait")
                 continue

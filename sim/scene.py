@@ -317,8 +317,13 @@ def build_scene_mjcf(robot_xml: str, field: FieldConfig = DEFAULT_FIELD,
 
     _sub(world, "light", name="field_light", pos=_f(field.length / 2, field.width / 2, 3),
          dir="0 0 -1", directional="true", diffuse="0.55 0.55 0.55", castshadow="false")
-    _sub(world, "camera", name="overview",
-         pos=_f(field.length / 2, -1.35, 1.55), xyaxes="1 0 0 0 0.72 0.69", fovy="55")
+    # Overview: from beyond the long side, high enough to see the whole frame and bridge.
+    view_from = np.array([field.length / 2, -1.75, 2.35])
+    look_at = np.array([field.length / 2, field.width / 2, 0.35])
+    ahead = (look_at - view_from) / np.linalg.norm(look_at - view_from)
+    up = np.cross([1.0, 0.0, 0.0], ahead)
+    _sub(world, "camera", name="overview", pos=_f(*view_from),
+         xyaxes=_f(1, 0, 0, *(-up if up[2] < 0 else up)), fovy="50")
     _add_field(asset, world, field)
     _add_gantry(default, world, tendon, actuator, field, gantry, z0)
     _extend_keyframes(root, (field.start[0], field.start[1], z0))
