@@ -35,7 +35,7 @@ __all__ = [
     "Q_FMT", "REWARD_FMT", "PARAM_FMT", "TRACE_FMT", "TIMER_FMT", "TD_TARGET_FMT",
     "TD_ERROR_FMT", "PARAM_ONE", "ACTION_PHI", "Algorithm", "TraceMode", "Kind",
     "LearnerConfig", "LearnerParams", "Experience", "greedy_action", "target_reward_float",
-    "LearnerFloat",
+    "LearnerFloat", "check_experience", "step_error_bound", "run_error_bound",
 ]
 
 Q_FMT = register(Fixed(True, 8, 16, name="learner_q", unit="reward",
@@ -344,3 +344,48 @@ class LearnerFloat:
 
     def greedy_policy(self) -> np.ndarray:
         return np.argmax(self.q, axis=1)
+
+
+def step_error_bound(params: LearnerParams, e_max: float = 1.0) -> dict[str, float]:
+    """Largest difference one update can open between the bit-true and the float model.
+
+    Both start from the same table and traces.  In LSBs of :data:`Q_FMT` the bit-true
+    update differs by at most: 1/2 for the rounded 60/t, 1/2 for ``rs(gamma * b)``, so 1
+    in the TD target and the TD error; ``alpha + 1/2`` in ``ad = rs(alpha * delta)``; and
+    ``(alpha + 1/2) * e + 1/2`` in ``rs(ad * e)``, for a trace ``e`` (1 without traces).
+    A trace differs by at most ``e / 2 + 1/2`` trace LSBs after its decay (``gl`` is
+    rounded to half a parameter LSB, the product to half a trace LSB).  Saturation only
+    shrinks differences, as long as the float model stays within the rails too.
+
+    Returns ``{"q": ..., "trace": ...}`` in float units.
+    """
+    alpha = params.quantised()["alpha"]
+    e = e_max if params.algorithm.uses_traces else 1.0
+    return {"q": ((alpha + 0.5) * e + 0.5) * Q_FMT.lsb,
+            "trace": (e / 2 + 0.5) * TRACE_FMT.lsb}
+
+
+def run_error_bound(params: LearnerParams, n_updates: int) -> float:
+    """Bound on ``max |Q_bittrue - Q_float|`` after ``n_updates`` one-step updates.
+
+    For Q-learning and SARSA (no traces), with ``E`` the bound before an update, the
+    updated entry differs by at most ``(1 - alpha) E + alpha (1 + gamma E) + 1/2`` LSBs
+    (``max`` and the picked ``Q(s', a')`` are 1-Lipschitz in the table), so
+    ``E_n = c (1 - rho**n) / (1 - rho)`` with ``rho = 1 - alpha (1 - gamma)`` and
+    ``c = alpha + 1/2``; the limit ``c / (alpha (1 - gamma))`` holds for every ``n``.
+    Valid while neither model saturates.  The trace algorithms have no such contraction
+    (an update moves many entries by their traces); for them only :func:`step_error_bound`
+    is a proven bound.
+    """
+    if params.algorithm.uses_traces:
+        raise ValueError("run_error_bound covers Q-learning and SARSA only; use "
+                         "step_error_bound for the trace algorithms")
+    n = operator.index(n_updates)
+    if n < 0:
+        raise ValueError(f"n_updates must be >= 0, got {n}")
+    q = params.quantised()
+    alpha, gamma = q["alpha"], q["gamma"]
+    c = alpha + 0.5
+    rho = 1.0 - alpha * (1.0 - gamma)
+    lsbs = c * n if rho == 1.0 else c * (1.0 - rho ** n) / (1.0 - rho)
+    return lsbs * Q_FMT.lsb
