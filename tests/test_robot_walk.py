@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+import json
 import math
 
 import mujoco
@@ -137,3 +139,32 @@ def test_perfect_robot_walks_straight(perfect_md, seed):
     path = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
     first = xy[path <= 1.5]
     assert np.abs(first[:, 1] - DEFAULT_FIELD.start[1]).max() < 0.05
+
+
+def test_walk_command_writes_figures_and_refuses_bad_input(tmp_path, capsys):
+    from gaitcore.cli import main
+
+    out = tmp_path / "walk"
+    assert main(["walk", "--out", str(out), "--robot", "perfect", "--runs", "1",
+                 "--max-strides", "3"]) == 0
+    data = json.loads((out / "walk.json").read_text())
+    run = data["runs"][0]
+    assert run["robot"] == "perfect" and run["strides"] == 3 and not run["fell"]
+    assert 0.1 < run["distance_m"] < 0.35
+    assert (out / "drift.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "walk.csv").read_text().splitlines()[0].startswith("robot,seed,fell")
+    assert main(["walk", "--out", str(out), "--runs", "0"]) == 2
+    assert "--runs must be an integer in 1..200" in capsys.readouterr().err
+    assert main(["walk", "--out", str(out), "--robot", "no_such"]) == 2
+
+
+def test_sim_bench_reports_its_figures():
+    from gaitcore.cosim import bench_sim
+
+    figures = bench_sim.run(argparse.Namespace(quick=True, strides=25, robot="perfect"))
+    assert figures["strides"] == 4 and not figures["fell"]
+    assert figures["platform_state_at_end"] == "operation"
+    assert figures["sim_seconds"] == pytest.approx(
+        4 * 2 * WALK_GAIT.ticks_gait * 0.01 + 2 * WALK_GAIT.ticks_half * 0.01)
+    for key in ("realtime_factor", "realtime_factor_wall", "robot_alone_realtime_factor"):
+        assert figures[key] > 0
