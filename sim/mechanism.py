@@ -28,21 +28,13 @@ from types import MappingProxyType
 
 import numpy as np
 
+from gaitcore.sim.robot import JOINTS, LEG_JOINTS
+
 __all__ = ["MechanismConfig", "RobotInstance", "load_config", "load_instance",
            "default_instance", "perfect_instance", "ROBOTS_DIR"]
 
 #: Folder of the shipped robot instance configs.
 ROBOTS_DIR = Path(__file__).resolve().parent / "robots"
-
-
-def _joints():
-    from gaitcore.sim.robot import JOINTS
-    return JOINTS
-
-
-def _is_leg(joint: str) -> bool:
-    from gaitcore.sim.robot import LEG_JOINTS
-    return joint in LEG_JOINTS
 
 
 def _nonneg(section: str, key: str, v) -> float:
@@ -116,7 +108,7 @@ class MechanismConfig:
         _positive("asymmetry", "gain_right", self.gain_right, 0.5, 1.5)
         _positive("asymmetry", "friction_left", self.friction_left, 0.0, 5.0)
         _positive("asymmetry", "friction_right", self.friction_right, 0.0, 5.0)
-        joints = _joints()
+        joints = JOINTS
         for j, v in self.offsets.items():
             if j not in joints:
                 raise ValueError(f"robot config [calibration.offsets]: unknown joint {j!r}; "
@@ -168,14 +160,14 @@ class MechanismConfig:
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
         rng = np.random.default_rng(seed)
-        joints = _joints()
+        joints = JOINTS
         # Draw every quantity for every joint in a fixed order, so that a zero spread in
         # one term never shifts the draws of another.
         z = np.clip(rng.standard_normal(len(joints)), -3.0, 3.0)
         u = rng.uniform(-1.0, 1.0, len(joints))
         offsets, backlash, kp, fric = {}, {}, {}, {}
         for i, j in enumerate(joints):
-            leg = _is_leg(j)
+            leg = j in LEG_JOINTS
             std = self.leg_offset_std if leg else self.arm_offset_std
             offsets[j] = float(std * z[i] + self.offsets.get(j, 0.0))
             play = self.leg_backlash if leg else self.arm_backlash
@@ -214,7 +206,7 @@ class RobotInstance:
     friction_scale: dict
 
     def __post_init__(self):
-        joints = set(_joints())
+        joints = set(JOINTS)
         for pname in ("offsets", "backlash", "kp_scale", "friction_scale"):
             d = getattr(self, pname)
             if set(d) != joints:

@@ -328,13 +328,11 @@ def robot_alone(instance, gait_params: GaitParams | None = None):
 
 def walk(instance, gait_params: GaitParams, phis, *, seed: int | None = None,
          config: WalkerConfig = WalkerConfig(), x: float = 0.0, y: float = 0.0,
-         yaw: float = 0.0, stop_x: float | None = None, model_data=None,
-         progress=None) -> WalkResult:
+         yaw: float = 0.0, stop_x: float | None = None, model_data=None) -> WalkResult:
     """Walk one stride per entry of ``phis`` (deg) on a flat floor, then the end mode.
 
     Stops early when the robot falls or its torso passes ``x = stop_x``.  ``model_data``
-    reuses a ``(model, data)`` pair from :func:`robot_alone` (built for ``instance``);
-    ``progress`` is called with the stride number after each stride.
+    reuses a ``(model, data)`` pair from :func:`robot_alone` (built for ``instance``).
     """
     model, data = model_data or robot_alone(instance, gait_params)
     w = Walker(model, data, instance, gait_params, config, seed=seed)
@@ -359,8 +357,6 @@ def walk(instance, gait_params: GaitParams, phis, *, seed: int | None = None,
             if seen:
                 completed += 1
                 stride_xy.append(torso[-1][:2])
-                if progress is not None:
-                    progress(completed)
             if s.mode == "gait":
                 seen += 1
                 if seen == n or (stop_x is not None and torso[-1][0] >= stop_x):

@@ -45,7 +45,8 @@ def perfect():
 def test_joints_actuators_and_names(perfect):
     m, _ = perfect
     assert len(JOINTS) == 23 and len(set(JOINTS)) == 23
-    hinge = [m.joint(i).name for i in range(m.njnt) if m.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE]
+    hinge = [m.joint(i).name for i in range(m.njnt)
+             if m.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE]
     assert sorted(hinge) == sorted(JOINTS)          # perfect robot: no play joints
     assert m.nu == 23 and [m.actuator(i).name for i in range(m.nu)] == list(JOINTS)
     groups = {"head": 2, "shoulder": 4, "upper_arm": 2, "elbow": 2, "waist": 1}

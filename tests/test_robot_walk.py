@@ -168,3 +168,17 @@ def test_sim_bench_reports_its_figures():
         4 * 2 * WALK_GAIT.ticks_gait * 0.01 + 2 * WALK_GAIT.ticks_half * 0.01)
     for key in ("realtime_factor", "realtime_factor_wall", "robot_alone_realtime_factor"):
         assert figures[key] > 0
+
+
+def test_finish_brings_the_feet_together(perfect_md):
+    model, data = perfect_md
+    w = Walker(model, data, perfect_instance(), WALK_GAIT)
+    w.reset()
+    w.stride(0.0)
+    w.stride(0.0)
+    w.finish()
+    assert w.gait.done and not w.fallen()
+    left = data.site_xpos[model.site("left_sole").id]
+    right = data.site_xpos[model.site("right_sole").id]
+    assert abs(left[0] - right[0]) < 0.02            # side by side again
+    assert max(abs(left[2]), abs(right[2])) < 0.005   # both on the floor
