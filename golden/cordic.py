@@ -31,9 +31,14 @@ Arithmetic (what the hardware does, step by step)
    ``y += d*(x >> i)``, ``z -= d*2**-i`` (linear).  ``d`` is ``+1`` when ``z >= 0`` (ROTATE),
    when ``y < 0`` (VECTOR), when ``sign(y) != sign(x)`` (DIVIDE); else ``-1``.  The internal
    ``z`` register wraps modulo ``2**zw`` (it is a binary angle).
-4. Gain compensation and output rounding: circular ``x, y`` are multiplied by
-   ``K = prod(1/sqrt(1 + 2**-2i))`` held as an unsigned ``k_frac``-bit fraction, then rounded
-   half up to the output format (``data_out``, saturated); DIVIDE outputs ``x, y`` unscaled.
+4. Gain compensation and output rounding: ``K = prod(1/sqrt(1 + 2**-2i))``, rounded to a
+   ``k_frac``-bit fraction, is written in canonical signed digits ``K = sum(s_j * 2**-e_j)``
+   (:attr:`CordicConfig.gain_terms`, about ``k_frac / 3`` digits), and circular results are
+   scaled as ``sum(s_j * (v >> e_j))`` (flooring shifts) plus the half LSB of round-half-up;
+   DIVIDE results are scaled by 1.  Then the ``guard`` bits are dropped and the result is
+   saturated to ``data_out``.  The pipelined engine adds the terms in a tree, the iterative
+   one adds one term a clock; either way no multiplier is needed, and the truncation of the
+   terms costs less than ``len(gain_terms) * 2**-guard`` output LSB.
    ``z`` is rounded half up to ``angle`` (wrapping: +pi and -pi are one angle) or to
    ``quotient`` (saturating).
 """
@@ -92,6 +97,9 @@ class CordicConfig:
         Fraction bits of the gain constant.
     k_code : int
         ``K`` as an unsigned ``k_frac``-bit fraction, rounded half up.
+    gain_terms : tuple of (bool, int)
+        ``(negative, e)`` for each canonical signed digit of ``k_code``: ``K`` is the sum of
+        ``-+2**-e``; largest term first.
     """
 
     width: int = 24
@@ -174,16 +182,30 @@ class CordicConfig:
     def k_code(self) -> int:
         return int(math.floor(2.0 ** self.k_frac / self.gain + 0.5))
 
+    @cached_property
+    def gain_terms(self) -> tuple[tuple[bool, int], ...]:
+        code, shift, terms = self.k_code, 0, []
+        while code:
+            if code & 1:
+                digit = 2 - (code & 3)          # +1 for ...01, -1 for ...11
+                terms.append((digit < 0, self.k_frac - shift))
+                code -= digit
+            code >>= 1
+            shift += 1
+        return tuple(sorted(terms, key=lambda t: t[1]))
+
     def latency(self, arch: str) -> int:
         """Clock cycles from an accepted input to its result becoming valid.
 
-        ``pipelined``: one input register (pre-rotation), one register per iteration, one
-        output register (gain and rounding).  ``iterative``: the same steps on one stage.
+        ``pipelined``: one input register (pre-rotation), one register per iteration, two
+        registers in the gain tree, one output register (saturation, angle rounding).
+        ``iterative``: the input register, two clocks per iteration and per gain term (shift,
+        then add), the output register.
         """
         if arch == "pipelined":
-            return self.iterations + 2
+            return self.iterations + 4
         if arch == "iterative":
-            return self.iterations + 2
+            return 2 * (self.iterations + len(self.gain_terms) + 1)
         raise ValueError(f"arch must be 'pipelined' or 'iterative', got {arch!r}")
 
     def interval(self, arch: str) -> int:
@@ -191,7 +213,7 @@ class CordicConfig:
         if arch == "pipelined":
             return 1
         if arch == "iterative":
-            return self.iterations + 2
+            return 2 * (self.iterations + len(self.gain_terms) + 1)
         raise ValueError(f"arch must be 'pipelined' or 'iterative', got {arch!r}")
 
 
@@ -214,6 +236,14 @@ def _as_codes(name: str, v, fmt: Fixed, n: int) -> np.ndarray:
         raise ValueError(f"{name} must be codes in [{fmt.min_int}, {fmt.max_int}] "
                          f"({fmt.describe()}), got {bad}")
     return arr
+
+
+def _scale(cfg: CordicConfig, v, div):
+    """Gain compensation plus the rounding half, before the guard bits are dropped."""
+    kv = np.full_like(v, 1 << (cfg.guard - 1))
+    for negative, e in cfg.gain_terms:
+        kv = kv - (v >> e) if negative else kv + (v >> e)
+    return np.where(div, v + (1 << (cfg.guard - 1)), kv)
 
 
 def cordic_bittrue(cfg: CordicConfig, mode, x, y, z=0, modes=tuple(Mode)):
@@ -285,12 +315,8 @@ def cordic_bittrue(cfg: CordicConfig, mode, x, y, z=0, modes=tuple(Mode)):
         z = _wrap(z - d * step, zb)
 
     out_fmt = cfg.data_out
-    kx = round_shift(x * cfg.k_code, g + cfg.k_frac)
-    ky = round_shift(y * cfg.k_code, g + cfg.k_frac)
-    ux = round_shift(x, g)
-    uy = round_shift(y, g)
-    x_out = out_fmt.saturate(np.where(div, ux, kx))
-    y_out = out_fmt.saturate(np.where(div, uy, ky))
+    x_out = out_fmt.saturate(_scale(cfg, x, div) >> g)
+    y_out = out_fmt.saturate(_scale(cfg, y, div) >> g)
     z_ang = _wrap(round_shift(z, g), cfg.angle_width)
     z_quo = cfg.quotient.saturate(round_shift(z, g))
     z_out = np.where(div, z_quo, z_ang)

@@ -40,10 +40,27 @@ def _output_layout(cfg: CordicConfig) -> data.StructLayout:
 def _state_layout(cfg: CordicConfig) -> data.StructLayout:
     return data.StructLayout({
         "mode": unsigned(2),
+        "plus": unsigned(1),            # direction of the next micro-rotation (d = +1)
         "x": signed(cfg.xw),
         "y": signed(cfg.xw),
         "z": signed(cfg.zw),
     })
+
+
+def _sum_layout(cfg: CordicConfig, count: int) -> data.StructLayout:
+    """Partial sums of the gain compensation, with the angle riding along."""
+    w = cfg.xw + 1
+    return data.StructLayout({
+        "mode": unsigned(2),
+        "x": data.ArrayLayout(signed(w), count),
+        "y": data.ArrayLayout(signed(w), count),
+        "z": signed(cfg.zw),
+    })
+
+
+def _add_sub(a, b, subtract):
+    """``a - b`` if ``subtract`` else ``a + b``, as one adder (inverted operand, carry in)."""
+    return a + (b ^ subtract.replicate(len(b)).as_signed()) + subtract
 
 
 class Cordic(wiring.Component):
@@ -145,6 +162,15 @@ class Cordic(wiring.Component):
                 m.d.comb += sel.eq(int(md))
         return sel
 
+    @staticmethod
+    def _direction(m, st, name):
+        """``d = +1`` for the next micro-rotation: computed once, then registered with the
+        state, so a clock cycle holds only shift, add and register."""
+        plus = Signal(name=f"{name}_plus")
+        m.d.comb += plus.eq(Mux(st.mode == Mode.ROTATE, ~st.z[-1],
+                                Mux(st.mode == Mode.VECTOR, st.y[-1], st.y[-1] ^ st.x[-1])))
+        m.d.comb += st.plus.eq(plus)
+
     def _prerotate(self, m, payload, st):
         cfg = self._cfg
         g = cfg.guard
@@ -168,20 +194,13 @@ class Cordic(wiring.Component):
             m.d.comb += st.z.eq(-(1 << (cfg.zw - 1)))
         with m.Else():
             m.d.comb += st.z.eq(z0)
+        self._direction(m, st, "pre")
 
-    def _iterate(self, m, cur, nxt, i, atan, name):
-        """One micro-rotation: ``i`` is the shift (constant or signal), ``atan`` its angle."""
+    def _iterate(self, m, cur, nxt, i, xs, ys, atan, name):
+        """One micro-rotation by ``2**-i``; ``xs``, ``ys`` are ``cur.x >> i``, ``cur.y >> i``."""
         cfg = self._cfg
         quo_frac = cfg.zw - 2
-        rot = cur.mode == Mode.ROTATE
-        vec = cur.mode == Mode.VECTOR
         div = cur.mode == Mode.DIVIDE
-        # d = +1 (rotate counter-clockwise, subtract the angle) or -1.
-        plus = Signal(name=f"{name}_plus")
-        m.d.comb += plus.eq(Mux(rot, ~cur.z[-1], Mux(vec, cur.y[-1], cur.y[-1] ^ cur.x[-1])))
-        xs = Signal(signed(cfg.xw), name=f"{name}_xs")
-        ys = Signal(signed(cfg.xw), name=f"{name}_ys")
-        m.d.comb += [xs.eq(cur.x >> i), ys.eq(cur.y >> i)]
         if isinstance(i, int):
             lin_step = Const(1 << (quo_frac - i), signed(cfg.zw))
         else:
@@ -189,45 +208,36 @@ class Cordic(wiring.Component):
             m.d.comb += lin_step.eq(Const(1 << quo_frac, signed(cfg.zw + 1)) >> i)
         step = Signal(signed(cfg.zw), name=f"{name}_step")
         m.d.comb += step.eq(Mux(div, lin_step, atan))
+        plus = cur.plus
         m.d.comb += [
             nxt.mode.eq(cur.mode),
-            nxt.x.eq(Mux(div, cur.x, Mux(plus, cur.x - ys, cur.x + ys))),
-            nxt.y.eq(Mux(plus, cur.y + xs, cur.y - xs)),
-            nxt.z.eq(Mux(plus, cur.z - step, cur.z + step)),
+            nxt.x.eq(Mux(div, cur.x, _add_sub(cur.x, ys, plus))),
+            nxt.y.eq(_add_sub(cur.y, xs, ~plus)),
+            nxt.z.eq(_add_sub(cur.z, step, plus)),
         ]
+        self._direction(m, nxt, name)
 
-    def _finish(self, m, st, out):
-        """Gain compensation, rounding and saturation into the output payload."""
+    def _finish(self, m, mode, x, y, z, out):
+        """Drop the guard bits (the half LSB is already in the sum), saturate; round z."""
         cfg = self._cfg
         g = cfg.guard
         fmt = cfg.data_out
-        k = Const(cfg.k_code, unsigned(cfg.k_frac))
-        div = st.mode == Mode.DIVIDE
-
-        def rounded(v, shift, name):
-            r = Signal(signed(len(v) + 1), name=name)
-            m.d.comb += r.eq((v + (1 << (shift - 1))) >> shift)
-            return r
+        q = cfg.quotient
 
         def sat(v, lo, hi, width, name):
             r = Signal(signed(width), name=name)
             m.d.comb += r.eq(Mux(v > hi, hi, Mux(v < lo, lo, v)))
             return r
 
-        kx = rounded(st.x * k, g + cfg.k_frac, "kx")
-        ky = rounded(st.y * k, g + cfg.k_frac, "ky")
-        ux = rounded(st.x, g, "ux")
-        uy = rounded(st.y, g, "uy")
-        zr = rounded(st.z, g, "zr")
-        x_out = sat(Mux(div, ux, kx), fmt.min_int, fmt.max_int, fmt.width, "x_sat")
-        y_out = sat(Mux(div, uy, ky), fmt.min_int, fmt.max_int, fmt.width, "y_sat")
-        q = cfg.quotient
-        z_quo = sat(zr, q.min_int, q.max_int, q.width, "z_quo")
+        zr = Signal(signed(cfg.zw + 1 - g), name="zr")
+        m.d.comb += zr.eq((z + (1 << (g - 1))) >> g)
         m.d.comb += [
-            out.x.eq(x_out),
-            out.y.eq(y_out),
+            out.x.eq(sat(x >> g, fmt.min_int, fmt.max_int, fmt.width, "x_sat")),
+            out.y.eq(sat(y >> g, fmt.min_int, fmt.max_int, fmt.width, "y_sat")),
             # Angles wrap (the low bits of the rounded value); quotients saturate.
-            out.z.eq(Mux(div, z_quo, zr[:cfg.angle_width])),
+            out.z.eq(Mux(mode == Mode.DIVIDE,
+                         sat(zr, q.min_int, q.max_int, q.width, "z_quo"),
+                         zr[:cfg.angle_width])),
         ]
 
     # --- architectures --------------------------------------------------------------------
@@ -238,6 +248,27 @@ class Cordic(wiring.Component):
         else:
             self._elaborate_iterative(m)
         return m
+
+    def _gain_tree(self, m, nodes, levels, name):
+        """Reduce ``(negative, value)`` terms pairwise for ``levels`` adder levels."""
+        w = self._cfg.xw + 1
+        for lvl in range(levels):
+            nxt = []
+            for k in range(0, len(nodes), 2):
+                if k + 1 == len(nodes):
+                    nxt.append(nodes[k])
+                    continue
+                (na, a), (nb, b) = nodes[k], nodes[k + 1]
+                v = Signal(signed(w), name=f"{name}_l{lvl}_{k // 2}")
+                if na == nb:
+                    m.d.comb += v.eq(a + b)
+                elif nb:
+                    m.d.comb += v.eq(a - b)
+                else:
+                    m.d.comb += v.eq(b - a)
+                nxt.append((na and nb, v))
+            nodes = nxt
+        return nodes
 
     def _elaborate_pipelined(self, m):
         cfg = self._cfg
@@ -254,45 +285,111 @@ class Cordic(wiring.Component):
         with m.If(en):
             m.d.sync += [stages[0].eq(pre), valid[0].eq(self.i.valid)]
         for k in range(n):
+            cur = stages[k]
             nxt = Signal(layout, name=f"it{k}")
-            self._iterate(m, stages[k], nxt, k, Const(cfg.atan_table[k], signed(cfg.zw)),
-                          f"it{k}")
+            self._iterate(m, cur, nxt, k, cur.x >> k, cur.y >> k,
+                          Const(cfg.atan_table[k], signed(cfg.zw)), f"it{k}")
             with m.If(en):
                 m.d.sync += [stages[k + 1].eq(nxt), valid[k + 1].eq(valid[k])]
+
+        # Gain: terms (v >> e) and the rounding half, two adder levels per register.
+        last = stages[n]
+        div = last.mode == Mode.DIVIDE
+        half = Const(1 << (cfg.guard - 1), signed(cfg.xw + 1))
+        n_nodes = len(cfg.gain_terms) + 1
+        levels = max(1, (n_nodes - 1).bit_length())
+        first = min(2, levels)
+        count = -(-n_nodes // (1 << first))
+        part = Signal(_sum_layout(cfg, count), name="part")
+        part_q = Signal(_sum_layout(cfg, count), name="part_q")
+        total = Signal(_sum_layout(cfg, 1), name="total")
+        total_q = Signal(_sum_layout(cfg, 1), name="total_q")
+        m.d.comb += [part.mode.eq(last.mode), part.z.eq(last.z),
+                     total.mode.eq(part_q.mode), total.z.eq(part_q.z)]
+        for axis in ("x", "y"):
+            v = getattr(last, axis)
+            nodes = [(neg, v >> e) for neg, e in cfg.gain_terms] + [(False, half)]
+            nodes = self._gain_tree(m, nodes, first, f"g{axis}")
+            if any(neg for neg, _ in nodes):
+                raise AssertionError("gain tree left a negative partial sum at its register")
+            bypass = Signal(signed(cfg.xw + 1), name=f"g{axis}_div")
+            m.d.comb += bypass.eq(v + half)
+            for k, (_, val) in enumerate(nodes):
+                m.d.comb += getattr(part, axis)[k].eq(Mux(div, bypass if k == 0 else 0, val))
+            src = getattr(part_q, axis)
+            (neg, val), = self._gain_tree(m, [(False, src[k]) for k in range(count)],
+                                          levels - first, f"h{axis}")
+            m.d.comb += getattr(total, axis)[0].eq(val)
         res = Signal(self.o.payload.shape(), name="res")
-        self._finish(m, stages[n], res)
+        self._finish(m, total_q.mode, total_q.x[0], total_q.y[0], total_q.z, res)
+        part_valid, total_valid = Signal(), Signal()
         with m.If(en):
-            m.d.sync += [self.o.payload.eq(res), self.o.valid.eq(valid[n])]
+            m.d.sync += [
+                part_q.eq(part), part_valid.eq(valid[n]),
+                total_q.eq(total), total_valid.eq(part_valid),
+                self.o.payload.eq(res), self.o.valid.eq(total_valid),
+            ]
 
     def _elaborate_iterative(self, m):
         cfg = self._cfg
         n = cfg.iterations
+        terms = cfg.gain_terms
         layout = _state_layout(cfg)
-        busy = Signal()
-        count = Signal(range(n + 1))
         st = Signal(layout, name="st")
+        acc_x = Signal(signed(cfg.xw + 1))
+        acc_y = Signal(signed(cfg.xw + 1))
+        busy = Signal()
+        gain = Signal()                 # the iterations are done; adding gain terms
+        add = Signal()                  # second clock of a step: shifted operands are ready
+        count = Signal(range(max(n, len(terms)) + 1))
 
         m.d.comb += self.i.ready.eq(~busy & (~self.o.valid | self.o.ready))
         with m.If(self.o.valid & self.o.ready):
             m.d.sync += self.o.valid.eq(0)
 
+        # Each step takes two clocks: the barrel shifters (by i for a micro-rotation, by e_j
+        # for a gain term) fill a register, then one adder per axis uses it.  Latency is of
+        # no concern at a 100 Hz control tick; the clock rate and the area are.
+        e_rom = Array(Const(e, range(cfg.xw + 1)) for _, e in terms)
+        neg_rom = Array(Const(int(neg), 1) for neg, _ in terms)
+        amount = Signal(range(cfg.xw + 1))
+        m.d.comb += amount.eq(Mux(gain, e_rom[count], count))
+        xs = Signal(signed(cfg.xw), name="xs")
+        ys = Signal(signed(cfg.xw), name="ys")
+        with m.If(busy & ~add):
+            m.d.sync += [xs.eq(st.x >> amount), ys.eq(st.y >> amount)]
+
         pre = Signal(layout, name="pre")
         self._prerotate(m, self.i.payload, pre)
-        with m.If(self.i.valid & self.i.ready):
-            m.d.sync += [st.eq(pre), count.eq(0), busy.eq(1)]
-
         atan_rom = Array(Const(a, signed(cfg.zw)) for a in cfg.atan_table)
-        atan = Signal(signed(cfg.zw), name="atan")
-        m.d.comb += atan.eq(atan_rom[count[:max(1, (n - 1).bit_length())]])
         nxt = Signal(layout, name="it")
-        self._iterate(m, st, nxt, count, atan, "it")
+        self._iterate(m, st, nxt, count, xs, ys, atan_rom[count], "it")
+
+        half = 1 << (cfg.guard - 1)
+        div = st.mode == Mode.DIVIDE
         res = Signal(self.o.payload.shape(), name="res")
-        self._finish(m, st, res)
-        with m.If(busy):
-            with m.If(count == n):
-                m.d.sync += [self.o.payload.eq(res), self.o.valid.eq(1), busy.eq(0)]
+        self._finish(m, st.mode, acc_x, acc_y, st.z, res)
+
+        with m.If(self.i.valid & self.i.ready):
+            m.d.sync += [st.eq(pre), count.eq(0), busy.eq(1), gain.eq(0), add.eq(0),
+                         acc_x.eq(half), acc_y.eq(half)]
+        with m.If(busy & ~add & ~(gain & (count == len(terms)))):
+            m.d.sync += add.eq(1)
+        with m.If(busy & add & ~gain):
+            m.d.sync += [st.eq(nxt), count.eq(count + 1), add.eq(0)]
+            with m.If(count == n - 1):
+                m.d.sync += [gain.eq(1), count.eq(0)]
+        with m.If(busy & add & gain):
+            m.d.sync += [count.eq(count + 1), add.eq(0)]
+            with m.If(div):
+                # Scaled by 1: the first gain step adds v itself, the others nothing.
+                with m.If(count == 0):
+                    m.d.sync += [acc_x.eq(acc_x + st.x), acc_y.eq(acc_y + st.y)]
             with m.Else():
-                m.d.sync += [st.eq(nxt), count.eq(count + 1)]
+                m.d.sync += [acc_x.eq(_add_sub(acc_x, xs, neg_rom[count])),
+                             acc_y.eq(_add_sub(acc_y, ys, neg_rom[count]))]
+        with m.If(busy & gain & (count == len(terms))):
+            m.d.sync += [self.o.payload.eq(res), self.o.valid.eq(1), busy.eq(0)]
 
 
 def default_core() -> Cordic:
