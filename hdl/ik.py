@@ -46,6 +46,30 @@ OP_ROTATE, OP_ROLL, OP_GAMMA, OP_ALPHA, OP_BETA = range(CORDIC_OPS_PER_LEG)
 _SETUP_CYCLES = 3
 
 
+# Selections are written as Mux chains, not If blocks: they become continuous assignments
+# in the Verilog, which Icarus evaluates at time zero even when no input ever changes.
+def _first(conds, values):
+    """The value of the first true condition (the last value if none is)."""
+    out = values[-1]
+    for c, v in zip(reversed(conds[:-1]), reversed(values[:-1])):
+        out = Mux(c, v, out)
+    return out
+
+
+def _pick(index, values):
+    """``values[index]`` for a small constant list."""
+    if len(values) == 1:
+        return values[0]
+    return _first([index == k for k in range(len(values))], values)
+
+
+def _any(conds):
+    out = conds[0]
+    for c in conds[1:]:
+        out = out | c
+    return out
+
+
 def input_layout(cfg: IKConfig) -> data.StructLayout:
     return data.StructLayout({
         "side": unsigned(1),
@@ -216,12 +240,14 @@ class LegIK(wiring.Component):
             a_max, b_max = (1 << cfg.a_bits) - 1, (1 << cfg.b_bits) - 1
             c1 = Const(cfg.c1, signed(max(cfg.r2_bits, abs(cfg.c1).bit_length()) + 2))
             shift = cfg.r2_frac - cfg.nq
+            # With equal thigh and calf nothing is too near (and the comparison is constant).
+            too_near = lane.r2 < cfg.r2_min if cfg.r2_min > 0 else Const(0)
             m.d.sync += [
                 lane.a.eq(Mux(a < 0, 0, Mux(a > a_max, a_max, a))),
                 lane.b.eq(Mux(b < 0, 0, Mux(b > b_max, b_max, b))),
                 lane.n1.eq(saturate(round_shift(lane.r2 + c1, shift), din)),
                 lane.n2.eq(saturate(round_shift(lane.r2 - c1, shift), din)),
-                lane.flag.eq((lane.r2 > cfg.r2_max) | (lane.r2 < cfg.r2_min) | (leg.lz <= 0)),
+                lane.flag.eq((lane.r2 > cfg.r2_max) | too_near | (leg.lz <= 0)),
             ]
         with m.If(lane.busy & (lane.setup == 2)):
             m.d.sync += lane.ab.eq(lane.a * lane.b)
@@ -243,13 +269,15 @@ class LegIK(wiring.Component):
             (Mode.VECTOR, lane.n1, lane.s, 0),
             (Mode.VECTOR, lane.n2, lane.s, 0),
         ]
-        chosen = m.If
-        for op in range(CORDIC_OPS_PER_LEG):
-            mode, x, y, z = operands[op]
-            with chosen(ready[op] & ~lane.issued[op]):
-                m.d.comb += [lane.req.eq(1), lane.req_op.eq(op), lane.req_mode.eq(int(mode)),
-                             lane.req_x.eq(x), lane.req_y.eq(y), lane.req_z.eq(z)]
-            chosen = m.Elif
+        want = [ready[op] & ~lane.issued[op] for op in range(CORDIC_OPS_PER_LEG)]
+        m.d.comb += [
+            lane.req.eq(_any(want)),
+            lane.req_op.eq(_first(want, list(range(CORDIC_OPS_PER_LEG)))),
+            lane.req_mode.eq(_first(want, [int(op[0]) for op in operands])),
+            lane.req_x.eq(_first(want, [op[1] for op in operands])),
+            lane.req_y.eq(_first(want, [op[2] for op in operands])),
+            lane.req_z.eq(_first(want, [op[3] for op in operands])),
+        ]
         m.d.comb += lane.sq_req.eq(lane.busy & (lane.setup == _SETUP_CYCLES)
                                    & ~lane.sq_issued)
 
@@ -309,13 +337,11 @@ class LegIK(wiring.Component):
         def one_hot(index):
             return Const(1, CORDIC_OPS_PER_LEG) << index
 
-        in_ptr = Signal(range(n), name="in_ptr")
-        out_ptr = Signal(range(n), name="out_ptr")
+        in_ptr = Signal(range(max(n, 2)), name="in_ptr")
+        out_ptr = Signal(range(max(n, 2)), name="out_ptr")
 
         # Dispatcher: the next leg goes to lane in_ptr once it is free.
-        for k, lane in enumerate(lanes):
-            with m.If(in_ptr == k):
-                m.d.comb += self.i.ready.eq(~lane.busy)
+        m.d.comb += self.i.ready.eq(~_pick(in_ptr, [lane.busy for lane in lanes]))
         with m.If(self.i.valid & self.i.ready):
             m.d.sync += in_ptr.eq(Mux(in_ptr == n - 1, 0, in_ptr + 1))
             for k, lane in enumerate(lanes):
@@ -330,64 +356,70 @@ class LegIK(wiring.Component):
             self._finish(m, lane)
 
         # CORDIC arbiter: lowest-numbered requesting lane.
-        chosen = m.If
-        for k, lane in enumerate(lanes):
-            with chosen(lane.req):
-                p = cordic.i.payload
-                m.d.comb += [cordic.i.valid.eq(1), p.mode.eq(lane.req_mode),
-                             p.x.eq(lane.req_x), p.y.eq(lane.req_y), p.z.eq(lane.req_z),
-                             ctags.w_data.eq(k | (lane.req_op << lane_bits))]
-                with m.If(cordic.i.ready):
-                    m.d.comb += ctags.w_en.eq(1)
+        reqs = [lane.req for lane in lanes]
+        p = cordic.i.payload
+        m.d.comb += [
+            cordic.i.valid.eq(_any(reqs)),
+            p.mode.eq(_first(reqs, [lane.req_mode for lane in lanes])),
+            p.x.eq(_first(reqs, [lane.req_x for lane in lanes])),
+            p.y.eq(_first(reqs, [lane.req_y for lane in lanes])),
+            p.z.eq(_first(reqs, [lane.req_z for lane in lanes])),
+            ctags.w_data.eq(_first(reqs, [k | (lane.req_op << lane_bits)
+                                          for k, lane in enumerate(lanes)])),
+            ctags.w_en.eq(cordic.i.valid & cordic.i.ready),
+        ]
+        granted = Signal(range(max(n, 2)), name="cordic_grant")
+        m.d.comb += granted.eq(_first(reqs, list(range(n))))
+        with m.If(cordic.i.valid & cordic.i.ready):
+            for k, lane in enumerate(lanes):
+                with m.If(granted == k):
                     m.d.sync += lane.issued.eq(lane.issued | one_hot(lane.req_op))
-            chosen = m.Elif
 
         # CORDIC results, routed by the tag at the FIFO head.
-        m.d.comb += cordic.o.ready.eq(1)
+        m.d.comb += [cordic.o.ready.eq(1), ctags.r_en.eq(cordic.o.valid)]
         tag_lane = ctags.r_data[:lane_bits]
         tag_op = ctags.r_data[lane_bits:]
         res = cordic.o.payload
         with m.If(cordic.o.valid):
-            m.d.comb += ctags.r_en.eq(1)
             for k, lane in enumerate(lanes):
                 with m.If(tag_lane == k if n > 1 else 1):
                     m.d.sync += lane.done.eq(lane.done | one_hot(tag_op))
-                    with m.Switch(tag_op):
-                        with m.Case(OP_ROTATE):
-                            m.d.sync += [lane.lxp.eq(saturate(res.x, din)),
-                                         lane.lyp.eq(saturate(res.y, din))]
-                        with m.Case(OP_ROLL):
-                            m.d.sync += [lane.lzp.eq(saturate(res.x, din)),
-                                         lane.roll.eq(res.z)]
-                        with m.Case(OP_GAMMA):
-                            m.d.sync += lane.gamma.eq(res.z)
-                        with m.Case(OP_ALPHA):
-                            m.d.sync += lane.alpha.eq(res.z)
-                        with m.Case(OP_BETA):
-                            m.d.sync += lane.beta.eq(res.z)
+                    with m.If(tag_op == OP_ROTATE):
+                        m.d.sync += [lane.lxp.eq(saturate(res.x, din)),
+                                     lane.lyp.eq(saturate(res.y, din))]
+                    with m.Elif(tag_op == OP_ROLL):
+                        m.d.sync += [lane.lzp.eq(saturate(res.x, din)), lane.roll.eq(res.z)]
+                    with m.Elif(tag_op == OP_GAMMA):
+                        m.d.sync += lane.gamma.eq(res.z)
+                    with m.Elif(tag_op == OP_ALPHA):
+                        m.d.sync += lane.alpha.eq(res.z)
+                    with m.Else():
+                        m.d.sync += lane.beta.eq(res.z)
 
         # Square-root arbiter and results.
-        chosen = m.If
-        for k, lane in enumerate(lanes):
-            with chosen(lane.sq_req):
-                m.d.comb += [isqrt.i.valid.eq(1), isqrt.i.payload.x.eq(lane.ab),
-                             stags.w_data.eq(k)]
-                with m.If(isqrt.i.ready):
-                    m.d.comb += stags.w_en.eq(1)
+        sq_reqs = [lane.sq_req for lane in lanes]
+        m.d.comb += [
+            isqrt.i.valid.eq(_any(sq_reqs)),
+            isqrt.i.payload.x.eq(_first(sq_reqs, [lane.ab for lane in lanes])),
+            stags.w_data.eq(_first(sq_reqs, list(range(n)))),
+            stags.w_en.eq(isqrt.i.valid & isqrt.i.ready),
+            isqrt.o.ready.eq(1),
+            stags.r_en.eq(isqrt.o.valid),
+        ]
+        with m.If(isqrt.i.valid & isqrt.i.ready):
+            for k, lane in enumerate(lanes):
+                with m.If(stags.w_data == k if n > 1 else 1):
                     m.d.sync += lane.sq_issued.eq(1)
-            chosen = m.Elif
-        m.d.comb += isqrt.o.ready.eq(1)
         s_scaled = saturate(round_shift(isqrt.o.payload.r, cfg.sq_frac - cfg.nq), din)
         with m.If(isqrt.o.valid):
-            m.d.comb += stags.r_en.eq(1)
             for k, lane in enumerate(lanes):
                 with m.If(stags.r_data == k if n > 1 else 1):
                     m.d.sync += [lane.s.eq(s_scaled), lane.sq_done.eq(1)]
 
         # Collector: results in input order.
-        for k, lane in enumerate(lanes):
-            with m.If(out_ptr == k):
-                m.d.comb += [self.o.valid.eq(lane.full), self.o.payload.eq(lane.result)]
+        m.d.comb += [self.o.valid.eq(_pick(out_ptr, [lane.full for lane in lanes])),
+                     self.o.payload.eq(_pick(out_ptr, [lane.result.as_value()
+                                                       for lane in lanes]))]
         with m.If(self.o.valid & self.o.ready):
             m.d.sync += out_ptr.eq(Mux(out_ptr == n - 1, 0, out_ptr + 1))
             for k, lane in enumerate(lanes):
