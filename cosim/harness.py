@@ -262,11 +262,11 @@ class StreamBench:
 
         if self._stalled_payload is not None:
             if not out_valid:
-                self._error(f"cycle {c}: output valid dropped before transfer "
-                            f"{len(self.outputs)} was taken (payload must hold still)")
+                self.errors.append(f"cycle {c}: output valid dropped before transfer "
+                                   f"{len(self.outputs)} was taken (payload must hold still)")
             elif out_payload != self._stalled_payload:
-                self._error(f"cycle {c}: output payload changed while transfer "
-                            f"{len(self.outputs)} waited for ready")
+                self.errors.append(f"cycle {c}: output payload changed while transfer "
+                                   f"{len(self.outputs)} waited for ready")
         self._stalled_payload = None
         if out_valid and self.ready:
             self._observe(c, out_payload)
@@ -280,9 +280,10 @@ class StreamBench:
                 and len(self.outputs) >= len(self.expected)):
             self._done_at = self.cycle
         if self._done_at is None and self.cycle - self._last_transfer > self.idle_limit:
-            self._error(f"cycle {c}: no transfer for {self.idle_limit} cycles (deadlock?) "
-                        f"after {self.next_in} of {len(self.inputs)} inputs and "
-                        f"{len(self.outputs)} of {len(self.expected)} outputs")
+            self.errors.append(f"cycle {c}: no transfer for {self.idle_limit} cycles "
+                               f"(deadlock?) after {self.next_in} of {len(self.inputs)} "
+                               f"inputs and {len(self.outputs)} of {len(self.expected)} "
+                               f"outputs")
             self._stopped = True
 
     def _observe(self, c: int, bits: int) -> None:
@@ -292,18 +293,16 @@ class StreamBench:
         self.stats["out_cycles"].append(c)
         self._last_transfer = c
         if k >= len(self.expected):
-            self._error(f"transaction {k} (cycle {c}): unexpected extra output "
-                        f"{self.codec.unpack(bits)}; only {len(self.expected)} expected")
+            self.errors.append(f"transaction {k} (cycle {c}): unexpected extra output "
+                               f"{self.codec.unpack(bits)}; only {len(self.expected)} "
+                               f"expected")
             return
         lines = self.codec.diff(self.codec.unpack(bits), self.expected[k])
         if lines:
             given = ""
             if self.input_dicts is not None and len(self.input_dicts) == len(self.expected):
                 given = f" for input {self.input_dicts[k]}"
-            self._error(f"transaction {k} (cycle {c}){given}: " + "; ".join(lines))
-
-    def _error(self, msg: str) -> None:
-        self.errors.append(msg)
+            self.errors.append(f"transaction {k} (cycle {c}){given}: " + "; ".join(lines))
 
     @property
     def done(self) -> bool:
@@ -439,15 +438,14 @@ def _finish(case: StreamCase, backend: str, prep: _Prepared, bits: list[int], st
     outputs.stats = stats
     outputs.sim_seconds = sim_seconds
     errors = list(errors)
-    if not errors and len(outputs) != len(case.expected):
-        errors.append(f"got {len(outputs)} outputs, expected {len(case.expected)}")
     if not errors and case.check_float is not None:
         errors.extend(f"float check: {e}" for e in case.check_float(case.inputs, list(outputs)))
     if errors:
         if vcd is None:
             vcd = rerun_with_waves()
         shown = "\n  ".join(errors[:_MAX_REPORTED])
-        more = f"\n  ... and {len(errors) - _MAX_REPORTED} more" if len(errors) > _MAX_REPORTED else ""
+        hidden = len(errors) - _MAX_REPORTED
+        more = f"\n  ... and {hidden} more" if hidden > 0 else ""
         seed = prep.kwargs["seed"]
         raise HarnessError(
             f"case {case.name} on {backend} (seed {seed}): {len(errors)} error(s)\n  "

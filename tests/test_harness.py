@@ -94,6 +94,15 @@ def test_verilator_wrong_expected_names_transaction_and_vcd(waves_off):
     assert_vcd(info.value.vcd)
 
 
+def test_every_error_is_kept_and_the_message_stays_short(waves_off):
+    exp = [{"r": d["r"] ^ 1} for d in good_expected()]
+    with pytest.raises(HarnessError) as info:
+        run_amaranth(isqrt_case("harness_all_wrong", exp))
+    assert len(info.value.errors) == len(XS)
+    assert f"... and {len(XS) - 12} more" in str(info.value)
+    assert "transaction 12 " not in str(info.value)
+
+
 def test_missing_output_is_a_deadlock(waves_off):
     exp = good_expected() + [{"r": 0}]
     with pytest.raises(HarnessError, match="no transfer for .* cycles"):
