@@ -57,7 +57,7 @@ class StraightWalkEnv(gym.Env):
     instance : RobotInstance, optional
         The robot's mechanism error (default: part A's default instance).
     gait : GaitParams, optional
-        Gait parameters (default: ``GaitParams()``).
+        Gait parameters (default: the walker's ``WALK_GAIT``).
     field : FieldConfig
         Field geometry.
     sensors : RangeSensorConfig
@@ -94,7 +94,7 @@ class StraightWalkEnv(gym.Env):
                  render_mode: str | None = None, render_size: tuple[int, int] = (480, 640)):
         from gaitcore.sim.mechanism import default_instance
         from gaitcore.sim.robot import build_robot_mjcf
-        from gaitcore.sim.walker import Walker, WalkerConfig
+        from gaitcore.sim.walker import WALK_GAIT, Walker, WalkerConfig
 
         if reset_mode not in RESET_MODES:
             raise ValueError(f"reset_mode must be one of {RESET_MODES}, got {reset_mode!r}")
@@ -111,7 +111,7 @@ class StraightWalkEnv(gym.Env):
             raise ValueError(f"render_size must be (height, width), integers in 16..960, "
                              f"got {render_size!r}")
         self.instance = default_instance() if instance is None else instance
-        self.gait = GaitParams() if gait is None else gait
+        self.gait = WALK_GAIT if gait is None else gait
         self.field = field
         self.reset_mode = reset_mode
         self.max_strides = max_strides

@@ -48,6 +48,9 @@ __all__ = ["PlatformState", "PlatformConfig", "PlatformEvent", "Platform"]
 
 log = logging.getLogger(__name__)
 
+# Time constant (s) of the slow average taken out of the marker error on the way back.
+_SWING_WASHOUT = 1.5
+
 
 class PlatformState(Enum):
     START = "start"
@@ -209,6 +212,7 @@ class Platform:
         self.state = state
         self._still_since = None
         self._next_frame = -math.inf
+        self._swing_ref = np.zeros(2)
         self._pd = (_Pd(), _Pd())
         if state is PlatformState.OPERATION:
             self.operation_start = float(self.data.time)
@@ -331,9 +335,17 @@ class Platform:
             if speed > c.return_speed:
                 v *= c.return_speed / speed
             # Chasing the marker as in operation (eq. 11-12) damps the hanging robot's
-            # swing: the rope's top moves the way the robot swings.
-            follow = self._follow_xy(m)
-            cmd[:2] = v + np.asarray(follow)
+            # swing: the rope's top moves the way the robot swings.  Only the swing is
+            # chased, the marker's error less its slow average (a washout), so that a robot
+            # hanging a little off-centre does not hold the gantry off the start.
+            if m.found:
+                self._swing_ref += (np.array([m.x_err, m.y_err]) - self._swing_ref) * \
+                    min(1.0, self.frame_dt / _SWING_WASHOUT)
+                swing = Measurement(True, m.x_err - self._swing_ref[0],
+                                    m.y_err - self._swing_ref[1], m.area)
+            else:
+                swing = m
+            cmd[:2] = v + np.asarray(self._follow_xy(swing))
             cmd[2] = c.return_gain * (c.lift_height - gantry[2])
             marker_v = self._marker_speed()
             if self._held(float(np.hypot(*err)) < 0.005 and marker_v < 0.03, now):

@@ -13,14 +13,13 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from gaitcore.golden.gait import GaitParams  # noqa: E402
 from gaitcore.sim.field import DEFAULT_FIELD  # noqa: E402
 from gaitcore.sim.mechanism import default_instance  # noqa: E402
 from gaitcore.sim.platform import Platform, PlatformConfig, PlatformState  # noqa: E402
 from gaitcore.sim.robot import build_robot_mjcf  # noqa: E402
 from gaitcore.sim.scene import build_scene_mjcf, standin_robot_mjcf  # noqa: E402
 from gaitcore.sim.tracking import IdealTracker  # noqa: E402
-from gaitcore.sim.walker import Walker  # noqa: E402
+from gaitcore.sim.walker import WALK_GAIT, Walker  # noqa: E402
 
 CTRL_DT, N_SUB = 0.01, 5
 S = PlatformState
@@ -170,8 +169,9 @@ def test_rope_catches_a_fall():
 
 def _robot(tracking):
     inst = default_instance()
-    gp = GaitParams()
-    model = mujoco.MjModel.from_xml_string(build_scene_mjcf(build_robot_mjcf(inst)))
+    gp = WALK_GAIT
+    model = mujoco.MjModel.from_xml_string(build_scene_mjcf(build_robot_mjcf(
+        inst, stand_height=gp.height)))
     data = mujoco.MjData(model)
     w = Walker(model, data, inst, gp, seed=0)
     p = Platform(model, data, tracking=tracking)
