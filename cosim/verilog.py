@@ -5,10 +5,10 @@ payload layouts with their field offsets) and from the core's ``port_docs()`` (f
 units, meanings), then cross-checked against the ports Yosys actually wrote, so the map can
 never describe a port the ``.v`` does not have.
 
-``port_docs()`` keys are dotted paths: ``"i.payload.x"`` for a payload field (nested fields
-continue the path: ``"i.payload.pos.x"``), ``"i.payload"`` for a whole payload, or a port
-name such as ``"i__valid"``.  A key that names nothing is an error (a typo would otherwise
-silently drop a meaning).
+``port_docs()`` keys are the signature paths, dotted: ``"i.payload.x"`` for a payload field
+(nested fields continue the path: ``"i.payload.pos.x"``), ``"i.payload"`` or ``"i.valid"``
+for a stream's port, ``"start"`` for a plain port.  A key that names nothing is an error (a
+typo would otherwise silently drop a meaning).
 """
 
 from __future__ import annotations
@@ -108,11 +108,10 @@ def stream_members(component: wiring.Component) -> dict[str, str]:
     return out
 
 
-def _doc_entry(docs: dict, keys: list[str], used: set) -> dict:
-    for key in keys:
-        if key in docs:
-            used.add(key)
-            return docs[key]
+def _doc_entry(docs: dict, key: str, used: set) -> dict:
+    if key in docs:
+        used.add(key)
+        return docs[key]
     return {}
 
 
@@ -137,6 +136,7 @@ def port_map(component: wiring.Component, name: str, verilog_text: str,
     declared = verilog_ports(verilog_text, name)
     ports = []
     seen = set()
+    streams = stream_members(component)
     for path, member, value in component.signature.flatten(component):
         pname = "__".join(str(p) for p in path)
         dotted = ".".join(str(p) for p in path)
@@ -150,14 +150,14 @@ def port_map(component: wiring.Component, name: str, verilog_text: str,
         if declared[pname]["width"] != width or declared[pname]["direction"] != direction:
             raise ValueError(f"module {name}: port {pname} is {direction} [{width}] in the "
                              f"signature but {declared[pname]} in the Verilog")
-        doc = _doc_entry(docs, [dotted, pname], used)
+        doc = _doc_entry(docs, dotted, used)
         entry = {
             "name": pname, "direction": direction, "width": width,
             "signed": bool(isinstance(shape, Shape) and shape.signed),
             "format": _format_dict(doc), "unit": doc.get("unit", ""),
             "meaning": doc.get("meaning", ""),
         }
-        if len(path) == 2 and path[0] in stream_members(component):
+        if len(path) == 2 and path[0] in streams:
             entry["stream"] = str(path[0])
             entry["role"] = str(path[1])
             if path[1] == "valid" and not entry["meaning"]:
@@ -167,9 +167,7 @@ def port_map(component: wiring.Component, name: str, verilog_text: str,
         if isinstance(shape, data.Layout):
             fields = []
             for f in payload_fields(shape):
-                fdot = ".".join((dotted, *f["path"]))
-                short = ".".join((str(path[0]), *f["path"]))
-                fdoc = _doc_entry(docs, [fdot, short], used)
+                fdoc = _doc_entry(docs, ".".join((dotted, *f["path"])), used)
                 fields.append({
                     "name": ".".join(f["path"]), "offset": f["offset"], "width": f["width"],
                     "signed": f["signed"], "format": _format_dict(fdoc),
@@ -187,7 +185,7 @@ def port_map(component: wiring.Component, name: str, verilog_text: str,
             meaning = "synchronous reset, active high"
         else:
             raise ValueError(f"module {name}: Verilog port {extra} is not in the signature")
-        doc = _doc_entry(docs, [extra], used)
+        doc = _doc_entry(docs, extra, used)
         ports.append({"name": extra, "direction": decl["direction"], "width": decl["width"],
                       "signed": False, "format": None, "unit": doc.get("unit", ""),
                       "meaning": doc.get("meaning", meaning)})
@@ -195,10 +193,10 @@ def port_map(component: wiring.Component, name: str, verilog_text: str,
     if unknown:
         raise ValueError(f"module {name}: port_docs() names ports or fields that do not exist: "
                          f"{', '.join(unknown)}")
-    streams = {}
-    for sname, role in stream_members(component).items():
-        streams[sname] = {"direction": role, "valid": f"{sname}__valid",
-                          "ready": f"{sname}__ready", "payload": f"{sname}__payload"}
+    handshake_streams = {
+        sname: {"direction": role, "valid": f"{sname}__valid", "ready": f"{sname}__ready",
+                "payload": f"{sname}__payload"}
+        for sname, role in streams.items()}
     latency = getattr(component, "latency", None)
     interval = getattr(component, "interval", None)
     return {
@@ -209,7 +207,7 @@ def port_map(component: wiring.Component, name: str, verilog_text: str,
                  if "rst" in declared else None,
         "ports": ports,
         "handshake": {"protocol": "valid/ready stream (amaranth.lib.stream)",
-                      "rules": HANDSHAKE_RULES, "streams": streams},
+                      "rules": HANDSHAKE_RULES, "streams": handshake_streams},
         "latency": latency,
         "latency_meaning": "clock edges from an accepted input to the first edge at which "
                            "its result can be taken; null if it depends on the data",
