@@ -8,9 +8,10 @@ scoreboard) to the simulator and writes the outputs, statistics and errors to th
 file that the harness reads back.
 
 Cost per clock: two wake-ups (the rising edge, then the read-only phase where the
-handshake is sampled settled).  Sampling in the read-only phase rather than right at the
-edge is what makes the same code correct on Icarus and on Verilator, whose edge callbacks
-see pre- and post-edge register values respectively.
+handshake is sampled settled).  Sampling right at the edge would save one, but a core's
+ready may depend combinationally on the ``o.ready`` just written, and whether the edge's
+register updates are visible at the edge callback is a matter of simulator scheduling; in
+the read-only phase every simulator shows the values the next edge will sample.
 """
 
 from __future__ import annotations
