@@ -46,7 +46,7 @@ def _hold(instance, joint, angle, torque=0.0, seconds=1.0):
 
 def test_every_shipped_config_loads():
     names = sorted(p.stem for p in ROBOTS_DIR.glob("*.toml"))
-    assert {"default", "perfect", "seed1", "seed2", "seed3"} <= set(names)
+    assert {"default", "perfect", "seed1", "seed2", "seed8"} <= set(names)
     for n in names:
         inst = load_instance(n)
         assert set(inst.offsets) == set(JOINTS)
