@@ -146,8 +146,20 @@ def test_amaranth_wide(arch):
 
 
 @pytest.mark.parametrize("arch", ARCHS)
-def test_amaranth_odd_width(arch):
-    run_amaranth(make_case(21, arch, radicands(21, 300, seed=3), "rand"), seed=4)
+@pytest.mark.parametrize("width", [21, MAX_WIDTH])
+def test_amaranth_other_widths(width, arch):
+    run_amaranth(make_case(width, arch, radicands(width, 200, seed=3), "rand"), seed=4)
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.data())
+def test_amaranth_any_width(data):
+    """Every width, even or odd, up to the model's limit: the cores equal the model."""
+    width = data.draw(st.integers(MIN_WIDTH, MAX_WIDTH), label="width")
+    arch = data.draw(st.sampled_from(ARCHS), label="arch")
+    xs = data.draw(st.lists(st.integers(0, (1 << width) - 1), min_size=1, max_size=24),
+                   label="xs")
+    run_amaranth(make_case(width, arch, edges(width)[-6:] + xs, "hyp"), seed=width)
 
 
 @pytest.mark.parametrize("arch", ARCHS)
