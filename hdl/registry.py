@@ -17,6 +17,7 @@ CORES: dict[str, str] = {
     "cordic": "gaitcore.hdl.cordic:default_core",
     "isqrt": "gaitcore.hdl.isqrt:default_core",
     "oscillator": "gaitcore.hdl.oscillator:default_core",
+    "ik": "gaitcore.hdl.ik:default_core",
 }
 
 
