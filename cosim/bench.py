@@ -25,6 +25,9 @@ BENCHES: dict[str, tuple[str, str]] = {
            "leg IK accuracy vs the float model, cycles per leg and update, area"),
     "sim": ("gaitcore.cosim.bench_sim",
             "MuJoCo robot walking with the training platform: real-time factor"),
+    "platform": ("gaitcore.sim.platform_bench",
+                 "training platform following the walking robot: tracking error, rope "
+                 "slack, cost per tick (ideal and camera)"),
 }
 
 

@@ -195,7 +195,11 @@ class Platform:
         self._pd = (_Pd(), _Pd())
         self._next_frame = -math.inf
         self._still_since: float | None = None
-        self._command = np.zeros(3)
+        self._command = [0.0, 0.0, 0.0]
+        act = self.handles.gantry_act
+        contiguous = bool(np.all(np.diff(act) == 1))
+        self._act = slice(int(act[0]), int(act[-1]) + 1) if contiguous else act
+        self._vmax = tuple(float(v) for v in model.actuator_ctrlrange[act, 1])
 
     # -- state changes ---------------------------------------------------------------
     def _robot_xy(self) -> tuple[float, float]:
@@ -299,13 +303,15 @@ class Platform:
             if self._next_frame <= now:
                 self._next_frame = now + self.frame_dt
             self._frame(now, fallen)
-        self.data.ctrl[self.handles.gantry_act] = self._command
+        self.data.ctrl[self._act] = self._command
 
     def _frame(self, now: float, fallen: bool) -> None:
+        # Plain floats, not small numpy arrays: this runs 30 times a simulated second in
+        # every training episode, and in ideal mode it is most of the platform's cost.
         c = self.config
         m = self.measurement = self.tracker.measure(self.data)
         gantry = self.handles.gantry_pos(self.data)
-        cmd = np.zeros(3)
+        cmd = [0.0, 0.0, 0.0]
         if self.state is PlatformState.START:
             cmd[2] = self._eq13(m) if m.found else -c.omega_c
             if self._held(m.found and self.area_min <= m.area <= self.area_max, now):
@@ -325,7 +331,7 @@ class Platform:
             cmd[0], cmd[1] = self._follow_xy(m)
             cmd[2] = c.omega_c
             if gantry[2] >= c.lift_height:
-                cmd[:] = 0.0
+                cmd = [0.0, 0.0, 0.0]
                 self._enter(PlatformState.RETURN, "robot lifted off the floor")
         elif self.state is PlatformState.RETURN:
             target = np.array(self.field.start)
@@ -345,13 +351,13 @@ class Platform:
                                     m.y_err - self._swing_ref[1], m.area)
             else:
                 swing = m
-            cmd[:2] = v + np.asarray(self._follow_xy(swing))
-            cmd[2] = c.return_gain * (c.lift_height - gantry[2])
+            fx, fy = self._follow_xy(swing)
+            cmd = [float(v[0]) + fx, float(v[1]) + fy,
+                   c.return_gain * (c.lift_height - float(gantry[2]))]
             marker_v = self._marker_speed()
             if self._held(float(np.hypot(*err)) < 0.005 and marker_v < 0.03, now):
                 self.begin_start("over the start cell, swing settled")
-        vmax = self.model.actuator_ctrlrange[self.handles.gantry_act, 1]
-        self._command = np.clip(cmd, -vmax, vmax)
+        self._command = [min(max(v, -lim), lim) for v, lim in zip(cmd, self._vmax)]
 
     def _marker_speed(self) -> float:
         """Horizontal speed of the marker relative to the gantry (m/s): the swing."""
