@@ -19,6 +19,7 @@ __all__ = ["run_cocotb", "WALK_ENV"]
 
 WALK_ENV = "GAITCORE_WALK_CASE"
 TOPLEVEL = "dut"
+RESET_CYCLES = 3
 
 
 def run_cocotb(scenario, simulator: str = "icarus"):
@@ -76,7 +77,10 @@ if cocotb is not None:
     from cocotb.triggers import FallingEdge, RisingEdge
 
     def _int(handle) -> int:
-        return int(handle.value.to_unsigned()) if len(handle) > 1 else int(handle.value)
+        try:
+            return int(handle.value.to_unsigned()) if len(handle) > 1 else int(handle.value)
+        except ValueError:
+            raise ValueError(f"{handle._name} = {handle.value} (X or Z bits)") from None
 
     @cocotb.test()
     async def walk(dut):
@@ -90,9 +94,11 @@ if cocotb is not None:
                      "lift", "cfg__payload"):
             getattr(dut, name).value = 0
         dut.rst.value = 1
-        for _ in range(2):
-            await FallingEdge(dut.clk)
+        for _ in range(RESET_CYCLES):
+            await RisingEdge(dut.clk)
+        await FallingEdge(dut.clk)
         dut.rst.value = 0
+        await FallingEdge(dut.clk)
         dut.cfg__payload.value = cfg_codec().pack(sc.cfg(), "cfg")
         dut.cfg__valid.value = 1
         while True:

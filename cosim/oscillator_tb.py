@@ -27,7 +27,7 @@ from gaitcore.golden.gait import PHASES, Coord, GaitParams
 from gaitcore.golden.gait_bittrue import (
     DEFAULT_OSC, PHI, POS, BitTrueGait, CodeSample, OscConfig, ParamCodes, encode_params)
 
-__all__ = ["random_walk", "float_errors", "phase_runs", "WalkScenario", "WalkBench", "expected_payload", "run_amaranth", "WalkResult",
+__all__ = ["random_walk", "float_errors", "phase_runs", "check_walk", "WalkScenario", "WalkBench", "expected_payload", "run_amaranth", "WalkResult",
            "payload_codec"]
 
 
@@ -399,3 +399,28 @@ def phase_runs(samples: list[dict]) -> list[tuple[int, int]]:
             runs.append([s["phase"], 0])
         runs[-1][1] += 1
     return [tuple(r) for r in runs]
+
+
+#: The issue's accuracy bounds against the float model.
+POS_TOL_MM = 0.05
+YAW_TOL_DEG = 0.01
+
+
+def check_walk(sc: WalkScenario, r: WalkResult) -> tuple[float, float]:
+    """Assert everything a finished walk must show; return its float errors (mm, deg).
+
+    Bit-true on every sample (the bench's scoreboard), exactly one ``last`` at the end, the
+    core idle again without a lost tick, the phases in order with exactly their ticks, and
+    the float model within :data:`POS_TOL_MM` and :data:`YAW_TOL_DEG` on every sample.
+    """
+    assert not r.errors, r.errors[:3]
+    assert r.samples and r.samples[-1]["last"] == 1
+    assert sum(s["last"] for s in r.samples) == 1
+    assert r.busy_after == 0 and r.overrun == 0
+    runs = phase_runs(r.samples)
+    assert [ph for ph, _ in runs] == [1, 2] + [3, 4] * len(sc.phis) + [5, 6]
+    th = sc.params.ticks_half
+    assert [n for _, n in runs] == [th if PHASES[ph].half else 2 * th for ph, _ in runs]
+    pos_mm, yaw_deg = float_errors(sc, r.codes())
+    assert pos_mm <= POS_TOL_MM and yaw_deg <= YAW_TOL_DEG, (pos_mm, yaw_deg)
+    return pos_mm, yaw_deg

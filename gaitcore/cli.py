@@ -32,11 +32,24 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "Measure accuracy, latency, throughput and simulation speed of a part of the "
         "project. `gaitcore bench --list` shows the benchmarks.",
     ),
+    "plot": (
+        "gaitcore.cosim.plot_cli",
+        "draw figures (PNG) and write their data (JSON/CSV)",
+        "Draw a figure of one part of the project: `gaitcore plot TARGET --out DIR`. "
+        "`gaitcore plot --help` lists the targets; each has its own --help.",
+    ),
     "formats": (
         "gaitcore.cosim.formats_cli",
         "list every fixed-point format of the project",
         "Print the table of fixed-point formats (the source of docs/fixed-point.md), "
         "or write it as Markdown with --markdown FILE.",
+    ),
+    "ik": (
+        "gaitcore.cosim.ik_cli",
+        "joint angles and servo goals of one leg for an ankle target",
+        "Solve the leg inverse kinematics (docs/ik.md) for the ankle position LX LY LZ "
+        "relative to the hip (LZ downwards, > 0) and print the six joint angles, the servo "
+        "goal positions, the reach flag and the forward-kinematics check as JSON.",
     ),
     "render": (
         "gaitcore.sim.render",

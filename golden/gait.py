@@ -39,7 +39,7 @@ __all__ = [
     "PHI_UNIT", "NINE_ACTIONS", "DEFAULT_TOML",
     "GaitParams", "GaitSample", "FloatGait", "Basis", "Kind", "Coord", "PhaseInfo",
     "PHASES", "phase_plan", "eval_basis", "trajectory", "drive", "samples_to_arrays",
-    "heading_from_yaw", "yaw_split", "Sequencer", "StrideValues",
+    "heading_from_yaw", "world_frame", "yaw_split", "Sequencer", "StrideValues",
 ]
 
 #: Unit of the turning command phi: degrees of hip yaw.
@@ -621,3 +621,64 @@ def heading_from_yaw(traj: dict[str, np.ndarray]) -> np.ndarray:
         d = traj[stance][k, 3] - traj[stance][k - 1, 3]
         heading[k] = heading[k - 1] - d
     return heading
+
+
+def world_frame(traj: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Where the walk of ``traj`` takes the robot on the floor, for feet that never slip.
+
+    While a foot stands, its world position and yaw are fixed, and the body pose follows:
+    heading ``H = Y_foot - yaw_foot`` and origin ``P_foot - R(H) (x, y)_foot``.  When the
+    support changes, the new support foot is pinned where it has just landed.  In p1 and
+    p6 (both feet down) the left foot is taken as the reference.
+
+    Returns
+    -------
+    dict of arrays, one row per tick
+        ``heading`` (rad), ``body`` (N, 2) (waist rest point), ``com`` (N, 2),
+        ``left``, ``right`` (N, 3: x, y, yaw of the foot), and ``footprints``: (M, 4) rows
+        ``(x, y, yaw, side)`` with side +1 left / -1 right, one per foot placement
+        (both feet at the start, then each landing).
+    """
+    n = len(traj["t"])
+    heading = np.zeros(n)
+    body = np.zeros((n, 2))
+    feet = {"left": np.zeros((n, 3)), "right": np.zeros((n, 3))}
+    anchor = {s: (traj[s][0, 0], traj[s][0, 1], traj[s][0, 3]) for s in feet}
+    prints = [(*anchor["left"], 1.0), (*anchor["right"], -1.0)]
+    prev_stance = "left"
+
+    def rot(h, x, y):
+        c, s = np.cos(h), np.sin(h)
+        return c * x - s * y, s * x + c * y
+
+    def pose(k, side):
+        """Body heading and origin at tick k with ``side`` standing at its anchor."""
+        fx, fy, fyaw = anchor[side]
+        a = traj[side][k]
+        h = fyaw - a[3]
+        dx, dy = rot(h, a[0], a[1])
+        return h, (fx - dx, fy - dy)
+
+    for k in range(n):
+        swing = traj["swing"][k]
+        stance = "right" if swing == "L" else "left"
+        if stance != prev_stance:
+            # The new support foot has just landed: pin it where the old support puts it
+            # at this tick (the boundary sample, where every coordinate is continuous).
+            h, (bx, by) = pose(k, prev_stance)
+            f = traj[stance][k]
+            px, py = rot(h, f[0], f[1])
+            anchor[stance] = (bx + px, by + py, h + f[3])
+            prints.append((*anchor[stance], 1.0 if stance == "left" else -1.0))
+            prev_stance = stance
+        h, b = pose(k, stance)
+        heading[k] = h
+        body[k] = b
+        for side in feet:
+            f = traj[side][k]
+            px, py = rot(h, f[0], f[1])
+            feet[side][k] = (b[0] + px, b[1] + py, h + f[3])
+    wx, wy = rot(heading, traj["waist"][:, 0], traj["waist"][:, 1])
+    com = body + np.stack([wx, wy], axis=1)
+    return {"heading": heading, "body": body, "com": com, "left": feet["left"],
+            "right": feet["right"], "footprints": np.array(prints)}

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from amaranth.hdl import Array, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
+from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
 from gaitcore.golden.gait import PHASES, Basis, Coord, Kind, StrideValues, phase_plan
@@ -218,22 +219,28 @@ class Oscillator(wiring.Component):
         idx = Signal(cfg.table_bits + 1, name="sine_idx")
         m.d.comb += idx.eq(rr >> fb)
         i_sat = Mux(idx == n, n - 1, idx)[:cfg.table_bits]
-        table = Array(Const(v, shape(SHAPE)) for v in cfg.table)
+        # The table as a ROM with two synchronous read ports (entries i and i + 1): block
+        # or distributed RAM in synthesis, and no combinational decode of constants that
+        # a Verilog simulator could leave undefined at time 0.
+        m.submodules.sine_rom = rom = Memory(shape=shape(SHAPE), depth=n + 1,
+                                             init=list(cfg.table))
+        rd0 = rom.read_port(domain="sync")
+        rd1 = rom.read_port(domain="sync")
+        m.d.comb += [rd0.addr.eq(i_sat), rd1.addr.eq(i_sat + 1)]
 
-        # Stage 1: table index, interpolation fraction, sign.
+        # Stage 1: table entries read, interpolation fraction, sign.
         v1, k1 = Signal(name="v1"), Signal.like(kidx, name="k1")
-        i_r = Signal(cfg.table_bits, name="sine_i")
         f_r = Signal(fb + 1, name="sine_f")
         neg_r = Signal(name="sine_neg")
-        m.d.sync += [v1.eq(issue), k1.eq(kidx), i_r.eq(i_sat), f_r.eq(rr - (i_sat << fb)),
+        m.d.sync += [v1.eq(issue), k1.eq(kidx), f_r.eq(rr - (i_sat << fb)),
                      neg_r.eq(quadrant[1])]
-        # Stage 2: the two table entries.
+        # Stage 2: first entry and slope.
         v2, k2 = Signal(name="v2"), Signal.like(kidx, name="k2")
         t0_r = Signal(shape(SHAPE), name="sine_t0")
         d_r = Signal(signed(SHAPE.width + 1), name="sine_d")
         f2, neg2 = Signal.like(f_r, name="sine_f2"), Signal(name="sine_neg2")
-        m.d.sync += [v2.eq(v1), k2.eq(k1), t0_r.eq(table[i_r]),
-                     d_r.eq(table[i_r + 1] - table[i_r]), f2.eq(f_r), neg2.eq(neg_r)]
+        m.d.sync += [v2.eq(v1), k2.eq(k1), t0_r.eq(rd0.data), d_r.eq(rd1.data - rd0.data),
+                     f2.eq(f_r), neg2.eq(neg_r)]
         # Stage 3: interpolation.
         v3, k3 = Signal(name="v3"), Signal.like(kidx, name="k3")
         s_r = Signal(shape(SHAPE), name="sine_s")
@@ -342,9 +349,12 @@ class Oscillator(wiring.Component):
                      self.o.payload.swing.eq(swing), self.o.payload.stride.eq(stride_cnt),
                      self.o.payload.boundary.eq(new_stride), self.o.payload.last.eq(last)]
 
+        # busy is high exactly outside IDLE; a plain expression of a register (rather than
+        # a decode of the FSM state) is defined from time 0 in every Verilog simulator.
+        m.d.comb += self.cfg.ready.eq(~self.busy)
+
         with m.FSM(name="osc"):
             with m.State("IDLE"):
-                m.d.comb += self.cfg.ready.eq(1)
                 with m.If(self.cfg.valid):
                     m.d.sync += [prm.eq(self.cfg.payload), loaded.eq(1)]
                 with m.If(self.start & loaded):

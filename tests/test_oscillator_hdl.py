@@ -12,30 +12,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gaitcore.cosim.oscillator_tb import (
-    WalkScenario, float_errors, phase_runs, random_walk, run_amaranth)
-from gaitcore.golden.gait import NINE_ACTIONS, PHASES, GaitParams
+from gaitcore.cosim.oscillator_tb import WalkScenario, check_walk, random_walk, run_amaranth
+from gaitcore.golden.gait import NINE_ACTIONS, GaitParams
 from gaitcore.golden.gait_bittrue import (
     POS, OscConfig, ParamCodes, encode_params, shape_code, PHASE_BITS)
 from gaitcore.hdl.oscillator import Oscillator, cfg_payload
 
-POS_TOL_MM = 0.05
-YAW_TOL_DEG = 0.01
 N_RANDOM = 20
-
-
-def check_walk(sc: WalkScenario, r):
-    assert not r.errors, r.errors[:3]
-    assert r.samples and r.samples[-1]["last"] == 1
-    assert sum(s["last"] for s in r.samples) == 1
-    assert r.busy_after == 0 and r.overrun == 0
-    runs = phase_runs(r.samples)
-    assert [ph for ph, _ in runs] == [1, 2] + [3, 4] * len(sc.phis) + [5, 6]
-    th = sc.params.ticks_half
-    assert [n for _, n in runs] == [th if PHASES[ph].half else 2 * th for ph, _ in runs]
-    pos_mm, yaw_deg = float_errors(sc, r.codes())
-    assert pos_mm <= POS_TOL_MM and yaw_deg <= YAW_TOL_DEG, (pos_mm, yaw_deg)
-    return pos_mm, yaw_deg
 
 
 @pytest.fixture(scope="module")
