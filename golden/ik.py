@@ -166,8 +166,12 @@ def _finite(name: str, value) -> np.ndarray:
     bad = ~np.isfinite(arr)
     if np.any(bad):
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise ValueError(f"{name} must be finite, got {arr[idx]!r} at index {idx}")
+        raise ValueError(f"{name} must be finite, got {float(arr[idx])}{_where(idx)}")
     return arr
+
+
+def _where(idx: tuple) -> str:
+    return f" at index {idx if len(idx) > 1 else idx[0]}" if idx else ""
 
 
 def reach_squared_limits(geom: LegGeometry = DEFAULT_LEG) -> tuple[float, float]:
@@ -209,7 +213,7 @@ def leg_ik(L, yaw=0.0, geom: LegGeometry = DEFAULT_LEG, *, roll: str = "exact"):
     if np.any(lz <= 0):
         idx = tuple(int(i) for i in np.argwhere(lz <= 0)[0])
         raise ValueError(f"Lz must be > 0 m (the ankle below the hip; Lz is the downward "
-                         f"hip-to-ankle distance), got {lz[idx]!r} at index {idx}")
+                         f"hip-to-ankle distance), got {float(lz[idx])}{_where(idx)}")
     try:
         yaw = np.broadcast_to(yaw, lx.shape)
     except ValueError:

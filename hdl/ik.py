@@ -34,12 +34,19 @@ from .cordic import Cordic
 from .fixed import round_shift, saturate, shape
 from .isqrt import Isqrt
 
-__all__ = ["LegIK", "ARCHS", "default_core", "iterative_core"]
+__all__ = ["LegIK", "ARCHS", "default_lanes", "default_core", "iterative_core"]
 
 #: ``pipelined``: pipelined CORDIC and square root, two lanes (both legs in flight at once).
 #: ``iterative``: iterative CORDIC and square root, one lane (one leg at a time).
 ARCHS = ("pipelined", "iterative")
 _DEFAULT_LANES = {"pipelined": 2, "iterative": 1}
+
+
+def default_lanes(arch: str) -> int:
+    """Lanes of a configuration when ``lanes`` is not given."""
+    if arch not in ARCHS:
+        raise ValueError(f"arch must be one of {ARCHS}, got {arch!r}")
+    return _DEFAULT_LANES[arch]
 
 # CORDIC operations of one leg, in request priority (the ROTATE-roll-gamma chain first).
 OP_ROTATE, OP_ROLL, OP_GAMMA, OP_ALPHA, OP_BETA = range(CORDIC_OPS_PER_LEG)
@@ -168,7 +175,7 @@ class LegIK(wiring.Component):
             raise TypeError(f"config must be an IKConfig, got {config!r}")
         if arch not in ARCHS:
             raise ValueError(f"arch must be one of {ARCHS}, got {arch!r}")
-        lanes = _DEFAULT_LANES[arch] if lanes is None else lanes
+        lanes = default_lanes(arch) if lanes is None else lanes
         try:
             lanes = operator.index(lanes)
         except TypeError:

@@ -101,9 +101,9 @@ def test_cocotb_verilator():
                simulator="verilator", seed=7)
 
 
-@pytest.mark.xfail(strict=True, reason="hdl/cordic.py iterative: the atan ROM read is an "
-                   "always @* block that Icarus never evaluates at time zero, so the first "
-                   "operation after power-up iterates with an X angle")
+@pytest.mark.xfail(strict=True, reason="hdl/cordic.py iterative under Icarus: its first "
+                   "operation after power-up iterates on X (a combinational block that "
+                   "Icarus does not evaluate at time zero); the pipelined engine is clean")
 def test_cocotb_icarus_iterative():
     codes, side = mixed_codes(40, seed=33)
     run_cocotb(stream_case(DEFAULT_IK, "iterative", codes, side, "ik_icarus_iterative"),

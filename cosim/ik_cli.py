@@ -1,0 +1,69 @@
+"""``gaitcore ik``: joint angles and servo goal positions of one leg for one ankle target."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+
+from gaitcore.files import atomic_write_json
+from gaitcore.golden.geometry import DEFAULT_LEG, LegGeometry
+from gaitcore.golden.ik import JOINTS, SIDES, angle_to_goal, forward_kinematics, leg_ik
+
+
+def configure(parser):
+    parser.add_argument("lx", type=float, help="ankle x relative to the hip, forward (m)")
+    parser.add_argument("ly", type=float, help="ankle y relative to the hip, left (m)")
+    parser.add_argument("lz", type=float,
+                        help="hip-to-ankle vertical distance, downwards, > 0 (m)")
+    parser.add_argument("--yaw", type=float, default=0.0, help="hip yaw (rad, default 0)")
+    parser.add_argument("--side", choices=SIDES, default="L", help="leg (default L)")
+    parser.add_argument("--thigh", type=float, default=DEFAULT_LEG.thigh,
+                        help=f"thigh length l_t (m, default {DEFAULT_LEG.thigh})")
+    parser.add_argument("--calf", type=float, default=DEFAULT_LEG.calf,
+                        help=f"calf length l_c (m, default {DEFAULT_LEG.calf})")
+    parser.add_argument("--roll", choices=("exact", "paper"), default="exact",
+                        help="roll equation: exact geometry or eq. 7 literally")
+    parser.add_argument("--bittrue", action="store_true",
+                        help="also give the bit-true (hardware) result for the default leg")
+    parser.add_argument("--json", metavar="FILE", help="also write the result to FILE")
+
+
+def solve(args) -> dict:
+    geom = LegGeometry(thigh=args.thigh, calf=args.calf)
+    L = np.array([args.lx, args.ly, args.lz])
+    angles, unreachable = leg_ik(L, args.yaw, geom, roll=args.roll)
+    result = {
+        "L_m": L.tolist(), "yaw_rad": args.yaw, "side": args.side, "roll": args.roll,
+        "geometry": {"thigh": geom.thigh, "calf": geom.calf},
+        "unreachable": bool(unreachable),
+        "angles_rad": dict(zip(JOINTS, map(float, angles))),
+        "angles_deg": dict(zip(JOINTS, map(lambda a: float(math.degrees(a)), angles))),
+        "goals": dict(zip(JOINTS, map(int, angle_to_goal(angles, args.side)))),
+        "fk_L_m": forward_kinematics(angles, geom).tolist(),
+    }
+    if args.bittrue:
+        from gaitcore.golden.ik_bittrue import (DEFAULT_IK, angle_codes_to_rad, ik_bittrue,
+                                                quantize_inputs)
+        if geom != DEFAULT_IK.geom:
+            raise ValueError("--bittrue models the default leg only: leave --thigh and "
+                             f"--calf at {DEFAULT_IK.geom.thigh} and {DEFAULT_IK.geom.calf}")
+        codes = quantize_inputs(DEFAULT_IK, L, args.yaw)
+        bt = ik_bittrue(DEFAULT_IK, *codes, SIDES.index(args.side))
+        result["bittrue"] = {
+            "unreachable": bool(bt["unreachable"][0]),
+            "angle_codes": dict(zip(JOINTS, map(int, bt["angles"][0]))),
+            "angles_deg": dict(zip(JOINTS, map(float, np.degrees(
+                angle_codes_to_rad(DEFAULT_IK, bt["angles"][0]))))),
+            "goals": dict(zip(JOINTS, map(int, bt["goals"][0]))),
+        }
+    return result
+
+
+def run(args) -> int:
+    result = solve(args)
+    if args.json:
+        atomic_write_json(args.json, result)
+    print(json.dumps(result, indent=2))
+    return 0
