@@ -163,6 +163,10 @@ def film_episode(out: str | os.PathLike, *, still: str | os.PathLike | None = No
                    "to": e.target.value, "reason": e.reason, "robot_xy": e.robot_xy,
                    "gantry_xyz": e.gantry_xyz} for e in env.platform.events]
         writer.close()
+        # mkstemp makes the file private; the video is a result to share, as any other.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, out)
     except BaseException:
         writer.close()
