@@ -559,7 +559,7 @@ def run_cocotb(case: StreamCase, simulator: str = "icarus", seed: int = 0,
     Parameters as :func:`run_amaranth`, plus ``simulator`` (``"icarus"`` or
     ``"verilator"``).  Under pytest a missing simulator skips the test with the reason.
     """
-    from .verilog import VERILATOR_WAIVERS, write_core
+    from .verilog import VERILATOR_WAIVERS, verilator_make_env, write_core
 
     if simulator not in SIMULATORS:
         raise ValueError(f"simulator must be one of {SIMULATORS}, got {simulator!r}")
@@ -577,10 +577,11 @@ def run_cocotb(case: StreamCase, simulator: str = "icarus", seed: int = 0,
     # Waves support is always compiled in (cheap); dumping is switched on per run, so a
     # failing case is rerun with waves without a second build.
     try:
-        runner.build(sources=[v_path], hdl_toplevel=TOPLEVEL, build_dir=folder,
-                     timescale=("1ns", "1ps"), waves=True, log_file=folder / "build.log",
-                     build_args=VERILATOR_WAIVERS if simulator == "verilator" else [])
-    except (subprocess.CalledProcessError, SystemExit) as exc:
+        with verilator_make_env():
+            runner.build(sources=[v_path], hdl_toplevel=TOPLEVEL, build_dir=folder,
+                         timescale=("1ns", "1ps"), waves=True, log_file=folder / "build.log",
+                         build_args=VERILATOR_WAIVERS if simulator == "verilator" else [])
+    except (subprocess.CalledProcessError, SystemExit, RuntimeError) as exc:
         raise RuntimeError(f"case {case.name}: {simulator} build of {v_path} failed ({exc}); "
                            f"see {folder / 'build.log'}") from None
 

@@ -13,9 +13,11 @@ Modes
     ``x_out = |(x, y)|`` (gain compensated), ``z_out = atan2(y, x)`` over the full circle.
 ``DIVIDE`` (linear vectoring)
     ``z_out = y / x`` in the quotient format.  The absolute error is below
-    ``2**-(iterations-1)`` plus half an LSB, so the documented range for the relative-error
-    figure is ``2**-5 <= |y / x| < 2 - 2**-(iterations-1)``; beyond it (and for ``x = 0``)
-    the quotient saturates near +-2.
+    ``2**-(iterations-1)`` plus half an LSB plus the truncation of ``x >> i`` seen from
+    ``x`` (``iterations * 2**-(width-1+guard) / |x|``), so the documented range for the
+    relative-error figure is ``2**-5 <= |y / x| < 2 - 2**-(iterations-1)`` with
+    ``|x| >= 2**-8`` of full scale; beyond ``|y / x| < 2`` (and for ``x = 0``) the quotient
+    saturates near +-2.
 
 Arithmetic (what the hardware does, step by step)
 -------------------------------------------------

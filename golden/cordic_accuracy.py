@@ -14,10 +14,12 @@ import numpy as np
 from .cordic import CordicConfig, Mode, angle_error, cordic_bittrue
 
 __all__ = ["vector_stimulus", "rotate_stimulus", "divide_stimulus", "measure",
-           "atan2_bound_deg", "DIV_MIN_QUOTIENT"]
+           "atan2_bound_deg", "DIV_MIN_QUOTIENT", "DIV_MIN_DIVISOR"]
 
-#: Smallest |y / x| of the documented division range (see golden/cordic.py).
+#: Smallest |y / x| and |x| (full scale) of the documented division range
+#: (see golden/cordic.py).
 DIV_MIN_QUOTIENT = 2.0 ** -5
+DIV_MIN_DIVISOR = 2.0 ** -8
 
 
 def _edges(cfg: CordicConfig) -> np.ndarray:
@@ -52,12 +54,13 @@ def rotate_stimulus(cfg: CordicConfig, n: int, rng: np.random.Generator):
 
 
 def divide_stimulus(cfg: CordicConfig, n: int, rng: np.random.Generator):
-    """(x, y) codes with 2**-5 <= |y/x| < 2 - 2**-(n-1): random, plus the range edges."""
+    """(x, y) codes with 2**-5 <= |y/x| < 2 - 2**-(n-1) and |x| >= 2**-8: random, plus the
+    range edges."""
     f = cfg.data_in
     qmax = 2.0 - 2.0 ** -(cfg.iterations - 1)
     q = np.exp(rng.uniform(math.log(DIV_MIN_QUOTIENT), math.log(qmax), n))
     q *= rng.choice([-1.0, 1.0], n)
-    xm = 2.0 ** rng.uniform(-(cfg.width // 3), 0, n) * rng.choice([-1.0, 1.0], n)
+    xm = 2.0 ** rng.uniform(math.log2(DIV_MIN_DIVISOR), 0, n) * rng.choice([-1.0, 1.0], n)
     # Keep |y| within full scale: shrink x when q*x would overflow.
     xm = np.where(np.abs(q * xm) >= 1.0, np.sign(xm) * 0.999 / np.abs(q), xm)
     x = f.to_int(xm)
@@ -125,5 +128,6 @@ def measure(cfg: CordicConfig, n: int = 100_000, seed: int = 1) -> dict:
         "sincos_max_abs_err": float(sincos),
         "div_max_rel_err": float(qrel.max()),
         "div_range": [DIV_MIN_QUOTIENT, 2.0 - 2.0 ** -(cfg.iterations - 1)],
+        "div_min_divisor": DIV_MIN_DIVISOR,
         "samples": {"vector": int(x.size), "rotate": int(z.size), "divide": int(dx.size)},
     }

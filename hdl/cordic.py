@@ -37,14 +37,30 @@ def _output_layout(cfg: CordicConfig) -> data.StructLayout:
     })
 
 
-def _state_layout(cfg: CordicConfig) -> data.StructLayout:
+def _core_layout(cfg: CordicConfig) -> data.StructLayout:
     return data.StructLayout({
         "mode": unsigned(2),
-        "plus": unsigned(1),            # direction of the next micro-rotation (d = +1)
         "x": signed(cfg.xw),
         "y": signed(cfg.xw),
         "z": signed(cfg.zw),
     })
+
+
+def _state_layout(cfg: CordicConfig) -> data.StructLayout:
+    """A registered step: the core values and the direction of the next micro-rotation."""
+    return data.StructLayout({
+        "mode": unsigned(2),
+        "plus": unsigned(1),            # d = +1 for the next micro-rotation
+        "x": signed(cfg.xw),
+        "y": signed(cfg.xw),
+        "z": signed(cfg.zw),
+    })
+
+
+def _load(dst, core, plus):
+    """Register a step's values and its next direction."""
+    return [dst.mode.eq(core.mode), dst.plus.eq(plus), dst.x.eq(core.x), dst.y.eq(core.y),
+            dst.z.eq(core.z)]
 
 
 def _sum_layout(cfg: CordicConfig, count: int) -> data.StructLayout:
@@ -163,13 +179,14 @@ class Cordic(wiring.Component):
         return sel
 
     @staticmethod
-    def _direction(m, st, name):
+    def _direction(m, core, name):
         """``d = +1`` for the next micro-rotation: computed once, then registered with the
-        state, so a clock cycle holds only shift, add and register."""
+        step, so a clock cycle holds only shift, add and register."""
         plus = Signal(name=f"{name}_plus")
-        m.d.comb += plus.eq(Mux(st.mode == Mode.ROTATE, ~st.z[-1],
-                                Mux(st.mode == Mode.VECTOR, st.y[-1], st.y[-1] ^ st.x[-1])))
-        m.d.comb += st.plus.eq(plus)
+        m.d.comb += plus.eq(Mux(core.mode == Mode.ROTATE, ~core.z[-1],
+                                Mux(core.mode == Mode.VECTOR, core.y[-1],
+                                    core.y[-1] ^ core.x[-1])))
+        return plus
 
     def _prerotate(self, m, payload, st):
         cfg = self._cfg
@@ -194,7 +211,7 @@ class Cordic(wiring.Component):
             m.d.comb += st.z.eq(-(1 << (cfg.zw - 1)))
         with m.Else():
             m.d.comb += st.z.eq(z0)
-        self._direction(m, st, "pre")
+        return self._direction(m, st, "pre")
 
     def _iterate(self, m, cur, nxt, i, xs, ys, atan, name):
         """One micro-rotation by ``2**-i``; ``xs``, ``ys`` are ``cur.x >> i``, ``cur.y >> i``."""
@@ -215,7 +232,7 @@ class Cordic(wiring.Component):
             nxt.y.eq(_add_sub(cur.y, xs, ~plus)),
             nxt.z.eq(_add_sub(cur.z, step, plus)),
         ]
-        self._direction(m, nxt, name)
+        return self._direction(m, nxt, name)
 
     def _finish(self, m, mode, x, y, z, out):
         """Drop the guard bits (the half LSB is already in the sum), saturate; round z."""
@@ -278,19 +295,19 @@ class Cordic(wiring.Component):
         en = Signal()
         m.d.comb += [en.eq(~self.o.valid | self.o.ready), self.i.ready.eq(en)]
 
-        pre = Signal(layout, name="pre")
-        self._prerotate(m, self.i.payload, pre)
+        pre = Signal(_core_layout(cfg), name="pre")
+        pre_plus = self._prerotate(m, self.i.payload, pre)
         stages = [Signal(layout, name=f"s{k}") for k in range(n + 1)]
         valid = [Signal(name=f"v{k}") for k in range(n + 1)]
         with m.If(en):
-            m.d.sync += [stages[0].eq(pre), valid[0].eq(self.i.valid)]
+            m.d.sync += [*_load(stages[0], pre, pre_plus), valid[0].eq(self.i.valid)]
         for k in range(n):
             cur = stages[k]
-            nxt = Signal(layout, name=f"it{k}")
-            self._iterate(m, cur, nxt, k, cur.x >> k, cur.y >> k,
-                          Const(cfg.atan_table[k], signed(cfg.zw)), f"it{k}")
+            nxt = Signal(_core_layout(cfg), name=f"it{k}")
+            plus = self._iterate(m, cur, nxt, k, cur.x >> k, cur.y >> k,
+                                 Const(cfg.atan_table[k], signed(cfg.zw)), f"it{k}")
             with m.If(en):
-                m.d.sync += [stages[k + 1].eq(nxt), valid[k + 1].eq(valid[k])]
+                m.d.sync += [*_load(stages[k + 1], nxt, plus), valid[k + 1].eq(valid[k])]
 
         # Gain: terms (v >> e) and the rounding half, two adder levels per register.
         last = stages[n]
@@ -359,11 +376,11 @@ class Cordic(wiring.Component):
         with m.If(busy & ~add):
             m.d.sync += [xs.eq(st.x >> amount), ys.eq(st.y >> amount)]
 
-        pre = Signal(layout, name="pre")
-        self._prerotate(m, self.i.payload, pre)
+        pre = Signal(_core_layout(cfg), name="pre")
+        pre_plus = self._prerotate(m, self.i.payload, pre)
         atan_rom = Array(Const(a, signed(cfg.zw)) for a in cfg.atan_table)
-        nxt = Signal(layout, name="it")
-        self._iterate(m, st, nxt, count, xs, ys, atan_rom[count], "it")
+        nxt = Signal(_core_layout(cfg), name="it")
+        nxt_plus = self._iterate(m, st, nxt, count, xs, ys, atan_rom[count], "it")
 
         half = 1 << (cfg.guard - 1)
         div = st.mode == Mode.DIVIDE
@@ -371,12 +388,13 @@ class Cordic(wiring.Component):
         self._finish(m, st.mode, acc_x, acc_y, st.z, res)
 
         with m.If(self.i.valid & self.i.ready):
-            m.d.sync += [st.eq(pre), count.eq(0), busy.eq(1), gain.eq(0), add.eq(0),
+            m.d.sync += [*_load(st, pre, pre_plus), count.eq(0), busy.eq(1), gain.eq(0),
+                         add.eq(0),
                          acc_x.eq(half), acc_y.eq(half)]
         with m.If(busy & ~add & ~(gain & (count == len(terms)))):
             m.d.sync += add.eq(1)
         with m.If(busy & add & ~gain):
-            m.d.sync += [st.eq(nxt), count.eq(count + 1), add.eq(0)]
+            m.d.sync += [*_load(st, nxt, nxt_plus), count.eq(count + 1), add.eq(0)]
             with m.If(count == n - 1):
                 m.d.sync += [gain.eq(1), count.eq(0)]
         with m.If(busy & add & gain):
