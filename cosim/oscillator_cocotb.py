@@ -30,7 +30,7 @@ def run_cocotb(scenario, simulator: str = "icarus"):
     """
     from gaitcore.cosim.harness import SIMULATORS, _runner, _skip_or_fail, case_dir
     from gaitcore.cosim.oscillator_tb import WalkResult
-    from gaitcore.cosim.verilog import VERILATOR_WAIVERS, write_core
+    from gaitcore.cosim.verilog import VERILATOR_WAIVERS, verilator_make_env, write_core
     from gaitcore.hdl.oscillator import Oscillator
 
     if simulator not in SIMULATORS:
@@ -42,9 +42,10 @@ def run_cocotb(scenario, simulator: str = "icarus"):
     v_path, _ = write_core(Oscillator(scenario.config), TOPLEVEL, folder, TOPLEVEL)
     runner = _runner(simulator)
     try:
-        runner.build(sources=[v_path], hdl_toplevel=TOPLEVEL, build_dir=folder,
-                     timescale=("1ns", "1ps"), log_file=folder / "build.log",
-                     build_args=VERILATOR_WAIVERS if simulator == "verilator" else [])
+        with verilator_make_env():
+            runner.build(sources=[v_path], hdl_toplevel=TOPLEVEL, build_dir=folder,
+                         timescale=("1ns", "1ps"), log_file=folder / "build.log",
+                         build_args=VERILATOR_WAIVERS if simulator == "verilator" else [])
     except (subprocess.CalledProcessError, SystemExit) as exc:
         raise RuntimeError(f"oscillator {simulator} build of {v_path} failed ({exc}); see "
                            f"{folder / 'build.log'}") from None
