@@ -21,6 +21,8 @@ from gaitcore.files import atomic_write_json
 BENCHES: dict[str, tuple[str, str]] = {
     "cordic": ("gaitcore.cosim.bench_cordic",
                "CORDIC accuracy, latency, throughput and simulator speed"),
+    "oscillator": ("gaitcore.cosim.bench_oscillator",
+                   "gait oscillator cycles per sample, error against the float model, area"),
     "ik": ("gaitcore.cosim.bench_ik",
            "leg IK accuracy vs the float model, cycles per leg and update, area"),
     "sim": ("gaitcore.cosim.bench_sim",
