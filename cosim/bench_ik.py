@@ -257,16 +257,16 @@ def plot_eq7(cfg: IKConfig, path: str) -> None:
 
     ly = np.linspace(0.0, GAIT_WORKSPACE["Ly"][1], 81)
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
-    for lz in np.linspace(*GAIT_WORKSPACE["Lz"], 6):
+    colours = plt.cm.viridis(np.linspace(0.0, 0.9, 6))
+    for lz, colour in zip(np.linspace(*GAIT_WORKSPACE["Lz"], 6), colours):
         for lx, style in ((0.0, "-"), (GAIT_WORKSPACE["Lx"][1], "--")):
             L = np.stack([np.full_like(ly, lx), ly, np.full_like(ly, lz)], -1)
             paper, _ = leg_ik(L, 0.0, cfg.geom, roll="paper")
             exact, _ = leg_ik(L, 0.0, cfg.geom)
             miss = np.linalg.norm(forward_kinematics(paper, cfg.geom) - L, axis=1) * 1e3
             label = f"Lz = {lz * 1e3:.0f} mm" if lx == 0.0 else None
-            line = ax[0].plot(ly * 1e3, miss, style, label=label)
-            ax[1].plot(ly * 1e3, np.degrees(paper[:, 3] - exact[:, 3]), style,
-                       color=line[0].get_color())
+            ax[0].plot(ly * 1e3, miss, style, color=colour, label=label)
+            ax[1].plot(ly * 1e3, np.degrees(paper[:, 3] - exact[:, 3]), style, color=colour)
     ax[0].set_xlabel("Ly (mm)")
     ax[0].set_ylabel("foot miss |FK(IK_eq7(L)) - L| (mm)")
     ax[0].set_title("eq. 7 literal: solid Lx = 0, dashed Lx = 60 mm")
