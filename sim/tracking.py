@@ -5,9 +5,9 @@ pixel errors from the image centre (x_err, y_err) and its area in pixels.  Two t
 give them:
 
 * :class:`CameraTracker` renders the gantry camera, thresholds the image in HSV, cleans the
-  mask with erosion and dilation (an opening against specks, then a closing that fills the
-  thin stripe the rope draws across the marker) and takes the mask's centroid and pixel
-  count, as the paper's PC did with its CMOS camera;
+  mask with erosion and dilation (an opening against specks, then a closing that fills thin
+  gaps such as a highlight or a line across the marker) and takes the mask's centroid and
+  pixel count, as the paper's PC did with its CMOS camera;
 * :class:`IdealTracker` (the default, for speed) computes the same quantities from the
   marker's position projected through the same pinhole camera, with no rendering.
 

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, strategies as st
 
 from gaitcore.sim.field import (
     CELL, DEFAULT_FIELD, FIELD_LENGTH, FIELD_WIDTH, FieldConfig, RangeSensorConfig,

@@ -247,3 +247,15 @@ def test_rope_catches_the_real_robot_when_its_servos_go_limp():
     assert dropped < 0.2                  # collapsed without the rope
     assert caught > 0.35                  # held up by it, a rope's slack below the start
     assert p.handles.rope_tension(p.data) > 0.0
+
+
+@pytest.mark.slow
+def test_camera_tracking_over_a_whole_episode():
+    """The camera keeps the marker within 10 % from the start until the episode ends."""
+    errs, diffs, tension, _, w, p = _walk_under_platform("camera", 60.0, compare_ideal=True)
+    assert p.state is S.END or w.time >= 60.0 - 1e-9
+    assert w.torso_xy()[0] > DEFAULT_FIELD.start[0] + 1.0
+    assert np.max(np.abs(errs[:, 0])) <= 0.1 * p.tracker.camera.width
+    assert np.max(np.abs(errs[:, 1])) <= 0.1 * p.tracker.camera.height
+    assert np.max(np.abs(diffs)) < 1.5
+    assert tension == 0.0
