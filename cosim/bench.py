@@ -25,6 +25,8 @@ BENCHES: dict[str, tuple[str, str]] = {
                    "gait oscillator cycles per sample, error against the float model, area"),
     "ik": ("gaitcore.cosim.bench_ik",
            "leg IK accuracy vs the float model, cycles per leg and update, area"),
+    "learner": ("gaitcore.cosim.bench_learner",
+                "RL core cycles per update and trace cost, error bounds, grid-field run"),
     "sim": ("gaitcore.cosim.bench_sim",
             "MuJoCo robot walking with the training platform: real-time factor"),
     "platform": ("gaitcore.sim.platform_bench",
@@ -60,11 +62,16 @@ def run(args) -> int:
             print(f"{name:12s} {help_}")
         return 0 if args.list else 2
     module = importlib.import_module(BENCHES[args.name][0])
+    # Common options may also follow the benchmark's name: `gaitcore bench sim --quick`.
     sub = argparse.ArgumentParser(prog=f"gaitcore bench {args.name}")
+    sub.add_argument("--json", metavar="FILE", default=args.json,
+                     help="also write the figures to FILE")
+    sub.add_argument("--quick", action="store_true", default=args.quick,
+                     help="fewer samples (for smoke tests)")
     if hasattr(module, "configure"):
         module.configure(sub)
     extra = sub.parse_args(args.rest)
-    extra.quick = args.quick
+    args.json = extra.json
     figures = module.run(extra)
     result = {"bench": args.name, "machine": machine_info(), **figures}
     if args.json:

@@ -38,6 +38,13 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "Draw a figure of one part of the project: `gaitcore plot TARGET --out DIR`. "
         "`gaitcore plot --help` lists the targets; each has its own --help.",
     ),
+    "synth": (
+        "gaitcore.cosim.synth",
+        "area and fmax of cores on the open ECP5 flow (Yosys + nextpnr)",
+        "Synthesise cores with Yosys synth_ecp5 and place and route them with nextpnr-ecp5 "
+        "(LFE5U-25F, CABGA256, speed 6, 100 MHz by default; out of context). Prints a "
+        "table of LUT4, FF, CCU2C, MULT18X18D, DP16KD and fmax; --json FILE writes it.",
+    ),
     "formats": (
         "gaitcore.cosim.formats_cli",
         "list every fixed-point format of the project",

@@ -413,3 +413,8 @@ class Cordic(wiring.Component):
 def default_core() -> Cordic:
     """The default configuration, as ``gaitcore verilog`` emits it."""
     return Cordic(DEFAULT_CONFIG, arch="pipelined")
+
+
+def iterative_core() -> Cordic:
+    """The default configuration on the iterative architecture."""
+    return Cordic(DEFAULT_CONFIG, arch="iterative")

@@ -15,9 +15,11 @@ __all__ = ["CORES", "module_name", "load_core", "check_names"]
 
 CORES: dict[str, str] = {
     "cordic": "gaitcore.hdl.cordic:default_core",
+    "cordic_iterative": "gaitcore.hdl.cordic:iterative_core",
     "isqrt": "gaitcore.hdl.isqrt:default_core",
     "oscillator": "gaitcore.hdl.oscillator:default_core",
     "ik": "gaitcore.hdl.ik:default_core",
+    "learner": "gaitcore.hdl.learner:default_core",
 }
 
 
