@@ -353,8 +353,11 @@ class Learner(wiring.Component):
             with m.If(match[i]):
                 m.d.comb += e_old.eq(te[i])
         e_visit = Signal(shape(TRACE_FMT))
+        e_plus = e_old + PARAM_ONE
+        # An unsigned sum has only the upper rail (a lower-rail test would be constant).
         m.d.comb += e_visit.eq(Mux(trace_mode == TraceMode.ACCUMULATING,
-                                   saturate(e_old + PARAM_ONE, TRACE_FMT), PARAM_ONE))
+                                   Mux(e_plus > TRACE_FMT.max_int, TRACE_FMT.max_int, e_plus),
+                                   PARAM_ONE))
 
         # Sweep pipeline: stage A reads entry j's row, stage B updates it.
         sw_j = Signal(range(nk + 1))
