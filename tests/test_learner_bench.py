@@ -1,0 +1,39 @@
+"""``gaitcore bench learner``: the figures the issue names, and bad input from the CLI."""
+
+import json
+import re
+
+import pytest
+
+from gaitcore.cli import main
+
+
+def test_bench_quick_figures(tmp_path):
+    out = tmp_path / "learner.json"
+    assert main(["bench", "learner", "--quick", "--json", str(out),
+                 "--plot", str(tmp_path / "img")]) == 0
+    fig = json.loads(out.read_text())
+    cpu = fig["cycles_per_update"]
+    assert cpu["Q"] <= 4 and cpu["SARSA"] <= 4
+    assert fig["cycles_per_update_max"]["Q"] == 2
+    for alg in ("WATKINS", "SARSA_LAMBDA"):
+        by_len = fig["trace_cycles_by_length"][alg]
+        assert all(v == 4 + int(n) for n, v in by_len.items())
+    bound = fig["error_bound"]
+    assert all(0 < v <= bound["run_q_learning_this_run"]
+               for k, v in bound["measured_max_diff"].items() if k in ("Q", "SARSA"))
+    trunc = fig["trace_truncation"]["max_abs_q_diff"]
+    assert trunc["1"] >= trunc["16"] >= trunc["64"]
+    for name in ("learner_policy.png", "learner_learning.png", "learner_trace_cost.png"):
+        assert (tmp_path / "img" / name).stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("argv,match", [
+    (["--states", "0"], "--states.*n_states must be in \\[1, 4096\\]"),
+    (["--actions", "40"], "n_actions must be in \\[2, 16\\]"),
+    (["--traces", "0"], "max_traces must be in \\[1, 64\\]"),
+    (["--episodes", "0"], "--episodes must be >= 1"),
+])
+def test_bench_bad_input(argv, match, capsys):
+    assert main(["bench", "learner", "--quick", *argv]) == 2
+    assert re.search(match, capsys.readouterr().err)
