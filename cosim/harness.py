@@ -30,6 +30,7 @@ records waves on every run.
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import random
@@ -559,8 +560,6 @@ def run_cocotb(case: StreamCase, simulator: str = "icarus", seed: int = 0,
     Parameters as :func:`run_amaranth`, plus ``simulator`` (``"icarus"`` or
     ``"verilator"``).  Under pytest a missing simulator skips the test with the reason.
     """
-    from .verilog import VERILATOR_WAIVERS, verilator_make_env, write_core
-
     if simulator not in SIMULATORS:
         raise ValueError(f"simulator must be one of {SIMULATORS}, got {simulator!r}")
     exe = "iverilog" if simulator == "icarus" else "verilator"
@@ -568,6 +567,15 @@ def run_cocotb(case: StreamCase, simulator: str = "icarus", seed: int = 0,
         _skip_or_fail(f"{exe} is not on PATH (for the PyPI Verilator: . scripts/env.sh)")
     prep = _prepare(case, seed, in_stall, out_stall, idle_limit)
     folder = case_dir(case.name, simulator)
+    # Two test sessions on one checkout may run the same case: one at a time per folder.
+    with open(folder / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        return _run_cocotb_in(case, simulator, prep, folder)
+
+
+def _run_cocotb_in(case: StreamCase, simulator: str, prep: _Prepared, folder: Path) -> Outputs:
+    from .verilog import VERILATOR_WAIVERS, verilator_make_env, write_core
+
     v_path, j_path = write_core(prep.core, TOPLEVEL, folder, TOPLEVEL)
     if json.loads(j_path.read_text())["clock"] is None:
         raise ValueError(f"case {case.name}: the core has no clock (no sync logic); the "

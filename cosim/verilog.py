@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-
 import re
 from pathlib import Path
 
@@ -36,6 +35,7 @@ HANDSHAKE_RULES = [
     "ready may depend on valid and on the other stream's ready.",
     "rst is synchronous and active high; it empties the core (every valid goes to 0).",
 ]
+
 
 @contextlib.contextmanager
 def verilator_make_env():
