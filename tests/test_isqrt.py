@@ -171,8 +171,10 @@ def test_icarus(arch):
 
 @pytest.mark.parametrize("arch", ARCHS)
 def test_verilator(arch):
-    run_cocotb(make_case(32, arch, radicands(32, 400, seed=7), "rand"),
-               simulator="verilator", seed=8)
+    case = make_case(32, arch, radicands(32, 400, seed=7), "rand")
+    out = run_cocotb(case, simulator="verilator", seed=8)
+    # Same seed, same cycle-by-cycle behaviour as the Amaranth simulator.
+    assert out.stats == run_amaranth(case, seed=8).stats
 
 
 # --- timing --------------------------------------------------------------------------------
