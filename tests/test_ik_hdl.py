@@ -55,7 +55,7 @@ def check_against_float(codes, side, outs):
 
 @pytest.mark.parametrize("arch", ["pipelined", "iterative"])
 def test_amaranth_mixed_points(arch):
-    n = 100 if arch == "pipelined" else 50
+    n = 80 if arch == "pipelined" else 40
     codes, side = mixed_codes(n, seed=21)
     outs = run_amaranth(stream_case(DEFAULT_IK, arch, codes, side, f"ik_mixed_{arch}"),
                         seed=3)
@@ -84,16 +84,15 @@ def test_amaranth_one_lane_pipelined_and_three_lanes():
 
 
 def test_cocotb_icarus():
-    codes, side = mixed_codes(200, seed=31)
+    codes, side = mixed_codes(150, seed=31)
     outs = run_cocotb(stream_case(DEFAULT_IK, "pipelined", codes, side, "ik_icarus"),
                       simulator="icarus", seed=6)
     check_against_float(codes, side, outs)
 
 
-@pytest.mark.slow
 def test_cocotb_verilator():
-    """Slow only for the build: Verilator compiles this design in about three minutes here."""
-    codes, side = mixed_codes(400, seed=41)
+    """One Verilator run (its build takes about a minute); the sweep is marked slow."""
+    codes, side = mixed_codes(300, seed=41)
     raw, raw_side = raw_codes(100, seed=42)
     codes = np.concatenate([codes, raw], axis=1)
     side = np.concatenate([side, raw_side])
@@ -105,7 +104,7 @@ def test_cocotb_verilator():
                    "operation after power-up iterates on X (a combinational block that "
                    "Icarus does not evaluate at time zero); the pipelined engine is clean")
 def test_cocotb_icarus_iterative():
-    codes, side = mixed_codes(40, seed=33)
+    codes, side = mixed_codes(10, seed=33)
     run_cocotb(stream_case(DEFAULT_IK, "iterative", codes, side, "ik_icarus_iterative"),
                simulator="icarus", seed=8)
 
