@@ -118,7 +118,7 @@ def film_episode(out: str | os.PathLike, *, still: str | os.PathLike | None = No
     frame_dt = 1.0 / fps
     state = {"next": 0.0, "frames": 0, "still_saved": False, "phi": 0.0}
     rng = np.random.default_rng(seed)
-    bar = tqdm(desc="render", unit="frame", disable=not progress)
+    bar = tqdm(desc="render", unit="frame", disable=not progress, mininterval=2.0)
 
     def shoot():
         if data.time + 1e-9 < state["next"]:
