@@ -206,7 +206,7 @@ def plot_policy(run_: dict, path) -> None:
 
     from gaitcore.files import atomic_write_bytes
     from gaitcore.golden.gridfield import CELL_CM, cell_of_state
-    from gaitcore.golden.learner import ACTION_PHI
+    from gaitcore.golden.learner import ACTION_PHI, greedy_action
 
     q = Q_FMT.to_float(run_["bittrue"].q)
     fig, ax = plt.subplots(figsize=(9, 5))
@@ -220,7 +220,7 @@ def plot_policy(run_: dict, path) -> None:
         if not q[s].any():
             ax.text(cx, cy, "-", ha="center", va="center", color="0.6", fontsize=8)
             continue
-        phi = ACTION_PHI[int(np.argmax(q[s]))]
+        phi = ACTION_PHI[greedy_action(q[s])]
         ang = np.radians(phi * 6.0)
         ax.annotate("", xy=(cx + 6 * np.cos(ang), cy + 6 * np.sin(ang)),
                     xytext=(cx - 6 * np.cos(ang), cy - 6 * np.sin(ang)),

@@ -33,7 +33,7 @@ from gaitcore.golden.fixedpoint import Fixed, ceil_log2, register
 
 __all__ = [
     "Q_FMT", "REWARD_FMT", "PARAM_FMT", "TRACE_FMT", "TIMER_FMT", "TD_TARGET_FMT",
-    "TD_ERROR_FMT", "PARAM_ONE", "ACTION_PHI", "Algorithm", "TraceMode", "Kind",
+    "TD_ERROR_FMT", "PARAM_ONE", "ACTION_PHI", "tie_order", "greedy_policy", "Algorithm", "TraceMode", "Kind",
     "LearnerConfig", "LearnerParams", "Experience", "greedy_action", "target_reward_float",
     "LearnerFloat", "check_experience", "step_error_bound", "run_error_bound",
 ]
@@ -56,9 +56,17 @@ TD_ERROR_FMT = register(Fixed(True, 10, 16, name="learner_td_error", unit="rewar
 #: The code of 1.0 in :data:`PARAM_FMT`; parameter codes lie in ``[0, PARAM_ONE]``.
 PARAM_ONE = 1 << PARAM_FMT.frac_bits
 
-#: Turning direction phi of each action index (paper 000, Table 5).  Ordered by size of
-#: turn so that the tie rule (lowest index wins) prefers the smallest turn, left first.
-ACTION_PHI = (0, +1, -1, +2, -2, +4, -4, +7, -7)
+#: Turning direction phi of each action index, in the order of paper 000, Table 5 (and of
+#: the Gymnasium environment's ``PHI_ACTIONS``).
+ACTION_PHI = (-7, -4, -2, -1, 0, +1, +2, +4, +7)
+
+
+def tie_order(n_actions: int) -> tuple[int, ...]:
+    """Preference among equal Q values: the middle action first, then outwards, the upper
+    neighbour before the lower.  For Table 5 that is phi = 0, +1, -1, +2, -2, +4, -4, +7,
+    -7: the smallest turn wins a tie, a left turn before a right one."""
+    mid = n_actions // 2
+    return tuple(sorted(range(n_actions), key=lambda i: (abs(i - mid), -i)))
 
 
 class Algorithm(IntEnum):
@@ -217,8 +225,16 @@ def check_experience(cfg: LearnerConfig, x: Experience) -> None:
 
 
 def greedy_action(row) -> int:
-    """Tie rule: among the maximal entries, the lowest action index."""
-    return int(np.argmax(np.asarray(row)))
+    """Tie rule: among the maximal entries, the first in :func:`tie_order`."""
+    order = tie_order(len(row))
+    return order[int(np.argmax(np.asarray(row)[list(order)]))]
+
+
+def greedy_policy(q) -> np.ndarray:
+    """Greedy action of every row of a table, with the tie rule of :func:`greedy_action`."""
+    q = np.asarray(q)
+    order = np.array(tie_order(q.shape[1]))
+    return order[np.argmax(q[:, order], axis=1)]
 
 
 def target_reward_float(ticks: int, tick_hz: int) -> float:
@@ -343,7 +359,7 @@ class LearnerFloat:
         self.trace_list.insert(0, [s, a, e_old + 1.0 if accumulate else 1.0])
 
     def greedy_policy(self) -> np.ndarray:
-        return np.argmax(self.q, axis=1)
+        return greedy_policy(self.q)
 
 
 def step_error_bound(params: LearnerParams, e_max: float = 1.0) -> dict[str, float]:

@@ -30,7 +30,8 @@ from gaitcore.golden import lfsr
 from gaitcore.golden.fixedpoint import round_shift
 from gaitcore.golden.learner import (
     PARAM_FMT, PARAM_ONE, Q_FMT, REWARD_FMT, TIMER_FMT, TRACE_FMT, Algorithm, Experience,
-    Kind, LearnerConfig, LearnerParams, TraceMode, check_experience, greedy_action)
+    Kind, LearnerConfig, LearnerParams, TraceMode, check_experience, greedy_action,
+    greedy_policy)
 
 __all__ = ["target_reward_code", "LearnerBitTrue"]
 
@@ -169,4 +170,4 @@ class LearnerBitTrue:
         self.trace_list.insert(0, [s, a, e])
 
     def greedy_policy(self) -> np.ndarray:
-        return np.argmax(self.q, axis=1)
+        return greedy_policy(self.q)

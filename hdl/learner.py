@@ -29,7 +29,7 @@ from gaitcore.golden import lfsr as golden_lfsr
 from gaitcore.golden.fixedpoint import ceil_log2
 from gaitcore.golden.learner import (
     PARAM_FMT, PARAM_ONE, Q_FMT, REWARD_FMT, TD_ERROR_FMT, TD_TARGET_FMT, TIMER_FMT,
-    TRACE_FMT, Algorithm, Kind, LearnerConfig, LearnerParams, TraceMode)
+    TRACE_FMT, Algorithm, Kind, LearnerConfig, LearnerParams, TraceMode, tie_order)
 
 from .fixed import round_shift, saturate, shape
 
@@ -57,9 +57,10 @@ ERR_CONFIG = 4
 
 
 def _argmax(m: Module, values, name: str):
-    """Max and its index; ties go to the lowest index (the left operand wins on equal)."""
-    items = [(v, Const(i, unsigned(max(1, ceil_log2(len(values)))))) for i, v in
-             enumerate(values)]
+    """Max and its index.  The leaves stand in :func:`tie_order` and the left operand wins
+    on equal, so a tie goes to the action that comes first in the tie order."""
+    width = max(1, ceil_log2(len(values)))
+    items = [(values[i], Const(i, unsigned(width))) for i in tie_order(len(values))]
     level = 0
     while len(items) > 1:
         nxt = []

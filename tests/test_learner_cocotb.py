@@ -9,7 +9,7 @@ from gaitcore.cosim.learner_tb import (expected, param_ops, random_experiences, 
 from gaitcore.golden.gridfield import GridField, record_learning_run
 from gaitcore.golden.learner import (
     Q_FMT, TIMER_FMT, Algorithm, Experience, Kind, LearnerConfig, LearnerFloat,
-    LearnerParams, TraceMode, run_error_bound)
+    LearnerParams, TraceMode, greedy_policy, run_error_bound)
 from gaitcore.golden.learner_bittrue import LearnerBitTrue, target_reward_code
 from gaitcore.hdl.learner import ERR_STATE, Reg
 
@@ -86,7 +86,7 @@ def recorded_run(alg, episodes, name):
     top2 = np.sort(f.q, axis=1)[:, -2:]
     clear = top2[:, 1] - top2[:, 0] > 2 * bound
     assert clear.sum() >= 25
-    assert np.array_equal(np.argmax(out.table, 1)[clear], np.argmax(f.q, 1)[clear])
+    assert np.array_equal(greedy_policy(out.table)[clear], greedy_policy(f.q)[clear])
 
 
 def test_recorded_learning_run_same_greedy_policy():

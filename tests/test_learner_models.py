@@ -13,9 +13,9 @@ from gaitcore.golden import lfsr
 from gaitcore.golden.gridfield import (CELL_CM, START_CM, GridField, cell_of_state,
                                        record_learning_run, state_of_cell)
 from gaitcore.golden.learner import (
-    Q_FMT, REWARD_FMT, TRACE_FMT, Algorithm, Experience, Kind, LearnerConfig, LearnerFloat,
-    LearnerParams, TraceMode, greedy_action, run_error_bound, step_error_bound,
-    target_reward_float)
+    ACTION_PHI, Q_FMT, REWARD_FMT, TRACE_FMT, Algorithm, Experience, Kind, LearnerConfig,
+    LearnerFloat, LearnerParams, TraceMode, greedy_action, greedy_policy, run_error_bound,
+    step_error_bound, target_reward_float, tie_order)
 from gaitcore.golden.learner_bittrue import LearnerBitTrue, target_reward_code
 
 CFG = LearnerConfig()
@@ -117,11 +117,25 @@ def test_target_reward_needs_positive_time():
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.lists(st.integers(-3, 3), min_size=9, max_size=9))
-def test_greedy_tie_rule_lowest_index(row):
+@given(st.lists(st.integers(-3, 3), min_size=2, max_size=16))
+def test_greedy_tie_rule_smallest_turn_first(row):
     a = greedy_action(row)
     assert row[a] == max(row)
-    assert all(row[k] < row[a] for k in range(a))
+    mid = len(row) // 2
+    for k, v in enumerate(row):
+        if v == row[a] and k != a:   # every other maximum is a larger turn, or the lower twin
+            assert abs(k - mid) > abs(a - mid) or (abs(k - mid) == abs(a - mid) and k < a)
+    assert greedy_policy(np.array([row]))[0] == a
+
+
+def test_tie_order_of_table_5():
+    assert [ACTION_PHI[i] for i in tie_order(9)] == [0, 1, -1, 2, -2, 4, -4, 7, -7]
+    assert greedy_action([0.0] * 9) == ACTION_PHI.index(0)
+
+
+def test_action_table_is_the_environments():
+    env = pytest.importorskip("gaitcore.sim.env")
+    assert tuple(env.PHI_ACTIONS) == ACTION_PHI
 
 
 def test_epsilon_one_always_explores_zero_never():
