@@ -136,6 +136,9 @@ class ServoMap:
                                          f"[{-SERVO_CENTRE}, {SERVO_CENTRE - 1}] ticks, "
                                          f"got {v}")
 
+    def __hash__(self):
+        return hash(tuple((s, tuple(self.signs[s]), tuple(self.offsets[s])) for s in SIDES))
+
     def sign(self, side: str) -> np.ndarray:
         return np.array(self.signs[_check_side(side)], dtype=np.int64)
 

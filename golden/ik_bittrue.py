@@ -36,7 +36,7 @@ Number formats (all from :class:`IKConfig`)
 from __future__ import annotations
 
 import operator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -78,7 +78,6 @@ class IKConfig:
     cordic: CordicConfig = DEFAULT_CORDIC
     servo_map: ServoMap = DEFAULT_SERVO_MAP
     sq_frac: int = 32
-    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if not isinstance(self.geom, LegGeometry):

@@ -135,3 +135,9 @@ def test_config_errors():
         ik_bittrue(DEFAULT_IK, 0, 0, 1 << 30, 0)
     with pytest.raises(ValueError, match="side must be 0"):
         ik_bittrue(DEFAULT_IK, 0, 0, 100, 0, 2)
+
+
+def test_config_is_a_value():
+    """Equal configurations are equal and hash alike (usable as cache keys)."""
+    assert IKConfig() == DEFAULT_IK and hash(IKConfig()) == hash(DEFAULT_IK)
+    assert IKConfig(sq_frac=30) != DEFAULT_IK
