@@ -195,6 +195,7 @@ class Platform:
         self._pd = (_Pd(), _Pd())
         self._next_frame = -math.inf
         self._still_since: float | None = None
+        self._swing_ref = np.zeros(2)
         self._command = [0.0, 0.0, 0.0]
         act = self.handles.gantry_act
         contiguous = bool(np.all(np.diff(act) == 1))
