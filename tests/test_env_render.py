@@ -45,3 +45,15 @@ def test_bad_render_arguments_exit_2_with_a_message(argv, words, tmp_path, capsy
     monkeypatch.chdir(tmp_path)
     assert main(["render", *argv]) == 2
     assert words in capsys.readouterr().err
+
+
+def test_platform_page_pictures_exist():
+    import re
+    from pathlib import Path
+
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    page = (docs / "platform.md").read_text(encoding="utf-8")
+    pictures = re.findall(r"\]\((img/[^)]+\.png)\)", page)
+    assert "img/platform_frame.png" in pictures
+    for rel in pictures:
+        assert (docs / rel).is_file(), rel
