@@ -19,6 +19,14 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "Run the main job of the README's first command and write its plots and report "
         "under --out.",
     ),
+    "train": (
+        "gaitcore.cosim.train",
+        "learn to walk straight: Q-learning in closed loop with the MuJoCo humanoid",
+        "Train the controller (bit-true or float model) on the simulated training "
+        "platform. Writes per-episode metrics (JSON, CSV), walking-path plots by stage, "
+        "learning curves, a Q-table heat map, the Q-table as CSV and report.md under "
+        "--out; checkpoints after every episode, --resume continues an interrupted run.",
+    ),
     "verilog": (
         "gaitcore.cosim.verilog_cli",
         "write Verilog and a JSON port map for each core",

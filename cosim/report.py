@@ -1,0 +1,198 @@
+"""Plots and the report of a training run (paper 000, Table 6 and Figs. 21-23, Table 7)."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+
+from gaitcore.files import atomic_write_bytes, atomic_write_text
+
+__all__ = ["stage_table", "write_report", "plot_paths", "plot_curves", "plot_qtable"]
+
+STAGES = ("initial", "middle", "final")
+
+
+def stages(n: int) -> list[tuple[str, int, int]]:
+    """Thirds of a run of ``n`` episodes, as the paper's 0-200, 201-400, 401-594."""
+    edges = [0, n // 3, (2 * n) // 3, n]
+    return [(name, edges[k], edges[k + 1]) for k, name in enumerate(STAGES)]
+
+
+def stage_table(rows: list[dict]) -> list[dict]:
+    out = []
+    for name, lo, hi in stages(len(rows)):
+        part = rows[lo:hi]
+        if not part:
+            continue
+        dist = np.array([r["walking_distance_m"] for r in part]) * 100
+        off = np.array([r["lateral_offset_m"] for r in part]) * 100
+        dev = np.array([r["mean_path_deviation_m"] for r in part]) * 100
+        out.append({
+            "stage": name, "episodes": f"{lo}-{hi - 1}", "count": len(part),
+            "walking_distance_cm": float(dist.mean()), "lateral_offset_cm": float(off.mean()),
+            "mean_path_deviation_cm": float(dev.mean()),
+            "target_fraction": float(np.mean([r["outcome"] == "target" for r in part])),
+            "fall_fraction": float(np.mean([r["outcome"] == "fall" for r in part])),
+            "mean_reward": float(np.mean([r["reward"] for r in part])),
+        })
+    return out
+
+
+def _save(fig, path: Path) -> None:
+    import matplotlib.pyplot as plt
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def _field(ax, field) -> None:
+    from matplotlib.patches import Rectangle
+    w, h, c = field.length, field.width, field.cell
+    for x in np.arange(0, w + 1e-9, c):
+        ax.axvline(x * 100, color="0.88", lw=0.5, zorder=0)
+    for y in np.arange(0, h + 1e-9, c):
+        ax.axhline(y * 100, color="0.88", lw=0.5, zorder=0)
+    ax.add_patch(Rectangle((0, 0), w * 100, h * 100, fill=False, color="0.3", lw=1))
+    ax.add_patch(Rectangle((c * 100, c * 100), (w - 2 * c) * 100, (h - 2 * c) * 100,
+                           fill=False, color="0.55", lw=0.8, ls="--"))
+    y0, y1 = field.target_y
+    ax.add_patch(Rectangle((field.target_line_x * 100, y0 * 100),
+                           (w - field.target_line_x) * 100, (y1 - y0) * 100,
+                           color="tab:green", alpha=0.25, lw=0))
+    sx, sy = field.start
+    ax.plot([sx * 100], [sy * 100], "k*", ms=9, zorder=5)
+    ax.axhline(sy * 100, color="tab:green", lw=0.6, ls=":")
+    ax.set_xlim(-5, w * 100 + 5)
+    ax.set_ylim(-5, h * 100 + 5)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (cm)")
+    ax.set_ylabel("y (cm)")
+
+
+def plot_paths(rows, paths, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gaitcore.sim.field import DEFAULT_FIELD
+
+    colours = {"target": "tab:green", "danger": "tab:red", "fall": "tab:purple",
+               "timeout": "tab:orange"}
+    fig, axes = plt.subplots(3, 1, figsize=(8, 11))
+    for ax, (name, lo, hi), st in zip(axes, stages(len(rows)), stage_table(rows) + [None] * 3):
+        _field(ax, DEFAULT_FIELD)
+        for r, p in zip(rows[lo:hi], paths[lo:hi]):
+            p = np.asarray(p, dtype=float)
+            ax.plot(p[:, 0] * 100, p[:, 1] * 100, color=colours.get(r["outcome"], "k"),
+                    lw=0.7, alpha=0.6)
+        if st:
+            ax.set_title(f"{name} stage, episodes {st['episodes']}: distance "
+                         f"{st['walking_distance_cm']:.1f} cm, lateral offset "
+                         f"{st['lateral_offset_cm']:.1f} cm, target "
+                         f"{100 * st['target_fraction']:.0f} %", fontsize=9)
+    fig.suptitle("Walking paths by stage (green: target, red: danger, purple: fall)")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def plot_curves(rows, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ep = np.array([r["episode"] for r in rows])
+    dist = np.array([r["walking_distance_m"] for r in rows]) * 100
+    off = np.array([r["lateral_offset_m"] for r in rows]) * 100
+    dev = np.array([r["mean_path_deviation_m"] for r in rows]) * 100
+    hit = np.array([r["outcome"] == "target" for r in rows], dtype=float)
+    k = max(1, min(20, len(rows) // 5))
+
+    def smooth(v):
+        return np.convolve(v, np.ones(k) / k, mode="valid") if len(v) >= k else v
+
+    xs = ep[k - 1:] if len(ep) >= k else ep
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    axes[0].plot(ep, dist, ".", color="0.6", ms=3)
+    axes[0].plot(xs, smooth(dist), color="tab:blue")
+    axes[0].set_ylabel("walking distance (cm)")
+    axes[1].plot(ep, off, ".", color="0.6", ms=3, label="end lateral offset")
+    axes[1].plot(xs, smooth(off), color="tab:red", label=f"offset, mean of {k}")
+    axes[1].plot(xs, smooth(dev), color="tab:orange", label=f"mean path deviation, mean of {k}")
+    axes[1].set_ylabel("cm")
+    axes[1].legend(fontsize=8)
+    axes[2].plot(xs, 100 * smooth(hit), color="tab:green")
+    axes[2].set_ylabel(f"reached target (%), mean of {k}")
+    axes[2].set_xlabel("episode")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle("Learning curves")
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def plot_qtable(q_codes, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gaitcore.golden.learner import ACTION_PHI, Q_FMT
+
+    q = Q_FMT.to_float(np.asarray(q_codes))
+    fig, (a0, a1) = plt.subplots(1, 2, figsize=(12, 6.5),
+                                 gridspec_kw={"width_ratios": [1, 1.6]})
+    lim = max(1e-6, float(np.abs(q).max()))
+    im = a0.imshow(q, aspect="auto", cmap="RdBu", vmin=-lim, vmax=lim)
+    a0.set_xticks(range(len(ACTION_PHI)), [f"{p:+d}" for p in ACTION_PHI])
+    a0.set_yticks(range(0, q.shape[0], 5), [str(s + 1) for s in range(0, q.shape[0], 5)])
+    a0.set_xlabel("action phi (deg)")
+    a0.set_ylabel("state s (paper numbering, 1..60)")
+    a0.set_title("Q(s, a) (as Table 7)")
+    fig.colorbar(im, ax=a0, shrink=0.8)
+    greedy = np.argmax(q, axis=1).reshape(5, 12)
+    best = q.max(axis=1).reshape(5, 12)
+    visited = np.any(q != 0, axis=1).reshape(5, 12)
+    im1 = a1.imshow(np.where(visited, best, np.nan), origin="lower", cmap="viridis",
+                    extent=(0.5, 12.5, 0.5, 5.5))
+    for dy in range(5):
+        for dx in range(12):
+            if visited[dy, dx]:
+                a1.text(dx + 1, dy + 1, f"{ACTION_PHI[greedy[dy, dx]]:+d}", ha="center",
+                        va="center", color="w", fontsize=9)
+    a1.set_xlabel("dx (cell)")
+    a1.set_ylabel("dy (cell)")
+    a1.set_title("greedy phi per cell (colour: max Q; blank: never updated)")
+    fig.colorbar(im1, ax=a1, shrink=0.6)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def write_report(out: Path, rows, paths, q_codes, settings: dict) -> None:
+    out = Path(out)
+    plot_paths(rows, paths, out / "paths_by_stage.png")
+    plot_curves(rows, out / "learning_curves.png")
+    plot_qtable(q_codes, out / "qtable_heatmap.png")
+    table = stage_table(rows)
+    lines = ["# Training report", "",
+             f"Settings: `{settings}`", "",
+             f"{len(rows)} episodes. Walking distance: along x from the start to the end "
+             "position. Lateral offset: the end position's distance from the straight line "
+             "through the start cell along x. Mean path deviation: that distance averaged "
+             "over the whole walk (docs/results.md).", "",
+             "| stage | episodes | walking distance (cm) | lateral offset (cm) | "
+             "mean path deviation (cm) | reached target | fell | mean reward |",
+             "|---|---|---|---|---|---|---|---|"]
+    for st in table:
+        lines.append(f"| {st['stage']} | {st['episodes']} | {st['walking_distance_cm']:.1f} | "
+                     f"{st['lateral_offset_cm']:.1f} | {st['mean_path_deviation_cm']:.1f} | "
+                     f"{100 * st['target_fraction']:.0f} % | {100 * st['fall_fraction']:.0f} % "
+                     f"| {st['mean_reward']:.3f} |")
+    lines += ["", "Paper 000, Table 6 (594 episodes): initial 95.4 / 22.8 cm, middle "
+              "100.0 / 21.1 cm, final 148.8 / 14.8 cm (distance / lateral offset).", "",
+              "![paths](paths_by_stage.png)", "", "![curves](learning_curves.png)", "",
+              "![q-table](qtable_heatmap.png)", ""]
+    atomic_write_text(out / "report.md", "\n".join(lines))
+    from gaitcore.files import atomic_write_json
+    atomic_write_json(out / "stages.json", table)
