@@ -49,9 +49,6 @@ NINE_ACTIONS = (-7.0, -4.0, -2.0, -1.0, 0.0, 1.0, 2.0, 4.0, 7.0)
 #: Default parameters shipped with the package (equal to ``GaitParams()``).
 DEFAULT_TOML = Path(__file__).with_name("gait_default.toml")
 
-# Longest phase the hardware counters hold (ticks of one gait-cycle phase).
-MAX_PHASE_TICKS = 4000
-
 
 def _check_range(name: str, value, lo: float, hi: float, *, lo_open=False, hi_open=False,
                  unit: str = "") -> float:
@@ -234,8 +231,6 @@ class Kind(enum.IntEnum):
     FALL = 2   # C_QTR from v0 to target: A = target, B = v0 - target
     BLEND = 3  # C_HALF from v0 to target: A = (v0 + target)/2, B = (v0 - target)/2
 
-
-KIND_BASIS = {Kind.RISE: Basis.S_QTR, Kind.FALL: Basis.C_QTR, Kind.BLEND: Basis.C_HALF}
 
 
 class PhaseInfo(NamedTuple):
