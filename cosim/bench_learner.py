@@ -11,8 +11,8 @@ Figures (stable keys):
   learning run measured;
 * ``trace_truncation``: on the recorded SARSA(lambda) run, the largest
   ``|Q_list - Q_exact|`` of a trace list of length K against exact traces over all pairs;
-* ``learning``: per algorithm, success rate, walking distance and lateral offset per stage
-  of a 600-episode run on the grid field (paper 000, Table 6's stages).
+* ``learning``: per algorithm and field-noise seed, success rate, walking distance and
+  lateral offset per stage of a 600-episode run on the grid field (Table 6's stages).
 
 ``--plot DIR`` also draws ``learner_policy.png``, ``learner_learning.png`` and
 ``learner_trace_cost.png``.
@@ -29,6 +29,9 @@ from gaitcore.golden.learner import (
 from gaitcore.golden.learner_bittrue import LearnerBitTrue
 
 STAGES = ((0, 200), (200, 400), (400, 600))
+#: Field-noise seeds of the learning runs; the policy figure shows Q-learning at POLICY_SEED.
+SEEDS = (1, 2, 3)
+POLICY_SEED = 2
 #: Parameters of the recorded runs (docs/learner.md quotes them).
 RUN_PARAMS = {"alpha": 0.2, "gamma": 0.95, "lam": 0.8, "epsilon": 0.1}
 
@@ -81,12 +84,14 @@ def measure_cycles(cfg: LearnerConfig, n: int, seed: int = 0) -> tuple[dict, dic
     return per_alg, by_len
 
 
-def learning_runs(cfg: LearnerConfig, episodes: int, progress: bool = True) -> dict:
+def learning_runs(cfg: LearnerConfig, episodes: int, seed: int = 1,
+                  progress: bool = True) -> dict:
     out = {}
     for alg in Algorithm:
         p = LearnerParams(**RUN_PARAMS, algorithm=alg)
         b = LearnerBitTrue(cfg, p)
-        ops, eps = record_learning_run(b, GridField(), episodes, seed=1, progress=progress)
+        ops, eps = record_learning_run(b, GridField(), episodes, seed=seed,
+                                       progress=progress)
         f = LearnerFloat(cfg, p)
         n = 0
         for op in ops:
@@ -139,7 +144,11 @@ def run(args) -> dict:
     per_alg, by_len = measure_cycles(cfg, 60 if quick else 400)
     # The field has 60 states and 9 actions whatever size the cycle figures were taken at.
     field_cfg = LearnerConfig(max_traces=cfg.max_traces, tick_hz=cfg.tick_hz)
-    runs = learning_runs(field_cfg, episodes, progress=not quick)
+    runs = learning_runs(field_cfg, episodes, seed=1, progress=not quick)
+    # One-step learners are sensitive to the field noise: report several seeds.
+    more = {seed: learning_runs(field_cfg, episodes, seed=seed, progress=False)
+            for seed in (SEEDS[1:] if not quick else ())}
+    by_seed = {1: runs, **more}
     lam_run = runs[Algorithm.SARSA_LAMBDA]
     truncation = trace_truncation(field_cfg, lam_run["ops"], lam_run["params"])
     q_params = runs[Algorithm.Q]["params"]
@@ -167,15 +176,18 @@ def run(args) -> dict:
             "greedy_states_equal_of_60": policy_agree,
         },
         "trace_truncation": {"algorithm": "SARSA_LAMBDA", "max_abs_q_diff": truncation},
-        "learning": {alg.name: stage_table(r["episodes"]) for alg, r in runs.items()},
+        "learning": {alg.name: {f"seed_{seed}": stage_table(rs[alg]["episodes"])
+                                for seed, rs in by_seed.items()} for alg in Algorithm},
         "params": RUN_PARAMS,
         "episodes": episodes,
     }
     if args.plot:
         from gaitcore.files import ensure_out_dir
         out_dir = ensure_out_dir(args.plot, "--plot")
-        plot_policy(runs[Algorithm.Q], out_dir / "learner_policy.png")
-        plot_learning(runs, out_dir / "learner_learning.png")
+        policy_run = by_seed.get(POLICY_SEED, runs)[Algorithm.Q]
+        plot_policy(policy_run, out_dir / "learner_policy.png",
+                    POLICY_SEED if POLICY_SEED in by_seed else 1)
+        plot_learning(by_seed, out_dir / "learner_learning.png")
         plot_trace_cost(by_len, truncation, out_dir / "learner_trace_cost.png")
     return figures
 
@@ -199,7 +211,7 @@ def _axes_field(ax):
     ax.set_ylabel("y (cm)")
 
 
-def plot_policy(run_: dict, path) -> None:
+def plot_policy(run_: dict, path, seed: int) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -226,8 +238,9 @@ def plot_policy(run_: dict, path) -> None:
                     xytext=(cx - 6 * np.cos(ang), cy - 6 * np.sin(ang)),
                     arrowprops={"arrowstyle": "->", "color": "tab:red", "lw": 1.2})
         ax.text(cx, cy - 5.5, f"{phi:+d}", ha="center", va="center", fontsize=7)
-    ax.set_title("Greedy policy after Q-learning on the grid field (phi per state; arrows "
-                 "at 6x the turn), last 15 episodes")
+    ax.set_title(f"Greedy phi per state after {len(run_['episodes'])} episodes of "
+                 f"Q-learning (seed {seed}; arrows at 6x the turn), last 15 paths",
+                 fontsize=10)
     fig.tight_layout()
     import io
     buf = io.BytesIO()
@@ -236,7 +249,7 @@ def plot_policy(run_: dict, path) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def plot_learning(runs: dict, path) -> None:
+def plot_learning(by_seed: dict, path) -> None:
     import io
 
     import matplotlib
@@ -246,13 +259,15 @@ def plot_learning(runs: dict, path) -> None:
     from gaitcore.files import atomic_write_bytes
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
-    for alg, r in runs.items():
-        eps = r["episodes"]
-        ok = np.array([e.outcome == Kind.TARGET for e in eps], dtype=float)
+    for k, alg in enumerate(Algorithm):
+        ok = np.mean([[e.outcome == Kind.TARGET for e in rs[alg]["episodes"]]
+                      for rs in by_seed.values()], axis=0)
+        dist = np.mean([[e.distance_cm for e in rs[alg]["episodes"]]
+                        for rs in by_seed.values()], axis=0)
         w = min(50, len(ok))
-        a1.plot(np.convolve(ok, np.ones(w) / w, mode="valid"), label=alg.name)
-        dist = np.array([e.distance_cm for e in eps])
-        a2.plot(np.convolve(dist, np.ones(w) / w, mode="valid"), label=alg.name)
+        color = f"C{k}"
+        a1.plot(np.convolve(ok, np.ones(w) / w, mode="valid"), color=color, label=alg.name)
+        a2.plot(np.convolve(dist, np.ones(w) / w, mode="valid"), color=color, label=alg.name)
     a1.set_xlabel("episode")
     a1.set_ylabel(f"target reached (moving mean of {w})")
     a2.set_xlabel("episode")
@@ -260,8 +275,8 @@ def plot_learning(runs: dict, path) -> None:
     a1.legend()
     a1.grid(alpha=0.3)
     a2.grid(alpha=0.3)
-    fig.suptitle("Learning on the grid field (bit-true learner, alpha 0.2, gamma 0.95, "
-                 "lambda 0.8, epsilon 0.1)")
+    fig.suptitle(f"Learning on the grid field, mean of {len(by_seed)} noise seeds (bit-true "
+                 "learner, alpha 0.2, gamma 0.95, lambda 0.8, epsilon 0.1)", fontsize=10)
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
