@@ -80,6 +80,18 @@ def test_one_step_is_one_stride(env):
     assert t_first == pytest.approx(2 * T + T, abs=0.011)
 
 
+def test_actions_turn_the_robot_the_way_phi_says(env):
+    yaw = {}
+    for action in (0, 4, 8):                       # phi = -7, 0, +7
+        env.reset(seed=5)
+        for _ in range(6):
+            info = env.step(action)[4]
+        yaw[PHI_ACTIONS[action]] = info["torso_yaw"]
+    # Turning left (phi > 0) raises the heading, turning right lowers it, by several degrees.
+    assert yaw[7] - yaw[0] > np.radians(10)
+    assert yaw[0] - yaw[-7] > np.radians(10)
+
+
 def test_same_seed_same_episode():
     a, b = StraightWalkEnv(), StraightWalkEnv()
     try:

@@ -108,9 +108,10 @@ def test_eq13_keeps_the_marker_area_in_its_band():
     assert rise_rate <= p.config.omega_c * 1.05
 
 
-def test_full_cycle_operation_end_return_start(caplog):
+@pytest.mark.parametrize("tracking", ["ideal", pytest.param("camera", marks=pytest.mark.slow)])
+def test_full_cycle_operation_end_return_start(caplog, tracking):
     caplog.set_level(logging.INFO, logger="gaitcore.sim.platform")
-    model, data, p = _standin()
+    model, data, p = _standin(tracking=tracking)
     _start_operation(model, data, p)
     _scripted_walk(model, data, p, _walk_path, 30.0)    # drifts into the danger ring
     assert p.state is S.END and p.end_reason == "danger"
