@@ -500,7 +500,7 @@ class FloatGait:
     def tick(self) -> GaitSample:
         seq = self._seq
         phase, index, new_phase, new_stride = seq.advance()
-        t = self._n * self.params.dt
+        t = self._n / self.params.tick_rate
         self._n += 1
         if phase == 0:
             v = self._values

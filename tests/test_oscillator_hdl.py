@@ -166,3 +166,11 @@ def test_bad_configuration_refused():
     with pytest.raises(ValueError, match="phi must be in"):
         WalkScenario(GaitParams(), [12.0])
     assert isinstance(encode_params(GaitParams()), ParamCodes)
+
+
+@pytest.mark.slow
+def test_many_longer_random_walks():
+    """Forty walks with up to 20 ticks a half phase and twelve gait cycles each."""
+    scs = [random_walk(1000 + seed, max_ticks_half=20, cycles=12) for seed in range(40)]
+    for sc, r in zip(scs, run_amaranth(scs)):
+        check_walk(sc, r)

@@ -1,0 +1,88 @@
+"""Bit-true gait model against the float model, at realistic phase lengths.
+
+The core equals the bit-true model bit for bit (tests/test_oscillator_*.py, on short
+phases to keep the simulations quick); here the bit-true model itself is held to the
+issue's bounds over the full parameter ranges, up to 1 kHz and 1000 ticks a phase.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings, strategies as st
+
+from gaitcore.cosim.oscillator_tb import POS_TOL_MM, YAW_TOL_DEG
+from gaitcore.golden.fixedpoint import registered_formats
+from gaitcore.golden.gait import NINE_ACTIONS, FloatGait, GaitParams, trajectory
+from gaitcore.golden.gait_bittrue import (
+    PHI, POS, BitTrueGait, bittrue_trajectory, encode_params)
+
+
+@st.composite
+def long_walks(draw):
+    rate = draw(st.sampled_from([50.0, 100.0, 250.0, 1000.0]))
+    period = draw(st.floats(0.3, 1.0 if rate < 1000 else 0.5))
+    p = GaitParams(period=period, tick_rate=rate, stride=0.0,
+                   sway_y=draw(st.floats(0.0, 0.05)), sway_x=draw(st.floats(-0.05, 0.05)),
+                   bob_z=draw(st.floats(0.0, 0.02)), lift_gait=draw(st.floats(0.0, 0.05)),
+                   lift_start=draw(st.floats(0.0, 0.05)), lift_end=draw(st.floats(0.0, 0.05)),
+                   height=draw(st.floats(0.1, 0.19)), phi_max=10.0)
+    # Strides up to the leg's reach (and at most 20 cm).
+    reach = min(0.2, 0.999 * p.max_stride)
+    p = p.replace(stride=draw(st.floats(0.0, 1.0)) * reach)
+    phis = draw(st.lists(st.sampled_from(NINE_ACTIONS), min_size=1, max_size=3))
+    strides = draw(st.lists(st.tuples(st.floats(0.0, 1.0).map(lambda f: f * reach),
+                                      st.floats(0.0, 0.05)),
+                            min_size=len(phis), max_size=len(phis)))
+    return p, phis, strides
+
+
+@settings(max_examples=12, deadline=None)
+@given(long_walks())
+def test_bittrue_within_bounds_of_float_model(walk):
+    p, phis, strides = walk
+    f = trajectory(p, phis, strides)
+    b = bittrue_trajectory(p, phis, strides)
+    for key in ("phase", "stride", "boundary", "mode", "swing"):
+        np.testing.assert_array_equal(f[key], b[key])
+    for key in ("waist", "left", "right"):
+        err = np.abs(f[key] - b[key])
+        assert err[:, :3].max() * 1e3 <= POS_TOL_MM
+        if err.shape[1] == 4:
+            assert np.degrees(err[:, 3].max()) <= YAW_TOL_DEG
+    assert b["last"][-1] and b["last"].sum() == 1
+
+
+def test_bittrue_api_matches_float_model():
+    p = GaitParams()
+    f, b = FloatGait(p, phi=4.0), BitTrueGait(p, phi=4.0)
+    for g in (f, b):
+        g.set_stride(0.06, 0.02)
+        g.request_stop()
+    sf, sb = [], []
+    while not f.done:
+        sf.append(f.tick())
+    while not b.done:
+        sb.append(b.tick())
+    assert [s.phase for s in sf] == [s.phase for s in sb]
+    assert [s.t for s in sf] == [s.t for s in sb]
+    assert sf[-1].phase == sb[-1].phase == 0 and sf[-1].mode == "idle"
+    np.testing.assert_allclose([s.left for s in sf], [s.left for s in sb], atol=5e-5)
+
+
+def test_formats_registered_and_commands_quantised():
+    names = registered_formats()
+    for n in ("gait_pos", "gait_yaw", "gait_coef", "gait_shape", "gait_phase", "gait_phi",
+              "gait_yaw_per_deg"):
+        assert n in names
+    for phi in NINE_ACTIONS:
+        assert PHI.to_float(PHI.to_int(phi)) == phi   # the nine actions are exact codes
+    for rate, period in ((50.0, 2.0), (100.0, 0.44), (1000.0, 2.0), (1000.0, 0.004)):
+        p = GaitParams(period=period, tick_rate=rate)
+        codes = encode_params(p)
+        assert codes.ticks_half == p.ticks_half
+        for n, inc in ((codes.ticks_half, codes.inc_half), (p.ticks_gait, codes.inc_gait)):
+            # The accumulator never wraps within a phase and ends within half an LSB per
+            # tick of a full phase.
+            assert (n - 1) * inc < 1 << 28
+            assert abs(n * inc - (1 << 28)) <= n / 2
+    assert encode_params(GaitParams()).height == POS.to_int(0.19)
