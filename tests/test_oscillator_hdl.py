@@ -174,3 +174,15 @@ def test_many_longer_random_walks():
     scs = [random_walk(1000 + seed, max_ticks_half=20, cycles=12) for seed in range(40)]
     for sc, r in zip(scs, run_amaranth(scs)):
         check_walk(sc, r)
+
+
+def test_bench_oscillator_quick(tmp_path):
+    import json
+
+    from gaitcore.cli import main
+    out = tmp_path / "osc.json"
+    assert main(["bench", "--quick", "oscillator", "--json", str(out)]) == 0
+    fig = json.loads(out.read_text())
+    assert fig["cycles_per_sample"] == Oscillator().max_cycles_per_sample
+    assert 0 < fig["pos_max_err_mm"] <= 0.05 and 0 < fig["yaw_max_err_deg"] <= 0.01
+    assert fig["table_sweep"]["6"]["pos_max_err_mm"] < fig["table_sweep"]["3"]["pos_max_err_mm"]
