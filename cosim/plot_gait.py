@@ -14,7 +14,6 @@ float or bit-true model, placed on the floor by :func:`gaitcore.golden.gait.worl
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np

@@ -14,7 +14,7 @@ output stream and held until taken.
 
 from __future__ import annotations
 
-from amaranth.hdl import Array, Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Array, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
@@ -22,7 +22,7 @@ from amaranth.lib.wiring import In, Out
 from gaitcore.golden.gait import PHASES, Basis, Coord, Kind, StrideValues, phase_plan
 from gaitcore.golden.gait_bittrue import (
     COEF, DEFAULT_OSC, DIV_BITS, EVAL_SHIFT, K3_CODE, K7_CODE, PHASE, PHASE_BITS, PHI, POS,
-    QUARTER_TURN, SHAPE, STRIDE_BITS, TICK_BITS, YAW, YAW_PER_DEG, YAW_SHIFT, OscConfig,
+    QUARTER_TURN, SHAPE, STRIDE_BITS, TICK_BITS, YAW, YAW_SHIFT, OscConfig,
     ParamCodes)
 
 from .fixed import round_shift, saturate, shape
@@ -435,7 +435,6 @@ class Oscillator(wiring.Component):
         m.d.comb += mag.eq(Mux(phi_l < 0, -phi_l, phi_l))
         yaw3 = Signal(shape(YAW), name="yaw3")
         yaw7 = Signal(shape(YAW), name="yaw7")
-        assert YAW_PER_DEG.width <= 24
         m.d.comb += [yaw3.eq(round_shift(mag * K3_CODE, YAW_SHIFT)),
                      yaw7.eq(round_shift(mag * K7_CODE, YAW_SHIFT))]
         quarter = Signal(shape(POS), name="quarter")
