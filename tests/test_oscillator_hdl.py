@@ -19,20 +19,16 @@ from gaitcore.golden.gait_bittrue import (
 from gaitcore.hdl.oscillator import Oscillator, cfg_payload
 
 N_RANDOM = 20
+# Walks run back to back in groups (one simulation each), so pytest-xdist can spread them.
+GROUPS = 4
 
 
-@pytest.fixture(scope="module")
-def random_runs():
-    scs = [random_walk(seed, max_ticks_half=4) for seed in range(N_RANDOM)]
-    return scs, run_amaranth(scs)
-
-
-@pytest.mark.parametrize("k", range(N_RANDOM))
-def test_random_walk_bit_true_and_within_float_bounds(random_runs, k):
-    scs, results = random_runs
-    sc = scs[k]
-    assert sorted(sc.phis) == sorted(NINE_ACTIONS)
-    check_walk(sc, results[k])
+@pytest.mark.parametrize("group", range(GROUPS))
+def test_random_walks_bit_true_and_within_float_bounds(group):
+    scs = [random_walk(seed, max_ticks_half=4) for seed in range(group, N_RANDOM, GROUPS)]
+    for sc, r in zip(scs, run_amaranth(scs)):
+        assert sorted(sc.phis) == sorted(NINE_ACTIONS)
+        check_walk(sc, r)
 
 
 def test_default_gait_one_walk():
