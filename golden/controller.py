@@ -9,9 +9,9 @@ core (:mod:`gaitcore.hdl.controller`) performs:
 2. A terminal event ends the episode: the last decision ``(s, a)`` is updated with the
    reward of eq. 21 (60/t at the target, -1 in danger) and nothing walks any more.
 3. If this tick starts a new gait cycle (the previous sample was the last of a stride), the
-   learner decides: Q-learning and Watkins first update the previous decision with
-   ``r = 0`` and ``s' = s``, then choose ``a`` epsilon-greedily in ``s``; SARSA variants
-   choose first (the update needs ``a'``).  ``phi = ACTION_PHI[a]`` goes to the
+   learner decides: Q-learning first updates the previous decision with ``r = 0`` and
+   ``s' = s``, then chooses ``a`` epsilon-greedily in ``s``; SARSA, Watkins Q(lambda) and
+   SARSA(lambda) choose first, since their update needs ``a'``.  ``phi = ACTION_PHI[a]`` goes to the
    oscillator, which latches it at this very tick.
 4. The oscillator steps; its waist and ankle samples become the leg-frame targets of the
    IK; the IK gives six goal positions per leg.
@@ -196,7 +196,7 @@ class _ControllerBase:
 
     def _decide(self, state: int) -> tuple[int, bool]:
         alg = self.config.learner.algorithm
-        act_first = alg in (Algorithm.SARSA, Algorithm.SARSA_LAMBDA)
+        act_first = alg != Algorithm.Q
         if act_first:
             a, explored = self.learner.act(state)
         if self._prev is not None:

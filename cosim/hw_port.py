@@ -1,0 +1,170 @@
+"""The top-level controller core behind the closed loop's port interface.
+
+:class:`HardwarePort` speaks to the core's ports through a small *bus* with three
+coroutines (``put`` a stream transaction, ``get`` one, ``pulse`` a strobe), so the same port
+drives the Amaranth simulator (:class:`AmaranthBus`) and the generated Verilog under cocotb
+(:class:`gaitcore.cosim.hw_cocotb.CocotbBus`); ``set`` holds a level input.  Either way Python wakes once per
+transaction, never once per clock.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gaitcore.golden.controller import ControllerConfig, TickOut
+from gaitcore.golden.gait_bittrue import encode_params
+from gaitcore.golden.learner import Kind, Q_FMT
+
+__all__ = ["HardwarePort", "AmaranthBus", "run_in_amaranth", "learner_writes"]
+
+
+def learner_writes(config: ControllerConfig, epsilon: float | None = None) -> list[tuple]:
+    """``(addr, data)`` register writes that configure the learner core."""
+    from dataclasses import replace
+
+    from gaitcore.hdl.learner import Reg
+
+    params = config.learner if epsilon is None else replace(config.learner, epsilon=epsilon)
+    c = params.codes()
+    return [(Reg.ALPHA, c["alpha"]), (Reg.GAMMA, c["gamma"]), (Reg.LAMBDA, c["lam"]),
+            (Reg.EPSILON, c["epsilon"]), (Reg.ALGORITHM, int(params.algorithm)),
+            (Reg.TRACE_MODE, int(params.trace_mode))]
+
+
+class HardwarePort:
+    """Closed-loop port of a :class:`gaitcore.hdl.controller.Controller`.
+
+    Parameters
+    ----------
+    bus : AmaranthBus or CocotbBus
+    config : ControllerConfig
+        Written into the core by :meth:`configure`.
+    """
+
+    def __init__(self, bus, config: ControllerConfig):
+        from gaitcore.hdl.oscillator import cfg_payload
+
+        self.bus = bus
+        self.config = config
+        self._osc_cfg = cfg_payload(encode_params(config.gait), tick_div=0)
+        self._last = None
+
+    async def configure(self, seed: bool = True) -> None:
+        from gaitcore.hdl.learner import Reg
+
+        from gaitcore.golden.gait_bittrue import POS
+
+        self.bus.set("stride", POS.to_int(self.config.gait.stride))
+        self.bus.set("lift", POS.to_int(self.config.gait.lift_gait))
+        await self.bus.put("osc_cfg", self._osc_cfg)
+        for addr, value in learner_writes(self.config):
+            await self.bus.put("learner_cfg", {"addr": addr, "data": value})
+        if seed:
+            await self.bus.put("learner_cfg", {"addr": Reg.SEED,
+                                               "data": self.config.lfsr_seed})
+
+    async def set_epsilon(self, epsilon: float) -> None:
+        from gaitcore.hdl.learner import Reg
+        from gaitcore.golden.learner import PARAM_FMT
+
+        await self.bus.put("learner_cfg", {"addr": Reg.EPSILON,
+                                           "data": PARAM_FMT.to_int(epsilon)})
+
+    async def load_table(self, q_codes) -> None:
+        q = np.asarray(q_codes, dtype=np.int64)
+        Q_FMT.check_code(q, "Q-table")
+        for s, row in enumerate(q):
+            await self.bus.put("load", {"s": s, "q": [int(v) for v in row]})
+
+    async def dump_table(self) -> np.ndarray:
+        rows = []
+        for s in range(self.config.learner_config.n_states):
+            await self.bus.put("dump_req", {"s": s})
+            p = await self.bus.get("dump")
+            rows.append(list(p["q"]))
+        return np.array(rows, dtype=np.int64)
+
+    async def begin_episode(self) -> None:
+        await self.bus.pulse("begin")
+
+    async def tick(self, state: int, event: Kind) -> TickOut:
+        await self.bus.put("obs", {"state": int(state), "event": int(event)})
+        p = await self.bus.get("cmd")
+        goals = np.array(list(p["goals"]), dtype=np.int64)
+        decided = bool(p["decided"])
+        return TickOut(goals, bool(p["walking"]), decided,
+                       int(p["state"]) if decided else -1,
+                       int(p["action"]) if decided else -1, bool(p["explored"]),
+                       bool(p["unreachable"]))
+
+
+class AmaranthBus:
+    """Bus over an Amaranth simulator testbench context."""
+
+    def __init__(self, ctx, dut):
+        self.ctx, self.dut = ctx, dut
+
+    async def put(self, name: str, payload: dict) -> None:
+        ctx, s = self.ctx, getattr(self.dut, name)
+        ctx.set(s.payload, payload)
+        ctx.set(s.valid, 1)
+        await ctx.tick().until(s.ready)
+        ctx.set(s.valid, 0)
+
+    async def get(self, name: str) -> dict:
+        ctx, s = self.ctx, getattr(self.dut, name)
+        ctx.set(s.ready, 1)
+        payload, = await ctx.tick().sample(s.payload).until(s.valid)
+        ctx.set(s.ready, 0)
+        return _plain(payload)
+
+    def set(self, name: str, value: int) -> None:
+        self.ctx.set(getattr(self.dut, name), value)
+
+    async def pulse(self, name: str) -> None:
+        ctx, sig = self.ctx, getattr(self.dut, name)
+        ctx.set(sig, 1)
+        await ctx.tick()
+        ctx.set(sig, 0)
+
+
+def _plain(value):
+    """A sampled payload (struct and array constants) as plain dicts, lists and ints."""
+    from amaranth.hdl import Const
+    from amaranth.lib import data
+    if isinstance(value, (data.View, data.Const)):
+        layout = data.Layout.cast(value.shape())
+        if isinstance(layout, data.ArrayLayout):
+            return [_plain(value[k]) for k in range(layout.length)]
+        return {name: _plain(value[name]) for name, _ in layout}
+    if isinstance(value, Const):
+        return value.value
+    return int(value)
+
+
+def run_in_amaranth(config: ControllerConfig, body, *, ik_arch: str = "pipelined",
+                    vcd: str | None = None):
+    """Elaborate the controller, configure it, and run ``await body(port)`` in the
+    Amaranth simulator; return its result."""
+    from amaranth.sim import Simulator
+
+    from gaitcore.hdl.controller import Controller
+
+    dut = Controller(ik_arch=ik_arch, learner_config=config.learner_config,
+                     ik_config=config.ik)
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    out = {}
+
+    async def testbench(ctx):
+        port = HardwarePort(AmaranthBus(ctx, dut), config)
+        await port.configure()
+        out["result"] = await body(port)
+
+    sim.add_testbench(testbench)
+    if vcd:
+        with sim.write_vcd(vcd):
+            sim.run()
+    else:
+        sim.run()
+    return out["result"]

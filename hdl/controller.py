@@ -1,0 +1,348 @@
+"""The gait controller's top level: learner, oscillator, leg IK, episode timer and reward.
+
+One ``obs`` transaction per control tick in, one ``cmd`` transaction out, with the very
+sequence of :mod:`gaitcore.golden.controller` (which :class:`BitTrueController` runs on the
+bit-true models and this core must equal bit for bit):
+
+1. take ``obs`` (state ``s`` of the robot's cell, event); the learner's episode timer counts
+   the tick;
+2. a terminal event (``TARGET`` or ``DANGER``) sends the last decision's experience; the
+   learner computes the reward of eq. 21 (60/t from its timer, or -1) and the episode ends;
+3. at a stride boundary the learner decides (Q-learning: experience, then action request;
+   the other algorithms need the next action in their update: action request, then
+   experience), and
+   ``phi = ACTION_PHI[a]`` goes to the oscillator, which latches it at this tick;
+4. the oscillator makes the tick's sample; the glue turns waist and ankle into each leg's
+   hip-relative target (the IK's length and angle formats); the IK solves left then right;
+5. ``cmd`` carries the twelve goal positions and what was decided.
+
+Configuration goes through the cores' own ports: ``osc_cfg`` (the oscillator's register
+image, which must use the external tick, ``tick_div = 0``), ``learner_cfg`` (alpha, gamma,
+lambda, epsilon, algorithm, seed), ``load``/``dump_req``/``dump`` (the Q-table), ``clear``.
+``begin`` starts an episode.
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Array, Const, Module, Mux, Signal, signed, unsigned
+from amaranth.lib import data, stream, wiring
+from amaranth.lib.wiring import In, Out
+
+from gaitcore.golden.controller import YAW_TO_ANGLE, YAW_TO_ANGLE_FMT
+from gaitcore.golden.gait_bittrue import PHI, POS, TICK_BITS
+from gaitcore.golden.geometry import DEFAULT_LEG
+from gaitcore.golden.ik import JOINTS
+from gaitcore.golden.ik_bittrue import DEFAULT_IK, GOAL, IKConfig
+from gaitcore.golden.learner import ACTION_PHI, Algorithm, Kind, LearnerConfig
+
+from .fixed import saturate, shape
+from .ik import LegIK
+from .learner import Learner, Reg
+from .oscillator import Oscillator
+
+__all__ = ["Controller", "OBS_LAYOUT", "cmd_layout", "default_core"]
+
+OBS_LAYOUT = data.StructLayout({"state": unsigned(6), "event": unsigned(2)})
+
+
+def cmd_layout(config: LearnerConfig) -> data.StructLayout:
+    return data.StructLayout({
+        "goals": data.ArrayLayout(shape(GOAL), 12),
+        "walking": unsigned(1),
+        "decided": unsigned(1),
+        "state": unsigned(config.state_bits),
+        "action": unsigned(config.action_bits),
+        "explored": unsigned(1),
+        "unreachable": unsigned(1),
+    })
+
+
+class Controller(wiring.Component):
+    """Learner -> oscillator -> two-leg IK, one control tick per transaction.
+
+    Parameters
+    ----------
+    ik_arch : str
+        Architecture of the IK's CORDIC and square root (``"pipelined"``, ``"iterative"``).
+    learner_config : LearnerConfig
+        Q-table size (60 x 9) and timer rate.
+    ik_config : IKConfig
+
+    Members
+    -------
+    obs : In(stream.Signature(StructLayout{state, event}))
+        One per control tick: the robot's state (0..59) and ``Kind`` (0 normal, 1 target,
+        2 danger or fall).
+    cmd : Out(stream.Signature(cmd_layout))
+        One per ``obs``: twelve goal positions (left hip yaw .. ankle roll, then right),
+        ``walking`` (0 once the episode ended), ``decided`` with ``state``, ``action``,
+        ``explored`` when a decision was made at this tick, ``unreachable``.
+    begin : In(1)
+        Strobe: start an episode (the oscillator starts its walk).
+    stride, lift : In(gait_pos)
+        Stride length S^G and gait lift H^G, held by the host; the oscillator latches them
+        at each stride boundary (a balance learner may modulate them later).
+    osc_cfg, learner_cfg, load, dump_req, dump, clear
+        The oscillator's and the learner's configuration and table ports.
+    walking : Out(1)
+    error : Out(3)
+        The learner's sticky error flags.
+    """
+
+    def __init__(self, ik_arch: str = "pipelined",
+                 learner_config: LearnerConfig = LearnerConfig(),
+                 ik_config: IKConfig = DEFAULT_IK):
+        if learner_config.n_actions != len(ACTION_PHI):
+            raise ValueError(f"learner_config.n_actions must be {len(ACTION_PHI)}, got "
+                             f"{learner_config.n_actions}")
+        if learner_config.n_states > 64:
+            raise ValueError(f"learner_config.n_states must be <= 64 (6-bit state), got "
+                             f"{learner_config.n_states}")
+        self._lc = learner_config
+        self._ik_cfg = ik_config
+        self.osc = Oscillator()
+        self.learner = Learner(learner_config)
+        self.ik = LegIK(ik_config, arch=ik_arch)
+        super().__init__({
+            "obs": In(stream.Signature(OBS_LAYOUT)),
+            "cmd": Out(stream.Signature(cmd_layout(learner_config))),
+            "begin": In(1),
+            "stride": In(shape(POS)),
+            "lift": In(shape(POS)),
+            "osc_cfg": In(self.osc.cfg.signature.flip()),
+            "learner_cfg": In(self.learner.cfg.signature.flip()),
+            "load": In(self.learner.load.signature.flip()),
+            "dump_req": In(self.learner.dump_req.signature.flip()),
+            "dump": Out(self.learner.dump.signature),
+            "clear": In(1),
+            "walking": Out(1),
+            "error": Out(3),
+        })
+
+    @property
+    def latency(self):
+        return None
+
+    def port_docs(self) -> dict:
+        return {
+            "obs.payload.state": {"format": None, "unit": "state",
+                                  "meaning": "cell of the robot, 12 * dy + dx (0..59)"},
+            "obs.payload.event": {"format": None, "unit": "",
+                                  "meaning": "0 normal, 1 target, 2 danger (or fall)"},
+            "cmd.payload.goals": {"format": GOAL, "unit": "tick",
+                                  "meaning": "12 servo goal positions: left leg hip yaw, "
+                                             "hip roll, hip pitch, knee, ankle pitch, ankle "
+                                             "roll, then the right leg"},
+            "cmd.payload.walking": {"format": None, "unit": "",
+                                    "meaning": "1 while the episode goes on"},
+            "cmd.payload.decided": {"format": None, "unit": "",
+                                    "meaning": "a decision was made at this tick"},
+            "cmd.payload.state": {"format": None, "unit": "state",
+                                  "meaning": "state of the decision"},
+            "cmd.payload.action": {"format": None, "unit": "action",
+                                   "meaning": f"action index; phi = {ACTION_PHI} deg"},
+            "cmd.payload.explored": {"format": None, "unit": "",
+                                     "meaning": "the action was an epsilon (random) one"},
+            "cmd.payload.unreachable": {"format": None, "unit": "",
+                                        "meaning": "an IK target was saturated to reach"},
+        }
+
+    def elaborate(self, platform):
+        m = Module()
+        m.submodules.osc = osc = self.osc
+        m.submodules.learner = learner = self.learner
+        m.submodules.ik = ik = self.ik
+
+        wiring.connect(m, wiring.flipped(self.osc_cfg), osc.cfg)
+        wiring.connect(m, wiring.flipped(self.learner_cfg), learner.cfg)
+        wiring.connect(m, wiring.flipped(self.load), learner.load)
+        wiring.connect(m, wiring.flipped(self.dump_req), learner.dump_req)
+        wiring.connect(m, wiring.flipped(self.dump), learner.dump)
+        m.d.comb += [learner.clear.eq(self.clear), self.error.eq(learner.error)]
+
+        cfg = self._ik_cfg
+        lc = self._lc
+
+        # Snooped configuration: the stride length in ticks and the algorithm (the order of
+        # action request and experience depends on it).
+        ticks_half = Signal(TICK_BITS - 1)
+        with m.If(self.osc_cfg.valid & self.osc_cfg.ready):
+            m.d.sync += ticks_half.eq(self.osc_cfg.payload.ticks_half)
+        act_first = Signal()
+        with m.If(self.learner_cfg.valid & self.learner_cfg.ready
+                  & (self.learner_cfg.payload.addr == Reg.ALGORITHM)):
+            alg = self.learner_cfg.payload.data
+            with m.If(alg <= max(Algorithm)):
+                m.d.sync += act_first.eq(alg != Algorithm.Q)
+
+        # Episode state.
+        walking = Signal()
+        have_prev = Signal()
+        s_prev = Signal(lc.state_bits)
+        a_prev = Signal(lc.action_bits)
+        until = Signal(TICK_BITS + 2)          # ticks until the next stride boundary
+        obs_s = Signal(6)
+        obs_e = Signal(2)
+        m.d.comb += self.walking.eq(walking)
+        m.d.comb += osc.start.eq(self.begin)
+        with m.If(self.begin):
+            m.d.sync += [walking.eq(1), have_prev.eq(0), until.eq(ticks_half << 1)]
+
+        # Decision and response registers.
+        phi = Signal(shape(PHI))
+        m.d.comb += [osc.phi.eq(phi), osc.stride.eq(self.stride), osc.lift.eq(self.lift)]
+        resp = Signal(self.cmd.payload.shape())
+        phi_rom = Array(Const(PHI.to_int(float(p)), shape(PHI)) for p in ACTION_PHI)
+
+        # The tick's sample and the IK inputs derived from it.
+        sample = Signal(osc.o.payload.shape())
+        side = Signal()
+        hip = POS.to_int(DEFAULT_LEG.hip_spacing / 2)
+        shift = cfg.length.frac_bits - POS.frac_bits
+        foot = [sample.left, sample.right]
+        w = sample.waist
+        lx = Signal(shape(cfg.length))
+        ly = Signal(shape(cfg.length))
+        lz = Signal(shape(cfg.length))
+        yaw = Signal(shape(cfg.angle))
+        fx = Signal(shape(POS))
+        fy = Signal(shape(POS))
+        fz = Signal(shape(POS))
+        fyaw = Signal(shape(POS))
+        hy = Signal(signed(POS.width))
+        m.d.comb += [
+            fx.eq(Mux(side, foot[1].x, foot[0].x)), fy.eq(Mux(side, foot[1].y, foot[0].y)),
+            fz.eq(Mux(side, foot[1].z, foot[0].z)),
+            fyaw.eq(Mux(side, foot[1].yaw, foot[0].yaw)),
+            hy.eq(Mux(side, -hip, hip)),
+            lx.eq(saturate((fx - w.x) << shift, cfg.length)),
+            ly.eq(saturate((fy - w.y - hy) << shift, cfg.length)),
+            lz.eq(saturate((w.z - fz) << shift, cfg.length)),
+            yaw.eq(((fyaw * YAW_TO_ANGLE + (1 << (YAW_TO_ANGLE_FMT.frac_bits - 1)))
+                    >> YAW_TO_ANGLE_FMT.frac_bits)[:cfg.angle.width]),
+            ik.i.payload.side.eq(side),
+            ik.i.payload.lx.eq(lx), ik.i.payload.ly.eq(ly), ik.i.payload.lz.eq(lz),
+            ik.i.payload.yaw.eq(yaw),
+        ]
+
+        m.d.comb += [
+            self.cmd.payload.eq(resp),
+            learner.exp.payload.s.eq(s_prev),
+            learner.exp.payload.a.eq(a_prev),
+            learner.exp.payload.s_next.eq(obs_s),
+            learner.exp.payload.r.eq(0),
+            learner.exp.payload.terminal.eq(0),
+            learner.action_req.payload.s.eq(obs_s),
+        ]
+
+        with m.FSM():
+            with m.State("IDLE"):
+                m.d.comb += self.obs.ready.eq(1)
+                with m.If(self.obs.valid):
+                    m.d.sync += [obs_s.eq(self.obs.payload.state),
+                                 obs_e.eq(self.obs.payload.event),
+                                 resp.decided.eq(0), resp.explored.eq(0),
+                                 resp.state.eq(0), resp.action.eq(0)]
+                    with m.If(~walking):
+                        m.d.sync += resp.walking.eq(0)
+                        m.next = "RESPOND"
+                    with m.Else():
+                        m.d.comb += learner.tick.eq(1)
+                        with m.If(self.obs.payload.event != Kind.NORMAL):
+                            m.next = "TERMINAL"
+                        with m.Elif(until == 0):
+                            m.d.sync += until.eq((ticks_half << 2) - 1)
+                            with m.If(act_first):
+                                m.next = "ACT"
+                            with m.Elif(have_prev):
+                                m.next = "LEARN"
+                            with m.Else():
+                                m.next = "ACT"
+                        with m.Else():
+                            m.d.sync += until.eq(until - 1)
+                            m.next = "TICK"
+
+            with m.State("TERMINAL"):
+                m.d.comb += learner.exp.payload.kind.eq(obs_e)
+                with m.If(have_prev):
+                    m.d.comb += learner.exp.valid.eq(1)
+                with m.If(~have_prev | learner.exp.ready):
+                    m.d.sync += [walking.eq(0), resp.walking.eq(0), resp.unreachable.eq(0)]
+                    m.next = "RESPOND"
+
+            with m.State("LEARN"):
+                # The previous decision's experience, r = 0 (not terminal); a_next is the
+                # action just chosen when the algorithm acts first, else 0.
+                m.d.comb += [learner.exp.payload.kind.eq(Kind.NORMAL),
+                             learner.exp.payload.a_next.eq(resp.action),
+                             learner.exp.valid.eq(1)]
+                with m.If(learner.exp.ready):
+                    with m.If(act_first):
+                        m.next = "SET_PHI"
+                    with m.Else():
+                        m.next = "ACT"
+
+            with m.State("ACT"):
+                m.d.comb += learner.action_req.valid.eq(1)
+                with m.If(learner.action_req.ready):
+                    m.next = "ACT_WAIT"
+
+            with m.State("ACT_WAIT"):
+                m.d.comb += learner.action.ready.eq(1)
+                with m.If(learner.action.valid):
+                    m.d.sync += [resp.action.eq(learner.action.payload.a),
+                                 resp.explored.eq(learner.action.payload.explored),
+                                 resp.decided.eq(1), resp.state.eq(obs_s)]
+                    with m.If(act_first & have_prev):
+                        m.next = "LEARN"
+                    with m.Else():
+                        m.next = "SET_PHI"
+
+            with m.State("SET_PHI"):
+                m.d.sync += [phi.eq(phi_rom[resp.action]), have_prev.eq(1),
+                             s_prev.eq(obs_s), a_prev.eq(resp.action)]
+                m.next = "TICK"
+
+            with m.State("TICK"):
+                m.d.comb += osc.tick.eq(1)
+                m.next = "SAMPLE"
+
+            with m.State("SAMPLE"):
+                m.d.comb += osc.o.ready.eq(1)
+                with m.If(osc.o.valid):
+                    m.d.sync += [sample.eq(osc.o.payload), side.eq(0),
+                                 resp.unreachable.eq(0), resp.walking.eq(1)]
+                    m.next = "IK_LEFT"
+
+            with m.State("IK_LEFT"):
+                m.d.comb += ik.i.valid.eq(1)
+                with m.If(ik.i.ready):
+                    m.d.sync += side.eq(1)
+                    m.next = "IK_RIGHT"
+
+            with m.State("IK_RIGHT"):
+                m.d.comb += ik.i.valid.eq(1)
+                with m.If(ik.i.ready):
+                    m.next = "IK_COLLECT_LEFT"
+
+            for name, base, nxt in (("IK_COLLECT_LEFT", 0, "IK_COLLECT_RIGHT"),
+                                    ("IK_COLLECT_RIGHT", 6, "RESPOND")):
+                with m.State(name):
+                    m.d.comb += ik.o.ready.eq(1)
+                    with m.If(ik.o.valid):
+                        goals = ik.o.payload.goals
+                        m.d.sync += [resp.goals[base + k].eq(getattr(goals, j))
+                                     for k, j in enumerate(JOINTS)]
+                        with m.If(ik.o.payload.unreachable):
+                            m.d.sync += resp.unreachable.eq(1)
+                        m.next = nxt
+
+            with m.State("RESPOND"):
+                m.d.comb += self.cmd.valid.eq(1)
+                with m.If(self.cmd.ready):
+                    m.next = "IDLE"
+        return m
+
+
+def default_core() -> Controller:
+    return Controller()
