@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gaitcore.golden.learner import (
-    PARAM_FMT, PARAM_ONE, Q_FMT, Experience, Kind, LearnerConfig, LearnerParams)
+    PARAM_FMT, PARAM_ONE, Q_FMT, REWARD_FMT, Experience, Kind, LearnerConfig, LearnerParams)
 from gaitcore.golden.learner_bittrue import LearnerBitTrue
 
 __all__ = ["param_ops", "expand", "expected", "Outcome", "run_amaranth", "run_cocotb",
@@ -265,7 +265,7 @@ def random_experiences(config: LearnerConfig, n: int, rng: np.random.Generator, 
         out.append(Experience(
             s=int(rng.integers(ns)), a=int(rng.integers(config.n_actions)), kind=kind,
             s_next=int(rng.integers(ns)), a_next=int(rng.integers(config.n_actions)),
-            r=int(rng.integers(Q_FMT.min_int, Q_FMT.max_int + 1)) if rng.random() < 0.2
+            r=int(rng.integers(REWARD_FMT.min_int, REWARD_FMT.max_int + 1)) if rng.random() < 0.2
             else int(rng.integers(-(1 << 17), 1 << 17)),
             terminal=bool(rng.random() < 0.1), ticks=int(rng.integers(0, tick_max + 1))))
     return out

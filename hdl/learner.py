@@ -393,8 +393,11 @@ class Learner(wiring.Component):
 
         # Grant logic shared by the idle state and the chained accept of a one-step update.
         higher = clear_pending | self.cfg.valid | self.load.valid | self.dump_req.valid
-        s_ok = lambda s: s < ns  # noqa: E731
-        a_ok = lambda a: a < na  # noqa: E731
+        def s_ok(s):
+            return s < ns
+
+        def a_ok(a):
+            return a < na
 
         def accept_experience(may):
             """Drive the ready and read addresses for an experience; returns the handshake."""
