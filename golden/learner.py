@@ -33,8 +33,8 @@ from gaitcore.golden.fixedpoint import Fixed, ceil_log2, register
 
 __all__ = [
     "Q_FMT", "REWARD_FMT", "PARAM_FMT", "TRACE_FMT", "TIMER_FMT", "TD_TARGET_FMT",
-    "TD_ERROR_FMT", "PARAM_ONE", "ACTION_PHI", "tie_order", "greedy_policy", "Algorithm", "TraceMode", "Kind",
-    "LearnerConfig", "LearnerParams", "Experience", "greedy_action", "target_reward_float",
+    "TD_ERROR_FMT", "PARAM_ONE", "ACTION_PHI", "tie_order", "greedy_policy", "Algorithm",
+    "TraceMode", "Kind", "LearnerConfig", "LearnerParams", "Experience", "greedy_action", "target_reward_float",
     "LearnerFloat", "check_experience", "step_error_bound", "run_error_bound",
 ]
 
