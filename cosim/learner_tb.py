@@ -154,8 +154,14 @@ def _row_codes(view_value, n_actions: int) -> tuple[int, ...]:
     return tuple(Q_FMT.wrap(int(view_value[i])) for i in range(n_actions))
 
 
-def run_amaranth(config: LearnerConfig, ops, vcd: str | None = None) -> Outcome:
-    """Run a scenario on the Amaranth simulator; the table is dumped at the end."""
+def run_amaranth(config: LearnerConfig, ops, vcd: str | None = None,
+                 out_delay: int = 0) -> Outcome:
+    """Run a scenario on the Amaranth simulator; the table is dumped at the end.
+
+    ``out_delay``: clocks the bench holds an output stream's ``ready`` low after each
+    request; meanwhile it checks that ``valid``, once high, stays high and the payload
+    holds still (raises ``AssertionError`` otherwise).
+    """
     from amaranth.hdl import Module, Signal
     from amaranth.sim import Simulator
 
@@ -177,6 +183,15 @@ def run_amaranth(config: LearnerConfig, ops, vcd: str | None = None) -> Outcome:
         return now
 
     async def get(ctx, port):
+        first = None
+        for k in range(out_delay):
+            _, _, valid, value = await ctx.tick().sample(port.valid, port.payload)
+            if first is not None:
+                assert valid and value == first, (
+                    f"{port.signature}: valid or payload changed while ready was low "
+                    f"({first} -> {value}, valid {valid}), clock {k} of the wait")
+            elif valid:
+                first = value
         ctx.set(port.ready, 1)
         (value,) = await ctx.tick().sample(port.payload).until(port.valid)
         ctx.set(port.ready, 0)

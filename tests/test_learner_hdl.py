@@ -20,9 +20,9 @@ from gaitcore.hdl.learner import ERR_ACTION, ERR_CONFIG, ERR_STATE, Learner, Reg
 SMALL = LearnerConfig(tick_hz=4)
 
 
-def check(cfg, ops, label):
+def check(cfg, ops, label, out_delay=0):
     answers, table, flags = expected(cfg, ops)
-    out = run_amaranth(cfg, ops)
+    out = run_amaranth(cfg, ops, out_delay=out_delay)
     for k, (got, want) in enumerate(zip(out.answers, answers)):
         assert got == want, f"{label}: answer {k}: core {got}, model {want}"
     assert len(out.answers) == len(answers), f"{label}: {len(out.answers)} answers, " \
@@ -73,6 +73,17 @@ def test_bit_exact_random(alg, mode):
     out = check(SMALL, mixed_scenario(SMALL, alg, mode, 600, seed=int(alg) * 10 + mode),
                 f"{alg.name}/{mode.name}")
     assert out.error == ERR_STATE | ERR_ACTION
+
+
+def test_outputs_hold_still_until_taken():
+    """Action and dump answers wait 5 clocks for ready: valid and payload must not move."""
+    rng = np.random.default_rng(8)
+    p = LearnerParams(epsilon=0.5)
+    ops = param_ops(p) + [("load", 3, list(range(-4, 5)))]
+    for x in random_experiences(SMALL, 60, rng, hot_states=4):
+        ops += [("exp", x), ("act", int(rng.integers(4))), ("dump", int(rng.integers(4)))]
+    ops += [("act", 62), ("dump", 63)]
+    check(SMALL, ops, "held outputs", out_delay=5)
 
 
 def _lengths_after_visit(cfg, p, xs):
