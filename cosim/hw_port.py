@@ -143,9 +143,9 @@ def _plain(value):
 
 
 def run_in_amaranth(config: ControllerConfig, body, *, ik_arch: str = "pipelined",
-                    vcd: str | None = None):
-    """Elaborate the controller, configure it, and run ``await body(port)`` in the
-    Amaranth simulator; return its result."""
+                    vcd: str | None = None, configure: bool = True):
+    """Elaborate the controller, configure it (unless ``body`` does), and run
+    ``await body(port)`` in the Amaranth simulator; return its result."""
     from amaranth.sim import Simulator
 
     from gaitcore.hdl.controller import Controller
@@ -158,7 +158,8 @@ def run_in_amaranth(config: ControllerConfig, body, *, ik_arch: str = "pipelined
 
     async def testbench(ctx):
         port = HardwarePort(AmaranthBus(ctx, dut), config)
-        await port.configure()
+        if configure:
+            await port.configure()
         out["result"] = await body(port)
 
     sim.add_testbench(testbench)

@@ -32,6 +32,25 @@ class ModelPort:
     def learner(self):
         return self.controller.learner
 
+    async def configure(self) -> None:
+        """The model was configured on creation (the hardware ports write registers)."""
+
+    async def set_epsilon(self, epsilon: float) -> None:
+        from dataclasses import replace
+        self.learner.set_params(replace(self.learner.params, epsilon=epsilon))
+
+    async def load_table(self, q_codes) -> None:
+        from gaitcore.golden.learner import Q_FMT
+        q = np.asarray(q_codes, dtype=np.int64)
+        Q_FMT.check_code(q, "Q-table")
+        if self.kind == "fixed":
+            self.learner.load_table(q)
+        else:
+            self.learner.q = Q_FMT.to_float(q)
+
+    async def dump_table(self) -> np.ndarray:
+        return self.q_codes()
+
     async def begin_episode(self) -> None:
         self.controller.begin_episode()
 

@@ -26,7 +26,8 @@ from gaitcore.files import atomic_write_json, atomic_write_text
 from gaitcore.golden.fixedpoint import Fixed
 
 __all__ = ["convert", "verilog_ports", "payload_fields", "stream_members", "port_map",
-           "write_core", "HANDSHAKE_RULES", "VERILATOR_WAIVERS", "verilator_make_env"]
+           "write_core", "HANDSHAKE_RULES", "VERILATOR_WAIVERS", "verilator_make_env",
+           "icarus_time_zero"]
 
 HANDSHAKE_RULES = [
     "A transfer happens at a rising clk edge where valid and ready are both 1.",
@@ -57,6 +58,25 @@ def verilator_make_env():
             os.environ.pop("MAKEFLAGS", None)
         else:
             os.environ["MAKEFLAGS"] = old
+
+
+def icarus_time_zero(v_path) -> Path:
+    """A copy of the Verilog (``<name>_icarus.v``) whose ``always @*`` blocks all run once
+    before the first clock edge.
+
+    Yosys makes every combinational block read a dummy register initialised to 0 so that it
+    runs at time zero; Icarus applies declaration initialisers before the blocks wait, so an
+    output that depends only on registers still at their initial value stays X.  Changing
+    every module's dummy at 1 ns wakes every block.
+    """
+    v_path = Path(v_path)
+    text = v_path.read_text()
+    fixed = re.sub(r"(reg (\\\$auto\$verilog_backend\S*)\s*= 0;)",
+                   lambda mt: f"{mt.group(1)}\n  initial #1 {mt.group(2)} = 1;", text)
+    out = v_path.with_name(f"{v_path.stem}_icarus.v")
+    if not (out.is_file() and out.read_text() == fixed):
+        atomic_write_text(out, fixed)
+    return out
 
 
 #: Verilator warnings waived for Amaranth/Yosys Verilog, in ``--lint-only -Wall`` and in

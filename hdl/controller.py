@@ -129,10 +129,10 @@ class Controller(wiring.Component):
                                   "meaning": "cell of the robot, 12 * dy + dx (0..59)"},
             "obs.payload.event": {"format": None, "unit": "",
                                   "meaning": "0 normal, 1 target, 2 danger (or fall)"},
-            "cmd.payload.goals": {"format": GOAL, "unit": "tick",
-                                  "meaning": "12 servo goal positions: left leg hip yaw, "
-                                             "hip roll, hip pitch, knee, ankle pitch, ankle "
-                                             "roll, then the right leg"},
+            **{f"cmd.payload.goals.{k}": {
+                "format": GOAL, "unit": "tick",
+                "meaning": f"servo goal position, {('left', 'right')[k // 6]} "
+                           f"{JOINTS[k % 6]}"} for k in range(12)},
             "cmd.payload.walking": {"format": None, "unit": "",
                                     "meaning": "1 while the episode goes on"},
             "cmd.payload.decided": {"format": None, "unit": "",
