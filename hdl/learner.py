@@ -11,9 +11,9 @@ same cycle (read port A for ``s``, B for ``s'``).  The trace list is ``max_trace
 registers of ``(s, a, e)`` kept in move-to-front order.
 
 Cycles (clock edges from accepting an experience to accepting the next, inputs always
-valid): Q-learning and SARSA 2 (accept and read; target; write and accept the next, the
-read ports being transparent to the write); Q(lambda) and SARSA(lambda) ``4 + n`` with
-``n`` the trace-list length after the visit (one list entry per clock).  A ``TARGET``
+valid): Q-learning and SARSA 3 (accept and read; max tree; TD error; write and accept the
+next, the read ports being transparent to the write); Q(lambda) and SARSA(lambda)
+``5 + n`` with ``n`` the trace-list length after the visit (one list entry per clock).  A ``TARGET``
 experience waits for the 60/t divider if the timer changed less than
 :attr:`Learner.divider_cycles` clocks ago; the divider works in the background, so at a
 tick rate far below the clock it is always ready.
@@ -163,7 +163,7 @@ class Learner(wiring.Component):
 
     def cycles_per_update(self, algorithm: Algorithm, n_traces: int = 0) -> int:
         """Sustained clocks per experience (``n_traces``: list length after the visit)."""
-        return 4 + n_traces if Algorithm(algorithm).uses_traces else 2
+        return 5 + n_traces if Algorithm(algorithm).uses_traces else 3
 
     def port_docs(self) -> dict:
         idx = {"format": None, "unit": "index"}
@@ -330,16 +330,19 @@ class Learner(wiring.Component):
             with m.Case(Kind.GIVEN):
                 m.d.comb += reward.eq(cur_r)
 
-        td_target = Signal(shape(TD_TARGET_FMT))
+        # Pipeline registers: the max tree, the gamma product and the alpha product each
+        # get a clock of their own.
+        boot_r = Signal(shape(Q_FMT))
         q_sa_r = Signal(shape(Q_FMT))
         greedy_next = Signal()
         gl = Signal(shape(PARAM_FMT))
-        ad = Signal(shape(TD_ERROR_FMT))
+        td_target = Signal(shape(TD_TARGET_FMT))
         delta = Signal(shape(TD_ERROR_FMT))
+        ad = Signal(shape(TD_ERROR_FMT))
         ad_now = Signal(shape(TD_ERROR_FMT))
         q_upd = Signal(shape(Q_FMT))
         m.d.comb += [
-            delta.eq(td_target - q_sa_r),
+            td_target.eq(Mux(cur_term, reward, reward + round_shift(gamma * boot_r, _FRAC))),
             ad_now.eq(round_shift(alpha * delta, _FRAC)),
             q_upd.eq(saturate(q_sa_r + ad_now, Q_FMT)),
         ]
@@ -362,21 +365,17 @@ class Learner(wiring.Component):
 
         # Sweep pipeline: stage A reads entry j's row, stage B updates it.
         sw_j = Signal(range(nk + 1))
+        # The products of entry j are taken in stage A, beside its row read.
         p_valid = Signal()
         p_s = Signal(cfg.state_bits)
         p_a = Signal(cfg.action_bits)
-        p_e = Signal(shape(TRACE_FMT))
         p_j = Signal(range(nk))
         last_nz = Signal(range(nk + 1))
         cut = Signal()
-        inc = Signal(signed(TD_ERROR_FMT.width + TRACE_FMT.width - _FRAC + 2))
+        p_inc = Signal(signed(TD_ERROR_FMT.width + TRACE_FMT.width - _FRAC + 2))
+        p_decay = Signal(shape(TRACE_FMT))
         q_sweep = Signal(shape(Q_FMT))
-        e_decay = Signal(shape(TRACE_FMT))
-        m.d.comb += [
-            inc.eq(round_shift(ad * p_e, _FRAC)),
-            q_sweep.eq(saturate(row_a[p_a] + inc, Q_FMT)),
-            e_decay.eq(round_shift(gl * p_e, _FRAC)),
-        ]
+        m.d.comb += q_sweep.eq(saturate(row_a[p_a] + p_inc, Q_FMT))
 
         # Defaults.
         m.d.comb += [
@@ -472,13 +471,16 @@ class Learner(wiring.Component):
                     m.next = "EXP1"
 
             with m.State("EXP1"):
-                gm = round_shift(gamma * boot, _FRAC)
                 m.d.sync += [
-                    td_target.eq(Mux(cur_term, reward, reward + gm)),
+                    boot_r.eq(boot),
                     q_sa_r.eq(q_sa),
                     greedy_next.eq(q_next == max_b),
                     gl.eq(round_shift(gamma * lam, _FRAC)),
                 ]
+                m.next = "EXP_TD"
+
+            with m.State("EXP_TD"):
+                m.d.sync += delta.eq(td_target - q_sa_r)
                 m.next = "EXP2"
 
             with m.State("EXP2"):
@@ -508,8 +510,11 @@ class Learner(wiring.Component):
             with m.State("SWEEP"):
                 with m.If(sw_j != n_tr):
                     m.d.comb += rd_a.addr.eq(ts[sw_j])
+                    e_j = te[sw_j]
                     m.d.sync += [p_valid.eq(1), p_s.eq(ts[sw_j]), p_a.eq(ta[sw_j]),
-                                 p_e.eq(te[sw_j]), p_j.eq(sw_j), sw_j.eq(sw_j + 1)]
+                                 p_inc.eq(round_shift(ad * e_j, _FRAC)),
+                                 p_decay.eq(round_shift(gl * e_j, _FRAC)),
+                                 p_j.eq(sw_j), sw_j.eq(sw_j + 1)]
                 with m.Else():
                     m.d.sync += p_valid.eq(0)
                 final_nz = Signal.like(last_nz)
@@ -520,8 +525,8 @@ class Learner(wiring.Component):
                         m.d.comb += wr.data[i].eq(Mux(p_a == i, q_sweep, row_a[i]))
                     for i in range(nk):
                         with m.If(p_j == i):
-                            m.d.sync += te[i].eq(e_decay)
-                    with m.If(e_decay != 0):
+                            m.d.sync += te[i].eq(p_decay)
+                    with m.If(p_decay != 0):
                         m.d.comb += final_nz.eq(p_j + 1)
                     m.d.sync += last_nz.eq(final_nz)
                 with m.If((sw_j == n_tr) & p_valid):

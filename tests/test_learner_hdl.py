@@ -98,7 +98,7 @@ def _lengths_after_visit(cfg, p, xs):
 
 @pytest.mark.parametrize("alg", list(Algorithm))
 def test_cycles_per_update(alg):
-    """Back-to-back experiences: 2 clocks for Q/SARSA, 4 + n with n traces listed."""
+    """Back-to-back experiences: 3 clocks for Q/SARSA, 5 + n with n traces listed."""
     cfg = LearnerConfig(max_traces=8)
     p = LearnerParams(alpha=0.3, gamma=0.9, lam=0.9, epsilon=0.0, algorithm=alg)
     rng = np.random.default_rng(5)
@@ -112,7 +112,7 @@ def test_cycles_per_update(alg):
         assert list(gaps) == [core.cycles_per_update(alg, n) for n in lengths]
         assert max(lengths) == cfg.max_traces   # the list filled and evicted
     else:
-        assert set(gaps) == {core.cycles_per_update(alg)} == {2}
+        assert set(gaps) == {core.cycles_per_update(alg)} == {3}
 
 
 @pytest.mark.parametrize("sign", [1, -1])
