@@ -87,6 +87,8 @@ VERILATOR_WAIVERS = [
     "-Wno-UNUSEDSIGNAL",  # unused high bits of intermediate wires, payload views
     "-Wno-PROCASSINIT",   # registers get their reset value as a declaration initialiser
     "-Wno-DECLFILENAME",  # files are named after the core, modules gaitcore_<core>
+    "-Wno-ALWNEVER",      # a payload field tied to a constant becomes an always @* with
+                          # no inputs; its declaration initialiser holds the same constant
     "-Wno-CASEINCOMPLETE",  # a Switch becomes a casez without default after a default
                             # assignment: uncovered values keep it, no latch
 ]

@@ -230,8 +230,6 @@ class Controller(wiring.Component):
             learner.exp.payload.s.eq(s_prev),
             learner.exp.payload.a.eq(a_prev),
             learner.exp.payload.s_next.eq(obs_s),
-            learner.exp.payload.r.eq(0),
-            learner.exp.payload.terminal.eq(0),
             learner.action_req.payload.s.eq(obs_s),
         ]
 

@@ -38,12 +38,12 @@ def saturate(value, fmt: Fixed):
     """Expression: ``value`` (any width, signed if it may be negative) clipped to ``fmt``.
 
     Returns a value of ``fmt``'s shape.  This is the HDL twin of :meth:`Fixed.saturate`.
+    The rails are constants of ``fmt``'s shape, so the Mux is at least as wide as the format
+    and a narrower ``value`` is sign- (or zero-) extended before the result is cut to width.
     """
     lo, hi = rails(fmt)
-    return Mux(value > fmt.max_int, hi,
-               Mux(value < fmt.min_int, lo, value[:fmt.width])).as_signed() \
-        if fmt.signed else \
-        Mux(value > fmt.max_int, hi, Mux(value < 0, lo, value[:fmt.width]))
+    clipped = Mux(value > fmt.max_int, hi, Mux(value < fmt.min_int, lo, value))
+    return clipped[:fmt.width].as_signed() if fmt.signed else clipped[:fmt.width]
 
 
 def round_shift(value, amount: int):

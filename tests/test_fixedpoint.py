@@ -111,5 +111,23 @@ def test_hdl_saturate_and_round_shift_match_model():
     for v, s, r in seen:
         assert s == fmt.saturate(v), v
         assert r == round_shift(v, 3), v
+    # A value narrower than the format keeps its sign.
+    wide = Fixed(True, 10, 0)
+    narrow = Signal(range(-8, 8))
+    out = Signal(hfixed.shape(wide))
+    m2 = Module()
+    m2.d.comb += out.eq(hfixed.saturate(narrow, wide))
+    sim2 = Simulator(m2)
+    seen2 = []
+
+    async def tb2(ctx):
+        for v in range(-8, 8):
+            ctx.set(narrow, v)
+            await ctx.delay(1e-9)
+            seen2.append((v, ctx.get(out)))
+
+    sim2.add_testbench(tb2)
+    sim2.run()
+    assert all(v == o for v, o in seen2), seen2
     ufmt = Fixed(False, 3, 1)
     assert hfixed.const(ufmt, 2.26).value == ufmt.to_int(2.26) == 5
