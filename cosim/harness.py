@@ -574,12 +574,14 @@ def run_cocotb(case: StreamCase, simulator: str = "icarus", seed: int = 0,
 
 
 def _run_cocotb_in(case: StreamCase, simulator: str, prep: _Prepared, folder: Path) -> Outputs:
-    from .verilog import VERILATOR_WAIVERS, verilator_make_env, write_core
+    from .verilog import VERILATOR_WAIVERS, icarus_time_zero, verilator_make_env, write_core
 
     v_path, j_path = write_core(prep.core, TOPLEVEL, folder, TOPLEVEL)
     if json.loads(j_path.read_text())["clock"] is None:
         raise ValueError(f"case {case.name}: the core has no clock (no sync logic); the "
                          f"cocotb bench drives clk and rst")
+    if simulator == "icarus":
+        v_path = icarus_time_zero(v_path)
 
     runner = _runner(simulator)
     # Waves support is always compiled in (cheap); dumping is switched on per run, so a

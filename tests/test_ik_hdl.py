@@ -100,10 +100,9 @@ def test_cocotb_verilator():
                simulator="verilator", seed=7)
 
 
-@pytest.mark.xfail(strict=True, reason="hdl/cordic.py iterative under Icarus: its first "
-                   "operation after power-up iterates on X (a combinational block that "
-                   "Icarus does not evaluate at time zero); the pipelined engine is clean")
 def test_cocotb_icarus_iterative():
+    """Also the regression test of the Icarus time-zero fix (cosim.verilog.icarus_time_zero):
+    without it the iterative CORDIC's first operation iterates on X."""
     codes, side = mixed_codes(10, seed=33)
     run_cocotb(stream_case(DEFAULT_IK, "iterative", codes, side, "ik_icarus_iterative"),
                simulator="icarus", seed=8)
