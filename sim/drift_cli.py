@@ -1,4 +1,4 @@
-"""``gaitcore walk``: the untrained walk (phi = 0) of robot instances, as figures and a plot.
+"""``gaitcore drift``: the untrained walk (phi = 0) of robot instances, as figures and a plot.
 
 Each run sets the robot down on the start cell facing +x and walks it open loop, alone on
 a flat floor, until it crosses the target line, falls or has walked ``--max-strides`` gait
