@@ -57,25 +57,31 @@ ERR_CONFIG = 4
 
 
 def _argmax(m: Module, values, name: str):
-    """Max and its index.  The leaves stand in :func:`tie_order` and the left operand wins
-    on equal, so a tie goes to the action that comes first in the tie order."""
+    """Max and its index, all comparisons side by side (one comparator deep, not a tree).
+
+    With the values in :func:`tie_order`, position ``p`` wins when it is greater than every
+    earlier position and at least every later one: the first maximum in tie order.  Then
+    the winner's one-hot flags select the value and the index.
+    """
+    order = tie_order(len(values))
     width = max(1, ceil_log2(len(values)))
-    items = [(values[i], Const(i, unsigned(width))) for i in tie_order(len(values))]
-    level = 0
-    while len(items) > 1:
-        nxt = []
-        for k in range(0, len(items) - 1, 2):
-            (lv, li), (rv, ri) = items[k], items[k + 1]
-            v = Signal.like(lv, name=f"{name}_l{level}_{k // 2}_v")
-            i = Signal.like(li, name=f"{name}_l{level}_{k // 2}_i")
-            take_right = rv > lv
-            m.d.comb += [v.eq(Mux(take_right, rv, lv)), i.eq(Mux(take_right, ri, li))]
-            nxt.append((v, i))
-        if len(items) % 2:
-            nxt.append(items[-1])
-        items = nxt
-        level += 1
-    return items[0]
+    n = len(order)
+    ge = {}
+    for p in range(n):
+        for q in range(p + 1, n):
+            ge[p, q] = Signal(name=f"{name}_ge{p}_{q}")
+            m.d.comb += ge[p, q].eq(values[order[p]] >= values[order[q]])
+    best = Signal.like(values[0], name=f"{name}_max")
+    index = Signal(width, name=f"{name}_index")
+    pick_v, pick_i = 0, 0
+    for p in range(n):
+        win = Signal(name=f"{name}_win{p}")
+        m.d.comb += win.eq(Cat(*[ge[p, q] for q in range(p + 1, n)],
+                               *[~ge[q, p] for q in range(p)]).all())
+        pick_v = pick_v | Mux(win, values[order[p]].as_unsigned(), 0)
+        pick_i = pick_i | Mux(win, order[p], 0)
+    m.d.comb += [best.eq(pick_v), index.eq(pick_i)]
+    return best, index
 
 
 class Learner(wiring.Component):
