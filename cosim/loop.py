@@ -16,7 +16,8 @@ import numpy as np
 from gaitcore.golden.controller import BitTrueController, ControllerConfig, FloatController
 from gaitcore.golden.learner import ACTION_PHI, Kind
 
-__all__ = ["ModelPort", "EpisodeResult", "run_episode", "run_sync", "MODEL_BACKENDS"]
+__all__ = ["ModelPort", "EpisodeResult", "run_episode", "run_sync", "sway_averaged",
+           "MODEL_BACKENDS"]
 
 class ModelPort:
     """A model controller (``float`` or ``fixed``) behind the port interface."""
@@ -107,10 +108,12 @@ async def run_episode(plant, port, episode: int, seed: int, *, max_ticks: int = 
                       line_y: float | None = None) -> EpisodeResult:
     """One episode: set the robot down, walk until target, danger, a fall or ``max_ticks``.
 
-    Walking distance is along x from the start to the end position (paper 000, Table 6);
-    the lateral offset is the end position's distance from the straight line through the
-    start cell's centre along x (``line_y``, default the field's start y); the mean path
-    deviation averages that distance over every tick of the walk.
+    Positions are the torso's; its sideways position is averaged over a gait cycle
+    (:func:`sway_averaged`), the sway being the balance oscillator's, not a drift.  Walking
+    distance is along x from the start to the end position (paper 000, Table 6); the lateral
+    offset is the end position's distance from the straight line through the start cell's
+    centre along x (``line_y``, default the field's start y); the mean path deviation
+    averages that distance over every tick of the walk.
     """
     obs = plant.start_episode(seed, carry_back=carry_back)
     await port.begin_episode()
@@ -129,7 +132,11 @@ async def run_episode(plant, port, episode: int, seed: int, *, max_ticks: int = 
             goals.append(np.asarray(out.goals, dtype=np.int64))
         obs = plant.step(out.goals)
         ticks += 1
-    path, _ = plant.trace.arrays()
+    raw, _ = plant.trace.arrays()
+    # Sideways, the walking position is the sway's mean; along x the raw position (a
+    # trailing mean would lag the forward walk by half a gait cycle).
+    path = np.column_stack([raw[:, 0],
+                            sway_averaged(raw, 4 * plant.walker.params.ticks_half)[:, 1]])
     start, end = path[0], path[-1]
     dev = np.abs(path[:, 1] - line_y)
     tick_hz = int(round(1.0 / plant.walker.config.ctrl_dt))
@@ -142,6 +149,21 @@ async def run_episode(plant, port, episode: int, seed: int, *, max_ticks: int = 
         mean_path_deviation_m=float(dev.mean()),
         actions=actions, path=path,
         goals=np.array(goals) if record_goals else None)
+
+
+def sway_averaged(xy: np.ndarray, window: int) -> np.ndarray:
+    """The torso path averaged over the last gait cycle at every tick (trailing window).
+
+    The waist sways sideways by a few centimetres within each gait cycle (the balance
+    oscillator); the robot's walking position is that sway's mean, so offsets are read on
+    this path, as the drift figures of docs/robot.md are.  Where less than a cycle has been
+    walked the average runs over what there is.
+    """
+    xy = np.asarray(xy, dtype=np.float64)
+    c = np.cumsum(np.vstack([np.zeros((1, 2)), xy]), axis=0)
+    idx = np.arange(1, len(xy) + 1)
+    lo = np.maximum(idx - window, 0)
+    return (c[idx] - c[lo]) / (idx - lo)[:, None]
 
 
 def run_sync(coro):
