@@ -49,7 +49,7 @@ def check(cfg, ops, name, simulator):
     return out
 
 
-@pytest.mark.parametrize("simulator,n_per", [("icarus", 400), ("verilator", 2500)])
+@pytest.mark.parametrize("simulator,n_per", [("icarus", 500), ("verilator", 10_000)])
 def test_bit_exact_all_algorithms(simulator, n_per):
     out = check(SMALL, all_algorithms(SMALL, n_per, seed=11), f"mixed_{n_per}", simulator)
     assert out.error & ERR_STATE

@@ -70,7 +70,7 @@ def mixed_scenario(cfg, alg, mode, n, seed):
     (Algorithm.SARSA_LAMBDA, TraceMode.REPLACING),
     (Algorithm.SARSA_LAMBDA, TraceMode.ACCUMULATING)])
 def test_bit_exact_random(alg, mode):
-    out = check(SMALL, mixed_scenario(SMALL, alg, mode, 600, seed=int(alg) * 10 + mode),
+    out = check(SMALL, mixed_scenario(SMALL, alg, mode, 1000, seed=int(alg) * 10 + mode),
                 f"{alg.name}/{mode.name}")
     assert out.error == ERR_STATE | ERR_ACTION
 
