@@ -27,6 +27,8 @@ BENCHES: dict[str, tuple[str, str]] = {
            "leg IK accuracy vs the float model, cycles per leg and update, area"),
     "learner": ("gaitcore.cosim.bench_learner",
                 "RL core cycles per update and trace cost, error bounds, grid-field run"),
+    "loop": ("gaitcore.cosim.bench_loop",
+             "closed loop: real-time factor of every controller backend, side by side"),
     "sim": ("gaitcore.cosim.bench_sim",
             "MuJoCo robot walking with the training platform: real-time factor"),
     "platform": ("gaitcore.sim.platform_bench",

@@ -1,8 +1,13 @@
 """``gaitcore demo``: the main job of the README's first command.
 
-Until the closed loop lands it generates the Verilog of every core with its port map, runs
-the CORDIC benchmark, plots the CORDIC error against iterations and writes a report, all
-under the run folder.
+1. Verilog and port maps of every core (``verilog/``).
+2. Hardware in the loop: the top-level controller's Verilog on Icarus (cocotb), loaded with
+   the Q-table that ships with gaitcore (learned by ``gaitcore train`` on the default robot,
+   docs/results.md), walks the MuJoCo humanoid on the training platform for one episode.
+3. The same episode on the bit-true model: the servo commands must be identical, tick for
+   tick (the report says whether they were).
+4. The CORDIC engine's accuracy figures (``cordic.json``).
+5. ``report.md`` with the walk's figures, the paths plot and the CORDIC table.
 """
 
 from __future__ import annotations
@@ -11,59 +16,106 @@ import argparse
 import json
 from pathlib import Path
 
+import numpy as np
+
 from gaitcore.files import atomic_write_json, atomic_write_text, ensure_out_dir
+
+SHIPPED_QTABLE = Path(__file__).resolve().parents[1] / "sim" / "policies" / "default.csv"
+
+
+def shipped_qtable() -> Path:
+    from importlib import resources
+    path = Path(str(resources.files("gaitcore.sim") / "policies" / "default.csv"))
+    return path if path.is_file() else SHIPPED_QTABLE
 
 
 def configure(parser):
     parser.add_argument("--out", default="runs/demo", help="run folder (default runs/demo)")
-    parser.add_argument("--quick", action="store_true", help="fewer samples")
+    parser.add_argument("--backend", default="icarus",
+                        choices=("icarus", "verilator", "amaranth", "fixed"),
+                        help="controller in the loop (default icarus)")
+    parser.add_argument("--max-seconds", type=float, default=40.0,
+                        help="longest walk, s of simulated time (default 40)")
+    parser.add_argument("--video", action="store_true", help="also film the walk")
+    parser.add_argument("--quick", action="store_true",
+                        help="a 3 s walk and fewer CORDIC samples (smoke test)")
 
 
 def run(args) -> int:
     from gaitcore.cosim import bench_cordic
-    from gaitcore.cosim.verilog import write_cores
-    from gaitcore.hdl.registry import CORES
+    from gaitcore.cosim.verilog import write_core
+    from gaitcore.cosim.walk_cli import walk
+    from gaitcore.hdl.registry import CORES, load_core, module_name
 
     out = ensure_out_dir(args.out)
-    vdir = out / "verilog"
-    print(f"[1/3] Verilog for {len(CORES)} cores -> {vdir}")
-    written = write_cores(vdir, list(CORES))
-    print("[2/3] CORDIC benchmark (accuracy on >= 100,000 inputs per mode, latency, "
-          "simulator speed)")
-    ns = argparse.Namespace(quick=args.quick, samples=100_000, transactions=2000,
-                            plot=str(out / "cordic_error_vs_iterations.png"),
-                            simulators="amaranth,icarus,verilator")
-    figures = bench_cordic.run(ns)
-    atomic_write_json(out / "cordic.json", figures)
-    print("[3/3] report")
-    report = cordic_report(figures, [Path(p).name for p in written])
+    seconds = 3.0 if args.quick else args.max_seconds
+    print(f"[1/4] Verilog and port maps of {len(CORES)} cores -> {out / 'verilog'}")
+    names = []
+    for name in sorted(CORES):
+        write_core(load_core(name), module_name(name), out / "verilog", name, core=name)
+        names.append(name)
+
+    qtable = shipped_qtable()
+    print(f"[2/4] {args.backend} in the loop: learned Q-table {qtable.name}, one episode of "
+          f"at most {seconds:g} s")
+    hw = walk(args.backend, qtable, out / "walk", max_seconds=seconds, record_goals=True,
+              video=str(out / "walk" / "walk.mp4") if args.video else None)
+    print("[3/4] the same episode on the bit-true model")
+    ref = walk("fixed", qtable, out / "walk_fixed", max_seconds=seconds, record_goals=True)
+    g_hw, g_ref = hw["goals"][0], ref["goals"][0]
+    identical = bool(g_hw.shape == g_ref.shape and np.array_equal(g_hw, g_ref)
+                     and np.array_equal(hw["actions"][0], ref["actions"][0]))
+
+    print("[4/4] CORDIC accuracy")
+    ns = argparse.Namespace(quick=args.quick, samples=100_000, transactions=300,
+                            plot=None, simulators="amaranth")
+    cordic = bench_cordic.run(ns)
+    atomic_write_json(out / "cordic.json", cordic)
+
+    summary = {"backend": args.backend, "identical_to_bit_true": identical,
+               "ticks": int(len(g_hw)), "episode": hw["rows"][0],
+               "hardware_wall_s": hw["wall_s"], "model_wall_s": ref["wall_s"]}
+    atomic_write_json(out / "summary.json", summary)
+    report = demo_report(summary, cordic, names, args.video)
     atomic_write_text(out / "report.md", report)
     print(report)
-    print(f"wrote {out}/report.md, {out}/cordic.json, {out}/cordic_error_vs_iterations.png")
-    return 0
+    print(f"wrote {out}/report.md")
+    return 0 if identical else 1
 
 
-def cordic_report(f: dict, files: list[str]) -> str:
+def demo_report(s: dict, f: dict, cores: list[str], video: bool) -> str:
+    r = s["episode"]
     t = f["targets"]
 
-    def row(key, fmt):
-        ok = "yes" if f[key] <= t[key] else "NO"
-        return f"| `{key}` | {f[key]:{fmt}} | {t[key]:{fmt}} | {ok} |"
+    def row(key):
+        return (f"| `{key}` | {f[key]:.3g} | {t[key]:.3g} | "
+                f"{'yes' if f[key] <= t[key] else 'NO'} |")
 
     lines = [
-        "# gaitcore demo report", "",
-        "## CORDIC engine (default configuration)", "",
-        f"Configuration: {json.dumps(f['config'])}; samples per mode: "
-        f"{json.dumps(f['samples'])}.", "",
-        "| figure | measured | target | met |", "|---|---|---|---|",
-        row("atan2_max_err_deg", ".3g"), row("magnitude_max_rel_err", ".3g"),
-        row("sincos_max_abs_err", ".3g"), row("div_max_rel_err", ".3g"), "",
-        "| architecture | latency (cycles) | results per clock |", "|---|---|---|",
+        "# gaitcore demo", "",
+        f"## Hardware in the loop ({s['backend']})", "",
+        "The controller core (learner, oscillator, two-leg CORDIC IK) loaded with the "
+        "shipped Q-table walked the default robot from the start cell:", "",
+        "| outcome | duration | walking distance | lateral offset | mean path deviation | "
+        "decisions |", "|---|---|---|---|---|---|",
+        f"| {r['outcome']} | {r['duration_s']:.1f} s | {r['walking_distance_m'] * 100:.1f} cm"
+        f" | {r['lateral_offset_m'] * 100:.1f} cm | {r['mean_path_deviation_m'] * 100:.1f} cm"
+        f" | {r['decisions']} |", "",
+        f"Servo commands of all {s['ticks']} ticks and every action "
+        f"{'are IDENTICAL to' if s['identical_to_bit_true'] else 'DIFFER from'} the bit-true "
+        f"model's. Wall-clock time: {s['hardware_wall_s']:.1f} s on {s['backend']}, "
+        f"{s['model_wall_s']:.1f} s on the bit-true model.", "",
+        "![paths](walk/walk_paths.png)", "",
     ]
+    if video:
+        lines += ["Film: [walk/walk.mp4](walk/walk.mp4)", ""]
+    lines += ["## CORDIC engine (default configuration)", "",
+              "| figure | measured | target | met |", "|---|---|---|---|",
+              row("atan2_max_err_deg"), row("magnitude_max_rel_err"),
+              row("sincos_max_abs_err"), row("div_max_rel_err"), "",
+              "| architecture | latency (cycles) | results per clock |", "|---|---|---|"]
     for arch, a in f["arch"].items():
         lines.append(f"| {arch} | {a['latency_cycles']} | {a['results_per_clock']:.4f} |")
-    lines += ["", "| simulator | cycles per second |", "|---|---|"]
-    for sim, v in f["sim_cycles_per_s"].items():
-        lines.append(f"| {sim} | {'not installed' if v is None else f'{v:,.0f}'} |")
-    lines += ["", "## Verilog", "", "Written to `verilog/`: " + ", ".join(sorted(files)), ""]
+    lines += ["", "## Verilog", "", "In `verilog/`: " + ", ".join(f"`{c}.v`" for c in cores)
+              + " (each with its `.json` port map).", ""]
     return "\n".join(lines)

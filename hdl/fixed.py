@@ -6,7 +6,7 @@ format object.  These helpers build the matching shapes, constants and expressio
 
 from __future__ import annotations
 
-from amaranth.hdl import Const, Mux, Shape, signed, unsigned
+from amaranth.hdl import Const, Mux, Shape, Value, signed, unsigned
 
 from gaitcore.golden.fixedpoint import Fixed
 
@@ -42,7 +42,12 @@ def saturate(value, fmt: Fixed):
     and a narrower ``value`` is sign- (or zero-) extended before the result is cut to width.
     """
     lo, hi = rails(fmt)
-    clipped = Mux(value > fmt.max_int, hi, Mux(value < fmt.min_int, lo, value))
+    value = Value.cast(value)
+    # An unsigned value cannot lie below an unsigned format's rail of 0: no comparison
+    # (a constant-false one is what strict linters reject).
+    low = Mux(value < fmt.min_int, lo, value) if value.shape().signed or fmt.min_int > 0 \
+        else value
+    clipped = Mux(value > fmt.max_int, hi, low)
     return clipped[:fmt.width].as_signed() if fmt.signed else clipped[:fmt.width]
 
 

@@ -1,0 +1,70 @@
+"""``gaitcore bench loop``: real-time factor of every closed-loop backend, side by side.
+
+Each backend walks the same job (the default robot from the start cell, a fixed random
+Q-table, exploration on) for the same simulated time; ``realtime_factor`` is simulated
+seconds per wall-clock second of the walk itself (configuration, table load and the walk;
+not the Verilog build or simulator start-up).  Physics (MuJoCo) and the platform are part of
+every figure, so ``float``/``fixed`` show the ceiling the plant sets.
+"""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+
+BACKENDS = ("float", "fixed", "amaranth", "icarus", "verilator")
+
+
+def configure(parser):
+    parser.add_argument("--seconds", type=float, default=3.0,
+                        help="simulated seconds per backend (default 3)")
+    parser.add_argument("--amaranth-seconds", type=float, default=1.0,
+                        help="simulated seconds for the (slow) Amaranth simulator (default 1)")
+    parser.add_argument("--backends", default=",".join(BACKENDS),
+                        help="comma-separated backends (default all)")
+
+
+def job(seconds: float, seed: int = 7) -> dict:
+    from gaitcore.golden.learner import Q_FMT
+
+    rng = np.random.default_rng(seed)
+    q = Q_FMT.to_int(rng.uniform(-0.5, 0.5, (60, 9)))
+    return {"kind": "walk",
+            "settings": {"robot": "default", "seed": seed, "alpha": 0.3, "gamma": 0.9,
+                         "lam": 0.0, "epsilon": 0.2, "algorithm": "q"},
+            "episodes": 1, "epsilon": 0.2, "qtable": q.tolist(),
+            "max_ticks": int(round(seconds * 100)), "record_goals": True}
+
+
+def run(args) -> dict:
+    from gaitcore.cosim.hil import run_backend
+
+    seconds = 1.0 if args.quick else args.seconds
+    am_seconds = min(seconds, 0.5 if args.quick else args.amaranth_seconds)
+    backends = [b.strip() for b in args.backends.split(",") if b.strip()]
+    for b in backends:
+        if b not in BACKENDS:
+            raise ValueError(f"--backends: unknown backend {b!r}; valid: {', '.join(BACKENDS)}")
+    rtf, sim_s, wall, same = {}, {}, {}, {}
+    ref = None
+    for b in backends:
+        if b == "verilator" and shutil.which("verilator") is None:
+            print("bench loop: verilator not on PATH (. scripts/env.sh); skipped")
+            rtf[b] = None
+            continue
+        s = am_seconds if b == "amaranth" else seconds
+        res = run_backend(b, job(s))
+        ticks = res["rows"][0]["ticks"]
+        sim_s[b] = ticks / 100
+        wall[b] = res["wall_s"]
+        rtf[b] = sim_s[b] / wall[b]
+        if b == "fixed":
+            ref = res
+        if ref is not None and b not in ("float", "fixed"):
+            n = min(len(ref["goals"][0]), len(res["goals"][0]))
+            same[b] = bool(np.array_equal(ref["goals"][0][:n], res["goals"][0][:n]))
+        print(f"{b:10s} {sim_s[b]:5.2f} s simulated in {wall[b]:7.2f} s: "
+              f"real-time factor {rtf[b]:.3g}")
+    return {"realtime_factor": rtf, "simulated_s": sim_s, "wall_s": wall,
+            "servo_commands_equal_fixed": same}
