@@ -343,4 +343,8 @@ class Controller(wiring.Component):
 
 
 def default_core() -> Controller:
-    return Controller()
+    """The deployable configuration: the IK on the iterative CORDIC and square root (a
+    fraction of the pipelined one's area; 627 clocks per 12-joint update is nothing at a
+    100 Hz tick).  Simulation in the loop uses ``ik_arch="pipelined"`` for speed; the two
+    are bit-identical (tests/test_ik_hdl.py)."""
+    return Controller(ik_arch="iterative")
