@@ -40,7 +40,10 @@ async def walk_job(port, job: dict) -> dict:
     if job.get("qtable") is not None:
         await port.load_table(np.array(job["qtable"], dtype=np.int64))
     await port.set_epsilon(float(job.get("epsilon", 0.0)))
-    plant = Plant(robot_instance(job["settings"]["robot"]), WALK_GAIT)
+    video = job.get("video")
+    plant = Plant(robot_instance(job["settings"]["robot"]), WALK_GAIT,
+                  render_size=(480, 640) if video else None)
+    recorder = VideoRecorder(plant, video, label=job.get("label", "")) if video else None
     rows, actions, goals, paths = [], [], [], []
     try:
         for ep in range(int(job.get("episodes", 1))):
@@ -54,10 +57,55 @@ async def walk_job(port, job: dict) -> dict:
             if res.goals is not None:
                 goals.append(res.goals)
     finally:
+        if recorder is not None:
+            recorder.close()
         plant.close()
     q = await port.dump_table()
     return {"rows": rows, "actions": actions, "goals": goals, "paths": paths,
             "q": np.asarray(q, dtype=np.int64), "wall_s": time.perf_counter() - t0}
+
+
+class VideoRecorder:
+    """Films the plant's overview camera at ``fps`` frames per simulated second (MP4,
+    written to a temporary file and renamed when complete)."""
+
+    def __init__(self, plant, path, fps: int = 30, label: str = ""):
+        import os
+        import tempfile
+
+        import imageio.v2 as imageio
+
+        self.plant, self.path, self.label = plant, str(path), label
+        folder = os.path.dirname(self.path) or "."
+        fd, self.tmp = tempfile.mkstemp(prefix=".walk.", suffix=".mp4", dir=folder)
+        os.close(fd)
+        self.writer = imageio.get_writer(self.tmp, fps=fps, codec="libx264", quality=7,
+                                         macro_block_size=16)
+        self.dt = 1.0 / fps
+        self.next = 0.0
+        plant.on_tick = self.shoot
+
+    def shoot(self) -> None:
+        from gaitcore.sim.render import _caption
+
+        data = self.plant.data
+        if data.time + 1e-9 < self.next:
+            return
+        self.next = data.time + self.dt
+        p = self.plant.platform
+        s = self.plant.field.nearest_state(*p.reading)
+        text = (f"{self.label}  t={p.elapsed:5.1f} s  s={s:2d}  x={p.reading[0] * 100:5.1f} cm"
+                f"  y={p.reading[1] * 100:5.1f} cm")
+        self.writer.append_data(_caption(self.plant.frame().copy(), text))
+
+    def close(self) -> None:
+        import os
+        self.writer.close()
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(self.tmp, 0o666 & ~umask)     # mkstemp made it private
+        os.replace(self.tmp, self.path)
+        self.plant.on_tick = None
 
 
 def run_backend(backend: str, job: dict) -> dict:

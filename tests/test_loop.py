@@ -1,0 +1,259 @@
+"""Closed loop: the controller backends against each other, training with checkpoints, the
+walk command, and bad input.
+
+Equivalence: with the same seed, ``fixed`` (bit-true models), ``amaranth`` (the top-level
+core in the Amaranth simulator), ``icarus`` and ``verilator`` (its Verilog under cocotb, the
+MuJoCo loop inside the cocotb test) give bit-identical servo commands, actions and Q-table;
+``float`` stays within one servo position of ``fixed``.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gaitcore.cli import main
+from gaitcore.cosim.hil import run_backend
+from gaitcore.cosim.hw_port import run_in_amaranth
+from gaitcore.cosim.train import read_qtable, write_qtable
+from gaitcore.golden.controller import BitTrueController, ControllerConfig, FloatController
+from gaitcore.golden.learner import ACTION_PHI, Algorithm, Kind, LearnerParams, Q_FMT
+from gaitcore.sim.walker import WALK_GAIT
+
+# One episode long enough for the start mode and one learner decision (tick 44) with
+# exploration on, and a random Q-table so the greedy choice is not a tie.
+TICKS = 100
+
+
+def walk_job(seed=3, epsilon=0.5, ticks=TICKS):
+    rng = np.random.default_rng(seed)
+    q = Q_FMT.to_int(rng.uniform(-0.5, 0.5, (60, 9)))
+    return {"kind": "walk",
+            "settings": {"robot": "default", "seed": seed, "alpha": 0.3, "gamma": 0.9,
+                         "lam": 0.0, "epsilon": epsilon, "algorithm": "q"},
+            "episodes": 1, "epsilon": epsilon, "qtable": q.tolist(), "max_ticks": ticks,
+            "record_goals": True}
+
+
+@pytest.fixture(scope="module")
+def fixed_run():
+    return run_backend("fixed", walk_job())
+
+
+def assert_same_run(ref, got, name):
+    assert len(got["goals"][0]) == len(ref["goals"][0]) == TICKS, name
+    np.testing.assert_array_equal(got["goals"][0], ref["goals"][0], err_msg=name)
+    np.testing.assert_array_equal(got["actions"][0], ref["actions"][0], err_msg=name)
+    np.testing.assert_array_equal(got["q"], ref["q"], err_msg=name)
+
+
+def test_fixed_run_makes_a_decision_and_learns(fixed_run):
+    acts = fixed_run["actions"][0]
+    assert len(acts) == 1 and acts[0][0] == 2 * WALK_GAIT.ticks_half
+    q0 = np.array(walk_job()["qtable"])
+    # The walk loads the table and the robot moves: goals change tick to tick.
+    assert np.any(np.diff(fixed_run["goals"][0], axis=0) != 0)
+    assert fixed_run["q"].shape == q0.shape
+
+
+def test_float_within_one_servo_position(fixed_run):
+    got = run_backend("float", walk_job())
+    np.testing.assert_array_equal(got["actions"][0], fixed_run["actions"][0])
+    diff = np.abs(got["goals"][0] - fixed_run["goals"][0])
+    assert diff.max() <= 1 and (diff > 0).mean() < 0.02
+
+
+def test_amaranth_equals_fixed(fixed_run):
+    assert_same_run(fixed_run, run_backend("amaranth", walk_job()), "amaranth")
+
+
+def test_icarus_equals_fixed(fixed_run):
+    assert_same_run(fixed_run, run_backend("icarus", walk_job()), "icarus")
+
+
+def test_verilator_equals_fixed(fixed_run):
+    assert_same_run(fixed_run, run_backend("verilator", walk_job()), "verilator")
+
+
+@pytest.mark.parametrize("algorithm", [Algorithm.Q, Algorithm.SARSA_LAMBDA])
+def test_core_equals_model_on_synthetic_observations(algorithm):
+    """Decisions, terminal update and the table, driven by random states and a target."""
+    cfg = ControllerConfig(gait=WALK_GAIT, learner=LearnerParams(
+        alpha=0.5, gamma=0.9, lam=0.8, epsilon=0.3, algorithm=algorithm))
+    rng = np.random.default_rng(int(algorithm))
+    n = 2 * WALK_GAIT.ticks_half + 4 * WALK_GAIT.ticks_half + 4
+    states = rng.integers(0, 60, n)
+    events = np.zeros(n, dtype=int)
+    events[-2] = Kind.TARGET
+    model = BitTrueController(cfg)
+    want = [model.tick(int(s), Kind(int(e))) for s, e in zip(states, events)]
+
+    async def body(port):
+        await port.begin_episode()
+        outs = [await port.tick(int(s), Kind(int(e))) for s, e in zip(states, events)]
+        return outs, await port.dump_table()
+
+    got, q = run_in_amaranth(cfg, body)
+    assert sum(w.decided for w in want) == 2
+    assert not want[-1].walking and not got[-1].walking
+    for k, (g, w) in enumerate(zip(got, want)):
+        assert np.array_equal(g.goals, w.goals) and g[1:] == w[1:], k
+    np.testing.assert_array_equal(q, model.q_table)
+    # The target's reward reached the last decision; with traces also the one before it.
+    assert np.count_nonzero(q) == (2 if algorithm.uses_traces else 1)
+
+
+def test_float_and_fixed_controllers_agree_on_a_stride():
+    cfg = ControllerConfig(gait=WALK_GAIT)
+    a, b = BitTrueController(cfg), FloatController(cfg)
+    for k in range(200):
+        x, y = a.tick(24), b.tick(24)
+        assert np.abs(x.goals - y.goals).max() <= 1, k
+        assert x.decided == y.decided and x.action == y.action
+
+
+# --- training --------------------------------------------------------------------------------
+
+TRAIN = ["--backend", "fixed", "--robot", "default", "--seed", "5", "--max-seconds", "2",
+         "--no-carry-back", "--no-progress"]
+
+
+def train_cli(out, episodes, *extra):
+    return main(["train", "--episodes", str(episodes), "--out", str(out), *TRAIN, *extra])
+
+
+@pytest.fixture(scope="module")
+def reference_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("train") / "ref"
+    assert train_cli(out, 3) == 0
+    return out
+
+
+def test_run_folder_contents(reference_run):
+    for name in ("episodes.json", "episodes.csv", "qtable.csv", "report.md",
+                 "paths_by_stage.png", "learning_curves.png", "qtable_heatmap.png",
+                 "checkpoint.json", "checkpoint.npz", "settings.json", "stages.json"):
+        assert (reference_run / name).is_file(), name
+    rows = json.loads((reference_run / "episodes.json").read_text())
+    assert [r["episode"] for r in rows] == [0, 1, 2]
+    assert all(r["outcome"] == "timeout" and r["ticks"] == 200 for r in rows)
+    assert "| final |" in (reference_run / "report.md").read_text()
+    q = read_qtable(reference_run / "qtable.csv")
+    assert q.shape == (60, len(ACTION_PHI))
+
+
+def test_resume_equals_uninterrupted(reference_run, tmp_path):
+    out = tmp_path / "resumed"
+    assert train_cli(out, 2) == 0
+    assert train_cli(out, 3, "--resume") == 0
+    ref = json.loads((reference_run / "episodes.json").read_text())
+    got = json.loads((out / "episodes.json").read_text())
+    strip = lambda rows: [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+    assert strip(got) == strip(ref)
+    np.testing.assert_array_equal(read_qtable(out / "qtable.csv"),
+                                  read_qtable(reference_run / "qtable.csv"))
+
+
+def test_kill_minus_nine_loses_at_most_the_episode_in_flight(reference_run, tmp_path):
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "gaitcore", "train", "--episodes", "3", "--out", str(out),
+           *TRAIN]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ckpt = out / "checkpoint.json"
+    deadline = time.time() + 300
+    while time.time() < deadline and proc.poll() is None:
+        if ckpt.exists() and json.loads(ckpt.read_text())["episodes_done"] >= 1:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    done = json.loads(ckpt.read_text())["episodes_done"]
+    assert 1 <= done <= 3
+    assert train_cli(out, 3, "--resume") == 0
+    ref = json.loads((reference_run / "episodes.json").read_text())
+    got = json.loads((out / "episodes.json").read_text())
+    assert [r["outcome"] for r in got] == [r["outcome"] for r in ref]
+    assert [r["end_x_m"] for r in got] == [r["end_x_m"] for r in ref]
+
+
+def test_resume_with_other_settings_refused(reference_run, capsys):
+    assert main(["train", "--episodes", "4", "--out", str(reference_run), *TRAIN,
+                 "--alpha", "0.5", "--resume"]) == 2
+    assert "other settings" in capsys.readouterr().err
+
+
+def test_same_folder_without_resume_refused(reference_run, capsys):
+    assert train_cli(reference_run, 4) == 2
+    assert "--resume" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--backend", "nonsense"], "invalid choice"),
+    (["--robot", "no_such_robot"], "--robot"),
+    (["--alpha", "1.5"], "--alpha"),
+    (["--episodes", "0"], "--episodes"),
+])
+def test_train_bad_input(tmp_path, capsys, args, message):
+    base = {"--backend": "fixed", "--robot": "default", "--alpha": "0.3", "--episodes": "2"}
+    base.update(dict(zip(args[::2], args[1::2])))
+    argv = ["train", "--out", str(tmp_path / "bad"), "--no-progress", "--max-seconds", "2"]
+    for k, v in base.items():
+        argv += [k, v]
+    try:
+        rc = main(argv)
+    except SystemExit as exc:   # argparse's own refusal of a choice
+        rc = exc.code
+    assert rc == 2
+    assert message in capsys.readouterr().err
+
+
+# --- walk ------------------------------------------------------------------------------------
+
+def test_walk_with_a_learned_table(reference_run, tmp_path):
+    out = tmp_path / "walk"
+    assert main(["walk", "--backend", "fixed", "--qtable", str(reference_run / "qtable.csv"),
+                 "--out", str(out), "--max-seconds", "2"]) == 0
+    summary = json.loads((out / "walk.json").read_text())
+    assert summary["backend"] == "fixed" and len(summary["episodes"]) == 1
+    assert (out / "walk_paths.png").is_file() and (out / "walk.csv").is_file()
+
+
+@pytest.mark.parametrize("content, message", [
+    ("state,phi-7\n0,1\n", "not a gaitcore Q-table"),
+    (None, "must hold 60 rows"),
+    ("", "not a gaitcore Q-table"),
+])
+def test_walk_refuses_a_bad_qtable(tmp_path, capsys, content, message):
+    path = tmp_path / "q.csv"
+    if content is None:
+        write_qtable(tmp_path, np.zeros((60, 9), dtype=np.int64))
+        lines = (tmp_path / "qtable.csv").read_text().splitlines()
+        path.write_text("\n".join(lines[:30]) + "\n")
+    else:
+        path.write_text(content)
+    assert main(["walk", "--backend", "fixed", "--qtable", str(path),
+                 "--out", str(tmp_path / "w")]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_walk_unknown_backend_refused(tmp_path):
+    with pytest.raises(SystemExit):
+        main(["walk", "--backend", "fpga", "--qtable", "x.csv", "--out", str(tmp_path)])
+
+
+def test_walk_films(tmp_path, reference_run):
+    import imageio.v3 as iio
+    video = tmp_path / "w" / "walk.mp4"
+    assert main(["walk", "--backend", "fixed", "--qtable", str(reference_run / "qtable.csv"),
+                 "--out", str(tmp_path / "w"), "--max-seconds", "1", "--video",
+                 str(video)]) == 0
+    frames = iio.imread(video, index=None)
+    # 30 frames per simulated second, 480 x 640, the robot's field in view.
+    assert frames.shape[0] >= 25 and frames.shape[1:3] == (480, 640)
+    assert frames[0].std() > 10
