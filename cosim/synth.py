@@ -31,6 +31,46 @@ SPEEDS = (6, 7, 8)
 #: Cells reported, in table order.
 CELLS = ("LUT4", "TRELLIS_FF", "CCU2C", "MULT18X18D", "DP16KD", "PFUMX", "L6MUX21")
 INSTALL_HINT = "install the synthesis extra: .venv/bin/pip install 'gaitcore[synth]'"
+#: What each die offers, as nextpnr-ecp5 reports it (``utilization`` -> ``available`` of its
+#: ``--report``).  nextpnr places the 12F on the 25F die, so its figures are the 25F's
+#: (Lattice sells the 12F as 12K LUTs; treat a fit there as optimistic).
+DIES = {
+    "25k": {"TRELLIS_COMB": 24288, "TRELLIS_FF": 24288, "MULT18X18D": 28, "DP16KD": 56},
+    "45k": {"TRELLIS_COMB": 43848, "TRELLIS_FF": 43848, "MULT18X18D": 72, "DP16KD": 108},
+    "85k": {"TRELLIS_COMB": 83640, "TRELLIS_FF": 83640, "MULT18X18D": 156, "DP16KD": 208},
+}
+RESOURCES = tuple(DIES["25k"])
+
+
+def die(part: str) -> str:
+    """The die (key of :data:`DIES`) a part is built on."""
+    size = part.rsplit("-", 1)[1]
+    return {"12F": "25k", "25F": "25k", "45F": "45k", "85F": "85k"}[size]
+
+
+def demand(figures: dict) -> dict[str, int]:
+    """Resources a synthesised core asks of the fabric, in nextpnr's cell names.
+
+    A TRELLIS_COMB is one LUT4 site: a CCU2C takes two.  nextpnr may add a few route-through
+    LUTs when it packs, so the placed TRELLIS_COMB count can be slightly higher."""
+    return {"TRELLIS_COMB": figures["lut4_total"], "TRELLIS_FF": figures["TRELLIS_FF"],
+            "MULT18X18D": figures["MULT18X18D"], "DP16KD": figures["DP16KD"]}
+
+
+def over(need: dict[str, int], part: str) -> dict[str, list[int]]:
+    """Resources of ``need`` beyond what ``part`` has: name -> [needed, available]."""
+    have = DIES[die(part)]
+    return {k: [need[k], have[k]] for k in RESOURCES if need[k] > have[k]}
+
+
+def smallest_fitting_part(need: dict[str, int], part: str) -> str | None:
+    """The smallest part of ``part``'s family (LFE5U, LFE5UM, LFE5UM5G) that holds ``need``."""
+    family = part.rsplit("-", 1)[0]
+    for size in ("25F", "45F", "85F"):
+        candidate = f"{family}-{size}"
+        if candidate in PARTS and not over(need, candidate):
+            return candidate
+    return None
 
 
 @dataclass(frozen=True)
@@ -76,11 +116,34 @@ def parse_stat(text: str) -> dict[str, int]:
 
 
 def parse_report(report: dict) -> dict:
+    """fmax of ``clk``, placed cells, the part's capacity and the critical path from
+    nextpnr's JSON report."""
     fmax = report.get("fmax", {})
     clk = next((v for k, v in fmax.items() if k.startswith("clk")), None)
-    util = {k: v["used"] for k, v in report.get("utilization", {}).items() if v["used"]}
+    util = report.get("utilization", {})
     return {"fmax_mhz": None if clk is None else round(clk["achieved"], 2),
-            "placed": util}
+            "placed": {k: v["used"] for k, v in util.items() if v["used"]},
+            "available": {k: util[k]["available"] for k in RESOURCES if k in util},
+            "critical_path": critical_path(report.get("critical_paths", []))}
+
+
+def critical_path(paths: list[dict]) -> dict | None:
+    """The slowest register-to-register path: its ends, total delay and how much of it is
+    logic and how much routing, and the number of logic cells on it."""
+    if not paths:
+        return None
+    worst = max(paths, key=lambda p: sum(s["delay"] for s in p["path"]))
+    steps = worst["path"]
+    by_type = {}
+    for s in steps:
+        by_type[s["type"]] = by_type.get(s["type"], 0.0) + s["delay"]
+    return {"from": f"{steps[0]['from']['cell']}.{steps[0]['from']['port']}",
+            "to": f"{steps[-1]['to']['cell']}.{steps[-1]['to']['port']}",
+            "delay_ns": round(sum(by_type.values()), 2),
+            "logic_ns": round(by_type.get("logic", 0.0) + by_type.get("clk-to-q", 0.0)
+                              + by_type.get("setup", 0.0), 2),
+            "routing_ns": round(by_type.get("routing", 0.0), 2),
+            "logic_levels": sum(1 for s in steps if s["type"] == "logic")}
 
 
 def synth_core(name: str, out: Path, target: Target, log=print) -> dict:
@@ -100,24 +163,44 @@ def synth_core(name: str, out: Path, target: Target, log=print) -> dict:
               f"tee -q -o {stat.name} stat")
     _run([yosys, "-q", "-l", "yosys.log", "-p", script], folder, "yosys")
     t1 = time.perf_counter()
-    report_path = folder / f"{name}_report.json"
-    _run([nextpnr, PARTS[target.part], "--package", target.package, "--speed",
-          str(target.speed), "--json", netlist.name, "--freq", str(target.freq_mhz),
-          "--out-of-context", "--timing-allow-fail", "--seed", str(target.seed),
-          "--threads", "1", "--report", report_path.name, "-l", "nextpnr.log", "-q"],
-         folder, "nextpnr-ecp5")
-    t2 = time.perf_counter()
-    figures = {"core": name, "module": module, **parse_stat(stat.read_text()),
-               **parse_report(json.loads(report_path.read_text())),
-               "synth_s": round(t1 - t0, 1), "pnr_s": round(t2 - t1, 1)}
+    figures = {"core": name, "module": module, "part": target.part,
+               **parse_stat(stat.read_text())}
     # A CCU2C is two LUT4s with their carry logic: the LUT4 figure of the goals counts both.
     figures["lut4_total"] = figures["LUT4"] + 2 * figures["CCU2C"]
+    figures["demand"] = demand(figures)
+    figures["over"] = over(figures["demand"], target.part)
+    # nextpnr refuses a design that does not fit; placing it on the smallest part of the
+    # family that holds it still tells how fast its logic is.
+    pnr_part = (target.part if not figures["over"]
+                else smallest_fitting_part(figures["demand"], target.part))
+    figures["pnr_part"] = pnr_part
+    figures.update(fmax_mhz=None, placed={}, available={}, critical_path=None)
+    if pnr_part is not None:
+        report_path = folder / f"{name}_report.json"
+        _run([nextpnr, PARTS[pnr_part], "--package", _package(pnr_part, target.package),
+              "--speed", str(target.speed), "--json", netlist.name, "--freq",
+              str(target.freq_mhz), "--out-of-context", "--timing-allow-fail", "--seed",
+              str(target.seed), "--threads", "1", "--report", report_path.name, "-l",
+              "nextpnr.log", "-q"],
+             folder, "nextpnr-ecp5")
+        figures.update(parse_report(json.loads(report_path.read_text())))
+    t2 = time.perf_counter()
+    figures.update(synth_s=round(t1 - t0, 1), pnr_s=round(t2 - t1, 1))
+    figures["fits"] = not figures["over"]
     figures["meets_freq"] = (figures["fmax_mhz"] is not None
                              and figures["fmax_mhz"] >= target.freq_mhz)
+    where = "" if pnr_part == target.part else f" (placed on {pnr_part})"
+    fit = "" if figures["fits"] else f", does not fit {target.part}: {figures['over']}"
     log(f"{name}: {figures['LUT4']} LUT4, {figures['TRELLIS_FF']} FF, {figures['CCU2C']} "
         f"CCU2C, {figures['MULT18X18D']} MULT18X18D, {figures['DP16KD']} DP16KD, "
-        f"fmax {figures['fmax_mhz']} MHz")
+        f"fmax {figures['fmax_mhz']} MHz{where}{fit}")
     return figures
+
+
+def _package(part: str, package: str) -> str:
+    """``package``, or CABGA381 for an 85F fallback (nextpnr has no smaller package for
+    it); out of context no pin is used, so the package does not change the figures."""
+    return "CABGA381" if die(part) == "85k" and package in ("CABGA256", "TQFP144") else package
 
 
 def _run(cmd: list[str], cwd: Path, what: str) -> None:
@@ -130,13 +213,18 @@ def _run(cmd: list[str], cwd: Path, what: str) -> None:
 
 def table(rows: list[dict], target: Target) -> str:
     head = ("| core | LUT4 | LUT4 incl. carry | FF | CCU2C | MULT18X18D | DP16KD | fmax (MHz) | "
-            f"meets {target.freq_mhz:g} MHz |")
-    lines = [head, "|---|---|---|---|---|---|---|---|---|"]
+            f"meets {target.freq_mhz:g} MHz | fits {target.part} |")
+    lines = [head, "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        fmax = r["fmax_mhz"]
+        if fmax is not None and r["pnr_part"] != target.part:
+            fmax = f"{fmax} (on {r['pnr_part']})"
+        fits = "yes" if r["fits"] else "no: " + ", ".join(
+            f"{k} {need}/{have}" for k, (need, have) in r["over"].items())
         lines.append(f"| {r['core']} | {r['LUT4']} | {r['lut4_total']} | {r['TRELLIS_FF']} | "
                      f"{r['CCU2C']} | "
-                     f"{r['MULT18X18D']} | {r['DP16KD']} | {r['fmax_mhz']} | "
-                     f"{'yes' if r['meets_freq'] else 'no'} |")
+                     f"{r['MULT18X18D']} | {r['DP16KD']} | {fmax} | "
+                     f"{'yes' if r['meets_freq'] else 'no'} | {fits} |")
     return "\n".join(lines) + "\n"
 
 

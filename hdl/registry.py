@@ -20,6 +20,7 @@ CORES: dict[str, str] = {
     "isqrt": "gaitcore.hdl.isqrt:default_core",
     "oscillator": "gaitcore.hdl.oscillator:default_core",
     "ik": "gaitcore.hdl.ik:default_core",
+    "ik_iterative": "gaitcore.hdl.ik:iterative_core",
     "learner": "gaitcore.hdl.learner:default_core",
 }
 

@@ -14,6 +14,15 @@ def test_smoke_small_core(tmp_path):
     assert 20.0 < fig["fmax_mhz"] < 500.0
     assert fig["placed"]["TRELLIS_FF"] == fig["TRELLIS_FF"]
     assert (tmp_path / "isqrt" / "isqrt.v").read_text().startswith("/*")
+    # The capacity table is what nextpnr itself reports for the part.
+    assert fig["available"] == synth.DIES["25k"]
+    assert fig["fits"] and fig["over"] == {} and fig["pnr_part"] == "LFE5U-25F"
+    # Every placed LUT4 site is at least one synthesised LUT4 or half a carry cell.
+    assert fig["placed"]["TRELLIS_COMB"] >= fig["lut4_total"]
+    path = fig["critical_path"]
+    assert path["logic_levels"] >= 1
+    assert path["delay_ns"] == pytest.approx(1000.0 / fig["fmax_mhz"], rel=0.05)
+    assert path["delay_ns"] == pytest.approx(path["logic_ns"] + path["routing_ns"], abs=0.02)
 
 
 def test_parse_stat_counts_cells():
@@ -36,6 +45,49 @@ def test_bad_target_refused(kw, match):
         synth.Target(**kw)
 
 
+def _demand(comb=100, ff=100, mult=0, ram=0):
+    return {"TRELLIS_COMB": comb, "TRELLIS_FF": ff, "MULT18X18D": mult, "DP16KD": ram}
+
+
+def test_fit_against_the_part():
+    assert synth.over(_demand(24288, 24288, 28, 56), "LFE5U-25F") == {}
+    assert synth.over(_demand(mult=29), "LFE5U-25F") == {"MULT18X18D": [29, 28]}
+    assert synth.over(_demand(comb=24289, ram=57), "LFE5UM-25F") == {
+        "TRELLIS_COMB": [24289, 24288], "DP16KD": [57, 56]}
+    assert synth.over(_demand(mult=38), "LFE5U-45F") == {}
+    assert synth.over(_demand(mult=38), "LFE5U-12F") == {"MULT18X18D": [38, 28]}
+
+
+def test_smallest_fitting_part_stays_in_the_family():
+    assert synth.smallest_fitting_part(_demand(mult=10), "LFE5U-25F") == "LFE5U-25F"
+    assert synth.smallest_fitting_part(_demand(mult=38), "LFE5U-25F") == "LFE5U-45F"
+    assert synth.smallest_fitting_part(_demand(mult=100), "LFE5UM5G-25F") == "LFE5UM5G-85F"
+    assert synth.smallest_fitting_part(_demand(comb=90000), "LFE5U-25F") is None
+
+
+def test_critical_path_summary():
+    def step(kind, delay, cell="c", port="P"):
+        return {"type": kind, "delay": delay, "from": {"cell": cell, "port": port},
+                "to": {"cell": cell, "port": port}}
+    fast = {"path": [step("clk-to-q", 1.0, "a", "Q"), step("setup", 0.5, "b", "D")]}
+    slow = {"path": [step("clk-to-q", 1.0, "r", "Q"), step("routing", 2.0),
+                     step("logic", 0.5), step("routing", 1.5), step("logic", 0.5),
+                     step("setup", 0.25, "s", "D")]}
+    got = synth.critical_path([fast, slow])
+    assert got == {"from": "r.Q", "to": "s.D", "delay_ns": 5.75, "logic_ns": 2.25,
+                   "routing_ns": 3.5, "logic_levels": 2}
+    assert synth.critical_path([]) is None
+
+
+def test_table_marks_what_does_not_fit():
+    target = synth.Target()
+    row = {"core": "big", "LUT4": 1, "lut4_total": 3, "TRELLIS_FF": 1, "CCU2C": 1,
+           "MULT18X18D": 38, "DP16KD": 0, "fmax_mhz": 80.0, "pnr_part": "LFE5U-45F",
+           "fits": False, "over": {"MULT18X18D": [38, 28]}, "meets_freq": False}
+    line = synth.table([row], target).splitlines()[-1]
+    assert "80.0 (on LFE5U-45F)" in line and "no: MULT18X18D 38/28" in line
+
+
 def test_missing_tool_says_how_to_install(monkeypatch):
     import sys
     monkeypatch.setattr(synth.shutil, "which", lambda name: None)
@@ -54,3 +106,12 @@ def test_unknown_core_refused():
 def test_every_core_synthesises(core, tmp_path):
     fig = synth.synth_core(core, tmp_path, synth.Target(), log=lambda *_: None)
     assert fig["LUT4"] > 0 and fig["fmax_mhz"] is not None
+    # Placed on the smallest part that holds it: nextpnr's capacity must agree with ours.
+    assert fig["available"] == synth.DIES[synth.die(fig["pnr_part"])]
+    assert fig["fits"] == (fig["pnr_part"] == "LFE5U-25F")
+    for res, (need, have) in fig["over"].items():
+        assert need > have
+        if res == "TRELLIS_COMB":
+            assert fig["placed"][res] >= need
+        else:
+            assert fig["placed"][res] == need
