@@ -88,6 +88,15 @@ def test_table_marks_what_does_not_fit():
     assert "80.0 (on LFE5U-45F)" in line and "no: MULT18X18D 38/28" in line
 
 
+def test_plot_draws_every_core(tmp_path):
+    rows = [{"core": n, "lut4_total": a, "TRELLIS_FF": a // 2, "fmax_mhz": f,
+             "meets_freq": f >= 100, "pnr_part": p}
+            for n, a, f, p in (("a", 900, 120.0, "LFE5U-25F"), ("b", 9000, 60.0, "LFE5U-45F"))]
+    path = tmp_path / "synth.png"
+    synth.plot(rows, synth.Target(), path)
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 def test_missing_tool_says_how_to_install(monkeypatch):
     import sys
     monkeypatch.setattr(synth.shutil, "which", lambda name: None)
