@@ -161,8 +161,8 @@ def plot_qtable(q_codes, path: Path) -> None:
             if visited[dy, dx]:
                 a1.text(dx + 1, dy + 1, f"{ACTION_PHI[greedy[dy, dx]]:+d}", ha="center",
                         va="center", color="w", fontsize=9)
-    a1.set_xlabel("dx (cell)")
-    a1.set_ylabel("dy (cell)")
+    a1.set_xlabel("column dx + 1 (the start cell is column 1, row 3)")
+    a1.set_ylabel("row dy + 1")
     a1.set_title("greedy phi per cell (colour: max Q; blank: never updated)")
     fig.colorbar(im1, ax=a1, shrink=0.6)
     fig.tight_layout()
