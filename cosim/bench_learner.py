@@ -6,7 +6,7 @@ Figures (stable keys):
   back to back on the Amaranth simulator (the Verilog has the same cycle behaviour; the
   cocotb tests check it bit for bit), and ``cycles_per_update_max``;
 * ``trace_cycles_by_length``: clocks per update of the trace algorithms against the trace
-  list length ``n`` after the visit (the core needs ``5 + n``);
+  list length ``n`` after the visit (the core needs ``9 + 5n``);
 * ``error_bound``: the derived float/bit-true bounds (LSBs of ``learner_q``) and what the
   learning run measured;
 * ``trace_truncation``: on the recorded SARSA(lambda) run, the largest
@@ -298,8 +298,13 @@ def plot_trace_cost(by_len: dict, truncation: dict, path) -> None:
         ks = sorted(table)
         a1.plot(ks, [table[k] for k in ks], "o-", label=f"{name} (measured)")
     ks = sorted({k for t in by_len.values() for k in t})
-    a1.plot(ks, [5 + k for k in ks], "k--", lw=0.8, label="5 + n")
-    a1.axhline(3, color="tab:green", lw=0.8, label="Q-learning, SARSA: 3")
+    from gaitcore.hdl.learner import Learner
+
+    core = Learner(LearnerConfig())
+    a1.plot(ks, [core.cycles_per_update(Algorithm.SARSA_LAMBDA, k) for k in ks], "k--",
+            lw=0.8, label="9 + 5n")
+    one_step = core.cycles_per_update(Algorithm.Q)
+    a1.axhline(one_step, color="tab:green", lw=0.8, label=f"Q-learning, SARSA: {one_step}")
     a1.set_xlabel("trace list length n after the visit")
     a1.set_ylabel("clocks per update")
     a1.legend()

@@ -56,21 +56,31 @@ ERR_ACTION = 2
 ERR_CONFIG = 4
 
 
-def _argmax(m: Module, values, name: str):
-    """Max and its index, all comparisons side by side (one comparator deep, not a tree).
+def _tie_flags(m: Module, values, name: str):
+    """The pairwise comparisons of :func:`_tie_pick`, to be registered before the pick.
 
-    With the values in :func:`tie_order`, position ``p`` wins when it is greater than every
-    earlier position and at least every later one: the first maximum in tie order.  Then
-    the winner's one-hot flags select the value and the index.
+    With the values in :func:`tie_order`, ``ge[p, q]`` (``p < q``) says position ``p`` is
+    at least position ``q``; all comparisons side by side, one comparator deep.
     """
     order = tie_order(len(values))
-    width = max(1, ceil_log2(len(values)))
     n = len(order)
     ge = {}
     for p in range(n):
         for q in range(p + 1, n):
             ge[p, q] = Signal(name=f"{name}_ge{p}_{q}")
             m.d.comb += ge[p, q].eq(values[order[p]] >= values[order[q]])
+    return ge
+
+
+def _tie_pick(m: Module, values, ge, name: str):
+    """Max and its index from registered values and comparisons (first maximum in tie order).
+
+    Position ``p`` wins when it is greater than every earlier position and at least every
+    later one; the winner's one-hot flag selects the value and the index.
+    """
+    order = tie_order(len(values))
+    width = max(1, ceil_log2(len(values)))
+    n = len(order)
     best = Signal.like(values[0], name=f"{name}_max")
     index = Signal(width, name=f"{name}_index")
     pick_v, pick_i = 0, 0
@@ -82,6 +92,38 @@ def _argmax(m: Module, values, name: str):
         pick_i = pick_i | Mux(win, order[p], 0)
     m.d.comb += [best.eq(pick_v), index.eq(pick_i)]
     return best, index
+
+
+def _csa_sum(m: Module, name: str, width: int, terms, cin=0):
+    """``sum(terms) + cin`` (modulo ``2**width``, signed) with carry-save adders and one
+    carry chain: Yosys would chain one carry chain per ``+``.  ``cin`` (one bit) rides in
+    the free low bit of the last carry vector."""
+    terms = list(terms)
+    ops = []
+    for k, t in enumerate(terms):
+        s = Signal(signed(width), name=f"{name}_t{k}")
+        m.d.comb += s.eq(t)
+        ops.append(s)
+    level = 0
+    while len(ops) > 2:
+        a, b, c = ops[:3]
+        s = Signal(signed(width), name=f"{name}_s{level}")
+        cy = Signal(signed(width), name=f"{name}_c{level}")
+        m.d.comb += [s.eq(a ^ b ^ c), cy.eq((a & b) | (a & c) | (b & c))]
+        shifted = Signal(signed(width), name=f"{name}_cs{level}")
+        m.d.comb += shifted.eq(Cat(cin, cy[:-1]))
+        cin = 0
+        ops = ops[3:] + [s, shifted]
+        level += 1
+    out = Signal(signed(width), name=name)
+    m.d.comb += out.eq(ops[0] + ops[1] + cin if len(ops) == 2 else ops[0] + cin)
+    return out
+
+
+def _split17(x):
+    """``x = hi * 2**17 + lo`` with ``lo`` unsigned 17 bits, so each part fits one 18x18
+    multiplier beside an unsigned 17-bit parameter."""
+    return x[:17], x[17:].as_signed() if x.shape().signed else x[17:]
 
 
 class Learner(wiring.Component):
@@ -169,7 +211,7 @@ class Learner(wiring.Component):
 
     def cycles_per_update(self, algorithm: Algorithm, n_traces: int = 0) -> int:
         """Sustained clocks per experience (``n_traces``: list length after the visit)."""
-        return 5 + n_traces if Algorithm(algorithm).uses_traces else 3
+        return 9 + 5 * n_traces if Algorithm(algorithm).uses_traces else 4
 
     def port_docs(self) -> dict:
         idx = {"format": None, "unit": "index"}
@@ -222,12 +264,17 @@ class Learner(wiring.Component):
     def elaborate(self, platform):
         cfg = self._cfg
         ns, na, nk = cfg.n_states, cfg.n_actions, cfg.max_traces
+        sb, ab = cfg.state_bits, cfg.action_bits
+        qs = shape(Q_FMT)
         m = Module()
 
+        # The read ports are not transparent: every read that can meet a write of the same
+        # row in the same clock takes the row from the forwarding registers instead, which
+        # keeps the block RAM's 5.8 ns clock-to-out free of bypass logic.
         m.submodules.table = table = memory.Memory(shape=self._row, depth=ns, init=[])
         wr = table.write_port()
-        rd_a = table.read_port(transparent_for=(wr,))
-        rd_b = table.read_port(transparent_for=(wr,))
+        rd_a = table.read_port()
+        rd_b = table.read_port()
 
         # --- registers -------------------------------------------------------------------
         defaults = LearnerParams()
@@ -247,16 +294,10 @@ class Learner(wiring.Component):
         uses_traces = (algorithm == Algorithm.WATKINS) | (algorithm == Algorithm.SARSA_LAMBDA)
         on_max = (algorithm == Algorithm.Q) | (algorithm == Algorithm.WATKINS)
 
-        # Transaction latches.
-        cur_s = Signal(cfg.state_bits)
-        cur_a = Signal(cfg.action_bits)
-        cur_sn = Signal(cfg.state_bits)
-        cur_an = Signal(cfg.action_bits)
-        cur_kind = Signal(2)
-        cur_r = Signal(shape(REWARD_FMT))
-        cur_term = Signal()
         t_acc = Signal(shape(TIMER_FMT))
         act_explored = Signal()
+        act_s = Signal(sb)
+        act_a = Signal(ab)
         clr_i = Signal(range(ns))
 
         # --- 60/t divider, restarted whenever its operand changes --------------------------
@@ -295,8 +336,8 @@ class Learner(wiring.Component):
             ]
 
         # --- trace list --------------------------------------------------------------------
-        ts = Array(Signal(cfg.state_bits, name=f"trace{i}_s") for i in range(nk))
-        ta = Array(Signal(cfg.action_bits, name=f"trace{i}_a") for i in range(nk))
+        ts = Array(Signal(sb, name=f"trace{i}_s") for i in range(nk))
+        ta = Array(Signal(ab, name=f"trace{i}_a") for i in range(nk))
         te = Array(Signal(shape(TRACE_FMT), name=f"trace{i}_e") for i in range(nk))
         n_tr = Signal(range(nk + 1))
         m.d.comb += self.n_traces.eq(n_tr)
@@ -311,52 +352,149 @@ class Learner(wiring.Component):
         draw_u = leap[16:32]
         draw_v = leap[0:16]
 
-        # --- datapath --------------------------------------------------------------------
-        row_a = rd_a.data
-        row_b = rd_b.data
-        max_b, _ = _argmax(m, [row_b[i] for i in range(na)], "max_next")
-        _, greedy_a = _argmax(m, [row_a[i] for i in range(na)], "greedy")
-
-        q_sa = Signal(shape(Q_FMT))
-        q_next = Signal(shape(Q_FMT))
-        boot = Signal(shape(Q_FMT))
-        reward = Signal(shape(REWARD_FMT))
-        m.d.comb += [
-            q_sa.eq(row_a[cur_a]),
-            q_next.eq(row_b[cur_an]),
-            boot.eq(Mux(on_max, max_b, q_next)),
-        ]
-        with m.Switch(cur_kind):
-            with m.Case(Kind.NORMAL):
-                m.d.comb += reward.eq(0)
-            with m.Case(Kind.TARGET):
-                m.d.comb += reward.eq(cur_r)
-            with m.Case(Kind.DANGER):
-                m.d.comb += reward.eq(REWARD_FMT.to_int(-1.0))
-            with m.Case(Kind.GIVEN):
-                m.d.comb += reward.eq(cur_r)
-
-        # Pipeline registers: the max tree, the gamma product and the alpha product each
-        # get a clock of their own.
-        boot_r = Signal(shape(Q_FMT))
-        q_sa_r = Signal(shape(Q_FMT))
-        greedy_next = Signal()
+        # gamma * lambda for the trace decay: the parameters change only between
+        # transactions, so a free-running two-clock product is always current when used.
+        gl_p = Signal(2 * PARAM_FMT.width)
         gl = Signal(shape(PARAM_FMT))
-        td_target = Signal(shape(TD_TARGET_FMT))
-        delta = Signal(shape(TD_ERROR_FMT))
-        ad = Signal(shape(TD_ERROR_FMT))
-        ad_now = Signal(shape(TD_ERROR_FMT))
-        q_upd = Signal(shape(Q_FMT))
-        m.d.comb += [
-            td_target.eq(Mux(cur_term, reward, reward + round_shift(gamma * boot_r, _FRAC))),
-            ad_now.eq(round_shift(alpha * delta, _FRAC)),
-            q_upd.eq(saturate(q_sa_r + ad_now, Q_FMT)),
+        m.d.sync += [gl_p.eq(gamma * lam), gl.eq(round_shift(gl_p, _FRAC))]
+
+        # --- the update pipeline -----------------------------------------------------------
+        # One experience enters every 4 clocks and takes 8: front half F0-F3 (F0 accepts and
+        # addresses the RAM, F1 registers the rows, F2 forwards and compares, F3 picks the
+        # max), back half B0-B3 (gamma products, TD error, alpha product, new Q(s, a)), then
+        # the row is written in the next B0.  So while update j is in its front half, j-1
+        # is in its back half and j-2's row is being written ("w").  Every dependence on
+        # them goes through the single value U each of them changes:
+        #   * j-2's U (written in j's F0, so the RAM read misses it) is forwarded in F2;
+        #   * j-1's U arrives at j's B0: Q(s, a) and the bootstrap take it there.  For the
+        #     max, F2 leaves j-1's entry out and B0 takes max(E, U), using
+        #     rs(gamma * max(E, U)) = max(rs(gamma * E), rs(gamma * U)) for gamma >= 0, so
+        #     both products start at once and the choice comes after them.
+        # Every datapath register below runs free; the control says when a value counts.
+        ph = Signal(2)                     # clock of the four in the current half
+        f_valid = Signal()
+        b_valid = Signal()
+        w_valid = Signal()
+
+        f_s, f_sn = Signal(sb), Signal(sb)
+        f_a, f_an = Signal(ab), Signal(ab)
+        f_r = Signal(shape(REWARD_FMT))
+        f_term = Signal()
+        b_s, b_sn = Signal(sb), Signal(sb)
+        b_a, b_an = Signal(ab), Signal(ab)
+        b_r = Signal(shape(REWARD_FMT))
+        b_term = Signal()
+        w_s = Signal(sb)
+        w_a = Signal(ab)
+        u = Signal(qs)                     # the new Q(s, a) of the update at "w"
+
+        # F1: the rows as read, and which entries the forwarding replaces.
+        ra_raw = Signal(self._row)
+        rb_raw = Signal(self._row)
+        fa_sel = Signal(na)
+        fb_sel = Signal(na)
+        ex_sel = Signal(na)
+        m.d.sync += [ra_raw.eq(rd_a.data), rb_raw.eq(rd_b.data)]
+        for i in range(na):
+            m.d.sync += [
+                fa_sel[i].eq(w_valid & (f_s == w_s) & (w_a == i)),
+                fb_sel[i].eq(w_valid & (f_sn == w_s) & (w_a == i)),
+                ex_sel[i].eq(b_valid & on_max & (f_sn == b_s) & (b_a == i)),
+            ]
+
+        # F2: forwarded rows, the comparisons for the max (and for the greedy action),
+        # Q(s, a) and Q(s', a') as far as known.
+        ra_fc = [Signal(qs, name=f"ra_fc{i}") for i in range(na)]
+        rbx_c = [Signal(qs, name=f"rbx_c{i}") for i in range(na)]
+        rb_fc = [Signal(qs, name=f"rb_fc{i}") for i in range(na)]
+        for i in range(na):
+            m.d.comb += [
+                ra_fc[i].eq(Mux(fa_sel[i], u, ra_raw[i])),
+                rb_fc[i].eq(Mux(fb_sel[i], u, rb_raw[i])),
+                rbx_c[i].eq(Mux(ex_sel[i], Q_FMT.min_int, rb_fc[i])),
+            ]
+        ge_c = _tie_flags(m, rbx_c, "max")
+        ge = {k: Signal(name=f"max_ge{k[0]}_{k[1]}_r") for k in ge_c}
+        ra_f = Signal(self._row)
+        rbx = [Signal(qs, name=f"rbx{i}") for i in range(na)]
+        q_sa_e = Signal(qs)
+        q_nx_e = Signal(qs)
+        m.d.sync += [ge[k].eq(v) for k, v in ge_c.items()]
+        m.d.sync += [ra_f[i].eq(ra_fc[i]) for i in range(na)]
+        m.d.sync += [rbx[i].eq(rbx_c[i]) for i in range(na)]
+        m.d.sync += [q_sa_e.eq(Array(ra_fc)[f_a]), q_nx_e.eq(Array(rb_fc)[f_an])]
+
+        # F3: the max and the greedy action.
+        max_v, max_i = _tie_pick(m, rbx, ge, "max")
+        e_boot = Signal(qs)
+        m.d.comb += e_boot.eq(Mux(on_max, max_v, q_nx_e))
+
+        # Back-half registers, loaded at the end of F3.
+        b_row = Signal(self._row)
+        b_e = Signal(qs)
+        b_qsa = Signal(qs)
+        b_qnx = Signal(qs)
+        h_b = Signal()                     # s' is the row that j-1 writes
+        h_bp = Signal()                    # (s', a') is j-1's entry
+        h_ap = Signal()                    # (s, a) is j-1's entry
+        h_asel = Signal(na)                # entries of row s that j-1 changes
+
+        # B0: gamma products of E and of j-1's U, which of them counts, TD error's known
+        # part, forwarded Q(s, a) and row.
+        q_sa = Signal(qs)
+        m.d.comb += q_sa.eq(Mux(h_ap, u, b_qsa))
+        row_w = Signal(self._row)
+        for i in range(na):
+            m.d.comb += row_w[i].eq(Mux(h_asel[i], u, b_row[i]))
+        e_lo, e_hi = _split17(b_e)
+        u_lo, u_hi = _split17(u)
+        pe_lo = Signal(34)
+        pe_hi = Signal(signed(PARAM_FMT.width + 1 + e_hi.shape().width))
+        pu_lo = Signal(34)
+        pu_hi = Signal.like(pe_hi)
+        sel_u = Signal()
+        k_td = Signal(signed(REWARD_FMT.width + 1))
+        greedy_next = Signal()
+        m.d.sync += [
+            pe_lo.eq(gamma * e_lo), pe_hi.eq(gamma * e_hi),
+            pu_lo.eq(gamma * u_lo), pu_hi.eq(gamma * u_hi),
+            sel_u.eq(Mux(on_max, h_b & (u > b_e), h_bp)),
+            k_td.eq(b_r - q_sa),
+            greedy_next.eq(b_qnx == b_e),
         ]
 
-        # Move-to-front of (cur_s, cur_a) in the trace list.
+        # B1: delta = r - Q(s, a) + rs(gamma * b) (no bootstrap at a terminal).
+        g_lo = Signal(34)
+        g_hi = Signal.like(pe_hi)
+        m.d.comb += [
+            g_lo.eq(Mux(b_term, 0, Mux(sel_u, pu_lo, pe_lo))),
+            g_hi.eq(Mux(b_term, 0, Mux(sel_u, pu_hi, pe_hi))),
+        ]
+        delta_c = _csa_sum(m, "delta_c", TD_ERROR_FMT.width,
+                           [k_td, g_hi << 1, g_lo >> _FRAC], g_lo[_FRAC - 1])
+        delta = Signal(shape(TD_ERROR_FMT))
+        m.d.sync += delta.eq(delta_c)
+
+        # B2: alpha * delta.
+        d_lo, d_hi = _split17(delta)
+        pa_lo = Signal(34)
+        pa_hi = Signal(signed(PARAM_FMT.width + 1 + d_hi.shape().width))
+        m.d.sync += [pa_lo.eq(alpha * d_lo), pa_hi.eq(alpha * d_hi)]
+
+        # B3: ad = rs(alpha * delta) and the new Q(s, a).
+        ad_c = Signal(shape(TD_ERROR_FMT))
+        m.d.comb += ad_c.eq((pa_hi << 1) + (pa_lo >> _FRAC) + pa_lo[_FRAC - 1])
+        q_upd_c = _csa_sum(m, "q_upd_c", Q_FMT.width + 3,
+                           [q_sa, pa_hi << 1, pa_lo >> _FRAC], pa_lo[_FRAC - 1])
+        q_upd = Signal(qs)
+        m.d.comb += q_upd.eq(saturate(q_upd_c, Q_FMT))
+        ad = Signal(shape(TD_ERROR_FMT))
+        w_row = Signal(self._row)
+
+        # --- trace sweep: entry by entry, read, products, sums, new Q, write ---------------
         match = Signal(nk)
         for i in range(nk):
-            m.d.comb += match[i].eq((i < n_tr) & (ts[i] == cur_s) & (ta[i] == cur_a))
+            m.d.comb += match[i].eq((i < n_tr) & (ts[i] == b_s) & (ta[i] == b_a))
         e_old = Signal(shape(TRACE_FMT))
         m.d.comb += e_old.eq(0)
         for i in range(nk):
@@ -368,24 +506,40 @@ class Learner(wiring.Component):
         m.d.comb += e_visit.eq(Mux(trace_mode == TraceMode.ACCUMULATING,
                                    Mux(e_plus > TRACE_FMT.max_int, TRACE_FMT.max_int, e_plus),
                                    PARAM_ONE))
-
-        # Sweep pipeline: stage A reads entry j's row, stage B updates it.
         sw_j = Signal(range(nk + 1))
-        # The products of entry j are taken in stage A, beside its row read.
-        p_valid = Signal()
-        p_s = Signal(cfg.state_bits)
-        p_a = Signal(cfg.action_bits)
+        p_s = Signal(sb)
+        p_a = Signal(ab)
         p_j = Signal(range(nk))
+        p_e = Signal(shape(TRACE_FMT))
         last_nz = Signal(range(nk + 1))
         cut = Signal()
-        p_inc = Signal(signed(TD_ERROR_FMT.width + TRACE_FMT.width - _FRAC + 2))
+        ad_lo, ad_hi = _split17(ad)
+        e_lo2, e_hi2 = _split17(p_e)
+        t_ll = Signal(34)
+        t_hl = Signal(signed(ad_hi.shape().width + 18))
+        t_lh = Signal(17 + e_hi2.shape().width)
+        t_hh = Signal(signed(ad_hi.shape().width + e_hi2.shape().width + 1))
+        t_gl = Signal(34)
+        t_gh = Signal(17 + e_hi2.shape().width)
+        m.d.sync += [t_ll.eq(ad_lo * e_lo2), t_hl.eq(ad_hi * e_lo2), t_lh.eq(ad_lo * e_hi2),
+                     t_hh.eq(ad_hi * e_hi2), t_gl.eq(gl * e_lo2), t_gh.eq(gl * e_hi2)]
+        inc_w = TD_ERROR_FMT.width + TRACE_FMT.width - _FRAC + 2
+        p_inc_c = _csa_sum(m, "p_inc_c", inc_w,
+                           [t_hh << 18, t_hl << 1, t_lh << 1, t_ll >> _FRAC], t_ll[_FRAC - 1])
+        p_inc = Signal(signed(inc_w))
         p_decay = Signal(shape(TRACE_FMT))
-        q_sweep = Signal(shape(Q_FMT))
-        m.d.comb += q_sweep.eq(saturate(row_a[p_a] + p_inc, Q_FMT))
+        q_old = Signal(qs)
+        q_new = Signal(qs)
+        m.d.sync += [
+            p_inc.eq(p_inc_c),
+            p_decay.eq((t_gh << 1) + (t_gl >> _FRAC) + t_gl[_FRAC - 1]),
+            q_old.eq(ra_raw[p_a]),
+            q_new.eq(saturate(q_old + p_inc, Q_FMT)),
+        ]
 
         # Defaults.
         m.d.comb += [
-            rd_a.addr.eq(cur_s), rd_b.addr.eq(cur_sn), wr.en.eq(0), div_want.eq(timer),
+            rd_a.addr.eq(f_s), rd_b.addr.eq(f_sn), wr.en.eq(0), div_want.eq(timer),
         ]
         with m.If(self.clear):
             m.d.sync += clear_pending.eq(1)
@@ -396,54 +550,69 @@ class Learner(wiring.Component):
                                       timer + 1, timer))
         m.d.sync += timer.eq(timer_next)
 
-        # Grant logic shared by the idle state and the chained accept of a one-step update.
         higher = clear_pending | self.cfg.valid | self.load.valid | self.dump_req.valid
+
         def s_ok(s):
             return s < ns
 
         def a_ok(a):
             return a < na
 
-        def accept_experience(may):
-            """Drive the ready and read addresses for an experience; returns the handshake."""
+        def accept_experience(name, chained):
+            """F0: take an experience if offered; returns (taken, taken and valid).
+
+            A chained accept (while earlier updates are in flight) leaves a TARGET
+            experience whose 60/t is not ready yet for the idle state, which can wait.
+            """
             p = self.exp.payload
-            take = Signal(name=f"take_exp_{may.name}")
-            m.d.comb += [self.exp.ready.eq(may & ~higher), take.eq(self.exp.valid & may
-                                                                  & ~higher)]
+            take = Signal(name=f"take_exp_{name}")
+            enter = Signal(name=f"enter_exp_{name}")
+            waits = (p.kind == Kind.TARGET) & ~reward_ready
+            ok = ~higher & ~waits & ~uses_traces if chained else ~higher
+            m.d.comb += [self.exp.ready.eq(ok), take.eq(self.exp.valid & ok)]
+            good = s_ok(p.s) & s_ok(p.s_next) & a_ok(p.a) & a_ok(p.a_next)
+            m.d.comb += enter.eq(take & good)
             with m.If(take):
                 m.d.comb += [rd_a.addr.eq(p.s), rd_b.addr.eq(p.s_next)]
-                good = s_ok(p.s) & s_ok(p.s_next) & a_ok(p.a) & a_ok(p.a_next)
                 term = (p.kind == Kind.TARGET) | (p.kind == Kind.DANGER) | (
                     (p.kind == Kind.GIVEN) & p.terminal)
                 with m.If(~good):
                     m.d.sync += error.eq(error | Mux(s_ok(p.s) & s_ok(p.s_next), 0, ERR_STATE)
                                          | Mux(a_ok(p.a) & a_ok(p.a_next), 0, ERR_ACTION))
-                    m.next = "IDLE"
                 with m.Else():
                     m.d.sync += [
-                        cur_s.eq(p.s), cur_a.eq(p.a), cur_sn.eq(p.s_next), cur_an.eq(p.a_next),
-                        cur_kind.eq(p.kind), cur_r.eq(p.r), cur_term.eq(term), t_acc.eq(timer),
+                        f_s.eq(p.s), f_a.eq(p.a), f_sn.eq(p.s_next), f_an.eq(p.a_next),
+                        f_term.eq(term), t_acc.eq(timer), f_valid.eq(1),
                     ]
+                    with m.Switch(p.kind):
+                        with m.Case(Kind.NORMAL):
+                            m.d.sync += f_r.eq(0)
+                        with m.Case(Kind.TARGET):
+                            m.d.sync += f_r.eq(reward_code)
+                        with m.Case(Kind.DANGER):
+                            m.d.sync += f_r.eq(REWARD_FMT.to_int(-1.0))
+                        with m.Case(Kind.GIVEN):
+                            m.d.sync += f_r.eq(p.r)
                     with m.If(term):
                         m.d.sync += timer.eq(self.tick)
-                    with m.If((p.kind == Kind.TARGET) & ~reward_ready):
-                        m.next = "EXP_WAIT"
-                    with m.Else():
-                        with m.If(p.kind == Kind.TARGET):
-                            m.d.sync += cur_r.eq(reward_code)
-                        m.next = "EXP1"
-            return take
+                    if not chained:
+                        with m.If(waits):
+                            m.next = "EXP_WAIT"
+                        with m.Else():
+                            m.d.sync += ph.eq(1)
+                            m.next = "PIPE"
+            return take, enter
 
         with m.FSM():
             with m.State("IDLE"):
-                idle_exp = Signal(name="idle")
+                idle = Signal(name="idle")
                 m.d.comb += [
-                    idle_exp.eq(1),
+                    idle.eq(1),
                     self.cfg.ready.eq(~clear_pending),
                     self.load.ready.eq(~clear_pending & ~self.cfg.valid),
                     self.dump_req.ready.eq(~clear_pending & ~self.cfg.valid & ~self.load.valid),
                 ]
-                take_exp = accept_experience(idle_exp)
+                take_exp, _ = accept_experience("idle", chained=False)
                 m.d.comb += self.action_req.ready.eq(~higher & ~self.exp.valid)
                 with m.If(clear_pending):
                     m.d.sync += [clear_pending.eq(self.clear), clr_i.eq(0)]
@@ -461,113 +630,142 @@ class Learner(wiring.Component):
                         m.d.sync += error.eq(error | ERR_STATE)
                 with m.Elif(self.dump_req.valid):
                     m.d.comb += rd_a.addr.eq(self.dump_req.payload.s)
-                    m.d.sync += cur_s.eq(self.dump_req.payload.s)
-                    m.next = "DUMP_OUT"
+                    m.d.sync += [f_s.eq(self.dump_req.payload.s),
+                                 act_s.eq(self.dump_req.payload.s)]
+                    m.next = "DUMP1"
                 with m.Elif(take_exp):
                     pass
                 with m.Elif(self.action_req.valid):
-                    m.d.comb += rd_a.addr.eq(self.action_req.payload.s)
-                    m.d.sync += cur_s.eq(self.action_req.payload.s)
+                    m.d.comb += rd_b.addr.eq(self.action_req.payload.s)
+                    m.d.sync += [f_sn.eq(self.action_req.payload.s),
+                                 act_s.eq(self.action_req.payload.s)]
                     m.next = "ACT1"
 
             with m.State("EXP_WAIT"):
                 m.d.comb += div_want.eq(t_acc)
                 with m.If(reward_ready):
-                    m.d.sync += cur_r.eq(reward_code)
-                    m.next = "EXP1"
+                    m.d.sync += [f_r.eq(reward_code), ph.eq(1)]
+                    m.next = "PIPE"
 
-            with m.State("EXP1"):
-                m.d.sync += [
-                    boot_r.eq(boot),
-                    q_sa_r.eq(q_sa),
-                    greedy_next.eq(q_next == max_b),
-                    gl.eq(round_shift(gamma * lam, _FRAC)),
-                ]
-                m.next = "EXP_TD"
-
-            with m.State("EXP_TD"):
-                m.d.sync += delta.eq(td_target - q_sa_r)
-                m.next = "EXP2"
-
-            with m.State("EXP2"):
-                with m.If(~uses_traces):
-                    m.d.comb += [wr.en.eq(1), wr.addr.eq(cur_s)]
+            with m.State("PIPE"):
+                m.d.sync += ph.eq(ph + 1)
+                with m.If(ph == 0):
+                    with m.If(w_valid):
+                        m.d.comb += [wr.en.eq(1), wr.addr.eq(w_s)]
+                        for i in range(na):
+                            m.d.comb += wr.data[i].eq(Mux(w_a == i, u, w_row[i]))
+                    # Trace updates run alone: the sweep shares the RAM ports.
+                    _, enter = accept_experience("chained", chained=True)
+                    with m.If(~b_valid & ~enter):
+                        m.d.sync += [w_valid.eq(0), ph.eq(0)]
+                        m.next = "IDLE"
+                with m.If(ph == 3):
+                    m.d.sync += [
+                        f_valid.eq(0), b_valid.eq(f_valid),
+                        b_s.eq(f_s), b_a.eq(f_a), b_sn.eq(f_sn), b_an.eq(f_an),
+                        b_r.eq(f_r), b_term.eq(f_term),
+                        b_row.eq(ra_f), b_e.eq(e_boot), b_qsa.eq(q_sa_e), b_qnx.eq(q_nx_e),
+                        h_b.eq(b_valid & (f_sn == b_s)),
+                        h_bp.eq(b_valid & (f_sn == b_s) & (f_an == b_a)),
+                        h_ap.eq(b_valid & (f_s == b_s) & (f_a == b_a)),
+                        w_valid.eq(b_valid & ~uses_traces),
+                        w_s.eq(b_s), w_a.eq(b_a), w_row.eq(row_w), u.eq(q_upd), ad.eq(ad_c),
+                    ]
                     for i in range(na):
-                        m.d.comb += wr.data[i].eq(Mux(cur_a == i, q_upd, row_a[i]))
-                    m.next = "IDLE"
-                    chain = Signal(name="chain")
-                    m.d.comb += chain.eq(1)
-                    accept_experience(chain)
-                with m.Else():
-                    m.d.sync += [ad.eq(ad_now), sw_j.eq(0), p_valid.eq(0), last_nz.eq(0),
-                                 cut.eq(cur_term | ((algorithm == Algorithm.WATKINS)
-                                                    & ~greedy_next))]
-                    m.d.sync += [ts[0].eq(cur_s), ta[0].eq(cur_a), te[0].eq(e_visit)]
-                    for i in range(1, nk):
-                        stays = Signal(name=f"trace{i}_stays")
-                        m.d.comb += stays.eq(match[:i].any())
-                        with m.If(~stays):
-                            m.d.sync += [ts[i].eq(ts[i - 1]), ta[i].eq(ta[i - 1]),
-                                         te[i].eq(te[i - 1])]
-                    with m.If(~match.any() & (n_tr != nk)):
-                        m.d.sync += n_tr.eq(n_tr + 1)
-                    m.next = "SWEEP"
+                        m.d.sync += h_asel[i].eq(b_valid & (f_s == b_s) & (b_a == i))
+                    with m.If(b_valid & uses_traces):
+                        m.d.sync += b_valid.eq(0)
+                        m.next = "TRACE_LIST"
 
-            with m.State("SWEEP"):
-                with m.If(sw_j != n_tr):
-                    m.d.comb += rd_a.addr.eq(ts[sw_j])
-                    e_j = te[sw_j]
-                    m.d.sync += [p_valid.eq(1), p_s.eq(ts[sw_j]), p_a.eq(ta[sw_j]),
-                                 p_inc.eq(round_shift(ad * e_j, _FRAC)),
-                                 p_decay.eq(round_shift(gl * e_j, _FRAC)),
-                                 p_j.eq(sw_j), sw_j.eq(sw_j + 1)]
-                with m.Else():
-                    m.d.sync += p_valid.eq(0)
+            with m.State("TRACE_LIST"):
+                # (s, a) moves to the front of the list; ad, gl and the cut are known.
+                m.d.sync += [sw_j.eq(0), last_nz.eq(0),
+                             cut.eq(b_term | ((algorithm == Algorithm.WATKINS)
+                                              & ~greedy_next))]
+                m.d.sync += [ts[0].eq(b_s), ta[0].eq(b_a), te[0].eq(e_visit)]
+                for i in range(1, nk):
+                    stays = Signal(name=f"trace{i}_stays")
+                    m.d.comb += stays.eq(match[:i].any())
+                    with m.If(~stays):
+                        m.d.sync += [ts[i].eq(ts[i - 1]), ta[i].eq(ta[i - 1]),
+                                     te[i].eq(te[i - 1])]
+                with m.If(~match.any() & (n_tr != nk)):
+                    m.d.sync += n_tr.eq(n_tr + 1)
+                m.next = "SWEEP_READ"
+
+            with m.State("SWEEP_READ"):
+                m.d.comb += rd_a.addr.eq(ts[sw_j])
+                m.d.sync += [p_s.eq(ts[sw_j]), p_a.eq(ta[sw_j]), p_e.eq(te[sw_j]),
+                             p_j.eq(sw_j), sw_j.eq(sw_j + 1)]
+                m.next = "SWEEP_MUL"
+
+            # The row read in SWEEP_READ stays in ra_raw while p_s is addressed.
+            with m.State("SWEEP_MUL"):
+                m.d.comb += rd_a.addr.eq(p_s)
+                m.next = "SWEEP_SUM"
+
+            with m.State("SWEEP_SUM"):
+                m.d.comb += rd_a.addr.eq(p_s)
+                m.next = "SWEEP_ADD"
+
+            with m.State("SWEEP_ADD"):
+                m.d.comb += rd_a.addr.eq(p_s)
+                m.next = "SWEEP_WRITE"
+
+            with m.State("SWEEP_WRITE"):
+                m.d.comb += [wr.en.eq(1), wr.addr.eq(p_s)]
+                for i in range(na):
+                    m.d.comb += wr.data[i].eq(Mux(p_a == i, q_new, ra_raw[i]))
+                for i in range(nk):
+                    with m.If(p_j == i):
+                        m.d.sync += te[i].eq(p_decay)
                 final_nz = Signal.like(last_nz)
-                m.d.comb += final_nz.eq(last_nz)
-                with m.If(p_valid):
-                    m.d.comb += [wr.en.eq(1), wr.addr.eq(p_s)]
-                    for i in range(na):
-                        m.d.comb += wr.data[i].eq(Mux(p_a == i, q_sweep, row_a[i]))
-                    for i in range(nk):
-                        with m.If(p_j == i):
-                            m.d.sync += te[i].eq(p_decay)
-                    with m.If(p_decay != 0):
-                        m.d.comb += final_nz.eq(p_j + 1)
-                    m.d.sync += last_nz.eq(final_nz)
-                with m.If((sw_j == n_tr) & p_valid):
+                m.d.comb += final_nz.eq(Mux(p_decay != 0, p_j + 1, last_nz))
+                m.d.sync += last_nz.eq(final_nz)
+                with m.If(sw_j == n_tr):
                     m.d.sync += n_tr.eq(Mux(cut, 0, final_nz))
                     m.next = "IDLE"
+                with m.Else():
+                    m.next = "SWEEP_READ"
 
             with m.State("ACT1"):
+                m.next = "ACT2"
+
+            with m.State("ACT2"):
+                m.next = "ACT3"
+
+            with m.State("ACT3"):
                 explore = draw_u < epsilon
                 a_rand = (draw_v * na) >> 16
-                with m.If(s_ok(cur_s)):
-                    m.d.sync += [lfsr.eq(leap), cur_a.eq(Mux(explore, a_rand, greedy_a)),
+                with m.If(s_ok(act_s)):
+                    m.d.sync += [lfsr.eq(leap), act_a.eq(Mux(explore, a_rand, max_i)),
                                  act_explored.eq(explore)]
                 with m.Else():
-                    m.d.sync += [cur_a.eq(0), act_explored.eq(0), error.eq(error | ERR_STATE)]
+                    m.d.sync += [act_a.eq(0), act_explored.eq(0), error.eq(error | ERR_STATE)]
                 m.next = "ACT_OUT"
 
             with m.State("ACT_OUT"):
                 m.d.comb += [
                     self.action.valid.eq(1),
-                    self.action.payload.a.eq(cur_a),
+                    self.action.payload.a.eq(act_a),
                     self.action.payload.explored.eq(act_explored),
-                    self.action.payload.error.eq(~s_ok(cur_s)),
+                    self.action.payload.error.eq(~s_ok(act_s)),
                 ]
                 with m.If(self.action.ready):
                     m.next = "IDLE"
 
+            with m.State("DUMP1"):
+                m.next = "DUMP_OUT"
+
             with m.State("DUMP_OUT"):
-                bad = ~s_ok(cur_s)
+                bad = ~s_ok(act_s)
                 m.d.comb += [
                     self.dump.valid.eq(1),
-                    self.dump.payload.s.eq(cur_s),
+                    self.dump.payload.s.eq(act_s),
                     self.dump.payload.error.eq(bad),
                 ]
                 for i in range(na):
-                    m.d.comb += self.dump.payload.q[i].eq(Mux(bad, 0, row_a[i]))
+                    m.d.comb += self.dump.payload.q[i].eq(Mux(bad, 0, ra_raw[i]))
                 with m.If(self.dump.ready):
                     with m.If(bad):
                         m.d.sync += error.eq(error | ERR_STATE)
@@ -579,7 +777,7 @@ class Learner(wiring.Component):
                 with m.If(clr_i == ns - 1):
                     m.next = "IDLE"
 
-        m.d.comb += self.busy.eq(~idle_exp | clear_pending)
+        m.d.comb += self.busy.eq(~idle | clear_pending)
         return m
 
     def _config_write(self, m, regs, error):

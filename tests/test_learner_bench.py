@@ -15,10 +15,11 @@ def test_bench_quick_figures(tmp_path):
     fig = json.loads(out.read_text())
     cpu = fig["cycles_per_update"]
     assert cpu["Q"] <= 4 and cpu["SARSA"] <= 4
-    assert fig["cycles_per_update_max"]["Q"] == 3
+    assert fig["cycles_per_update_max"]["Q"] == 4
+    assert fig["cycles_per_update_max"]["SARSA"] == 4
     for alg in ("WATKINS", "SARSA_LAMBDA"):
         by_len = fig["trace_cycles_by_length"][alg]
-        assert all(v == 5 + int(n) for n, v in by_len.items())
+        assert all(v == 9 + 5 * int(n) for n, v in by_len.items())
     bound = fig["error_bound"]
     assert all(0 < v <= bound["run_q_learning_this_run"]
                for k, v in bound["measured_max_diff"].items() if k in ("Q", "SARSA"))

@@ -98,7 +98,7 @@ def _lengths_after_visit(cfg, p, xs):
 
 @pytest.mark.parametrize("alg", list(Algorithm))
 def test_cycles_per_update(alg):
-    """Back-to-back experiences: 3 clocks for Q/SARSA, 5 + n with n traces listed."""
+    """Back-to-back experiences: 4 clocks for Q/SARSA, 9 + 5n with n traces listed."""
     cfg = LearnerConfig(max_traces=8)
     p = LearnerParams(alpha=0.3, gamma=0.9, lam=0.9, epsilon=0.0, algorithm=alg)
     rng = np.random.default_rng(5)
@@ -112,7 +112,25 @@ def test_cycles_per_update(alg):
         assert list(gaps) == [core.cycles_per_update(alg, n) for n in lengths]
         assert max(lengths) == cfg.max_traces   # the list filled and evicted
     else:
-        assert set(gaps) == {core.cycles_per_update(alg)} == {3}
+        assert set(gaps) == {core.cycles_per_update(alg)} == {4}
+
+
+@pytest.mark.parametrize("alg", [Algorithm.Q, Algorithm.SARSA])
+def test_back_to_back_hazards(alg):
+    """Two states, two actions, experiences back to back: every update meets the rows the
+    two before it are still computing or writing (the pipeline's forwarding paths), with
+    rewards of both signs, terminals and ties; bit for bit, 4 clocks each."""
+    cfg = LearnerConfig(n_states=2, n_actions=2, tick_hz=4)
+    p = LearnerParams(alpha=0.7, gamma=0.9, epsilon=0.0, algorithm=alg)
+    rng = np.random.default_rng(11 + int(alg))
+    xs = []
+    for _ in range(300):
+        r = int(rng.choice([0, 1 << 16, -(3 << 16), REWARD_FMT.max_int, REWARD_FMT.min_int]))
+        xs.append(Experience(int(rng.integers(2)), int(rng.integers(2)), Kind.GIVEN,
+                             int(rng.integers(2)), int(rng.integers(2)), r=r,
+                             terminal=bool(rng.random() < 0.2)))
+    out = check(cfg, param_ops(p) + [("exp", x) for x in xs], f"hazards {alg.name}")
+    assert set(np.diff(out.exp_cycles)) == {4}
 
 
 @pytest.mark.parametrize("sign", [1, -1])
