@@ -47,6 +47,7 @@ def settings_from_args(args) -> dict:
         "backend": args.backend, "robot": args.robot, "seed": int(args.seed),
         "alpha": float(args.alpha), "gamma": float(args.gamma),
         "epsilon": float(args.epsilon), "epsilon_final": float(args.epsilon_final),
+        "epsilon_decay": int(args.epsilon_decay),
         "algorithm": args.algorithm, "lam": float(args.lam),
         "max_seconds": float(args.max_seconds), "carry_back": not args.no_carry_back,
         "tracking": args.tracking,
@@ -55,6 +56,8 @@ def settings_from_args(args) -> dict:
                       ("epsilon_final", 0, 1), ("lam", 0, 1), ("max_seconds", 1, 600)):
         if not lo <= s[k] <= hi:
             raise ValueError(f"--{k.replace('_', '-')} must be in [{lo}, {hi}], got {s[k]}")
+    if not 1 <= s["epsilon_decay"] <= 100_000:
+        raise ValueError(f"--epsilon-decay must be in [1, 100000], got {s['epsilon_decay']}")
     if s["seed"] < 0:
         raise ValueError(f"--seed must be >= 0, got {s['seed']}")
     return s
@@ -71,10 +74,11 @@ def controller_config(settings: dict, epsilon: float):
                             lfsr_seed=(settings["seed"] * 2654435761 + 1) % (2**32 - 1) + 1)
 
 
-def epsilon_at(settings: dict, episode: int, episodes: int) -> float:
-    """Linear decay from --epsilon to --epsilon-final over the first two thirds."""
+def epsilon_at(settings: dict, episode: int) -> float:
+    """Linear decay from --epsilon to --epsilon-final over --epsilon-decay episodes (not
+    tied to --episodes, so a run resumed with more episodes keeps its schedule)."""
     e0, e1 = settings["epsilon"], settings["epsilon_final"]
-    span = max(1, (2 * episodes) // 3)
+    span = max(1, settings["epsilon_decay"])
     return e1 if episode >= span else e0 + (e1 - e0) * episode / span
 
 
@@ -148,8 +152,8 @@ def train(settings: dict, episodes: int, out: Path, resume: bool = False,
     if not 1 <= episodes <= 100_000:
         raise ValueError(f"--episodes must be in [1, 100000], got {episodes}")
     out = Path(out)
-    resuming = prepare_out(out, settings, resume)
     instance = robot_instance(settings["robot"])
+    resuming = prepare_out(out, settings, resume)
     port = ModelPort(settings["backend"], controller_config(settings, settings["epsilon"]))
     rows: list[dict] = []
     paths: list[np.ndarray] = []
@@ -165,7 +169,7 @@ def train(settings: dict, episodes: int, out: Path, resume: bool = False,
         bar = tqdm(total=episodes, initial=done, unit="episode", desc=f"train {out.name}")
     try:
         for ep in range(done, episodes):
-            eps = epsilon_at(settings, ep, episodes)
+            eps = epsilon_at(settings, ep)
             port.learner.set_params(replace(port.learner.params, epsilon=eps))
             t0 = time.perf_counter()
             res = run_sync(run_episode(plant, port, ep, episode_seed(settings, ep),
@@ -258,6 +262,8 @@ def configure(parser):
     parser.add_argument("--epsilon", type=float, default=0.2,
                         help="initial exploration rate (decays to --epsilon-final)")
     parser.add_argument("--epsilon-final", type=float, default=0.0)
+    parser.add_argument("--epsilon-decay", type=int, default=200,
+                        help="episodes over which epsilon falls to --epsilon-final (200)")
     parser.add_argument("--algorithm", default="q", choices=sorted(ALGORITHMS))
     parser.add_argument("--lam", type=float, default=0.0, help="lambda of the trace variants")
     parser.add_argument("--max-seconds", type=float, default=60.0,

@@ -75,7 +75,15 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "FILE.json (outcome and platform events) and optionally a still PNG.",
     ),
     "walk": (
-        "gaitcore.sim.walk_cli",
+        "gaitcore.cosim.walk_cli",
+        "walk a learned policy with the hardware (or a model) driving the robot",
+        "Hardware in the loop: the controller core (Amaranth simulator, or its Verilog on "
+        "Icarus or Verilator) or a model runs a Q-table (--qtable, from `gaitcore train`) "
+        "and drives the MuJoCo humanoid on the training platform. Writes walk.json, "
+        "walk.csv, the paths plot and, with --video, a film of the walk.",
+    ),
+    "drift": (
+        "gaitcore.sim.drift_cli",
         "walk robot instances untrained (phi = 0) and plot their drift",
         "Seeded open-loop walks of the MuJoCo robot from the start cell towards the target "
         "line, alone on a flat floor. Writes DIR/walk.json, DIR/walk.csv (distance walked, "

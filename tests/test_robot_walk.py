@@ -145,7 +145,7 @@ def test_walk_command_writes_figures_and_refuses_bad_input(tmp_path, capsys):
     from gaitcore.cli import main
 
     out = tmp_path / "walk"
-    assert main(["walk", "--out", str(out), "--robot", "perfect", "--runs", "1",
+    assert main(["drift", "--out", str(out), "--robot", "perfect", "--runs", "1",
                  "--max-strides", "3"]) == 0
     data = json.loads((out / "walk.json").read_text())
     run = data["runs"][0]
@@ -153,9 +153,9 @@ def test_walk_command_writes_figures_and_refuses_bad_input(tmp_path, capsys):
     assert 0.1 < run["distance_m"] < 0.35
     assert (out / "drift.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (out / "walk.csv").read_text().splitlines()[0].startswith("robot,seed,fell")
-    assert main(["walk", "--out", str(out), "--runs", "0"]) == 2
+    assert main(["drift", "--out", str(out), "--runs", "0"]) == 2
     assert "--runs must be an integer in 1..200" in capsys.readouterr().err
-    assert main(["walk", "--out", str(out), "--robot", "no_such"]) == 2
+    assert main(["drift", "--out", str(out), "--robot", "no_such"]) == 2
 
 
 def test_sim_bench_reports_its_figures():
