@@ -537,10 +537,15 @@ class Learner(wiring.Component):
             q_new.eq(saturate(q_old + p_inc, Q_FMT)),
         ]
 
-        # Defaults.
-        m.d.comb += [
-            rd_a.addr.eq(f_s), rd_b.addr.eq(f_sn), wr.en.eq(0), div_want.eq(timer),
-        ]
+        # Read addresses: in the states that can take an experience the RAM reads what is
+        # offered, taken or not (a row read for nothing is never used), so the address does
+        # not wait for the grant logic; elsewhere the latched f_s and f_sn (the sweep loads
+        # f_s with the next entry's state before SWEEP_READ).
+        m.d.comb += [rd_a.addr.eq(f_s), rd_b.addr.eq(f_sn), wr.en.eq(0), div_want.eq(timer)]
+        offer_b = Signal(sb)
+        m.d.comb += offer_b.eq(Mux(self.dump_req.valid, self.dump_req.payload.s,
+                                   Mux(self.exp.valid, self.exp.payload.s_next,
+                                       self.action_req.payload.s)))
         with m.If(self.clear):
             m.d.sync += clear_pending.eq(1)
 
@@ -561,19 +566,19 @@ class Learner(wiring.Component):
         def accept_experience(name, chained):
             """F0: take an experience if offered; returns (taken, taken and valid).
 
-            A chained accept (while earlier updates are in flight) leaves a TARGET
-            experience whose 60/t is not ready yet for the idle state, which can wait.
+            A TARGET experience always passes through EXP_WAIT, where its 60/t is checked,
+            so the grant never waits on the divider's comparison; a chained accept (while
+            earlier updates are in flight) leaves it to the idle state.
             """
             p = self.exp.payload
             take = Signal(name=f"take_exp_{name}")
             enter = Signal(name=f"enter_exp_{name}")
-            waits = (p.kind == Kind.TARGET) & ~reward_ready
+            waits = p.kind == Kind.TARGET
             ok = ~higher & ~waits & ~uses_traces if chained else ~higher
             m.d.comb += [self.exp.ready.eq(ok), take.eq(self.exp.valid & ok)]
             good = s_ok(p.s) & s_ok(p.s_next) & a_ok(p.a) & a_ok(p.a_next)
             m.d.comb += enter.eq(take & good)
             with m.If(take):
-                m.d.comb += [rd_a.addr.eq(p.s), rd_b.addr.eq(p.s_next)]
                 term = (p.kind == Kind.TARGET) | (p.kind == Kind.DANGER) | (
                     (p.kind == Kind.GIVEN) & p.terminal)
                 with m.If(~good):
@@ -607,7 +612,7 @@ class Learner(wiring.Component):
             with m.State("IDLE"):
                 idle = Signal(name="idle")
                 m.d.comb += [
-                    idle.eq(1),
+                    idle.eq(1), rd_a.addr.eq(self.exp.payload.s), rd_b.addr.eq(offer_b),
                     self.cfg.ready.eq(~clear_pending),
                     self.load.ready.eq(~clear_pending & ~self.cfg.valid),
                     self.dump_req.ready.eq(~clear_pending & ~self.cfg.valid & ~self.load.valid),
@@ -629,14 +634,12 @@ class Learner(wiring.Component):
                     with m.Else():
                         m.d.sync += error.eq(error | ERR_STATE)
                 with m.Elif(self.dump_req.valid):
-                    m.d.comb += rd_a.addr.eq(self.dump_req.payload.s)
-                    m.d.sync += [f_s.eq(self.dump_req.payload.s),
+                    m.d.sync += [f_sn.eq(self.dump_req.payload.s),
                                  act_s.eq(self.dump_req.payload.s)]
                     m.next = "DUMP1"
                 with m.Elif(take_exp):
                     pass
                 with m.Elif(self.action_req.valid):
-                    m.d.comb += rd_b.addr.eq(self.action_req.payload.s)
                     m.d.sync += [f_sn.eq(self.action_req.payload.s),
                                  act_s.eq(self.action_req.payload.s)]
                     m.next = "ACT1"
@@ -648,6 +651,8 @@ class Learner(wiring.Component):
                     m.next = "PIPE"
 
             with m.State("PIPE"):
+                m.d.comb += [rd_a.addr.eq(self.exp.payload.s),
+                             rd_b.addr.eq(self.exp.payload.s_next)]
                 m.d.sync += ph.eq(ph + 1)
                 with m.If(ph == 0):
                     with m.If(w_valid):
@@ -679,7 +684,7 @@ class Learner(wiring.Component):
 
             with m.State("TRACE_LIST"):
                 # (s, a) moves to the front of the list; ad, gl and the cut are known.
-                m.d.sync += [sw_j.eq(0), last_nz.eq(0),
+                m.d.sync += [sw_j.eq(0), last_nz.eq(0), f_s.eq(b_s),
                              cut.eq(b_term | ((algorithm == Algorithm.WATKINS)
                                               & ~greedy_next))]
                 m.d.sync += [ts[0].eq(b_s), ta[0].eq(b_a), te[0].eq(e_visit)]
@@ -693,23 +698,19 @@ class Learner(wiring.Component):
                     m.d.sync += n_tr.eq(n_tr + 1)
                 m.next = "SWEEP_READ"
 
+            # The row read for SWEEP_READ stays in ra_raw until SWEEP_WRITE (no write between).
             with m.State("SWEEP_READ"):
-                m.d.comb += rd_a.addr.eq(ts[sw_j])
                 m.d.sync += [p_s.eq(ts[sw_j]), p_a.eq(ta[sw_j]), p_e.eq(te[sw_j]),
                              p_j.eq(sw_j), sw_j.eq(sw_j + 1)]
                 m.next = "SWEEP_MUL"
 
-            # The row read in SWEEP_READ stays in ra_raw while p_s is addressed.
             with m.State("SWEEP_MUL"):
-                m.d.comb += rd_a.addr.eq(p_s)
                 m.next = "SWEEP_SUM"
 
             with m.State("SWEEP_SUM"):
-                m.d.comb += rd_a.addr.eq(p_s)
                 m.next = "SWEEP_ADD"
 
             with m.State("SWEEP_ADD"):
-                m.d.comb += rd_a.addr.eq(p_s)
                 m.next = "SWEEP_WRITE"
 
             with m.State("SWEEP_WRITE"):
@@ -726,6 +727,7 @@ class Learner(wiring.Component):
                     m.d.sync += n_tr.eq(Mux(cut, 0, final_nz))
                     m.next = "IDLE"
                 with m.Else():
+                    m.d.sync += f_s.eq(ts[sw_j])
                     m.next = "SWEEP_READ"
 
             with m.State("ACT1"):
@@ -765,7 +767,7 @@ class Learner(wiring.Component):
                     self.dump.payload.error.eq(bad),
                 ]
                 for i in range(na):
-                    m.d.comb += self.dump.payload.q[i].eq(Mux(bad, 0, ra_raw[i]))
+                    m.d.comb += self.dump.payload.q[i].eq(Mux(bad, 0, rb_raw[i]))
                 with m.If(self.dump.ready):
                     with m.If(bad):
                         m.d.sync += error.eq(error | ERR_STATE)
