@@ -21,7 +21,7 @@ tick rate far below the clock it is always ready.
 
 from __future__ import annotations
 
-from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal, Value, signed, unsigned
 from amaranth.lib import data, memory, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -31,7 +31,7 @@ from gaitcore.golden.learner import (
     PARAM_FMT, PARAM_ONE, Q_FMT, REWARD_FMT, TD_ERROR_FMT, TD_TARGET_FMT, TIMER_FMT,
     TRACE_FMT, Algorithm, Kind, LearnerConfig, LearnerParams, TraceMode, tie_order)
 
-from .fixed import round_shift, saturate, shape
+from .fixed import round_shift, shape
 
 __all__ = ["Learner", "Reg", "ERR_STATE", "ERR_ACTION", "ERR_CONFIG", "default_core"]
 
@@ -117,6 +117,19 @@ def _csa_sum(m: Module, name: str, width: int, terms, cin=0):
         level += 1
     out = Signal(signed(width), name=name)
     m.d.comb += out.eq(ops[0] + ops[1] + cin if len(ops) == 2 else ops[0] + cin)
+    return out
+
+
+def _saturate_fast(m: Module, value, fmt, name: str):
+    """:func:`saturate` of a signed value to a signed format, by its top bits: in range
+    when they all equal the sign, so no comparator carry chain follows the sum."""
+    value = Value.cast(value)
+    top = value[fmt.width - 1:]
+    fits = Signal(name=f"{name}_fits")
+    m.d.comb += fits.eq(top.all() | ~top.any())
+    out = Signal(shape(fmt), name=name)
+    m.d.comb += out.eq(Mux(fits, value[:fmt.width],
+                           Mux(value[-1], fmt.min_int, fmt.max_int)))
     return out
 
 
@@ -349,8 +362,14 @@ class Learner(wiring.Component):
             taps = Const(golden_lfsr.LFSR_TAPS, golden_lfsr.LFSR_WIDTH)
             m.d.comb += step.eq((leap >> 1) ^ Mux(leap[0], taps, 0))
             leap = step
-        draw_u = leap[16:32]
-        draw_v = leap[0:16]
+        # The leap and what the draw decides run free, two clocks behind the register: the
+        # LFSR changes only in ACT3 and by a seed write, both at least 3 clocks before the
+        # next ACT3 reads them.
+        leap_r = Signal(golden_lfsr.LFSR_WIDTH)
+        explore = Signal()
+        a_rand = Signal(ab)
+        m.d.sync += [leap_r.eq(leap), explore.eq(leap_r[16:32] < epsilon),
+                     a_rand.eq((leap_r[0:16] * na) >> 16)]
 
         # gamma * lambda for the trace decay: the parameters change only between
         # transactions, so a free-running two-clock product is always current when used.
@@ -486,24 +505,27 @@ class Learner(wiring.Component):
         m.d.comb += ad_c.eq((pa_hi << 1) + (pa_lo >> _FRAC) + pa_lo[_FRAC - 1])
         q_upd_c = _csa_sum(m, "q_upd_c", Q_FMT.width + 3,
                            [q_sa, pa_hi << 1, pa_lo >> _FRAC], pa_lo[_FRAC - 1])
-        q_upd = Signal(qs)
-        m.d.comb += q_upd.eq(saturate(q_upd_c, Q_FMT))
+        q_upd = _saturate_fast(m, q_upd_c, Q_FMT, "q_upd")
         ad = Signal(shape(TD_ERROR_FMT))
         w_row = Signal(self._row)
 
         # --- trace sweep: entry by entry, read, products, sums, new Q, write ---------------
+        # The visit's place in the list and its new trace run free during the back half
+        # (b_s, b_a and the list hold still then) and are used in TRACE_LIST.
         match = Signal(nk)
         for i in range(nk):
-            m.d.comb += match[i].eq((i < n_tr) & (ts[i] == b_s) & (ta[i] == b_a))
+            m.d.sync += match[i].eq((i < n_tr) & (ts[i] == b_s) & (ta[i] == b_a))
         e_old = Signal(shape(TRACE_FMT))
-        m.d.comb += e_old.eq(0)
+        e_old_c = Signal(shape(TRACE_FMT))
+        m.d.comb += e_old_c.eq(0)
         for i in range(nk):
             with m.If(match[i]):
-                m.d.comb += e_old.eq(te[i])
+                m.d.comb += e_old_c.eq(te[i])
+        m.d.sync += e_old.eq(e_old_c)
         e_visit = Signal(shape(TRACE_FMT))
         e_plus = e_old + PARAM_ONE
         # An unsigned sum has only the upper rail (a lower-rail test would be constant).
-        m.d.comb += e_visit.eq(Mux(trace_mode == TraceMode.ACCUMULATING,
+        m.d.sync += e_visit.eq(Mux(trace_mode == TraceMode.ACCUMULATING,
                                    Mux(e_plus > TRACE_FMT.max_int, TRACE_FMT.max_int, e_plus),
                                    PARAM_ONE))
         sw_j = Signal(range(nk + 1))
@@ -530,11 +552,13 @@ class Learner(wiring.Component):
         p_decay = Signal(shape(TRACE_FMT))
         q_old = Signal(qs)
         q_new = Signal(qs)
+        q_sum = Signal(signed(inc_w + 1))
+        m.d.comb += q_sum.eq(q_old + p_inc)
         m.d.sync += [
             p_inc.eq(p_inc_c),
             p_decay.eq((t_gh << 1) + (t_gl >> _FRAC) + t_gl[_FRAC - 1]),
             q_old.eq(ra_raw[p_a]),
-            q_new.eq(saturate(q_old + p_inc, Q_FMT)),
+            q_new.eq(_saturate_fast(m, q_sum, Q_FMT, "q_new")),
         ]
 
         # Read addresses: in the states that can take an experience the RAM reads what is
@@ -737,10 +761,8 @@ class Learner(wiring.Component):
                 m.next = "ACT3"
 
             with m.State("ACT3"):
-                explore = draw_u < epsilon
-                a_rand = (draw_v * na) >> 16
                 with m.If(s_ok(act_s)):
-                    m.d.sync += [lfsr.eq(leap), act_a.eq(Mux(explore, a_rand, max_i)),
+                    m.d.sync += [lfsr.eq(leap_r), act_a.eq(Mux(explore, a_rand, max_i)),
                                  act_explored.eq(explore)]
                 with m.Else():
                     m.d.sync += [act_a.eq(0), act_explored.eq(0), error.eq(error | ERR_STATE)]
