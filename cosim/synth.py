@@ -33,7 +33,8 @@ PARTS = {
 PACKAGES = ("CABGA256", "CABGA381", "CABGA554", "CABGA756", "CSFBGA285", "TQFP144")
 SPEEDS = (6, 7, 8)
 #: Cells reported, in table order.
-CELLS = ("LUT4", "TRELLIS_FF", "CCU2C", "MULT18X18D", "DP16KD", "PFUMX", "L6MUX21")
+CELLS = ("LUT4", "TRELLIS_FF", "CCU2C", "MULT18X18D", "DP16KD", "PFUMX", "L6MUX21",
+         "TRELLIS_DPR16X4")
 INSTALL_HINT = "install the synthesis extra: .venv/bin/pip install 'gaitcore[synth]'"
 #: What each die offers, as nextpnr-ecp5 reports it (``utilization`` -> ``available`` of its
 #: ``--report``).  nextpnr places the 12F on the 25F die, so its figures are the 25F's
