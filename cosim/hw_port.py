@@ -85,7 +85,7 @@ class HardwarePort:
         return np.array(rows, dtype=np.int64)
 
     async def begin_episode(self) -> None:
-        await self.bus.pulse("begin")
+        await self.bus.pulse("start")
 
     async def tick(self, state: int, event: Kind) -> TickOut:
         await self.bus.put("obs", {"state": int(state), "event": int(event)})

@@ -26,7 +26,7 @@ async def closed_loop(dut):
     job = json.loads(open(os.environ[JOB_ENV]).read())
     cocotb.start_soon(Clock(dut.clk, 10, unit="ns").start())
     for name in ("obs__valid", "cmd__ready", "osc_cfg__valid", "learner_cfg__valid",
-                 "load__valid", "dump_req__valid", "dump__ready", "begin", "clear"):
+                 "load__valid", "dump_req__valid", "dump__ready", "start", "clear"):
         getattr(dut, name).value = 0
     dut.rst.value = 1
     for _ in range(3):

@@ -19,7 +19,7 @@ bit-true models and this core must equal bit for bit):
 Configuration goes through the cores' own ports: ``osc_cfg`` (the oscillator's register
 image, which must use the external tick, ``tick_div = 0``), ``learner_cfg`` (alpha, gamma,
 lambda, epsilon, algorithm, seed), ``load``/``dump_req``/``dump`` (the Q-table), ``clear``.
-``begin`` starts an episode.
+``start`` starts an episode.
 """
 
 from __future__ import annotations
@@ -77,7 +77,7 @@ class Controller(wiring.Component):
         One per ``obs``: twelve goal positions (left hip yaw .. ankle roll, then right),
         ``walking`` (0 once the episode ended), ``decided`` with ``state``, ``action``,
         ``explored`` when a decision was made at this tick, ``unreachable``.
-    begin : In(1)
+    start : In(1)
         Strobe: start an episode (the oscillator starts its walk).
     stride, lift : In(gait_pos)
         Stride length S^G and gait lift H^G, held by the host; the oscillator latches them
@@ -106,7 +106,7 @@ class Controller(wiring.Component):
         super().__init__({
             "obs": In(stream.Signature(OBS_LAYOUT)),
             "cmd": Out(stream.Signature(cmd_layout(learner_config))),
-            "begin": In(1),
+            "start": In(1),
             "stride": In(shape(POS)),
             "lift": In(shape(POS)),
             "osc_cfg": In(self.osc.cfg.signature.flip()),
@@ -124,7 +124,29 @@ class Controller(wiring.Component):
         return None
 
     def port_docs(self) -> dict:
-        return {
+        docs = {
+            "start": {"format": None, "unit": "",
+                      "meaning": "strobe: start an episode (the oscillator's walk)"},
+            "stride": {"format": POS, "unit": "m",
+                       "meaning": "stride length S^G, latched at each stride boundary"},
+            "lift": {"format": POS, "unit": "m",
+                     "meaning": "gait lift H^G, latched at each stride boundary"},
+            "clear": {"format": None, "unit": "",
+                      "meaning": "strobe: empty the Q-table and traces, restart the timer"},
+            "walking": {"format": None, "unit": "", "meaning": "the episode goes on"},
+            "error": {"format": None, "unit": "",
+                      "meaning": "the learner's sticky error flags (state, action, config)"},
+        }
+        # The forwarded configuration and table ports keep their cores' documentation.
+        for ours, core, theirs in (("osc_cfg", self.osc, "cfg"),
+                                   ("learner_cfg", self.learner, "cfg"),
+                                   ("load", self.learner, "load"),
+                                   ("dump_req", self.learner, "dump_req"),
+                                   ("dump", self.learner, "dump")):
+            for key, doc in core.port_docs().items():
+                if key == theirs or key.startswith(theirs + "."):
+                    docs[ours + key[len(theirs):]] = doc
+        return docs | {
             "obs.payload.state": {"format": None, "unit": "state",
                                   "meaning": "cell of the robot, 12 * dy + dx (0..59)"},
             "obs.payload.event": {"format": None, "unit": "",
@@ -182,10 +204,9 @@ class Controller(wiring.Component):
         a_prev = Signal(lc.action_bits)
         until = Signal(TICK_BITS + 2)          # ticks until the next stride boundary
         obs_s = Signal(6)
-        obs_e = Signal(2)
         m.d.comb += self.walking.eq(walking)
-        m.d.comb += osc.start.eq(self.begin)
-        with m.If(self.begin):
+        m.d.comb += osc.start.eq(self.start)
+        with m.If(self.start):
             m.d.sync += [walking.eq(1), have_prev.eq(0), until.eq(ticks_half << 1)]
 
         # Decision and response registers.
@@ -225,11 +246,12 @@ class Controller(wiring.Component):
             ik.i.payload.yaw.eq(yaw),
         ]
 
+        exp = Signal(learner.exp.payload.shape())
         m.d.comb += [
             self.cmd.payload.eq(resp),
-            learner.exp.payload.s.eq(s_prev),
-            learner.exp.payload.a.eq(a_prev),
-            learner.exp.payload.s_next.eq(obs_s),
+            # The experience is a register image (its constant fields stay registers at
+            # their reset value, not constant logic).
+            learner.exp.payload.eq(exp),
             learner.action_req.payload.s.eq(obs_s),
         ]
 
@@ -238,7 +260,10 @@ class Controller(wiring.Component):
                 m.d.comb += self.obs.ready.eq(1)
                 with m.If(self.obs.valid):
                     m.d.sync += [obs_s.eq(self.obs.payload.state),
-                                 obs_e.eq(self.obs.payload.event),
+                                 exp.s.eq(s_prev), exp.a.eq(a_prev),
+                                 exp.s_next.eq(self.obs.payload.state),
+                                 exp.kind.eq(self.obs.payload.event),
+                                 exp.a_next.eq(0),
                                  resp.decided.eq(0), resp.explored.eq(0),
                                  resp.state.eq(0), resp.action.eq(0)]
                     with m.If(~walking):
@@ -261,7 +286,6 @@ class Controller(wiring.Component):
                             m.next = "TICK"
 
             with m.State("TERMINAL"):
-                m.d.comb += learner.exp.payload.kind.eq(obs_e)
                 with m.If(have_prev):
                     m.d.comb += learner.exp.valid.eq(1)
                 with m.If(~have_prev | learner.exp.ready):
@@ -271,9 +295,7 @@ class Controller(wiring.Component):
             with m.State("LEARN"):
                 # The previous decision's experience, r = 0 (not terminal); a_next is the
                 # action just chosen when the algorithm acts first, else 0.
-                m.d.comb += [learner.exp.payload.kind.eq(Kind.NORMAL),
-                             learner.exp.payload.a_next.eq(resp.action),
-                             learner.exp.valid.eq(1)]
+                m.d.comb += learner.exp.valid.eq(1)
                 with m.If(learner.exp.ready):
                     with m.If(act_first):
                         m.next = "SET_PHI"
@@ -290,7 +312,8 @@ class Controller(wiring.Component):
                 with m.If(learner.action.valid):
                     m.d.sync += [resp.action.eq(learner.action.payload.a),
                                  resp.explored.eq(learner.action.payload.explored),
-                                 resp.decided.eq(1), resp.state.eq(obs_s)]
+                                 resp.decided.eq(1), resp.state.eq(obs_s),
+                                 exp.a_next.eq(learner.action.payload.a)]
                     with m.If(act_first & have_prev):
                         m.next = "LEARN"
                     with m.Else():

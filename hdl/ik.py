@@ -337,7 +337,9 @@ class LegIK(wiring.Component):
         op_bits = (CORDIC_OPS_PER_LEG - 1).bit_length()
         m.submodules.cordic_tags = ctags = fifo.SyncFIFO(width=lane_bits + op_bits,
                                                          depth=n * CORDIC_OPS_PER_LEG)
-        m.submodules.isqrt_tags = stags = fifo.SyncFIFO(width=lane_bits, depth=n)
+        # Depth 2 at least: a one-entry FIFO has a zero-width address, which Verilog cannot
+        # declare (Yosys writes [-1:0]).
+        m.submodules.isqrt_tags = stags = fifo.SyncFIFO(width=lane_bits, depth=max(2, n))
         lanes = [_Lane(cfg, k) for k in range(n)]
         din = cfg.cordic.data_in
 
