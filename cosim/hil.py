@@ -45,6 +45,20 @@ async def walk_job(port, job: dict) -> dict:
                   render_size=(480, 640) if video else None)
     recorder = VideoRecorder(plant, video, label=job.get("label", "")) if video else None
     rows, actions, goals, paths = [], [], [], []
+    progress = job.get("progress")
+    if progress:
+        # The simulator process writes how far it is, for the launching process's bar.
+        def report():
+            if plant.walker.ticks % 50 == 0:
+                with open(progress, "w") as f:
+                    f.write(str(plant.walker.ticks))
+        previous = plant.on_tick
+
+        def on_tick():
+            report()
+            if previous is not None:
+                previous()
+        plant.on_tick = on_tick
     try:
         for ep in range(int(job.get("episodes", 1))):
             res = await run_episode(plant, port, ep, episode_seed(job["settings"], ep),

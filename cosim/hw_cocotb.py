@@ -107,6 +107,28 @@ def _skip_or_fail(reason: str):
     raise ValueError(reason)
 
 
+def _with_progress(fn, progress: Path, job: dict) -> None:
+    """Run ``fn`` (the simulator, in this process's thread) with a bar over the ticks the
+    cocotb side reports (its own output goes to the simulator log)."""
+    import threading
+    import time
+
+    from tqdm import tqdm
+
+    total = int(job.get("max_ticks", 6000)) * int(job.get("episodes", 1))
+    worker = threading.Thread(target=fn)
+    worker.start()
+    with tqdm(total=total, unit="tick", desc=f"{job.get('simulator')} in the loop",
+              disable=not job.get("show_progress", True), mininterval=1.0) as bar:
+        while worker.is_alive():
+            worker.join(timeout=1.0)
+            try:
+                done = int(progress.read_text() or 0)
+            except (OSError, ValueError):
+                continue
+            bar.update(max(0, min(done, total) - bar.n))
+
+
 def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
     """Run a hardware-in-the-loop job on the controller's Verilog; return its result."""
     from gaitcore.cosim.harness import build_root
@@ -141,22 +163,29 @@ def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
         except (subprocess.CalledProcessError, SystemExit, RuntimeError) as exc:
             raise RuntimeError(f"{simulator} build of {v_path} failed ({exc}); see "
                                f"{folder / 'build.log'}") from None
-        job = dict(job, result=str(folder / "result.npz"), simulator=simulator)
-        job_file = folder / "job.json"
-        job_file.write_text(json.dumps(job))
         result = folder / "result.npz"
         if result.exists():
             result.unlink()
+        progress = folder / "progress.txt"
+        progress.write_text("0")
+        job = dict(job, result=str(result), simulator=simulator, progress=str(progress))
+        job_file = folder / "job.json"
+        job_file.write_text(json.dumps(job))
         env = {JOB_ENV: str(job_file)}
         for key in ("MUJOCO_GL", "PYOPENGL_PLATFORM"):
             if key in os.environ:
                 env[key] = os.environ[key]
-        try:
-            runner.test(test_module="gaitcore.cosim.tb_controller", hdl_toplevel=TOPLEVEL,
-                        test_dir=folder, build_dir=folder, extra_env=env,
-                        timescale=("1ns", "1ps"), log_file=folder / "sim.log")
-        except SystemExit:
-            pass
+
+        def simulate():
+            try:
+                runner.test(test_module="gaitcore.cosim.tb_controller",
+                            hdl_toplevel=TOPLEVEL, test_dir=folder, build_dir=folder,
+                            extra_env=env, timescale=("1ns", "1ps"),
+                            log_file=folder / "sim.log")
+            except SystemExit:
+                pass
+
+        _with_progress(simulate, progress, job)
         if not result.exists():
             raise RuntimeError(f"the {simulator} closed-loop run left no result; see "
                                f"{folder / 'sim.log'}")
