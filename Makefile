@@ -35,9 +35,10 @@ test: venv tools
 test-slow: venv tools
 	. scripts/env.sh && $(BIN)/python -m pytest -n $(JOBS) -m slow tests
 
-# Synthesis and place-and-route (ECP5, yowasp).
+# Synthesis and place-and-route of every core (ECP5, yowasp; about an hour on 2 cores).
+# The figures themselves: gaitcore synth --json build/synth/synth.json (docs/performance.md).
 synth: venv
-	. scripts/env.sh && $(BIN)/python -m pytest -m synth tests
+	. scripts/env.sh && $(BIN)/python -m pytest -n $(JOBS) -m synth tests
 
 clean:
 	rm -rf build runs/demo .pytest_cache
