@@ -11,12 +11,14 @@ same cycle (read port A for ``s``, B for ``s'``).  The trace list is ``max_trace
 registers of ``(s, a, e)`` kept in move-to-front order.
 
 Cycles (clock edges from accepting an experience to accepting the next, inputs always
-valid): Q-learning and SARSA 3 (accept and read; max tree; TD error; write and accept the
-next, the read ports being transparent to the write); Q(lambda) and SARSA(lambda)
-``5 + n`` with ``n`` the trace-list length after the visit (one list entry per clock).  A ``TARGET``
-experience waits for the 60/t divider if the timer changed less than
-:attr:`Learner.divider_cycles` clocks ago; the divider works in the background, so at a
-tick rate far below the clock it is always ready.
+valid): Q-learning and SARSA 4, through an 8-stage pipeline that holds two updates at
+once and forwards the rows they change (see ``elaborate``); Q(lambda) and SARSA(lambda)
+``9 + 5 n`` with ``n`` the trace-list length after the visit (the update runs alone, then
+5 clocks per list entry).  A ``TARGET`` experience passes through a wait state that also
+waits for the 60/t divider if the timer changed less than :attr:`Learner.divider_cycles`
+clocks ago; the divider works in the background, so at a tick rate far below the clock
+it is always ready.  Action requests take 5 clocks plus the wait for ``action.ready``,
+dump requests 3.
 """
 
 from __future__ import annotations
@@ -476,7 +478,9 @@ class Learner(wiring.Component):
         sel_u = Signal()
         k_td = Signal(signed(REWARD_FMT.width + 1))
         greedy_next = Signal()
+        q_sa_r = Signal(qs)
         m.d.sync += [
+            q_sa_r.eq(q_sa),
             pe_lo.eq(gamma * e_lo), pe_hi.eq(gamma * e_hi),
             pu_lo.eq(gamma * u_lo), pu_hi.eq(gamma * u_hi),
             sel_u.eq(Mux(on_max, h_b & (u > b_e), h_bp)),
@@ -506,7 +510,7 @@ class Learner(wiring.Component):
         ad_c = Signal(shape(TD_ERROR_FMT))
         m.d.comb += ad_c.eq((pa_hi << 1) + (pa_lo >> _FRAC) + pa_lo[_FRAC - 1])
         q_upd_c = _csa_sum(m, "q_upd_c", Q_FMT.width + 3,
-                           [q_sa, pa_hi << 1, pa_lo >> _FRAC], pa_lo[_FRAC - 1])
+                           [q_sa_r, pa_hi << 1, pa_lo >> _FRAC], pa_lo[_FRAC - 1])
         q_upd = _saturate_fast(m, q_upd_c, Q_FMT, "q_upd")
         ad = Signal(shape(TD_ERROR_FMT))
         w_row = Signal(self._row)
