@@ -543,24 +543,18 @@ class Learner(wiring.Component):
         cut = Signal()
         ad_lo, ad_hi = _split17(ad)
         e_lo2, e_hi2 = _split17(p_e)
-        # ad * e = ad * e_hi * 2**17 + ad_hi * e_lo * 2**17 + ad_lo * e_lo, and likewise for
-        # gl * e.  The 4-bit e_hi products are shifted, masked copies summed in carry-save
-        # form (no multiplier block for them); the 17-bit ones take one block each.
+        # ad * e and gl * e from 18x18 parts (registered), summed with the rounding next.
         t_ll = Signal(34)
         t_hl = Signal(signed(ad_hi.shape().width + 18))
+        t_lh = Signal(17 + e_hi2.shape().width)
+        t_hh = Signal(signed(ad_hi.shape().width + e_hi2.shape().width + 1))
         t_gl = Signal(34)
-        hi_w = e_hi2.shape().width
-        t_ah = Signal(signed(TD_ERROR_FMT.width + hi_w))
-        t_gh = Signal(PARAM_FMT.width + hi_w)
-        t_ah_c = _csa_sum(m, "t_ah_c", TD_ERROR_FMT.width + hi_w,
-                          [Mux(e_hi2[k], ad << k, 0) for k in range(hi_w)])
-        t_gh_c = _csa_sum(m, "t_gh_c", PARAM_FMT.width + hi_w + 1,
-                          [Mux(e_hi2[k], gl << k, 0) for k in range(hi_w)])
-        m.d.sync += [t_ll.eq(ad_lo * e_lo2), t_hl.eq(ad_hi * e_lo2), t_gl.eq(gl * e_lo2),
-                     t_ah.eq(t_ah_c), t_gh.eq(t_gh_c)]
+        t_gh = Signal(17 + e_hi2.shape().width)
+        m.d.sync += [t_ll.eq(ad_lo * e_lo2), t_hl.eq(ad_hi * e_lo2), t_lh.eq(ad_lo * e_hi2),
+                     t_hh.eq(ad_hi * e_hi2), t_gl.eq(gl * e_lo2), t_gh.eq(gl * e_hi2)]
         inc_w = TD_ERROR_FMT.width + TRACE_FMT.width - _FRAC + 2
         p_inc_c = _csa_sum(m, "p_inc_c", inc_w,
-                           [t_ah << 1, t_hl << 1, t_ll >> _FRAC], t_ll[_FRAC - 1])
+                           [t_hh << 18, t_hl << 1, t_lh << 1, t_ll >> _FRAC], t_ll[_FRAC - 1])
         p_inc = Signal(signed(inc_w))
         p_decay = Signal(shape(TRACE_FMT))
         q_old = Signal(qs)
