@@ -7,7 +7,7 @@ values: the three cannot disagree on the reading of Table 3.
 
 Datapath: one tick runs the sequencer (one cycle), at a phase start the plan sets ``A``,
 ``B`` of all eleven coordinates at once (one cycle), then the eleven coordinates are
-evaluated one after the other, one a clock, through a four-stage pipeline: one quarter-wave
+evaluated one after the other, one a clock, through an eight-stage pipeline: one quarter-wave
 sine table with linear interpolation and one multiply-add.  The sample is then offered on the
 output stream and held until taken.
 """
@@ -69,8 +69,11 @@ _COORD_FIELDS = [("waist", "x"), ("waist", "y"), ("waist", "z"),
                  ("left", "x"), ("left", "y"), ("left", "z"), ("left", "yaw"),
                  ("right", "x"), ("right", "y"), ("right", "z"), ("right", "yaw")]
 
-# Pipeline stages of the evaluation (angle, table, interpolate, multiply-add).
-_STAGES = 4
+# Pipeline stages of the evaluation (angle, table, slope product, interpolate, select the
+# coordinate's coefficients, product, add and saturate, and the angle register): each
+# multiplier has a clock of its own, so no path runs through a multiplier and an adder
+# (39.6 MHz when it did).
+_STAGES = 8
 
 
 def cfg_payload(codes: ParamCodes, tick_div: int = 0) -> dict:
@@ -204,10 +207,10 @@ class Oscillator(wiring.Component):
 
     # --- pieces ----------------------------------------------------------------------------
     def _sine(self, m, angle, issue, kidx):
-        """Interpolated sine of ``angle`` in a three-stage pipeline (see the model).
+        """Interpolated sine of ``angle`` in a four-stage pipeline (see the model).
 
         ``issue`` marks a valid angle for coordinate ``kidx``; returns the registered sine
-        with its valid bit and coordinate index, three clocks later.
+        with its valid bit and coordinate index, four clocks later.
         """
         cfg = self._cfg
         fb = cfg.frac_bits
@@ -241,12 +244,18 @@ class Oscillator(wiring.Component):
         f2, neg2 = Signal.like(f_r, name="sine_f2"), Signal(name="sine_neg2")
         m.d.sync += [v2.eq(v1), k2.eq(k1), t0_r.eq(rd0.data), d_r.eq(rd1.data - rd0.data),
                      f2.eq(f_r), neg2.eq(neg_r)]
-        # Stage 3: interpolation.
+        # Stage 3: slope times fraction.
         v3, k3 = Signal(name="v3"), Signal.like(kidx, name="k3")
+        prod = d_r * f2
+        p_r = Signal(prod.shape(), name="sine_p")
+        t0_3, neg3 = Signal.like(t0_r, name="sine_t0_3"), Signal(name="sine_neg3")
+        m.d.sync += [v3.eq(v2), k3.eq(k2), p_r.eq(prod), t0_3.eq(t0_r), neg3.eq(neg2)]
+        # Stage 4: interpolation.
+        v4, k4 = Signal(name="v4"), Signal.like(kidx, name="k4")
         s_r = Signal(shape(SHAPE), name="sine_s")
-        interp = t0_r + round_shift(d_r * f2, fb)
-        m.d.sync += [v3.eq(v2), k3.eq(k2), s_r.eq(Mux(neg2, -interp, interp))]
-        return s_r, v3, k3
+        interp = t0_3 + round_shift(p_r, fb)
+        m.d.sync += [v4.eq(v3), k4.eq(k3), s_r.eq(Mux(neg3, -interp, interp))]
+        return s_r, v4, k4
 
     # --- the core ------------------------------------------------------------------------
     def elaborate(self, platform):
@@ -269,8 +278,20 @@ class Oscillator(wiring.Component):
 
         # Commands latched at a stride boundary.
         phi_l = Signal(shape(PHI), name="phi_l")
+        # The 3:7 split of |phi| is latched with phi: out of PLAN's clock, which already
+        # derives and saturates every coordinate's A and B.
+        yaw3 = Signal(shape(YAW), name="yaw3")
+        yaw7 = Signal(shape(YAW), name="yaw7")
+        mag = Signal(PHI.width, name="phi_mag")
+        yaw3_in = Signal(shape(YAW), name="yaw3_in")
+        yaw7_in = Signal(shape(YAW), name="yaw7_in")
+        m.d.comb += [mag.eq(Mux(self.phi < 0, -self.phi, self.phi)),
+                     yaw3_in.eq(round_shift(mag * K3_CODE, YAW_SHIFT)),
+                     yaw7_in.eq(round_shift(mag * K7_CODE, YAW_SHIFT))]
         stride_l = Signal(shape(POS), name="stride_l")
         lift_l = Signal(shape(POS), name="lift_l")
+        latched = (phi_l, yaw3, yaw7, stride_l, lift_l)
+        inputs = (self.phi, yaw3_in, yaw7_in, self.stride, self.lift)
 
         # Per coordinate: where it is heading (E), the phase's A, B and shape.
         end = [Signal(shape(POS), name=f"end_{c.name.lower()}") for c in Coord]
@@ -301,7 +322,8 @@ class Oscillator(wiring.Component):
         with m.If(self.busy & self.stop):
             m.d.sync += stop_req.eq(1)
 
-        # Evaluation pipeline: coordinate k enters, three clocks later its sine is ready.
+        # Evaluation pipeline: coordinate k enters, five clocks later its sine is ready and
+        # three more its value.
         k = Signal(range(ncoord), name="coord")
         issue = Signal(name="issue")
 
@@ -320,11 +342,28 @@ class Oscillator(wiring.Component):
                 m.d.comb += angle.eq(acc_h + QUARTER_TURN)
             with m.Default():
                 m.d.comb += angle.eq(acc)
-        s_r, s_valid, s_k = self._sine(m, angle, issue, k)
-        value = saturate(_widened(m, round_shift((Array(coef_a)[s_k] << SHAPE.frac_bits)
-                                     + Array(coef_b)[s_k] * s_r, EVAL_SHIFT), POS, "v"), POS)
-        with m.If(s_valid):
-            with m.Switch(s_k):
+        # The angle in a clock of its own: the basis choice and its adder would otherwise run
+        # into the table's folding and fraction adders.
+        angle_r = Signal(PHASE_BITS, name="angle_r")
+        issue_r, k_r = Signal(name="issue_r"), Signal.like(k, name="k_r")
+        m.d.sync += [angle_r.eq(angle), issue_r.eq(issue), k_r.eq(k)]
+        s_r, s_valid, s_k = self._sine(m, angle_r, issue_r, k_r)
+        # The coordinate's A and B, picked out of eleven, in a clock of their own.
+        a_r = Signal.like(coef_a[0], name="eval_a")
+        b_r = Signal.like(coef_b[0], name="eval_b")
+        s5 = Signal.like(s_r, name="eval_s")
+        v5, k5 = Signal(name="v5"), Signal.like(k, name="k5")
+        m.d.sync += [a_r.eq(Array(coef_a)[s_k]), b_r.eq(Array(coef_b)[s_k]), s5.eq(s_r),
+                     v5.eq(s_valid), k5.eq(s_k)]
+        prod = b_r * s5
+        p_r = Signal(prod.shape(), name="eval_p")
+        a6 = Signal.like(a_r, name="eval_a6")
+        v6, k6 = Signal(name="v6"), Signal.like(k, name="k6")
+        m.d.sync += [p_r.eq(prod), a6.eq(a_r), v6.eq(v5), k6.eq(k5)]
+        value = saturate(_widened(m, round_shift((a6 << SHAPE.frac_bits) + p_r, EVAL_SHIFT),
+                                  POS, "v"), POS)
+        with m.If(v6):
+            with m.Switch(k6):
                 for c in Coord:
                     with m.Case(c):
                         m.d.sync += out[c].eq(value)
@@ -374,7 +413,7 @@ class Oscillator(wiring.Component):
                 with m.If(~started):
                     m.d.sync += [started.eq(1), phase.eq(1), index.eq(0), stride_cnt.eq(0),
                                  new_phase.eq(1), new_stride.eq(1), acc.eq(0)]
-                    self._latch(m, phi_l, stride_l, lift_l)
+                    m.d.sync += [r.eq(v) for r, v in zip(latched, inputs)]
                     m.next = "PLAN"
                 with m.Elif(index + 1 < ticks_cur):
                     m.d.sync += [index.eq(index + 1), new_phase.eq(0), new_stride.eq(0),
@@ -395,13 +434,14 @@ class Oscillator(wiring.Component):
                     m.d.sync += phase.eq(nxt)
                     with m.If((nxt == 3) | (nxt == 5)):
                         m.d.sync += [new_stride.eq(1), stride_cnt.eq(stride_cnt + 1)]
-                        self._latch(m, phi_l, stride_l, lift_l)
+                        m.d.sync += [r.eq(v) for r, v in zip(latched, inputs)]
                     with m.Else():
                         m.d.sync += new_stride.eq(0)
                     m.next = "PLAN"
 
             with m.State("PLAN"):
-                self._plan(m, phase, prm, phi_l, stride_l, lift_l, end, coef_a, coef_b, basis)
+                self._plan(m, phase, prm, phi_l, yaw3, yaw7, stride_l, lift_l, end, coef_a,
+                           coef_b, basis)
                 m.next = "EVAL"
 
             with m.State("EVAL"):
@@ -413,7 +453,7 @@ class Oscillator(wiring.Component):
                     m.d.sync += k.eq(k + 1)
 
             with m.State("DRAIN"):
-                with m.If(s_valid & (s_k == ncoord - 1)):
+                with m.If(v6 & (k6 == ncoord - 1)):
                     m.next = "OUT"
 
             with m.State("OUT"):
@@ -426,17 +466,9 @@ class Oscillator(wiring.Component):
                         m.next = "WAIT"
         return m
 
-    def _latch(self, m, phi_l, stride_l, lift_l):
-        m.d.sync += [phi_l.eq(self.phi), stride_l.eq(self.stride), lift_l.eq(self.lift)]
-
-    def _plan(self, m, phase, prm, phi_l, stride_l, lift_l, end, coef_a, coef_b, basis):
+    def _plan(self, m, phase, prm, phi_l, yaw3, yaw7, stride_l, lift_l, end, coef_a, coef_b,
+              basis):
         """Set A, B, shape and the end value of every coordinate for the new phase."""
-        mag = Signal(PHI.width, name="phi_mag")
-        m.d.comb += mag.eq(Mux(phi_l < 0, -phi_l, phi_l))
-        yaw3 = Signal(shape(YAW), name="yaw3")
-        yaw7 = Signal(shape(YAW), name="yaw7")
-        m.d.comb += [yaw3.eq(round_shift(mag * K3_CODE, YAW_SHIFT)),
-                     yaw7.eq(round_shift(mag * K7_CODE, YAW_SHIFT))]
         quarter = Signal(shape(POS), name="quarter")
         m.d.comb += quarter.eq(round_shift(stride_l, 2))
 
