@@ -298,12 +298,11 @@ def plot_trace_cost(by_len: dict, truncation: dict, path) -> None:
         ks = sorted(table)
         a1.plot(ks, [table[k] for k in ks], "o-", label=f"{name} (measured)")
     ks = sorted({k for t in by_len.values() for k in t})
-    from gaitcore.hdl.learner import Learner
+    from gaitcore.hdl.learner import cycles_per_update
 
-    core = Learner(LearnerConfig())
-    a1.plot(ks, [core.cycles_per_update(Algorithm.SARSA_LAMBDA, k) for k in ks], "k--",
+    a1.plot(ks, [cycles_per_update(Algorithm.SARSA_LAMBDA, k) for k in ks], "k--",
             lw=0.8, label="9 + 5n")
-    one_step = core.cycles_per_update(Algorithm.Q)
+    one_step = cycles_per_update(Algorithm.Q)
     a1.axhline(one_step, color="tab:green", lw=0.8, label=f"Q-learning, SARSA: {one_step}")
     a1.set_xlabel("trace list length n after the visit")
     a1.set_ylabel("clocks per update")

@@ -35,7 +35,8 @@ from gaitcore.golden.learner import (
 
 from .fixed import round_shift, shape
 
-__all__ = ["Learner", "Reg", "ERR_STATE", "ERR_ACTION", "ERR_CONFIG", "default_core"]
+__all__ = ["Learner", "Reg", "ERR_STATE", "ERR_ACTION", "ERR_CONFIG", "default_core",
+           "cycles_per_update"]
 
 _FRAC = PARAM_FMT.frac_bits
 
@@ -141,6 +142,11 @@ def _split17(x):
     return x[:17], x[17:].as_signed() if x.shape().signed else x[17:]
 
 
+def cycles_per_update(algorithm: Algorithm, n_traces: int = 0) -> int:
+    """Sustained clocks per experience (``n_traces``: list length after the visit)."""
+    return 9 + 5 * n_traces if Algorithm(algorithm).uses_traces else 4
+
+
 class Learner(wiring.Component):
     """Tabular Q-learning, SARSA, Q(lambda) and SARSA(lambda) core.
 
@@ -226,7 +232,7 @@ class Learner(wiring.Component):
 
     def cycles_per_update(self, algorithm: Algorithm, n_traces: int = 0) -> int:
         """Sustained clocks per experience (``n_traces``: list length after the visit)."""
-        return 9 + 5 * n_traces if Algorithm(algorithm).uses_traces else 4
+        return cycles_per_update(algorithm, n_traces)
 
     def port_docs(self) -> dict:
         idx = {"format": None, "unit": "index"}

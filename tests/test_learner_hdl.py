@@ -15,7 +15,8 @@ from gaitcore.golden.learner import (
     PARAM_ONE, Q_FMT, REWARD_FMT, Algorithm, Experience, Kind, LearnerConfig, LearnerFloat,
     LearnerParams, TraceMode, run_error_bound)
 from gaitcore.golden.learner_bittrue import LearnerBitTrue
-from gaitcore.hdl.learner import ERR_ACTION, ERR_CONFIG, ERR_STATE, Learner, Reg
+from gaitcore.hdl.learner import (ERR_ACTION, ERR_CONFIG, ERR_STATE, Learner, Reg,
+                                  cycles_per_update)
 
 SMALL = LearnerConfig(tick_hz=4)
 
@@ -106,13 +107,12 @@ def test_cycles_per_update(alg):
                      int(rng.integers(6)), int(rng.integers(3))) for _ in range(150)]
     out = check(cfg, param_ops(p) + [("exp", x) for x in xs], alg.name)
     gaps = np.diff(out.exp_cycles)
-    core = Learner(cfg)
     if alg.uses_traces:
         lengths = _lengths_after_visit(cfg, p, xs)[:-1]
-        assert list(gaps) == [core.cycles_per_update(alg, n) for n in lengths]
+        assert list(gaps) == [cycles_per_update(alg, n) for n in lengths]
         assert max(lengths) == cfg.max_traces   # the list filled and evicted
     else:
-        assert set(gaps) == {core.cycles_per_update(alg)} == {4}
+        assert set(gaps) == {cycles_per_update(alg)} == {4}
 
 
 @pytest.mark.parametrize("alg", [Algorithm.Q, Algorithm.SARSA])
