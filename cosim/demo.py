@@ -34,9 +34,9 @@ def configure(parser):
     parser.add_argument("--backend", default="icarus",
                         choices=("icarus", "verilator", "amaranth", "fixed"),
                         help="controller in the loop (default icarus)")
-    parser.add_argument("--max-seconds", type=float, default=20.0,
-                        help="walk for at most this long, s of simulated time (default 20: "
-                             "a few minutes on Icarus; 40 walks the whole field)")
+    parser.add_argument("--max-seconds", type=float, default=40.0,
+                        help="walk for at most this long, s of simulated time (default 40: "
+                             "the whole field, about 2 minutes on Icarus on a quiet machine)")
     parser.add_argument("--video", action="store_true", help="also film the walk")
     parser.add_argument("--quick", action="store_true",
                         help="a 3 s walk and fewer CORDIC samples (smoke test)")
