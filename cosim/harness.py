@@ -541,11 +541,13 @@ def _runner(simulator: str):
 
 
 def _skip_or_fail(reason: str):
+    """A missing simulator: a printed skip under pytest, else a clear error (the CLI reports
+    a ValueError as one line, exit 2)."""
     if "pytest" in sys.modules:
         import pytest
         print(f"SKIPPED: {reason}", file=sys.stderr)
         pytest.skip(reason)
-    raise RuntimeError(reason)
+    raise ValueError(reason)
 
 
 def run_cocotb(case: StreamCase, simulator: str = "icarus", seed: int = 0,

@@ -99,14 +99,6 @@ class CocotbBus:
         getattr(self.dut, name).value = 0
 
 
-def _skip_or_fail(reason: str):
-    import sys
-    if "pytest" in sys.modules:
-        import pytest
-        pytest.skip(reason)
-    raise ValueError(reason)
-
-
 def _with_progress(fn, progress: Path, job: dict) -> None:
     """Run ``fn`` (the simulator, in this process's thread) with a bar over the ticks the
     cocotb side reports (its own output goes to the simulator log)."""
@@ -131,7 +123,7 @@ def _with_progress(fn, progress: Path, job: dict) -> None:
 
 def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
     """Run a hardware-in-the-loop job on the controller's Verilog; return its result."""
-    from gaitcore.cosim.harness import build_root
+    from gaitcore.cosim.harness import _skip_or_fail, build_root
     from gaitcore.cosim.verilog import (VERILATOR_WAIVERS, icarus_time_zero,
                                         verilator_make_env, write_core)
     from gaitcore.hdl.controller import Controller
