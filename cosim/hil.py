@@ -32,7 +32,7 @@ def job_config(job: dict):
 async def walk_job(port, job: dict) -> dict:
     from gaitcore.cosim.loop import run_episode
     from gaitcore.cosim.plant import Plant
-    from gaitcore.cosim.train import episode_seed, robot_instance
+    from gaitcore.cosim.train import episode_seed, field_of, robot_instance
     from gaitcore.sim.walker import WALK_GAIT
 
     t0 = time.perf_counter()
@@ -42,7 +42,7 @@ async def walk_job(port, job: dict) -> dict:
     await port.set_epsilon(float(job.get("epsilon", 0.0)))
     video = job.get("video")
     plant = Plant(robot_instance(job["settings"]["robot"]), WALK_GAIT,
-                  render_size=(480, 640) if video else None)
+                  render_size=(480, 640) if video else None, field=field_of(job["settings"]))
     recorder = VideoRecorder(plant, video, label=job.get("label", "")) if video else None
     rows, actions, goals, paths = [], [], [], []
     progress = job.get("progress")

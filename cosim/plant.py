@@ -50,12 +50,16 @@ class Plant:
         control period).
     tracking : str
         Platform tracking mode, ``"ideal"`` (default) or ``"camera"``.
+    field : FieldConfig, optional
+        The training field (its target band); the paper's field by default.
     """
 
-    def __init__(self, instance, gait, tracking: str = "ideal", render_size=None):
+    def __init__(self, instance, gait, tracking: str = "ideal", render_size=None, field=None):
         from gaitcore.sim.env import StraightWalkEnv
+        from gaitcore.sim.field import DEFAULT_FIELD
 
         self.env = StraightWalkEnv(instance=instance, gait=gait, tracking=tracking,
+                                   field=DEFAULT_FIELD if field is None else field,
                                    reset_mode="place",
                                    render_mode="rgb_array" if render_size else None,
                                    render_size=render_size or (480, 640))

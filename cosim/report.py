@@ -72,7 +72,7 @@ def _field(ax, field) -> None:
     ax.set_ylabel("y (cm)")
 
 
-def plot_paths(rows, paths, path: Path) -> None:
+def plot_paths(rows, paths, path: Path, field=None) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -83,7 +83,7 @@ def plot_paths(rows, paths, path: Path) -> None:
                "timeout": "tab:orange"}
     fig, axes = plt.subplots(3, 1, figsize=(8, 11))
     for ax, (name, lo, hi), st in zip(axes, stages(len(rows)), stage_table(rows) + [None] * 3):
-        _field(ax, DEFAULT_FIELD)
+        _field(ax, DEFAULT_FIELD if field is None else field)
         for r, p in zip(rows[lo:hi], paths[lo:hi]):
             p = np.asarray(p, dtype=float)
             ax.plot(p[:, 0] * 100, p[:, 1] * 100, color=colours.get(r["outcome"], "k"),
@@ -170,8 +170,11 @@ def plot_qtable(q_codes, path: Path) -> None:
 
 
 def write_report(out: Path, rows, paths, q_codes, settings: dict) -> None:
+    from gaitcore.cosim.train import field_of
+
     out = Path(out)
-    plot_paths(rows, paths, out / "paths_by_stage.png")
+    field = field_of(settings)
+    plot_paths(rows, paths, out / "paths_by_stage.png", field)
     plot_curves(rows, out / "learning_curves.png")
     plot_qtable(q_codes, out / "qtable_heatmap.png")
     table = stage_table(rows)
@@ -180,7 +183,9 @@ def write_report(out: Path, rows, paths, q_codes, settings: dict) -> None:
              f"{len(rows)} episodes. Walking distance: along x from the start to the end "
              "position. Lateral offset: the end position's distance from the straight line "
              "through the start cell along x. Mean path deviation: that distance averaged "
-             "over the whole walk (docs/results.md).", "",
+             "over the whole walk (docs/results.md). Target region: past x = "
+             f"{100 * field.target_line_x:.0f} cm with {100 * field.target_y[0]:.0f} <= y < "
+             f"{100 * field.target_y[1]:.0f} cm.", "",
              "| stage | episodes | walking distance (cm) | lateral offset (cm) | "
              "mean path deviation (cm) | reached target | fell | mean reward |",
              "|---|---|---|---|---|---|---|---|"]

@@ -51,6 +51,7 @@ def settings_from_args(args) -> dict:
         "algorithm": args.algorithm, "lam": float(args.lam),
         "max_seconds": float(args.max_seconds), "carry_back": not args.no_carry_back,
         "tracking": args.tracking,
+        "target_band_cm": [float(v) for v in args.target_band],
     }
     for k, lo, hi in (("alpha", 0, 1), ("gamma", 0, 1), ("epsilon", 0, 1),
                       ("epsilon_final", 0, 1), ("lam", 0, 1), ("max_seconds", 1, 600)):
@@ -60,7 +61,25 @@ def settings_from_args(args) -> dict:
         raise ValueError(f"--epsilon-decay must be in [1, 100000], got {s['epsilon_decay']}")
     if s["seed"] < 0:
         raise ValueError(f"--seed must be >= 0, got {s['seed']}")
+    field_of(s)  # checks --target-band
     return s
+
+
+#: The target band of runs whose settings predate ``--target-band`` (the three boundary
+#: cells centred on the start row).
+LEGACY_TARGET_BAND_CM = [34.0, 85.0]
+
+
+def field_of(settings: dict):
+    """The training field of a run: the paper's, with the run's target band."""
+    from gaitcore.sim.field import DEFAULT_FIELD
+
+    lo, hi = settings.get("target_band_cm", LEGACY_TARGET_BAND_CM)
+    width = DEFAULT_FIELD.width * 100
+    if not (0 <= lo < hi <= width):
+        raise ValueError(f"--target-band must be LO HI in cm with 0 <= LO < HI <= "
+                         f"{width:.0f}, got {lo} {hi}")
+    return replace(DEFAULT_FIELD, target_y=(lo / 100, hi / 100))
 
 
 def controller_config(settings: dict, epsilon: float):
@@ -124,6 +143,7 @@ def prepare_out(out: Path, settings: dict, resume: bool) -> bool:
     sfile = out / SETTINGS_FILE
     if sfile.exists():
         old = json.loads(sfile.read_text())
+        old.setdefault("target_band_cm", LEGACY_TARGET_BAND_CM)
         if old != settings:
             diff = {k: (old.get(k), settings.get(k)) for k in set(old) | set(settings)
                     if old.get(k) != settings.get(k)}
@@ -161,7 +181,7 @@ def train(settings: dict, episodes: int, out: Path, resume: bool = False,
     if resuming:
         done, rows, paths = load_checkpoint(out, port.learner)
         log(f"resuming {out} after episode {done}")
-    plant = Plant(instance, WALK_GAIT, tracking=settings["tracking"])
+    plant = Plant(instance, WALK_GAIT, tracking=settings["tracking"], field=field_of(settings))
     tick_hz = WALK_GAIT.tick_rate
     bar = None
     if progress:
@@ -272,6 +292,11 @@ def configure(parser):
                         help="place the robot on the start cell instead of having the "
                              "platform carry it back")
     parser.add_argument("--tracking", default="ideal", choices=("ideal", "camera"))
+    parser.add_argument("--target-band", type=float, nargs=2, metavar=("LO", "HI"),
+                        default=LEGACY_TARGET_BAND_CM,
+                        help="target region across the field past the target line, "
+                             "LO <= y < HI in cm (default 34 85: three cells; 51 68 is "
+                             "the one cell centred on the start row)")
     parser.add_argument("--no-progress", action="store_true")
 
 

@@ -35,13 +35,17 @@ def configure(parser) -> None:
     parser.add_argument("--max-seconds", type=float, default=60.0,
                         help="longest walk (s of simulated time)")
     parser.add_argument("--video", metavar="FILE.mp4", help="film the walk")
+    parser.add_argument("--target-band", type=float, nargs=2, metavar=("LO", "HI"),
+                        default=None, help="target region LO <= y < HI in cm past the "
+                                           "target line (default 34 85, as gaitcore train)")
 
 
 def walk(backend: str, qtable, out: Path, *, robot: str = "default", episodes: int = 1,
          seed: int = 1, epsilon: float = 0.0, max_seconds: float = 60.0,
-         video: str | None = None, record_goals: bool = False) -> dict:
+         video: str | None = None, record_goals: bool = False,
+         target_band=None) -> dict:
     from gaitcore.cosim.hil import run_backend
-    from gaitcore.cosim.train import read_qtable, robot_instance
+    from gaitcore.cosim.train import LEGACY_TARGET_BAND_CM, field_of, read_qtable, robot_instance
 
     if not 1 <= episodes <= 100:
         raise ValueError(f"--episodes must be in [1, 100], got {episodes}")
@@ -55,7 +59,9 @@ def walk(backend: str, qtable, out: Path, *, robot: str = "default", episodes: i
     q = read_qtable(qtable) if not isinstance(qtable, np.ndarray) else qtable
     out = ensure_out_dir(out, "--out")
     settings = {"robot": robot, "seed": int(seed), "alpha": 0.3, "gamma": 0.9, "lam": 0.0,
-                "epsilon": float(epsilon), "algorithm": "q"}
+                "epsilon": float(epsilon), "algorithm": "q",
+                "target_band_cm": [float(v) for v in (target_band or LEGACY_TARGET_BAND_CM)]}
+    field = field_of(settings)
     job = {"kind": "walk", "settings": settings, "episodes": episodes,
            "epsilon": float(epsilon), "qtable": q.tolist(),
            "max_ticks": int(round(max_seconds * 100)), "record_goals": record_goals,
@@ -72,11 +78,11 @@ def walk(backend: str, qtable, out: Path, *, robot: str = "default", episodes: i
     w.writeheader()
     w.writerows(res["rows"])
     atomic_write_text(out / "walk.csv", buf.getvalue())
-    plot_walks(res["rows"], res["paths"], out / "walk_paths.png", backend)
+    plot_walks(res["rows"], res["paths"], out / "walk_paths.png", backend, field)
     return res
 
 
-def plot_walks(rows, paths, path: Path, backend: str) -> None:
+def plot_walks(rows, paths, path: Path, backend: str, field=None) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -85,7 +91,7 @@ def plot_walks(rows, paths, path: Path, backend: str) -> None:
     from gaitcore.sim.field import DEFAULT_FIELD
 
     fig, ax = plt.subplots(figsize=(8, 4.4))
-    _field(ax, DEFAULT_FIELD)
+    _field(ax, DEFAULT_FIELD if field is None else field)
     for r, p in zip(rows, paths):
         ax.plot(p[:, 0] * 100, p[:, 1] * 100, lw=1.0,
                 label=f"ep {r['episode']}: {r['outcome']}, {r['walking_distance_m'] * 100:.0f} cm,"
@@ -99,7 +105,7 @@ def plot_walks(rows, paths, path: Path, backend: str) -> None:
 def run(args) -> int:
     res = walk(args.backend, args.qtable, Path(args.out), robot=args.robot,
                episodes=args.episodes, seed=args.seed, epsilon=args.epsilon,
-               max_seconds=args.max_seconds, video=args.video)
+               max_seconds=args.max_seconds, video=args.video, target_band=args.target_band)
     for r in res["rows"]:
         print(f"episode {r['episode']}: {r['outcome']} after {r['duration_s']:.1f} s, "
               f"walked {r['walking_distance_m'] * 100:.1f} cm, lateral offset "
