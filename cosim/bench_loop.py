@@ -5,6 +5,11 @@ Q-table, exploration on) for the same simulated time; ``realtime_factor`` is sim
 seconds per wall-clock second of the walk itself (configuration, table load and the walk;
 not the Verilog build or simulator start-up).  Physics (MuJoCo) and the platform are part of
 every figure, so ``float``/``fixed`` show the ceiling the plant sets.
+
+It is also the long equivalence check: every hardware backend's servo commands
+(``servo_commands_equal_fixed``, over the ticks both walked), and where it walked as long as
+``fixed`` its decisions and final Q-table (``actions_equal_fixed``, ``qtable_equal_fixed``),
+are compared with the bit-true model's; ``--seconds 40`` walks a whole episode.
 """
 
 from __future__ import annotations
@@ -46,7 +51,7 @@ def run(args) -> dict:
     for b in backends:
         if b not in BACKENDS:
             raise ValueError(f"--backends: unknown backend {b!r}; valid: {', '.join(BACKENDS)}")
-    rtf, sim_s, wall, same = {}, {}, {}, {}
+    rtf, sim_s, wall, same, same_act, same_q = {}, {}, {}, {}, {}, {}
     ref = None
     for b in backends:
         if b == "verilator" and shutil.which("verilator") is None:
@@ -64,7 +69,12 @@ def run(args) -> dict:
         if ref is not None and b not in ("float", "fixed"):
             n = min(len(ref["goals"][0]), len(res["goals"][0]))
             same[b] = bool(np.array_equal(ref["goals"][0][:n], res["goals"][0][:n]))
+            if n == len(ref["goals"][0]) == len(res["goals"][0]):
+                # The same walk: the decisions taken and the table learnt must match too.
+                same_act[b] = bool(np.array_equal(ref["actions"][0], res["actions"][0]))
+                same_q[b] = bool(np.array_equal(ref["q"], res["q"]))
         print(f"{b:10s} {sim_s[b]:5.2f} s simulated in {wall[b]:7.2f} s: "
               f"real-time factor {rtf[b]:.3g}")
     return {"realtime_factor": rtf, "simulated_s": sim_s, "wall_s": wall,
-            "servo_commands_equal_fixed": same}
+            "servo_commands_equal_fixed": same, "actions_equal_fixed": same_act,
+            "qtable_equal_fixed": same_q}
