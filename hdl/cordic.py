@@ -213,18 +213,24 @@ class Cordic(wiring.Component):
             m.d.comb += st.z.eq(z0)
         return self._direction(m, st, "pre")
 
-    def _iterate(self, m, cur, nxt, i, xs, ys, atan, name):
-        """One micro-rotation by ``2**-i``; ``xs``, ``ys`` are ``cur.x >> i``, ``cur.y >> i``."""
+    def _z_step(self, m, mode, i, atan, name):
+        """The angle (or quotient) step of micro-rotation ``i``: ``atan`` or, in DIVIDE,
+        ``2**-i``."""
         cfg = self._cfg
         quo_frac = cfg.zw - 2
-        div = cur.mode == Mode.DIVIDE
         if isinstance(i, int):
             lin_step = Const(1 << (quo_frac - i), signed(cfg.zw))
         else:
             lin_step = Signal(signed(cfg.zw), name=f"{name}_lin")
             m.d.comb += lin_step.eq(Const(1 << quo_frac, signed(cfg.zw + 1)) >> i)
         step = Signal(signed(cfg.zw), name=f"{name}_step")
-        m.d.comb += step.eq(Mux(div, lin_step, atan))
+        m.d.comb += step.eq(Mux(mode == Mode.DIVIDE, lin_step, atan))
+        return step
+
+    def _iterate(self, m, cur, nxt, xs, ys, step, name):
+        """One micro-rotation: ``xs``, ``ys`` are ``cur.x >> i``, ``cur.y >> i`` and
+        ``step`` the angle step of :meth:`_z_step`."""
+        div = cur.mode == Mode.DIVIDE
         plus = cur.plus
         m.d.comb += [
             nxt.mode.eq(cur.mode),
@@ -234,8 +240,14 @@ class Cordic(wiring.Component):
         ]
         return self._direction(m, nxt, name)
 
-    def _finish(self, m, mode, x, y, z, out):
-        """Drop the guard bits (the half LSB is already in the sum), saturate; round z."""
+    def _round_z(self, z):
+        """``z`` without its guard bits, rounded half up."""
+        g = self._cfg.guard
+        return (z + (1 << (g - 1))) >> g
+
+    def _finish(self, m, mode, x, y, zr, out):
+        """Drop the guard bits (the half LSB is already in the sum), saturate; ``zr`` is
+        :meth:`_round_z` of the angle, which wraps (a quotient saturates)."""
         cfg = self._cfg
         g = cfg.guard
         fmt = cfg.data_out
@@ -246,8 +258,6 @@ class Cordic(wiring.Component):
             m.d.comb += r.eq(Mux(v > hi, hi, Mux(v < lo, lo, v)))
             return r
 
-        zr = Signal(signed(cfg.zw + 1 - g), name="zr")
-        m.d.comb += zr.eq((z + (1 << (g - 1))) >> g)
         m.d.comb += [
             out.x.eq(sat(x >> g, fmt.min_int, fmt.max_int, fmt.width, "x_sat")),
             out.y.eq(sat(y >> g, fmt.min_int, fmt.max_int, fmt.width, "y_sat")),
@@ -304,8 +314,9 @@ class Cordic(wiring.Component):
         for k in range(n):
             cur = stages[k]
             nxt = Signal(_core_layout(cfg), name=f"it{k}")
-            plus = self._iterate(m, cur, nxt, k, cur.x >> k, cur.y >> k,
-                                 Const(cfg.atan_table[k], signed(cfg.zw)), f"it{k}")
+            step = self._z_step(m, cur.mode, k, Const(cfg.atan_table[k], signed(cfg.zw)),
+                                f"it{k}")
+            plus = self._iterate(m, cur, nxt, cur.x >> k, cur.y >> k, step, f"it{k}")
             with m.If(en):
                 m.d.sync += [*_load(stages[k + 1], nxt, plus), valid[k + 1].eq(valid[k])]
 
@@ -338,7 +349,9 @@ class Cordic(wiring.Component):
                                           levels - first, f"h{axis}")
             m.d.comb += getattr(total, axis)[0].eq(val)
         res = Signal(self.o.payload.shape(), name="res")
-        self._finish(m, total_q.mode, total_q.x[0], total_q.y[0], total_q.z, res)
+        zr = Signal(signed(cfg.zw + 1 - cfg.guard), name="zr")
+        m.d.comb += zr.eq(self._round_z(total_q.z))
+        self._finish(m, total_q.mode, total_q.x[0], total_q.y[0], zr, res)
         part_valid, total_valid = Signal(), Signal()
         with m.If(en):
             m.d.sync += [
@@ -366,46 +379,60 @@ class Cordic(wiring.Component):
 
         # Each step takes two clocks: the barrel shifters (by i for a micro-rotation, by e_j
         # for a gain term) fill a register, then one adder per axis uses it.  Latency is of
-        # no concern at a 100 Hz control tick; the clock rate and the area are.
-        e_rom = Array(Const(e, range(cfg.xw + 1)) for _, e in terms)
+        # no concern at a 100 Hz control tick; the clock rate and the area are.  Everything
+        # the step counter selects (shift amount, angle step, gain sign) comes from a
+        # register loaded a clock or more ahead, so no path runs from the counter through a
+        # table into the shifters or adders.
+        amount = Signal(range(cfg.xw + 1), name="amount")
+        e_first = terms[0][1]
+        # The shift amount of the next gain step; the last step's successor is never used.
+        e_next = Array(Const(terms[k + 1][1] if k + 1 < len(terms) else 0, range(cfg.xw + 1))
+                       for k in range(1 << len(count)))
         neg_rom = Array(Const(int(neg), 1) for neg, _ in terms)
-        amount = Signal(range(cfg.xw + 1))
-        m.d.comb += amount.eq(Mux(gain, e_rom[count], count))
+        neg = Signal(name="neg")
         xs = Signal(signed(cfg.xw), name="xs")
         ys = Signal(signed(cfg.xw), name="ys")
+        atan_rom = Array(Const(a, signed(cfg.zw)) for a in cfg.atan_table)
+        step_next = self._z_step(m, st.mode, count, atan_rom[count], "it")
+        step = Signal(signed(cfg.zw), name="step")
         with m.If(busy & ~add):
-            m.d.sync += [xs.eq(st.x >> amount), ys.eq(st.y >> amount)]
+            m.d.sync += [xs.eq(st.x >> amount), ys.eq(st.y >> amount), step.eq(step_next),
+                         neg.eq(neg_rom[count])]
 
         pre = Signal(_core_layout(cfg), name="pre")
         pre_plus = self._prerotate(m, self.i.payload, pre)
-        atan_rom = Array(Const(a, signed(cfg.zw)) for a in cfg.atan_table)
         nxt = Signal(_core_layout(cfg), name="it")
-        nxt_plus = self._iterate(m, st, nxt, count, xs, ys, atan_rom[count], "it")
+        nxt_plus = self._iterate(m, st, nxt, xs, ys, step, "it")
 
         half = 1 << (cfg.guard - 1)
         div = st.mode == Mode.DIVIDE
+        # The angle is final once the iterations are; its rounding is registered during the
+        # gain steps, well before the result is.
+        zr = Signal(signed(cfg.zw + 1 - cfg.guard), name="zr")
+        m.d.sync += zr.eq(self._round_z(st.z))
         res = Signal(self.o.payload.shape(), name="res")
-        self._finish(m, st.mode, acc_x, acc_y, st.z, res)
+        self._finish(m, st.mode, acc_x, acc_y, zr, res)
 
         with m.If(self.i.valid & self.i.ready):
             m.d.sync += [*_load(st, pre, pre_plus), count.eq(0), busy.eq(1), gain.eq(0),
-                         add.eq(0),
+                         add.eq(0), amount.eq(0),
                          acc_x.eq(half), acc_y.eq(half)]
         with m.If(busy & ~add & ~(gain & (count == len(terms)))):
             m.d.sync += add.eq(1)
         with m.If(busy & add & ~gain):
-            m.d.sync += [*_load(st, nxt, nxt_plus), count.eq(count + 1), add.eq(0)]
+            m.d.sync += [*_load(st, nxt, nxt_plus), count.eq(count + 1), add.eq(0),
+                         amount.eq(count + 1)]
             with m.If(count == n - 1):
-                m.d.sync += [gain.eq(1), count.eq(0)]
+                m.d.sync += [gain.eq(1), count.eq(0), amount.eq(e_first)]
         with m.If(busy & add & gain):
-            m.d.sync += [count.eq(count + 1), add.eq(0)]
+            m.d.sync += [count.eq(count + 1), add.eq(0), amount.eq(e_next[count])]
             with m.If(div):
                 # Scaled by 1: the first gain step adds v itself, the others nothing.
                 with m.If(count == 0):
                     m.d.sync += [acc_x.eq(acc_x + st.x), acc_y.eq(acc_y + st.y)]
             with m.Else():
-                m.d.sync += [acc_x.eq(_add_sub(acc_x, xs, neg_rom[count])),
-                             acc_y.eq(_add_sub(acc_y, ys, neg_rom[count]))]
+                m.d.sync += [acc_x.eq(_add_sub(acc_x, xs, neg)),
+                             acc_y.eq(_add_sub(acc_y, ys, neg))]
         with m.If(busy & gain & (count == len(terms))):
             m.d.sync += [self.o.payload.eq(res), self.o.valid.eq(1), busy.eq(0)]
 
