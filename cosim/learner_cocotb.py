@@ -133,6 +133,7 @@ class TB:
         for port in ("action", "dump"):
             getattr(d, f"{port}__ready").value = 0
         d.clear.value = 0
+        d.restart.value = 0
         d.tick.value = 0
         d.rst.value = 1
         await self.driver.clock(RESET_CYCLES)
@@ -153,6 +154,8 @@ class TB:
             elif kind == "clear":
                 await drv.strobe("clear", 1)
                 await drv.wait_idle()
+            elif kind == "restart":
+                await drv.strobe("restart", 1)
             elif kind == "tick":
                 await drv.strobe("tick", op[1])
             elif kind == "exp":

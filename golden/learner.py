@@ -294,6 +294,10 @@ class LearnerFloat:
     def tick(self, n: int = 1) -> None:
         self.timer += operator.index(n)
 
+    def restart_timer(self) -> None:
+        """An episode begins: the timer to 0 (a timed-out episode's ticks do not carry)."""
+        self.timer = 0
+
     def act(self, s: int) -> tuple[int, bool]:
         """Epsilon-greedy action for state ``s``: ``(a, explored)``."""
         s = self.config.check_state(s)

@@ -17,7 +17,8 @@ Step by step what :mod:`gaitcore.hdl.learner` computes (codes in the formats of
   leave the list, and the whole list empties at a terminal or, for Watkins, when ``a'`` is
   not greedy (``Q(s', a') < max Q(s', .)``).
 * episode timer: counts ticks, saturates at its rail, restarts at each terminal (after
-  its reward is taken) and at a clear.
+  its reward is taken), at a clear and when an episode begins (:meth:`restart_timer`,
+  so an episode that ended by timeout leaves nothing in the next one's 60/t).
 """
 
 from __future__ import annotations
@@ -88,6 +89,10 @@ class LearnerBitTrue:
 
     def tick(self, n: int = 1) -> None:
         self.timer = min(self.timer + operator.index(n), TIMER_FMT.max_int)
+
+    def restart_timer(self) -> None:
+        """An episode begins (the core's ``restart`` strobe): the timer to 0."""
+        self.timer = 0
 
     def reseed(self, seed: int) -> None:
         self.lfsr = lfsr.check_seed(seed)

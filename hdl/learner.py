@@ -35,8 +35,8 @@ from gaitcore.golden.learner import (
 
 from .fixed import round_shift, shape
 
-__all__ = ["Learner", "Reg", "ERR_STATE", "ERR_ACTION", "ERR_CONFIG", "default_core",
-           "cycles_per_update"]
+__all__ = ["Learner", "Reg", "ERR_STATE", "ERR_ACTION", "ERR_CONFIG", "ARCHS",
+           "default_core", "sequential_core", "cycles_per_update"]
 
 _FRAC = PARAM_FMT.frac_bits
 
@@ -142,9 +142,79 @@ def _split17(x):
     return x[:17], x[17:].as_signed() if x.shape().signed else x[17:]
 
 
-def cycles_per_update(algorithm: Algorithm, n_traces: int = 0) -> int:
-    """Sustained clocks per experience (``n_traces``: list length after the visit)."""
-    return 9 + 5 * n_traces if Algorithm(algorithm).uses_traces else 4
+def _reward_divider(m: Module, cfg: LearnerConfig, div_want):
+    """60/t of eq. 21 for the timer value ``div_want``: a restoring divider that restarts
+    whenever its operand changes; returns ``(ready, code)``, ``ready`` once ``code`` is
+    the reward for the current ``div_want`` (``divider_cycles`` clocks after a change)."""
+    qbits = REWARD_FMT.width - 1
+    num_const = 2 * cfg.reward_numerator
+    div_for = Signal(shape(TIMER_FMT), init=0)
+    div_den = Signal(TIMER_FMT.width + 1)
+    div_rem = Signal(TIMER_FMT.width + 2)
+    div_low = Signal(qbits)
+    div_q = Signal(qbits)
+    div_cnt = Signal(range(qbits + 1), init=qbits)
+    div_sat = Signal(init=1)
+    reward_ready = Signal()
+    reward_code = Signal(shape(REWARD_FMT))
+    m.d.comb += [
+        reward_ready.eq((div_cnt == qbits) & (div_for == div_want)),
+        reward_code.eq(Mux(div_sat, REWARD_FMT.max_int, div_q)),
+    ]
+    with m.If(div_for != div_want):
+        num = num_const + div_want
+        den = Cat(Const(0, 1), div_want)
+        m.d.sync += [
+            div_for.eq(div_want), div_low.eq(num[:qbits]), div_den.eq(den),
+            div_rem.eq(num >> qbits), div_q.eq(0), div_cnt.eq(0),
+            div_sat.eq((num >> qbits) >= den),
+        ]
+    with m.Elif(div_cnt != qbits):
+        trial = Cat(div_low[-1], div_rem[:-1])
+        fits = trial >= div_den
+        m.d.sync += [
+            div_low.eq(div_low << 1),
+            div_rem.eq(Mux(fits, trial - div_den, trial)),
+            div_q.eq(Cat(fits, div_q[:-1])),
+            div_cnt.eq(div_cnt + 1),
+        ]
+    return reward_ready, reward_code
+
+
+#: The learner's architectures (:class:`Learner` ``arch``).
+ARCHS = ("pipelined", "sequential")
+
+#: Clocks of one product on the sequential learner's shift-and-add multiplier (one step per
+#: multiplier bit, then the result is read).
+_MUL_STEPS = TRACE_FMT.width
+
+
+def _check_arch(arch) -> str:
+    if arch not in ARCHS:
+        raise ValueError(f"arch must be one of {', '.join(map(repr, ARCHS))}, got {arch!r}")
+    return arch
+
+
+def cycles_per_update(algorithm: Algorithm, n_traces: int = 0, arch: str = "pipelined",
+                      n_actions: int = 9) -> int:
+    """Sustained clocks per experience (``n_traces``: list length after the visit).
+
+    Pipelined: 4 for Q-learning and SARSA, ``9 + 5 n`` with traces.  Sequential (every
+    product is ``_MUL_STEPS + 1`` clocks on the one multiplier): a row scan of
+    ``n_actions + 3`` clocks, then the gamma and alpha products, and for the trace
+    algorithms the gamma * lambda product, ``n - 1`` list entries of two products each,
+    one slot skipped (the visited pair's old place, the evicted entry or an empty slot) and
+    the visited pair itself.
+    """
+    alg = Algorithm(algorithm)
+    if _check_arch(arch) == "pipelined":
+        return 9 + 5 * n_traces if alg.uses_traces else 4
+    mul = _MUL_STEPS + 1
+    one_step = 1 + (n_actions + 3) + 1 + 2 * mul + 1 + 1 + mul + 1
+    if not alg.uses_traces:
+        return one_step
+    entry = 3 + 1 + mul + 1 + mul
+    return one_step + mul + (n_traces - 1) * entry + 3 + mul
 
 
 class Learner(wiring.Component):
@@ -154,6 +224,12 @@ class Learner(wiring.Component):
     ----------
     config : LearnerConfig
         Table size, trace-list length and timer tick rate.
+    arch : {"pipelined", "sequential"}
+        ``"pipelined"``: the throughput design (one Q/SARSA update every 4 clocks, a row per
+        table word, 36 comparators for the greedy choice).  ``"sequential"``: the compact
+        one (one value per table word, one comparator scanning the row, one shift-and-add
+        multiplier for every product, the trace list in a memory walked entry by entry;
+        :func:`cycles_per_update`).  Both compute the same, bit for bit, on the same ports.
 
     Members
     -------
@@ -176,6 +252,9 @@ class Learner(wiring.Component):
         its value) and sets ``ERR_CONFIG``.
     clear : In(1)
         Strobe: empty the table and the traces, restart the timer, clear the error flags.
+    restart : In(1)
+        Strobe: an episode begins; the timer restarts at 0 (nothing else changes, and a tick
+        in the same clock is not counted).
     tick : In(1)
         Episode-timer tick (``config.tick_hz`` per second).
     busy : Out(1)
@@ -187,9 +266,10 @@ class Learner(wiring.Component):
         Length of the trace list.
     """
 
-    def __init__(self, config: LearnerConfig = LearnerConfig()):
+    def __init__(self, config: LearnerConfig = LearnerConfig(), arch: str = "pipelined"):
         if not isinstance(config, LearnerConfig):
             raise TypeError(f"config must be a LearnerConfig, got {config!r}")
+        self._arch = _check_arch(arch)
         self._cfg = config
         sb, ab, na = config.state_bits, config.action_bits, config.n_actions
         row = data.ArrayLayout(shape(Q_FMT), na)
@@ -209,6 +289,7 @@ class Learner(wiring.Component):
             "cfg": In(stream.Signature(data.StructLayout({
                 "addr": unsigned(3), "data": unsigned(32)}))),
             "clear": In(1),
+            "restart": In(1),
             "tick": In(1),
             "busy": Out(1),
             "error": Out(3),
@@ -219,6 +300,10 @@ class Learner(wiring.Component):
     @property
     def config(self) -> LearnerConfig:
         return self._cfg
+
+    @property
+    def arch(self) -> str:
+        return self._arch
 
     @property
     def latency(self):
@@ -232,7 +317,7 @@ class Learner(wiring.Component):
 
     def cycles_per_update(self, algorithm: Algorithm, n_traces: int = 0) -> int:
         """Sustained clocks per experience (``n_traces``: list length after the visit)."""
-        return cycles_per_update(algorithm, n_traces)
+        return cycles_per_update(algorithm, n_traces, self._arch, self._cfg.n_actions)
 
     def port_docs(self) -> dict:
         idx = {"format": None, "unit": "index"}
@@ -271,6 +356,8 @@ class Learner(wiring.Component):
                                             "0-3 for 4; 0-1 for 5; nonzero for 6"},
             "clear": {"format": None, "unit": "strobe",
                       "meaning": "empty table and traces, restart timer, clear errors"},
+            "restart": {"format": None, "unit": "strobe",
+                        "meaning": "an episode begins: the timer to 0"},
             "tick": {"format": None, "unit": "strobe",
                      "meaning": f"episode timer tick, {self._cfg.tick_hz} per second"},
             "busy": {"format": None, "unit": "flag", "meaning": "a transaction is running"},
@@ -283,6 +370,11 @@ class Learner(wiring.Component):
         }
 
     def elaborate(self, platform):
+        if self._arch == "sequential":
+            return self._elaborate_sequential(platform)
+        return self._elaborate_pipelined(platform)
+
+    def _elaborate_pipelined(self, platform):
         cfg = self._cfg
         ns, na, nk = cfg.n_states, cfg.n_actions, cfg.max_traces
         sb, ab = cfg.state_bits, cfg.action_bits
@@ -321,40 +413,8 @@ class Learner(wiring.Component):
         act_a = Signal(ab)
         clr_i = Signal(range(ns))
 
-        # --- 60/t divider, restarted whenever its operand changes --------------------------
-        qbits = REWARD_FMT.width - 1
-        num_const = 2 * cfg.reward_numerator
         div_want = Signal(shape(TIMER_FMT))
-        div_for = Signal(shape(TIMER_FMT), init=0)
-        div_den = Signal(TIMER_FMT.width + 1)
-        div_rem = Signal(TIMER_FMT.width + 2)
-        div_low = Signal(qbits)
-        div_q = Signal(qbits)
-        div_cnt = Signal(range(qbits + 1), init=qbits)
-        div_sat = Signal(init=1)
-        reward_ready = Signal()
-        reward_code = Signal(shape(REWARD_FMT))
-        m.d.comb += [
-            reward_ready.eq((div_cnt == qbits) & (div_for == div_want)),
-            reward_code.eq(Mux(div_sat, REWARD_FMT.max_int, div_q)),
-        ]
-        with m.If(div_for != div_want):
-            num = num_const + div_want
-            den = Cat(Const(0, 1), div_want)
-            m.d.sync += [
-                div_for.eq(div_want), div_low.eq(num[:qbits]), div_den.eq(den),
-                div_rem.eq(num >> qbits), div_q.eq(0), div_cnt.eq(0),
-                div_sat.eq((num >> qbits) >= den),
-            ]
-        with m.Elif(div_cnt != qbits):
-            trial = Cat(div_low[-1], div_rem[:-1])
-            fits = trial >= div_den
-            m.d.sync += [
-                div_low.eq(div_low << 1),
-                div_rem.eq(Mux(fits, trial - div_den, trial)),
-                div_q.eq(Cat(fits, div_q[:-1])),
-                div_cnt.eq(div_cnt + 1),
-            ]
+        reward_ready, reward_code = _reward_divider(m, cfg, div_want)
 
         # --- trace list --------------------------------------------------------------------
         ts = Array(Signal(sb, name=f"trace{i}_s") for i in range(nk))
@@ -815,6 +875,423 @@ class Learner(wiring.Component):
                     m.next = "IDLE"
 
         m.d.comb += self.busy.eq(~idle | clear_pending)
+        # Last, so that it wins over a tick and a terminal's restart in the same clock.
+        with m.If(self.restart):
+            m.d.sync += timer.eq(0)
+        return m
+
+    def _elaborate_sequential(self, platform):
+        """The compact learner: one state machine, one value at a time.
+
+        An experience is: a scan of ``Q(s, a)`` and row ``s'`` (max, greedy action,
+        ``Q(s', a')``), ``rs(gamma * b)``, ``delta``, ``ad = rs(alpha * delta)``; for the
+        trace algorithms ``gl = rs(gamma * lambda)`` and a walk over the old trace list, each
+        kept entry's ``Q += rs(ad * e)`` and ``e <- rs(gl * e)`` written to its new place in
+        the other half of the list memory; last the visited pair, with ``e = 1`` for
+        Q-learning and SARSA (``rs(ad * 2**16) = ad``, so one path serves all four).
+        """
+        cfg = self._cfg
+        ns, na, nk = cfg.n_states, cfg.n_actions, cfg.max_traces
+        sb, ab = cfg.state_bits, cfg.action_bits
+        kb = max(1, ceil_log2(nk))
+        qs = shape(Q_FMT)
+        m = Module()
+
+        # Q(s, a) at word Cat(a, s): no adder in any address, and for 9 actions the unused
+        # 7 words of 16 still fit the same two block RAMs as 540 packed words would.
+        m.submodules.table = table = memory.Memory(shape=qs, depth=ns << ab, init=[])
+        wr = table.write_port()
+        rd = table.read_port()
+        # The trace list in two halves (Cat(index, half)): a walk reads one and writes the
+        # other, so moving the visited pair to the front needs no shifting in place.
+        entry = data.StructLayout({"s": unsigned(sb), "a": unsigned(ab),
+                                   "e": shape(TRACE_FMT)})
+        m.submodules.traces = traces = memory.Memory(shape=entry, depth=2 << kb, init=[])
+        twr = traces.write_port()
+        trd = traces.read_port()
+
+        # --- registers -------------------------------------------------------------------
+        defaults = LearnerParams()
+        codes = defaults.codes()
+        alpha = Signal(shape(PARAM_FMT), init=codes["alpha"])
+        gamma = Signal(shape(PARAM_FMT), init=codes["gamma"])
+        lam = Signal(shape(PARAM_FMT), init=codes["lam"])
+        epsilon = Signal(shape(PARAM_FMT), init=codes["epsilon"])
+        algorithm = Signal(2, init=int(defaults.algorithm))
+        trace_mode = Signal(1, init=int(defaults.trace_mode))
+        lfsr = Signal(golden_lfsr.LFSR_WIDTH, init=golden_lfsr.LFSR_DEFAULT_SEED)
+        error = Signal(3)
+        clear_pending = Signal()
+        timer = Signal(shape(TIMER_FMT))
+        n_tr = Signal(range(nk + 1))
+        m.d.comb += [self.error.eq(error), self.timer.eq(timer), self.n_traces.eq(n_tr)]
+        uses_traces = (algorithm == Algorithm.WATKINS) | (algorithm == Algorithm.SARSA_LAMBDA)
+        on_max = (algorithm == Algorithm.Q) | (algorithm == Algorithm.WATKINS)
+
+        div_want = Signal(shape(TIMER_FMT))
+        reward_ready, reward_code = _reward_divider(m, cfg, div_want)
+        m.d.comb += div_want.eq(timer)
+
+        # The experience, the action or dump request in service.
+        f_s, f_sn, act_s = Signal(sb), Signal(sb), Signal(sb)
+        f_a, f_an = Signal(ab), Signal(ab)
+        f_r = Signal(shape(REWARD_FMT))
+        f_term = Signal()
+        t_acc = Signal(shape(TIMER_FMT))
+        bad_s = Signal()
+        act_a = Signal(ab)
+        act_explored = Signal()
+        leap_k = Signal(range(golden_lfsr.LEAP))
+
+        # --- the shift-and-add multiplier: rs(A * B, 16), A signed, B unsigned ------------
+        # Right-shifting form: each step adds A (B's low bit set) to the high half and shifts
+        # one product bit into the low half.  Rounding half up is a carry into the step
+        # that makes product bit 15; a carry is the low bit of an operand one bit wider.
+        mul_a = Signal(shape(TD_ERROR_FMT))
+        mul_h = Signal(signed(TD_ERROR_FMT.width + 1))
+        mul_l = Signal(_MUL_STEPS)
+        mul_cnt = Signal(range(_MUL_STEPS + 1))
+        mul_go = Signal()
+        mul_a_in = Signal(shape(TD_ERROR_FMT))
+        mul_b_in = Signal(_MUL_STEPS)
+        mul_done = Signal()
+        mul_res = Signal(signed(TD_ERROR_FMT.width + 1 + _MUL_STEPS - _FRAC))
+        addend = Signal(signed(TD_ERROR_FMT.width + 1))
+        step_sum = Signal(signed(TD_ERROR_FMT.width + 3))
+        rnd = Signal()
+        m.d.comb += [
+            mul_done.eq(mul_cnt == 0),
+            mul_res.eq(Cat(mul_l[_FRAC:], mul_h)),
+            addend.eq(Mux(mul_l[0], mul_a, 0)),
+            rnd.eq(mul_cnt == _MUL_STEPS - _FRAC + 1),
+            step_sum.eq(Cat(rnd, mul_h).as_signed() + Cat(Const(1, 1), addend).as_signed()),
+        ]
+        with m.If(mul_go):
+            m.d.sync += [mul_a.eq(mul_a_in), mul_l.eq(mul_b_in), mul_h.eq(0),
+                         mul_cnt.eq(_MUL_STEPS)]
+        with m.Elif(~mul_done):
+            m.d.sync += [mul_h.eq(step_sum[2:]), mul_l.eq(Cat(mul_l[1:], step_sum[1])),
+                         mul_cnt.eq(mul_cnt - 1)]
+
+        # --- row scan: Q(s, a) first, then row `scan_row` in tie order -------------------
+        # Read, register the word, compare: the block RAM's clock-to-out ends in a register.
+        order = Array(Const(v, ab) for v in (0, *tie_order(na)))
+        scan_on = Signal()
+        scan_k = Signal(range(na + 1))
+        scan_row = Signal(sb)
+        d1_ok, d2_ok = Signal(), Signal()
+        d1_k, d2_k = Signal.like(scan_k), Signal.like(scan_k)
+        d1_col, d2_col = Signal(ab), Signal(ab)
+        q_rd = Signal(qs)
+        best = Signal(qs)
+        best_i = Signal(ab)
+        q_sa = Signal(qs)
+        q_next = Signal(qs)
+        rows = Array(Signal(qs, name=f"dump_q{i}") for i in range(na))
+        scan_last = Signal()
+        cur_s = Signal(sb)
+        cur_a = Signal(ab)
+        m.d.comb += [
+            rd.addr.eq(Mux(scan_on, Mux(scan_k == 0, Cat(f_a, f_s), Cat(order[scan_k], scan_row)),
+                           Cat(cur_a, cur_s))),
+            scan_last.eq(d2_ok & (d2_k == na)),
+        ]
+        m.d.sync += [d1_ok.eq(scan_on), d1_k.eq(scan_k), d1_col.eq(order[scan_k]),
+                     d2_ok.eq(d1_ok), d2_k.eq(d1_k), d2_col.eq(d1_col), q_rd.eq(rd.data)]
+        with m.If(scan_on):
+            m.d.sync += scan_k.eq(scan_k + 1)
+            with m.If(scan_k == na):
+                m.d.sync += scan_on.eq(0)
+        with m.If(d2_ok):
+            with m.If(d2_k == 0):
+                m.d.sync += q_sa.eq(q_rd)
+            with m.Else():
+                with m.If(q_rd > best):
+                    m.d.sync += [best.eq(q_rd), best_i.eq(d2_col)]
+                with m.If(d2_col == f_an):
+                    m.d.sync += q_next.eq(q_rd)
+                # Every scan fills the dump row; only a dump shows it (zeros for a bad s).
+                m.d.sync += rows[d2_col].eq(Mux(bad_s, 0, q_rd))
+
+        def start_scan(row):
+            m.d.sync += [scan_on.eq(1), scan_k.eq(0), scan_row.eq(row),
+                         best.eq(Q_FMT.min_int), best_i.eq(tie_order(na)[0])]
+
+        # --- the update ----------------------------------------------------------------
+        k_td = Signal(signed(REWARD_FMT.width + 1))
+        greedy_next = Signal()
+        ad = Signal(shape(TD_ERROR_FMT))
+        gl = Signal(shape(PARAM_FMT))
+        cut = Signal()
+        q_new = Signal(qs)
+        q_sum = Signal(signed(mul_res.shape().width + 1))
+        m.d.comb += q_sum.eq(q_rd + mul_res)
+        # The entry in service: a listed pair, or the visited pair (`visiting`).
+        cur_e = Signal(shape(TRACE_FMT))
+        cur_p = Signal(kb)
+        visiting = Signal()
+        j = Signal(kb)
+        found = Signal()
+        skipped = Signal()
+        e_old = Signal(shape(TRACE_FMT))
+        last_nz = Signal(range(nk + 1))
+        bank = Signal()
+        e_plus = Signal(TRACE_FMT.width + 1)
+        e_visit = Signal(shape(TRACE_FMT))
+        m.d.comb += [
+            e_plus.eq(e_old + PARAM_ONE),
+            # An unsigned sum has only the upper rail.
+            e_visit.eq(Mux(uses_traces & (trace_mode == TraceMode.ACCUMULATING),
+                           Mux(e_plus > TRACE_FMT.max_int, TRACE_FMT.max_int, e_plus),
+                           PARAM_ONE)),
+            trd.addr.eq(Cat(j, bank)),
+            wr.addr.eq(Cat(cur_a, cur_s)),
+            wr.data.eq(q_new),
+            twr.addr.eq(Cat(cur_p, ~bank)),
+            twr.data.s.eq(cur_s), twr.data.a.eq(cur_a), twr.data.e.eq(mul_res),
+        ]
+        listed = trd.data
+        phantom = Signal()
+        match = Signal()
+        evict = Signal()
+        m.d.comb += [
+            phantom.eq(j == n_tr),
+            match.eq(~phantom & (listed.s == f_s) & (listed.a == f_a)),
+            evict.eq(~found & (j == nk - 1)),
+        ]
+        e_new = mul_res[:TRACE_FMT.width]
+        nz_next = Signal.like(last_nz)
+        m.d.comb += nz_next.eq(Mux((e_new != 0) & (cur_p + 1 > last_nz), cur_p + 1, last_nz))
+
+        # The timer: ticks, saturating; restarted at terminals, clears and `restart`.
+        m.d.sync += timer.eq(Mux(self.tick & (timer != TIMER_FMT.max_int), timer + 1, timer))
+        with m.If(self.clear):
+            m.d.sync += clear_pending.eq(1)
+
+        higher = clear_pending | self.cfg.valid | self.load.valid | self.dump_req.valid
+
+        def s_ok(s):
+            return s < ns
+
+        def a_ok(a):
+            return a < na
+
+        with m.FSM():
+            with m.State("IDLE"):
+                idle = Signal(name="idle")
+                p = self.exp.payload
+                m.d.comb += [
+                    idle.eq(1),
+                    self.cfg.ready.eq(~clear_pending),
+                    # A bad row is refused at once; a good one is taken after its last word.
+                    self.load.ready.eq(~clear_pending & ~self.cfg.valid
+                                       & ~s_ok(self.load.payload.s)),
+                    self.dump_req.ready.eq(~clear_pending & ~self.cfg.valid & ~self.load.valid),
+                    self.exp.ready.eq(~higher),
+                    self.action_req.ready.eq(~higher & ~self.exp.valid),
+                ]
+                with m.If(clear_pending):
+                    m.d.sync += [clear_pending.eq(self.clear), cur_s.eq(0), cur_a.eq(0),
+                                 q_new.eq(0)]
+                    m.next = "CLEAR"
+                with m.Elif(self.cfg.valid):
+                    self._config_write(m, {
+                        Reg.ALPHA: alpha, Reg.GAMMA: gamma, Reg.LAMBDA: lam,
+                        Reg.EPSILON: epsilon, Reg.ALGORITHM: algorithm,
+                        Reg.TRACE_MODE: trace_mode, Reg.SEED: lfsr}, error)
+                with m.Elif(self.load.valid):
+                    with m.If(s_ok(self.load.payload.s)):
+                        m.d.sync += [cur_s.eq(self.load.payload.s), cur_a.eq(0)]
+                        m.next = "LOAD"
+                    with m.Else():
+                        m.d.sync += error.eq(error | ERR_STATE)
+                with m.Elif(self.dump_req.valid):
+                    s = self.dump_req.payload.s
+                    m.d.sync += [act_s.eq(s), bad_s.eq(~s_ok(s))]
+                    start_scan(Mux(s_ok(s), s, 0))
+                    m.next = "DUMP_SCAN"
+                with m.Elif(self.exp.valid):
+                    good = s_ok(p.s) & s_ok(p.s_next) & a_ok(p.a) & a_ok(p.a_next)
+                    with m.If(~good):
+                        m.d.sync += error.eq(error | Mux(s_ok(p.s) & s_ok(p.s_next), 0, ERR_STATE)
+                                             | Mux(a_ok(p.a) & a_ok(p.a_next), 0, ERR_ACTION))
+                    with m.Else():
+                        term = (p.kind == Kind.TARGET) | (p.kind == Kind.DANGER) | (
+                            (p.kind == Kind.GIVEN) & p.terminal)
+                        m.d.sync += [f_s.eq(p.s), f_a.eq(p.a), f_sn.eq(p.s_next),
+                                     f_an.eq(p.a_next), f_term.eq(term), t_acc.eq(timer),
+                                     bad_s.eq(0), visiting.eq(0)]
+                        with m.Switch(p.kind):
+                            with m.Case(Kind.NORMAL):
+                                m.d.sync += f_r.eq(0)
+                            with m.Case(Kind.DANGER):
+                                m.d.sync += f_r.eq(REWARD_FMT.to_int(-1.0))
+                            with m.Case(Kind.GIVEN):
+                                m.d.sync += f_r.eq(p.r)
+                        with m.If(term):
+                            m.d.sync += timer.eq(self.tick)
+                        with m.If(p.kind == Kind.TARGET):
+                            m.next = "EXP_WAIT"
+                        with m.Else():
+                            start_scan(p.s_next)
+                            m.next = "SCAN"
+                with m.Elif(self.action_req.valid):
+                    s = self.action_req.payload.s
+                    m.d.sync += act_s.eq(s)
+                    with m.If(s_ok(s)):
+                        start_scan(s)
+                        m.d.sync += leap_k.eq(0)
+                        m.next = "ACT_SCAN"
+                    with m.Else():
+                        m.d.sync += [act_a.eq(0), act_explored.eq(0),
+                                     error.eq(error | ERR_STATE)]
+                        m.next = "ACT_OUT"
+
+            with m.State("CLEAR"):
+                m.d.comb += wr.en.eq(1)
+                m.d.sync += [Cat(cur_a, cur_s).eq(Cat(cur_a, cur_s) + 1), n_tr.eq(0),
+                             timer.eq(0), error.eq(0)]
+                with m.If(Cat(cur_a, cur_s) == (ns << ab) - 1):
+                    m.next = "IDLE"
+
+            with m.State("LOAD"):
+                m.d.comb += [wr.en.eq(1), wr.data.eq(self.load.payload.q[cur_a])]
+                m.d.sync += cur_a.eq(cur_a + 1)
+                with m.If(cur_a == na - 1):
+                    m.d.comb += self.load.ready.eq(1)
+                    m.next = "IDLE"
+
+            with m.State("DUMP_SCAN"):
+                with m.If(scan_last):
+                    m.next = "DUMP_OUT"
+
+            with m.State("DUMP_OUT"):
+                m.d.comb += [self.dump.valid.eq(1), self.dump.payload.s.eq(act_s),
+                             self.dump.payload.error.eq(bad_s)]
+                m.d.comb += [self.dump.payload.q[i].eq(rows[i]) for i in range(na)]
+                with m.If(self.dump.ready):
+                    with m.If(bad_s):
+                        m.d.sync += error.eq(error | ERR_STATE)
+                    m.next = "IDLE"
+
+            with m.State("ACT_SCAN"):
+                # LEAP single LFSR steps (one per clock) while the row is scanned.
+                m.d.sync += [lfsr.eq((lfsr >> 1) ^ Mux(lfsr[0], golden_lfsr.LFSR_TAPS, 0)),
+                             leap_k.eq(leap_k + 1)]
+                with m.If(leap_k == golden_lfsr.LEAP - 1):
+                    m.next = "ACT_DECIDE"
+
+            with m.State("ACT_DECIDE"):
+                explore = lfsr[16:32] < epsilon
+                a_rand = sum(lfsr[0:16] << k for k in range(na.bit_length()) if na >> k & 1) >> 16
+                m.d.sync += [act_a.eq(Mux(explore, a_rand, best_i)), act_explored.eq(explore)]
+                m.next = "ACT_OUT"
+
+            with m.State("ACT_OUT"):
+                m.d.comb += [self.action.valid.eq(1), self.action.payload.a.eq(act_a),
+                             self.action.payload.explored.eq(act_explored),
+                             self.action.payload.error.eq(~s_ok(act_s))]
+                with m.If(self.action.ready):
+                    m.next = "IDLE"
+
+            with m.State("EXP_WAIT"):
+                m.d.comb += div_want.eq(t_acc)
+                with m.If(reward_ready):
+                    m.d.sync += f_r.eq(reward_code)
+                    start_scan(f_sn)
+                    m.next = "SCAN"
+
+            with m.State("SCAN"):
+                with m.If(scan_last):
+                    m.next = "G_START"
+
+            with m.State("G_START"):
+                m.d.comb += [mul_go.eq(1), mul_a_in.eq(Mux(on_max, best, q_next)),
+                             mul_b_in.eq(gamma)]
+                m.d.sync += [k_td.eq(f_r - q_sa), greedy_next.eq(q_next == best)]
+                m.next = "G_WAIT"
+
+            with m.State("G_WAIT"):
+                with m.If(mul_done):
+                    m.d.comb += [mul_go.eq(1), mul_a_in.eq(k_td + Mux(f_term, 0, mul_res)),
+                                 mul_b_in.eq(alpha)]
+                    m.next = "AD_WAIT"
+
+            with m.State("AD_WAIT"):
+                with m.If(mul_done):
+                    m.d.sync += [ad.eq(mul_res), j.eq(0), found.eq(0), skipped.eq(0),
+                                 e_old.eq(0), last_nz.eq(0),
+                                 cut.eq(f_term | ((algorithm == Algorithm.WATKINS)
+                                                  & ~greedy_next))]
+                    with m.If(uses_traces):
+                        m.d.comb += [mul_go.eq(1), mul_a_in.eq(gamma), mul_b_in.eq(lam)]
+                        m.next = "GL_WAIT"
+                    with m.Else():
+                        m.next = "VISIT"
+
+            with m.State("GL_WAIT"):
+                with m.If(mul_done):
+                    m.d.sync += gl.eq(mul_res)
+                    m.next = "TR_READ"
+
+            with m.State("TR_READ"):
+                m.next = "TR_GOT"
+
+            with m.State("TR_GOT"):
+                m.d.sync += [cur_s.eq(listed.s), cur_a.eq(listed.a), cur_e.eq(listed.e),
+                             cur_p.eq(Mux(found, j, j + 1))]
+                with m.If(match):
+                    m.d.sync += [found.eq(1), e_old.eq(listed.e)]
+                with m.If(match | evict):
+                    m.d.sync += skipped.eq(1)
+                with m.If(phantom | match | evict):
+                    m.next = "TR_NEXT"
+                with m.Else():
+                    m.next = "ENTRY"
+
+            with m.State("TR_NEXT"):
+                with m.If((j + 1 < n_tr) | ((j + 1 == n_tr) & ~skipped)):
+                    m.d.sync += j.eq(j + 1)
+                    m.next = "TR_READ"
+                with m.Else():
+                    m.next = "VISIT"
+
+            with m.State("VISIT"):
+                m.d.sync += [cur_s.eq(f_s), cur_a.eq(f_a), cur_e.eq(e_visit), cur_p.eq(0),
+                             visiting.eq(1)]
+                m.next = "ENTRY"
+
+            with m.State("ENTRY"):
+                m.d.comb += [mul_go.eq(1), mul_a_in.eq(ad), mul_b_in.eq(cur_e)]
+                m.next = "ENTRY_WAIT"
+
+            with m.State("ENTRY_WAIT"):
+                with m.If(mul_done):
+                    m.d.sync += q_new.eq(_saturate_fast(m, q_sum, Q_FMT, "q_new_c"))
+                    m.next = "ENTRY_WRITE"
+
+            with m.State("ENTRY_WRITE"):
+                m.d.comb += wr.en.eq(1)
+                with m.If(uses_traces):
+                    m.d.comb += [mul_go.eq(1), mul_a_in.eq(gl), mul_b_in.eq(cur_e)]
+                    m.next = "DECAY_WAIT"
+                with m.Else():
+                    m.next = "IDLE"
+
+            with m.State("DECAY_WAIT"):
+                with m.If(mul_done):
+                    m.d.comb += twr.en.eq(1)
+                    m.d.sync += last_nz.eq(nz_next)
+                    with m.If(visiting):
+                        m.d.sync += [n_tr.eq(Mux(cut, 0, nz_next)), bank.eq(~bank)]
+                        m.next = "IDLE"
+                    with m.Else():
+                        m.next = "TR_NEXT"
+
+        m.d.comb += self.busy.eq(~idle | clear_pending)
+        # Last, so that it wins over a tick and a terminal's restart in the same clock.
+        with m.If(self.restart):
+            m.d.sync += timer.eq(0)
         return m
 
     def _config_write(self, m, regs, error):
@@ -838,5 +1315,10 @@ class Learner(wiring.Component):
 
 
 def default_core() -> Learner:
-    """The default configuration (60 x 9 table, 16 traces, 100 Hz timer)."""
+    """The default configuration (60 x 9 table, 16 traces, 100 Hz timer), pipelined."""
     return Learner(LearnerConfig())
+
+
+def sequential_core() -> Learner:
+    """The default configuration on the sequential architecture."""
+    return Learner(LearnerConfig(), arch="sequential")
