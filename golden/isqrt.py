@@ -85,16 +85,16 @@ class IsqrtConfig:
         """Clock edges from an accepted input to the first edge its result can be taken at.
 
         ``pipelined``: one register per root digit, the last one holding the rounded root.
-        ``iterative``: a load register, then one digit per clock, then the rounding into
-        the output register.
+        ``iterative``: a load register, then one digit per clock, then the rounding in two
+        clocks (comparison, increment into the output register).
         """
         _check_arch(arch)
-        return self.digits if arch == "pipelined" else self.digits + 2
+        return self.digits if arch == "pipelined" else self.digits + 3
 
     def interval(self, arch: str) -> int:
         """Cycles between accepted inputs when the output is always ready."""
         _check_arch(arch)
-        return 1 if arch == "pipelined" else self.digits + 2
+        return 1 if arch == "pipelined" else self.digits + 3
 
 
 ARCHS = ("pipelined", "iterative")

@@ -227,9 +227,10 @@ class Cordic(wiring.Component):
         m.d.comb += step.eq(Mux(mode == Mode.DIVIDE, lin_step, atan))
         return step
 
-    def _iterate(self, m, cur, nxt, xs, ys, step, name):
+    def _iterate(self, m, cur, nxt, xs, ys, step):
         """One micro-rotation: ``xs``, ``ys`` are ``cur.x >> i``, ``cur.y >> i`` and
-        ``step`` the angle step of :meth:`_z_step`."""
+        ``step`` the angle step of :meth:`_z_step`; :meth:`_direction` of ``nxt`` gives
+        the next step's direction."""
         div = cur.mode == Mode.DIVIDE
         plus = cur.plus
         m.d.comb += [
@@ -238,7 +239,6 @@ class Cordic(wiring.Component):
             nxt.y.eq(_add_sub(cur.y, xs, ~plus)),
             nxt.z.eq(_add_sub(cur.z, step, plus)),
         ]
-        return self._direction(m, nxt, name)
 
     def _round_z(self, z):
         """``z`` without its guard bits, rounded half up."""
@@ -316,7 +316,8 @@ class Cordic(wiring.Component):
             nxt = Signal(_core_layout(cfg), name=f"it{k}")
             step = self._z_step(m, cur.mode, k, Const(cfg.atan_table[k], signed(cfg.zw)),
                                 f"it{k}")
-            plus = self._iterate(m, cur, nxt, cur.x >> k, cur.y >> k, step, f"it{k}")
+            self._iterate(m, cur, nxt, cur.x >> k, cur.y >> k, step)
+            plus = self._direction(m, nxt, f"it{k}")
             with m.If(en):
                 m.d.sync += [*_load(stages[k + 1], nxt, plus), valid[k + 1].eq(valid[k])]
 
@@ -396,13 +397,14 @@ class Cordic(wiring.Component):
         step_next = self._z_step(m, st.mode, count, atan_rom[count], "it")
         step = Signal(signed(cfg.zw), name="step")
         with m.If(busy & ~add):
+            # The next direction from the registered step, not from the adders' sums.
             m.d.sync += [xs.eq(st.x >> amount), ys.eq(st.y >> amount), step.eq(step_next),
-                         neg.eq(neg_rom[count])]
+                         neg.eq(neg_rom[count]), st.plus.eq(self._direction(m, st, "it"))]
 
         pre = Signal(_core_layout(cfg), name="pre")
         pre_plus = self._prerotate(m, self.i.payload, pre)
         nxt = Signal(_core_layout(cfg), name="it")
-        nxt_plus = self._iterate(m, st, nxt, xs, ys, step, "it")
+        self._iterate(m, st, nxt, xs, ys, step)
 
         half = 1 << (cfg.guard - 1)
         div = st.mode == Mode.DIVIDE
@@ -420,7 +422,8 @@ class Cordic(wiring.Component):
         with m.If(busy & ~add & ~(gain & (count == len(terms)))):
             m.d.sync += add.eq(1)
         with m.If(busy & add & ~gain):
-            m.d.sync += [*_load(st, nxt, nxt_plus), count.eq(count + 1), add.eq(0),
+            m.d.sync += [st.mode.eq(nxt.mode), st.x.eq(nxt.x), st.y.eq(nxt.y), st.z.eq(nxt.z),
+                         count.eq(count + 1), add.eq(0),
                          amount.eq(count + 1)]
             with m.If(count == n - 1):
                 m.d.sync += [gain.eq(1), count.eq(0), amount.eq(e_first)]

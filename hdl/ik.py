@@ -8,11 +8,18 @@ Structure
 ---------
 * Dispatcher: leg ``k`` goes to lane ``k mod lanes``; the collector hands results out in the
   same order, so the output stream is in input order.
-* Each lane holds one leg: three set-up cycles (``r^2`` from three squares, then ``A``,
-  ``B`` and the triangle vectors, then ``A * B``), then it requests its square root and its
-  five CORDIC operations as their operands become ready.  ROTATE needs only the input; the
-  roll VECTOR waits for ROTATE, the gamma VECTOR for the roll VECTOR; the alpha and beta
+* Each lane holds one leg and one multiplier: a product of unsigned operands split into
+  17-bit tiles (one MULT18X18D each), registered operands, registered tile products and a
+  registered adder tree.  The set-up runs on a fixed schedule of :attr:`LegIK.setup_cycles`
+  clocks: the squares of ``|Lx|``, ``|Ly|``, ``|Lz|`` go in on three successive clocks and
+  are summed into ``r^2`` as they come out; then ``A``, ``B`` and the triangle vectors are
+  formed (a clock for the offset sums, a clock for the clamps), then ``A * B`` goes through
+  the same multiplier.  Meanwhile the lane requests its CORDIC operations as their operands
+  become ready, and its square root once ``A * B`` is out.  ROTATE needs only the input;
+  the roll VECTOR waits for ROTATE, the gamma VECTOR for the roll VECTOR; the alpha and beta
   VECTORs wait for the square root.
+* The last two clocks of a leg: the joint angles (sums of CORDIC angles) into a register,
+  then the goal positions from it.
 * Arbiters give the CORDIC and the square root to the lowest-numbered requesting lane and
   push ``(lane, operation)`` into a tag FIFO; results come back in issue order, so the tag at
   the FIFO's head says where each result goes.  The engines' outputs are always taken.
@@ -22,7 +29,7 @@ from __future__ import annotations
 
 import operator
 
-from amaranth.hdl import Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, fifo, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -50,7 +57,48 @@ def default_lanes(arch: str) -> int:
 
 # CORDIC operations of one leg, in request priority (the ROTATE-roll-gamma chain first).
 OP_ROTATE, OP_ROLL, OP_GAMMA, OP_ALPHA, OP_BETA = range(CORDIC_OPS_PER_LEG)
-_SETUP_CYCLES = 3
+
+# Operand bits per multiplier tile: an unsigned 17-bit chunk fits the 18 x 18 signed
+# multiplier block whatever signedness the synthesis tool gives it.
+_TILE = 17
+
+
+def _pair_up(terms):
+    """One registered adder level: neighbours by weight, a lone last term rides along."""
+    terms = sorted(terms, key=lambda t: t[1])
+    return [terms[k:k + 2] for k in range(0, len(terms), 2)]
+
+
+def _tree_levels(width: int) -> int:
+    """Adder levels that sum the tile products of a ``width`` x ``width`` product."""
+    chunks = -(-width // _TILE)
+    terms = [(None, _TILE * (i + j)) for i in range(chunks) for j in range(chunks)]
+    levels = 0
+    while len(terms) > 1:
+        terms = [pair[0] for pair in _pair_up(terms)]
+        levels += 1
+    return levels
+
+
+def _setup_schedule(cfg: IKConfig) -> dict:
+    """Set-up clocks of a leg (counted from the clock after it is taken).
+
+    ``square``: the clocks the three squares go into the multiplier; ``sum``: the clocks
+    their products come out and add into ``r^2``; ``offset``, ``clamp``: the clocks that
+    form ``A``, ``B``, ``N1``, ``N2`` from ``r^2``; ``ab``: the clock ``A * B`` goes in;
+    ``done``: the clock its product is out (the square root may start).
+    """
+    # Operand register, tile register, one register per adder level.
+    delay = 2 + _tree_levels(_mul_width(cfg))
+    offset = 2 + delay + 1
+    return {"square": (0, 1, 2), "sum": (delay, delay + 1, delay + 2), "offset": offset,
+            "clamp": offset + 1, "ab": offset + 2, "done": offset + 2 + delay}
+
+
+def _mul_width(cfg: IKConfig) -> int:
+    """Operand width of the set-up multiplier: ``|L|`` (one bit less than the signed code
+    but for its most negative value) or ``A``, ``B``."""
+    return max(cfg.length.width, cfg.a_bits, cfg.b_bits)
 
 
 # Selections are written as Mux chains, not If blocks: they become continuous assignments
@@ -68,6 +116,17 @@ def _pick(index, values):
     if len(values) == 1:
         return values[0]
     return _first([index == k for k in range(len(values))], values)
+
+
+def _half(shift: int) -> int:
+    """The rounding half of a right shift by ``shift`` (none for a left shift)."""
+    return 1 << (shift - 1) if shift > 0 else 0
+
+
+def _shift_right(value, shift: int):
+    """``value >> shift``, a left shift for ``shift < 0``: with :func:`_half` added first,
+    the twin of the models' round-half-up ``round_shift``."""
+    return value >> shift if shift >= 0 else value << -shift
 
 
 def _any(conds):
@@ -103,16 +162,29 @@ class _Lane:
         din = cfg.cordic.data_in
         ang = shape(cfg.angle)
         n = self.prefix = f"lane{k}"
+        mw = _mul_width(cfg)
         self.busy = Signal(name=f"{n}_busy")
-        self.setup = Signal(range(_SETUP_CYCLES + 1), name=f"{n}_setup")
+        self.setup = Signal(range(_setup_schedule(cfg)["done"] + 1), name=f"{n}_setup")
         self.leg = Signal(input_layout(cfg), name=f"{n}_leg")
+        self.op_a = Signal(unsigned(mw), name=f"{n}_op_a")
+        self.op_b = Signal(unsigned(mw), name=f"{n}_op_b")
+        # The multiplier's last adder level (a register); it holds A * B from the set-up's
+        # last clock until the lane's next leg (the operands stay still), so it feeds the
+        # square root.
+        self.prod = Signal(unsigned(2 * mw), name=f"{n}_prod")
         self.r2 = Signal(unsigned(cfg.r2_bits), name=f"{n}_r2")
         self.flag = Signal(name=f"{n}_flag")
+        # Offset sums before the clamps: r2_max + 1/2 - r^2 and the like, two bits of
+        # headroom for the sign and the carry.
+        self.a_raw = Signal(signed(cfg.r2_bits + 2), name=f"{n}_a_raw")
+        self.b_raw = Signal(signed(cfg.r2_bits + 2), name=f"{n}_b_raw")
+        c1_bits = max(cfg.r2_bits, abs(cfg.c1).bit_length()) + 2
+        self.n1_raw = Signal(signed(c1_bits), name=f"{n}_n1_raw")
+        self.n2_raw = Signal(signed(c1_bits), name=f"{n}_n2_raw")
         self.a = Signal(unsigned(cfg.a_bits), name=f"{n}_a")
         self.b = Signal(unsigned(cfg.b_bits), name=f"{n}_b")
         self.n1 = Signal(shape(din), name=f"{n}_n1")
         self.n2 = Signal(shape(din), name=f"{n}_n2")
-        self.ab = Signal(unsigned(cfg.isqrt.width), name=f"{n}_ab")
         self.sq_issued = Signal(name=f"{n}_sq_issued")
         self.sq_done = Signal(name=f"{n}_sq_done")
         self.s = Signal(shape(din), name=f"{n}_s")
@@ -125,6 +197,7 @@ class _Lane:
         self.gamma = Signal(ang, name=f"{n}_gamma")
         self.alpha = Signal(ang, name=f"{n}_alpha")
         self.beta = Signal(ang, name=f"{n}_beta")
+        self.angled = Signal(name=f"{n}_angled")
         self.full = Signal(name=f"{n}_full")
         self.result = Signal(output_layout(cfg), name=f"{n}_result")
         # Combinational: this lane's CORDIC request.
@@ -231,33 +304,98 @@ class LegIK(wiring.Component):
                                             "meaning": f"{j} servo goal position"}
         return docs
 
+    @property
+    def setup_cycles(self) -> int:
+        """Clocks from taking a leg to its ``A * B`` being ready for the square root."""
+        return _setup_schedule(self._cfg)["done"]
+
     # --- pieces ---------------------------------------------------------------------------
+    def _multiplier(self, m, lane):
+        """``lane.prod = lane.op_a * lane.op_b`` on tiles, ``_setup_schedule`` clocks after
+        the operands are loaded: the tile products and every adder level are registered."""
+        a, b = lane.op_a, lane.op_b
+        w = len(a)
+        chunks = [(k, min(w, k + _TILE)) for k in range(0, w, _TILE)]
+        terms = []
+        for lo_a, hi_a in chunks:
+            for lo_b, hi_b in chunks:
+                p = Signal(unsigned((hi_a - lo_a) + (hi_b - lo_b)),
+                           name=f"{lane.prefix}_p{lo_a // _TILE}{lo_b // _TILE}")
+                m.d.sync += p.eq(a[lo_a:hi_a] * b[lo_b:hi_b])
+                top = ((1 << (hi_a - lo_a)) - 1) * ((1 << (hi_b - lo_b)) - 1)
+                terms.append((p, lo_a + lo_b, top))
+        level = 0
+        while len(terms) > 1:
+            nxt = []
+            for k, pair in enumerate(_pair_up(terms)):
+                if len(pair) == 1:
+                    (v, sh, top), = pair
+                    r = Signal(len(v), name=f"{lane.prefix}_t{level}_{k}")
+                    m.d.sync += r.eq(v)
+                    nxt.append((r, sh, top))
+                    continue
+                (u, su, tu), (v, sv, tv) = pair
+                d = sv - su
+                top = tu + (tv << d)
+                r = Signal(unsigned(top.bit_length()), name=f"{lane.prefix}_t{level}_{k}")
+                # The low ``d`` bits of the lighter term pass by the adder.
+                if len(u) <= d:
+                    m.d.sync += r.eq(Cat(u, Const(0, d - len(u)), v))
+                else:
+                    m.d.sync += r.eq(Cat(u[:d], u[d:] + v))
+                nxt.append((r, su, top))
+            terms = nxt
+            level += 1
+        (v, _, _), = terms
+        m.d.comb += lane.prod.eq(v)
+
     def _setup(self, m, lane):
-        """Three cycles after the leg is taken: r^2, then A, B, N1, N2, then A * B."""
+        """The set-up schedule (:func:`_setup_schedule`): r^2, A, B, N1, N2, flag, A * B."""
         cfg = self._cfg
         din = cfg.cordic.data_in
         leg = lane.leg
-        with m.If(lane.busy & (lane.setup < _SETUP_CYCLES)):
+        sched = _setup_schedule(cfg)
+        at = {k: lane.busy & (lane.setup == k) for k in range(sched["done"] + 1)}
+        self._multiplier(m, lane)
+        with m.If(lane.busy & (lane.setup < sched["done"])):
             m.d.sync += lane.setup.eq(lane.setup + 1)
-        with m.If(lane.busy & (lane.setup == 0)):
-            m.d.sync += lane.r2.eq(leg.lx * leg.lx + leg.ly * leg.ly + leg.lz * leg.lz)
-        with m.If(lane.busy & (lane.setup == 1)):
-            a = round_shift(Const(cfg.r2_max, signed(cfg.r2_bits + 2)) - lane.r2, cfg.ab_shift)
-            b = round_shift(lane.r2 - Const(cfg.r2_min, signed(cfg.r2_bits + 2)), cfg.ab_shift)
-            a_max, b_max = (1 << cfg.a_bits) - 1, (1 << cfg.b_bits) - 1
-            c1 = Const(cfg.c1, signed(max(cfg.r2_bits, abs(cfg.c1).bit_length()) + 2))
-            shift = cfg.r2_frac - cfg.nq
+
+        for t, v in zip(sched["square"], (leg.lx, leg.ly, leg.lz)):
+            mag = Mux(v[-1], -v, v)[:len(v)]
+            with m.If(at[t]):
+                m.d.sync += [lane.op_a.eq(mag), lane.op_b.eq(mag)]
+        first, *rest = sched["sum"]
+        with m.If(at[first]):
+            m.d.sync += lane.r2.eq(lane.prod)
+        with m.If(_any([at[t] for t in rest])):
+            m.d.sync += lane.r2.eq(lane.r2 + lane.prod)
+
+        with m.If(at[sched["offset"]]):
+            half_ab = _half(cfg.ab_shift)
+            half_n = _half(cfg.r2_frac - cfg.nq)
             # With equal thigh and calf nothing is too near (and the comparison is constant).
             too_near = lane.r2 < cfg.r2_min if cfg.r2_min > 0 else Const(0)
             m.d.sync += [
-                lane.a.eq(Mux(a < 0, 0, Mux(a > a_max, a_max, a))),
-                lane.b.eq(Mux(b < 0, 0, Mux(b > b_max, b_max, b))),
-                lane.n1.eq(saturate(round_shift(lane.r2 + c1, shift), din)),
-                lane.n2.eq(saturate(round_shift(lane.r2 - c1, shift), din)),
+                lane.a_raw.eq(Const(cfg.r2_max + half_ab, signed(len(lane.a_raw))) - lane.r2),
+                lane.b_raw.eq(lane.r2 - Const(cfg.r2_min - half_ab,
+                                              signed(len(lane.b_raw)))),
+                lane.n1_raw.eq(lane.r2 + Const(cfg.c1 + half_n, signed(len(lane.n1_raw)))),
+                lane.n2_raw.eq(lane.r2 - Const(cfg.c1 - half_n, signed(len(lane.n2_raw)))),
                 lane.flag.eq((lane.r2 > cfg.r2_max) | too_near | (leg.lz <= 0)),
             ]
-        with m.If(lane.busy & (lane.setup == 2)):
-            m.d.sync += lane.ab.eq(lane.a * lane.b)
+        with m.If(at[sched["clamp"]]):
+            a = _shift_right(lane.a_raw, cfg.ab_shift)
+            b = _shift_right(lane.b_raw, cfg.ab_shift)
+            shift = cfg.r2_frac - cfg.nq
+            a_max, b_max = (1 << cfg.a_bits) - 1, (1 << cfg.b_bits) - 1
+            m.d.sync += [
+                lane.a.eq(Mux(a < 0, 0, Mux(a > a_max, a_max, a))),
+                lane.b.eq(Mux(b < 0, 0, Mux(b > b_max, b_max, b))),
+                lane.n1.eq(saturate(_shift_right(lane.n1_raw, shift), din)),
+                lane.n2.eq(saturate(_shift_right(lane.n2_raw, shift), din)),
+            ]
+        with m.If(at[sched["ab"]]):
+            m.d.sync += [lane.op_a.eq(lane.a), lane.op_b.eq(lane.b)]
 
     def _request(self, m, lane):
         """The lane's next CORDIC operation whose operands are ready (combinational)."""
@@ -285,11 +423,12 @@ class LegIK(wiring.Component):
             lane.req_y.eq(_first(want, [op[2] for op in operands])),
             lane.req_z.eq(_first(want, [op[3] for op in operands])),
         ]
-        m.d.comb += lane.sq_req.eq(lane.busy & (lane.setup == _SETUP_CYCLES)
+        m.d.comb += lane.sq_req.eq(lane.busy & (lane.setup == self.setup_cycles)
                                    & ~lane.sq_issued)
 
     def _finish(self, m, lane):
-        """All five results in: the joint angles, goal positions and flag, held for output."""
+        """All five results in: the joint angles into the result, then (a clock later) the
+        goal positions from them and the flag; held for output."""
         cfg = self._cfg
         aw = cfg.angle.width
         angles = {
@@ -300,29 +439,32 @@ class LegIK(wiring.Component):
             "ankle_pitch": (lane.beta - lane.gamma)[:aw].as_signed(),
             "ankle_roll": lane.roll,
         }
-        complete = lane.busy & ~lane.full & (lane.done == (1 << CORDIC_OPS_PER_LEG) - 1)
+        complete = lane.busy & ~lane.angled & (lane.done == (1 << CORDIC_OPS_PER_LEG) - 1)
         with m.If(complete):
-            m.d.sync += [lane.full.eq(1), lane.result.side.eq(lane.leg.side),
+            m.d.sync += [lane.angled.eq(1), lane.result.side.eq(lane.leg.side),
                          lane.result.unreachable.eq(lane.flag)]
+            m.d.sync += [lane.result.angles[j].eq(angles[j]) for j in JOINTS]
+        with m.If(lane.busy & lane.angled & ~lane.full):
+            m.d.sync += lane.full.eq(1)
             for k, j in enumerate(JOINTS):
-                code = Signal(shape(cfg.angle), name=f"{lane.prefix}_{j}")
-                m.d.comb += code.eq(angles[j])
-                m.d.sync += lane.result.angles[j].eq(code)
+                code = lane.result.angles[j]
                 goal = [self._goal(m, code, side, k, f"{lane.prefix}_{j}_{side}")
                         for side in SIDES]
-                m.d.sync += lane.result.goals[j].eq(Mux(lane.leg.side, goal[1], goal[0]))
+                m.d.sync += lane.result.goals[j].eq(Mux(lane.result.side, goal[1], goal[0]))
 
     def _goal(self, m, code, side, joint, name):
         cfg = self._cfg
         sign = int(cfg.servo_map.sign(side)[joint])
         bias = int(cfg.goal_bias(side)[joint])
-        signed_code = Signal(signed(len(code) + 1), name=f"{name}_signed")
-        m.d.comb += signed_code.eq(code if sign > 0 else -code)
+        # One adder: bias + code or bias - code.
         raw = Signal(signed(len(code) + 3), name=f"{name}_raw")
-        m.d.comb += raw.eq((signed_code + bias) >> cfg.goal_shift)
-        top = GOAL.max_int
+        m.d.comb += raw.eq((bias + code if sign > 0 else bias - code) >> cfg.goal_shift)
+        # The rails of an unsigned format are 0 and 2**width - 1: a sign bit and an OR of
+        # the bits above the format, no comparator.
+        top = Const(GOAL.max_int, shape(GOAL))
+        above = raw[GOAL.width:-1].any()
         goal = Signal(shape(GOAL), name=f"{name}_goal")
-        m.d.comb += goal.eq(Mux(raw < 0, 0, Mux(raw > top, top, raw[:GOAL.width])))
+        m.d.comb += goal.eq(Mux(raw[-1], 0, Mux(above, top, raw[:GOAL.width])))
         return goal
 
     # --- top ------------------------------------------------------------------------------
@@ -357,6 +499,7 @@ class LegIK(wiring.Component):
                 with m.If(in_ptr == k):
                     m.d.sync += [lane.leg.eq(self.i.payload), lane.busy.eq(1),
                                  lane.setup.eq(0), lane.issued.eq(0), lane.done.eq(0),
+                                 lane.angled.eq(0),
                                  lane.sq_issued.eq(0), lane.sq_done.eq(0)]
 
         for lane in lanes:
@@ -364,25 +507,38 @@ class LegIK(wiring.Component):
             self._request(m, lane)
             self._finish(m, lane)
 
-        # CORDIC arbiter: lowest-numbered requesting lane.
+        # CORDIC arbiter: lowest-numbered requesting lane, into a request register (so the
+        # choice among lanes and operations and the CORDIC's pre-rotation are in separate
+        # clocks).  The register loads whenever it is empty or being taken; the lane marks
+        # the operation issued as it loads.
         reqs = [lane.req for lane in lanes]
-        p = cordic.i.payload
+        creq = Signal(cordic.i.payload.shape(), name="creq")
+        creq_valid = Signal(name="creq_valid")
+        creq_tag = Signal(len(ctags.w_data), name="creq_tag")
+        load = Signal(name="creq_load")
         m.d.comb += [
-            cordic.i.valid.eq(_any(reqs)),
-            p.mode.eq(_first(reqs, [lane.req_mode for lane in lanes])),
-            p.x.eq(_first(reqs, [lane.req_x for lane in lanes])),
-            p.y.eq(_first(reqs, [lane.req_y for lane in lanes])),
-            p.z.eq(_first(reqs, [lane.req_z for lane in lanes])),
-            ctags.w_data.eq(_first(reqs, [k | (lane.req_op << lane_bits)
-                                          for k, lane in enumerate(lanes)])),
+            load.eq(~creq_valid | cordic.i.ready),
+            cordic.i.valid.eq(creq_valid),
+            cordic.i.payload.eq(creq),
+            ctags.w_data.eq(creq_tag),
             ctags.w_en.eq(cordic.i.valid & cordic.i.ready),
         ]
         granted = Signal(range(max(n, 2)), name="cordic_grant")
         m.d.comb += granted.eq(_first(reqs, list(range(n))))
-        with m.If(cordic.i.valid & cordic.i.ready):
-            for k, lane in enumerate(lanes):
-                with m.If(granted == k):
-                    m.d.sync += lane.issued.eq(lane.issued | one_hot(lane.req_op))
+        with m.If(load):
+            m.d.sync += [
+                creq_valid.eq(_any(reqs)),
+                creq.mode.eq(_first(reqs, [lane.req_mode for lane in lanes])),
+                creq.x.eq(_first(reqs, [lane.req_x for lane in lanes])),
+                creq.y.eq(_first(reqs, [lane.req_y for lane in lanes])),
+                creq.z.eq(_first(reqs, [lane.req_z for lane in lanes])),
+                creq_tag.eq(_first(reqs, [k | (lane.req_op << lane_bits)
+                                          for k, lane in enumerate(lanes)])),
+            ]
+            with m.If(_any(reqs)):
+                for k, lane in enumerate(lanes):
+                    with m.If(granted == k):
+                        m.d.sync += lane.issued.eq(lane.issued | one_hot(lane.req_op))
 
         # CORDIC results, routed by the tag at the FIFO head.
         m.d.comb += [cordic.o.ready.eq(1), ctags.r_en.eq(cordic.o.valid)]
@@ -409,7 +565,8 @@ class LegIK(wiring.Component):
         sq_reqs = [lane.sq_req for lane in lanes]
         m.d.comb += [
             isqrt.i.valid.eq(_any(sq_reqs)),
-            isqrt.i.payload.x.eq(_first(sq_reqs, [lane.ab for lane in lanes])),
+            isqrt.i.payload.x.eq(_first(sq_reqs, [lane.prod[:cfg.isqrt.width]
+                                                  for lane in lanes])),
             stags.w_data.eq(_first(sq_reqs, list(range(n)))),
             stags.w_en.eq(isqrt.i.valid & isqrt.i.ready),
             isqrt.o.ready.eq(1),

@@ -162,17 +162,21 @@ class Isqrt(wiring.Component):
             m.d.sync += [xs.eq(self._padded(self.i.payload.x)), rem.eq(0), q.eq(0),
                          count.eq(0), busy.eq(1)]
 
-        # The rounding compares and adds after the last digit's subtraction: a clock of its
-        # own (``finish``) keeps those three carry chains out of one path.
+        # The rounding's comparison and its increment each get a clock of their own
+        # (``finish`` then ``round_up`` holds the comparison), out of the last digit's path.
         finish = Signal()
+        rounding = Signal()
+        round_up = Signal()
         rem_n, q_n = self._step(m, rem, q, xs[-2:], "it")
-        with m.If(busy & ~finish):
+        with m.If(busy & ~finish & ~rounding):
             m.d.sync += [xs.eq(xs << 2), rem.eq(rem_n), q.eq(q_n), count.eq(count + 1)]
             with m.If(count == n - 1):
                 m.d.sync += finish.eq(1)
         with m.If(finish):
-            m.d.sync += [self.o.payload.r.eq(self._rounded(m, rem, q, "out")),
-                         self.o.valid.eq(1), busy.eq(0), finish.eq(0)]
+            m.d.sync += [round_up.eq(rem > q), finish.eq(0), rounding.eq(1)]
+        with m.If(rounding):
+            m.d.sync += [self.o.payload.r.eq(q + round_up), self.o.valid.eq(1), busy.eq(0),
+                         rounding.eq(0)]
 
 
 def default_core() -> Isqrt:

@@ -196,7 +196,7 @@ def test_latency_and_interval(arch):
     if arch == "pipelined":
         assert core.interval == 1 and core.latency == cfg.digits
     else:
-        assert core.interval == cfg.digits + 2
+        assert core.interval == cfg.digits + 3
 
 
 def test_pipelined_throughput_under_cocotb():
