@@ -998,10 +998,19 @@ class Learner(wiring.Component):
         ]
         m.d.sync += [d1_ok.eq(scan_on), d1_k.eq(scan_k), d1_col.eq(order[scan_k]),
                      d2_ok.eq(d1_ok), d2_k.eq(d1_k), d2_col.eq(d1_col), q_rd.eq(rd.data)]
-        with m.If(scan_on):
+        # Datapath registers load under one enable each, outside the state machine, so
+        # that Yosys sees a clock enable and one data input, not a multiplexer per state.
+        scan_go = Signal()
+        scan_row_in = Signal(sb)
+        with m.If(scan_go):
+            m.d.sync += [scan_on.eq(1), scan_k.eq(0), scan_row.eq(scan_row_in),
+                         best.eq(Q_FMT.min_int), best_i.eq(tie_order(na)[0])]
+        with m.Elif(scan_on):
             m.d.sync += scan_k.eq(scan_k + 1)
             with m.If(scan_k == na):
                 m.d.sync += scan_on.eq(0)
+        masked = Signal(qs)
+        m.d.comb += masked.eq(Mux(bad_s, 0, q_rd))
         with m.If(d2_ok):
             with m.If(d2_k == 0):
                 m.d.sync += q_sa.eq(q_rd)
@@ -1011,11 +1020,12 @@ class Learner(wiring.Component):
                 with m.If(d2_col == f_an):
                     m.d.sync += q_next.eq(q_rd)
                 # Every scan fills the dump row; only a dump shows it (zeros for a bad s).
-                m.d.sync += rows[d2_col].eq(Mux(bad_s, 0, q_rd))
+                for i in range(na):
+                    with m.If(d2_col == i):
+                        m.d.sync += rows[i].eq(masked)
 
         def start_scan(row):
-            m.d.sync += [scan_on.eq(1), scan_k.eq(0), scan_row.eq(row),
-                         best.eq(Q_FMT.min_int), best_i.eq(tie_order(na)[0])]
+            m.d.comb += [scan_go.eq(1), scan_row_in.eq(row)]
 
         # --- the update ----------------------------------------------------------------
         k_td = Signal(signed(REWARD_FMT.width + 1))
@@ -1025,7 +1035,13 @@ class Learner(wiring.Component):
         cut = Signal()
         q_new = Signal(qs)
         q_sum = Signal(signed(mul_res.shape().width + 1))
+        q_new_load = Signal()
+        q_new_zero = Signal()
         m.d.comb += q_sum.eq(q_rd + mul_res)
+        with m.If(q_new_zero):
+            m.d.sync += q_new.eq(0)
+        with m.Elif(q_new_load):
+            m.d.sync += q_new.eq(_saturate_fast(m, q_sum, Q_FMT, "q_new_c"))
         # The entry in service: a listed pair, or the visited pair (`visiting`).
         cur_e = Signal(shape(TRACE_FMT))
         cur_p = Signal(kb)
@@ -1076,6 +1092,13 @@ class Learner(wiring.Component):
         def a_ok(a):
             return a < na
 
+        # The answers' payloads are the registers themselves, valid or not (no gating).
+        m.d.comb += [self.dump.payload.s.eq(act_s), self.dump.payload.error.eq(bad_s),
+                     self.action.payload.a.eq(act_a),
+                     self.action.payload.explored.eq(act_explored),
+                     self.action.payload.error.eq(bad_s)]
+        m.d.comb += [self.dump.payload.q[i].eq(rows[i]) for i in range(na)]
+
         with m.FSM():
             with m.State("IDLE"):
                 idle = Signal(name="idle")
@@ -1091,8 +1114,8 @@ class Learner(wiring.Component):
                     self.action_req.ready.eq(~higher & ~self.exp.valid),
                 ]
                 with m.If(clear_pending):
-                    m.d.sync += [clear_pending.eq(self.clear), cur_s.eq(0), cur_a.eq(0),
-                                 q_new.eq(0)]
+                    m.d.comb += q_new_zero.eq(1)
+                    m.d.sync += [clear_pending.eq(self.clear), cur_s.eq(0), cur_a.eq(0)]
                     m.next = "CLEAR"
                 with m.Elif(self.cfg.valid):
                     self._config_write(m, {
@@ -1137,7 +1160,7 @@ class Learner(wiring.Component):
                             m.next = "SCAN"
                 with m.Elif(self.action_req.valid):
                     s = self.action_req.payload.s
-                    m.d.sync += act_s.eq(s)
+                    m.d.sync += [act_s.eq(s), bad_s.eq(~s_ok(s))]
                     with m.If(s_ok(s)):
                         start_scan(s)
                         m.d.sync += leap_k.eq(0)
@@ -1166,9 +1189,7 @@ class Learner(wiring.Component):
                     m.next = "DUMP_OUT"
 
             with m.State("DUMP_OUT"):
-                m.d.comb += [self.dump.valid.eq(1), self.dump.payload.s.eq(act_s),
-                             self.dump.payload.error.eq(bad_s)]
-                m.d.comb += [self.dump.payload.q[i].eq(rows[i]) for i in range(na)]
+                m.d.comb += self.dump.valid.eq(1)
                 with m.If(self.dump.ready):
                     with m.If(bad_s):
                         m.d.sync += error.eq(error | ERR_STATE)
@@ -1188,9 +1209,7 @@ class Learner(wiring.Component):
                 m.next = "ACT_OUT"
 
             with m.State("ACT_OUT"):
-                m.d.comb += [self.action.valid.eq(1), self.action.payload.a.eq(act_a),
-                             self.action.payload.explored.eq(act_explored),
-                             self.action.payload.error.eq(~s_ok(act_s))]
+                m.d.comb += self.action.valid.eq(1)
                 with m.If(self.action.ready):
                     m.next = "IDLE"
 
@@ -1267,7 +1286,7 @@ class Learner(wiring.Component):
 
             with m.State("ENTRY_WAIT"):
                 with m.If(mul_done):
-                    m.d.sync += q_new.eq(_saturate_fast(m, q_sum, Q_FMT, "q_new_c"))
+                    m.d.comb += q_new_load.eq(1)
                     m.next = "ENTRY_WRITE"
 
             with m.State("ENTRY_WRITE"):
@@ -1297,11 +1316,20 @@ class Learner(wiring.Component):
     def _config_write(self, m, regs, error):
         """The register write offered on ``cfg`` (accepted this cycle)."""
         addr, value = self.cfg.payload.addr, self.cfg.payload.data
+
+        def below_pow2(n):
+            # By the zero bits above, not a 32-bit comparator (n is a power of two).
+            assert n & (n - 1) == 0
+            return ~value[ceil_log2(n):].any()
+
+        # value <= 2**16: below 2**17, and 2**16 itself only with no lower bit set.
+        param_ok = Signal()
+        m.d.comb += param_ok.eq(below_pow2(2 * PARAM_ONE)
+                                & ~(value[_FRAC] & value[:_FRAC].any()))
         checks = {
-            Reg.ALPHA: value <= PARAM_ONE, Reg.GAMMA: value <= PARAM_ONE,
-            Reg.LAMBDA: value <= PARAM_ONE, Reg.EPSILON: value <= PARAM_ONE,
-            Reg.ALGORITHM: value < len(Algorithm), Reg.TRACE_MODE: value < len(TraceMode),
-            Reg.SEED: value != 0,
+            Reg.ALPHA: param_ok, Reg.GAMMA: param_ok, Reg.LAMBDA: param_ok,
+            Reg.EPSILON: param_ok, Reg.ALGORITHM: below_pow2(len(Algorithm)),
+            Reg.TRACE_MODE: below_pow2(len(TraceMode)), Reg.SEED: value.any(),
         }
         with m.Switch(addr):
             for reg, ok in checks.items():
