@@ -101,7 +101,7 @@ class Controller(wiring.Component):
         self._lc = learner_config
         self._ik_cfg = ik_config
         self.osc = Oscillator()
-        self.learner = Learner(learner_config)
+        self.learner = Learner(learner_config, arch="sequential")
         self.ik = LegIK(ik_config, arch=ik_arch)
         super().__init__({
             "obs": In(stream.Signature(OBS_LAYOUT)),
