@@ -144,7 +144,9 @@ class _ControllerBase:
 
     # --- episode -------------------------------------------------------------------------
     def begin_episode(self) -> None:
-        """A fresh walk from the rest pose; the Q-table (and LFSR) carry over."""
+        """A fresh walk from the rest pose; the Q-table (and LFSR) carry over, the episode
+        timer restarts (the core's ``start`` strobe restarts the learner's)."""
+        self.learner.restart_timer()
         self.gait = self._make_gait()
         self._prev: tuple[int, int] | None = None
         self._goals = np.empty((0, 12), dtype=np.int64)

@@ -19,7 +19,8 @@ bit-true models and this core must equal bit for bit):
 Configuration goes through the cores' own ports: ``osc_cfg`` (the oscillator's register
 image, which must use the external tick, ``tick_div = 0``), ``learner_cfg`` (alpha, gamma,
 lambda, epsilon, algorithm, seed), ``load``/``dump_req``/``dump`` (the Q-table), ``clear``.
-``start`` starts an episode.
+``start`` starts an episode and restarts the learner's episode timer (so an episode that
+ended by timeout leaves nothing in the next one's 60/t).
 """
 
 from __future__ import annotations
@@ -180,7 +181,8 @@ class Controller(wiring.Component):
         wiring.connect(m, wiring.flipped(self.load), learner.load)
         wiring.connect(m, wiring.flipped(self.dump_req), learner.dump_req)
         wiring.connect(m, wiring.flipped(self.dump), learner.dump)
-        m.d.comb += [learner.clear.eq(self.clear), self.error.eq(learner.error)]
+        m.d.comb += [learner.clear.eq(self.clear), learner.restart.eq(self.start),
+                     self.error.eq(learner.error)]
 
         cfg = self._ik_cfg
         lc = self._lc

@@ -210,10 +210,10 @@ def cycles_per_update(algorithm: Algorithm, n_traces: int = 0, arch: str = "pipe
     if _check_arch(arch) == "pipelined":
         return 9 + 5 * n_traces if alg.uses_traces else 4
     mul = _MUL_STEPS + 1
-    one_step = 1 + (n_actions + 3) + 1 + 2 * mul + 1 + 1 + mul + 1
+    one_step = 1 + (n_actions + 3) + 1 + 2 * mul + 1 + 1 + mul + 2
     if not alg.uses_traces:
         return one_step
-    entry = 3 + 1 + mul + 1 + mul
+    entry = 3 + 1 + mul + 2 + mul
     return one_step + mul + (n_traces - 1) * entry + 3 + mul
 
 
@@ -1034,10 +1034,11 @@ class Learner(wiring.Component):
         gl = Signal(shape(PARAM_FMT))
         cut = Signal()
         q_new = Signal(qs)
+        # Q + rs(ad * e) is registered before its saturation: the sum's carry chain and the
+        # rail test do not fit one clock at 115 MHz.
         q_sum = Signal(signed(mul_res.shape().width + 1))
         q_new_load = Signal()
         q_new_zero = Signal()
-        m.d.comb += q_sum.eq(q_rd + mul_res)
         with m.If(q_new_zero):
             m.d.sync += q_new.eq(0)
         with m.Elif(q_new_load):
@@ -1286,8 +1287,12 @@ class Learner(wiring.Component):
 
             with m.State("ENTRY_WAIT"):
                 with m.If(mul_done):
-                    m.d.comb += q_new_load.eq(1)
-                    m.next = "ENTRY_WRITE"
+                    m.d.sync += q_sum.eq(q_rd + mul_res)
+                    m.next = "ENTRY_SAT"
+
+            with m.State("ENTRY_SAT"):
+                m.d.comb += q_new_load.eq(1)
+                m.next = "ENTRY_WRITE"
 
             with m.State("ENTRY_WRITE"):
                 m.d.comb += wr.en.eq(1)

@@ -111,7 +111,7 @@ def _lengths_after_visit(cfg, p, xs):
 @pytest.mark.parametrize("alg", list(Algorithm))
 def test_cycles_per_update(alg, arch):
     """Back-to-back experiences: pipelined 4 clocks for Q/SARSA, 9 + 5n with n traces
-    listed; sequential as :func:`cycles_per_update` counts its states (83, 130 + 49 (n-1)
+    listed; sequential as :func:`cycles_per_update` counts its states (84, 131 + 50 (n-1)
     for 9 actions)."""
     cfg = LearnerConfig(max_traces=8)
     p = LearnerParams(alpha=0.3, gamma=0.9, lam=0.9, epsilon=0.0, algorithm=alg)
@@ -125,7 +125,7 @@ def test_cycles_per_update(alg, arch):
         assert list(gaps) == [cycles_per_update(alg, n, arch) for n in lengths]
         assert max(lengths) == cfg.max_traces   # the list filled and evicted
     else:
-        want = {"pipelined": 4, "sequential": 83}[arch]
+        want = {"pipelined": 4, "sequential": 84}[arch]
         assert set(gaps) == {cycles_per_update(alg, arch=arch)} == {want}
 
 
