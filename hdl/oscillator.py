@@ -2,33 +2,40 @@
 
 Its arithmetic is specified step by step in :mod:`gaitcore.golden.gait_bittrue`, and the
 phase plan (what every coordinate does in every phase) is the very function the float and
-bit-true models use, :func:`gaitcore.golden.gait.phase_plan`, evaluated here on Amaranth
-values: the three cannot disagree on the reading of Table 3.
+bit-true models use, :func:`gaitcore.golden.gait.phase_plan`, evaluated here once at
+elaboration on symbolic operands: the three cannot disagree on the reading of Table 3.
 
-Datapath: one tick runs the sequencer (one cycle), at a phase start the plan sets ``A``,
-``B`` of all eleven coordinates at once (one cycle), then the eleven coordinates are
-evaluated one after the other, one a clock, through an eight-stage pipeline: one quarter-wave
-sine table with linear interpolation and one multiply-add.  The sample is then offered on the
-output stream and held until taken.
+Datapath: one tick runs the sequencer (one clock), then the eleven coordinates go through
+one pipeline, a new coordinate every :data:`ROUND` clocks.  Every product of a sample is
+made by one 18 x 18 signed multiplier with registered operands and a registered product (a
+single MULT18X18D): per coordinate the interpolation slope times the fraction (two 17-bit
+pieces of the fraction) and B times the shape (four pieces), and once per sample the two
+products of the 3:7 yaw split.  At a phase start the plan sets A, B and the shape of each
+coordinate on its way through the same pipeline.  The coordinates' A, B, shape and end
+value live in a ring of registers that turns once per coordinate, so no coordinate is ever
+selected out of eleven.  The sample is then offered on the output stream and held until
+taken.
 """
 
 from __future__ import annotations
 
-from amaranth.hdl import Array, Module, Mux, Signal, signed, unsigned
+from dataclasses import dataclass
+
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
 from gaitcore.golden.gait import PHASES, Basis, Coord, Kind, StrideValues, phase_plan
 from gaitcore.golden.gait_bittrue import (
-    COEF, DEFAULT_OSC, DIV_BITS, EVAL_SHIFT, K3_CODE, K7_CODE, PHASE, PHASE_BITS, PHI, POS,
-    QUARTER_TURN, SHAPE, STRIDE_BITS, TICK_BITS, YAW, YAW_SHIFT, OscConfig,
-    ParamCodes)
+    COEF, DEFAULT_OSC, DIV_BITS, K3_CODE, K7_CODE, PHASE, PHASE_BITS, PHI, POS,
+    QUARTER_TURN, SHAPE, STRIDE_BITS, TICK_BITS, YAW, YAW_SHIFT, OscConfig, ParamCodes,
+    rest_codes)
 
-from .fixed import round_shift, saturate, shape
+from .fixed import round_shift, shape
 
 __all__ = ["Oscillator", "PARAM_LAYOUT", "SAMPLE_LAYOUT", "MODE_CODES", "SWING_CODES",
-           "default_core", "cfg_payload"]
+           "ROUND", "default_core", "cfg_payload"]
 
 #: ``mode`` field of a sample.
 MODE_CODES = {"start": 1, "gait": 2, "end": 3}
@@ -69,11 +76,128 @@ _COORD_FIELDS = [("waist", "x"), ("waist", "y"), ("waist", "z"),
                  ("left", "x"), ("left", "y"), ("left", "z"), ("left", "yaw"),
                  ("right", "x"), ("right", "y"), ("right", "z"), ("right", "yaw")]
 
-# Pipeline stages of the evaluation (angle, table, slope product, interpolate, select the
-# coordinate's coefficients, product, add and saturate, and the angle register): each
-# multiplier has a clock of its own, so no path runs through a multiplier and an adder
-# (39.6 MHz when it did).
-_STAGES = 8
+# --- the schedule ----------------------------------------------------------------------------
+#: Clocks per coordinate: the multiplier's six products of one coordinate.
+ROUND = 6
+# An 18-bit signed multiplier port takes an unsigned piece of at most 17 bits.
+_PIECE = 17
+_PORT = _PIECE + 1
+
+# Clock of each step in a coordinate's life, counted from the clock it enters (its round's
+# first).  A step at clock c runs in slot c % ROUND of every round; a register written by a
+# step holds for ROUND clocks, so every step reads within ROUND clocks of the step that feeds
+# it (or through a second register: _C_TAKE_AB, the A pipeline).
+_C_PLAN = 0          # plan table: kind, shape and operand source; the start value v0
+_C_PLAN_VAL = 1      # the operand's value
+_C_PLAN_NEG = 2      # operand and v0 with their signs
+_C_PLAN_SUM = 3      # A and B, unsaturated
+_C_PLAN_SAT = 4      # A and B saturated: the coordinate's new ring entry
+_C_RING = 5          # the ring turns: the coordinate leaves the head for the tail
+_C_ANGLE = 1         # shape angle from the phase accumulator
+_C_FOLD = 2          # quadrant folding
+_C_ROM0 = 3          # table address i (entry read the clock after)
+_C_ROM1 = 4          # table address i + 1; T[i] arrives
+_C_SLOPE = 5         # T[i + 1] arrives: slope d
+_C_I = (6, 7)        # d x low piece of the fraction, d x high piece
+_C_X1 = 8            # first product arrives
+_C_X2 = 9            # second product arrives: floor(d f / 2**piece)
+_C_SMAG = 10         # |s| = T[i] + round_shift(d f, fb)
+_C_S = 11            # s with its sign
+_C_TAKE_AB = 11      # A and B of the coordinate taken from the ring's tail
+_C_E = (14, 15, 16, 17)  # Bl x sl, Bh x sl, Bl x sh, Bh x sh
+_C_Y = (16, 17, 18, 19)  # those products arrive and are summed
+_C_Z = 20            # round_shift(A 2**18 + B s, 19), before saturation
+_C_OUT = 21          # saturated into the output register chain
+_PRODUCT_LATENCY = 2  # operands registered, product registered
+
+# The two yaw products of the 3:7 split take the first round's free E slots (the first
+# coordinate's B x shape products come two rounds later).
+_YAW_ISSUE = _C_E[:2]
+_YAW_ARRIVE = _C_Y[:2]
+
+assert len({c % ROUND for c in _C_I + _C_E}) == ROUND, "two products in one slot"
+assert all(y - e == _PRODUCT_LATENCY for e, y in zip(_C_E, _C_Y))
+assert _C_X1 - _C_I[0] == _C_X2 - _C_I[1] == _PRODUCT_LATENCY
+assert _C_E[-1] - _C_S <= ROUND, "s must hold until the last B x shape product"
+# The tail holds a coordinate through the round after it left the head; B is taken there in
+# time for the products, and A passes a second register to reach the final sum.
+assert _C_TAKE_AB // ROUND == _C_RING // ROUND + 1
+assert _C_TAKE_AB < _C_E[0] and _C_E[-1] - _C_TAKE_AB <= ROUND
+assert 0 < _C_Z - (_C_TAKE_AB + ROUND) <= ROUND
+# The first round's E slots are free for the yaw split.
+assert _C_E[0] // ROUND >= 1 and _C_E[1] // ROUND == _C_E[0] // ROUND
+
+
+# --- the phase plan as a table ---------------------------------------------------------------
+@dataclass(frozen=True)
+class _Operand:
+    """A symbolic plan operand: which register it comes from, and whether it is negated.
+
+    ``phase_plan`` uses only unary minus and a product with 0 (its zero), so evaluating it
+    on these yields, for every phase and coordinate, the source and sign of the operand.
+    """
+    source: str | None      # a field of StrideValues or ParamCodes; None: zero
+    negate: bool = False
+
+    def __neg__(self):
+        return _Operand(self.source, not self.negate) if self.source else self
+
+    def __mul__(self, other):
+        if other != 0:
+            raise TypeError("the plan may scale an operand only by 0")
+        return _Operand(None)
+
+    __rmul__ = __mul__
+
+
+def _symbolic(value) -> _Operand:
+    if isinstance(value, _Operand):
+        return value
+    if value == 0:
+        return _Operand(None)
+    raise TypeError(f"plan operand {value!r} is not a register, its negation or 0")
+
+
+_SOURCES = tuple(f for f in StrideValues._fields if f != "phi_sign")
+#: phi sign code (register) -> the plan's phi_sign.
+_SIGN_CODES = {0: 0, 1: 1, 2: -1}
+
+
+def _plan_table() -> dict[tuple[int, int], list[tuple[Kind, Basis, _Operand]]]:
+    ops = {f: _Operand(f) for f in _SOURCES}
+    table = {}
+    for ph in PHASES:
+        for code, sign in _SIGN_CODES.items():
+            plan = phase_plan(ph, StrideValues(**ops, phi_sign=sign))
+            table[ph, code] = [(Kind(k), Basis(b), _symbolic(o)) for k, b, o in plan]
+    return table
+
+
+_PLAN = _plan_table()
+_REST = [_symbolic(v) for v in
+         rest_codes(ParamCodes(*(_Operand(f) for f in ParamCodes._fields)))]
+
+
+def _piece_split(k: int) -> tuple[int, int]:
+    """A constant as ``hi * 2**17 + lo`` with ``lo`` fitting an operand port."""
+    lo, hi = k & ((1 << _PIECE) - 1), k >> _PIECE
+    if hi not in (0, 1):
+        raise ValueError(f"yaw split constant {k} needs more than 18 bits")
+    return lo, hi
+
+
+_K3 = _piece_split(K3_CODE)
+_K7 = _piece_split(K7_CODE)
+assert YAW_SHIFT <= _PIECE + 1
+
+
+def _plus_one(x, y):
+    """``x + y + 1`` on one carry chain: ``(2x + 1) + (2y + 1)`` halved.
+
+    Two's complement sums with a rounding 1 otherwise become two adders in Yosys.
+    """
+    one = Const(1, 1)
+    return (Cat(one, x).as_signed() + Cat(one, y).as_signed()) >> 1
 
 
 def cfg_payload(codes: ParamCodes, tick_div: int = 0) -> dict:
@@ -123,13 +247,20 @@ class Oscillator(wiring.Component):
     latency : None
         Variable (see :attr:`max_cycles_per_sample`).
     max_cycles_per_sample : int
-        Clock cycles from taking a tick to the sample becoming valid, at most.
+        Clock cycles from taking a tick to the sample becoming valid, at most (every
+        sample takes exactly this many).
     """
 
     def __init__(self, config: OscConfig = DEFAULT_OSC):
         if not isinstance(config, OscConfig):
             raise TypeError(f"config must be an OscConfig, got {type(config).__name__}")
         self._cfg = config
+        table = config.table
+        # The slope of a segment and the fraction's pieces must fit the multiplier ports.
+        self._slope_bits = max(b - a for a, b in zip(table, table[1:])).bit_length()
+        self._f_piece = min(_PIECE, config.frac_bits - 1)
+        assert self._slope_bits <= _PIECE
+        assert config.frac_bits + 1 - self._f_piece <= _PIECE
         super().__init__({
             "cfg": In(stream.Signature(PARAM_LAYOUT)),
             "start": In(1),
@@ -153,8 +284,8 @@ class Oscillator(wiring.Component):
 
     @property
     def max_cycles_per_sample(self) -> int:
-        # sequencer, plan, one coordinate a clock, pipeline drain
-        return 2 + len(Coord) + _STAGES - 1
+        # the tick's clock, the sequencer, then the last coordinate's round and its steps
+        return 2 + ROUND * (len(Coord) - 1) + _C_OUT
 
     def port_docs(self) -> dict:
         docs = {
@@ -205,63 +336,21 @@ class Oscillator(wiring.Component):
                 "meaning": f"{names[part]} {axis} (body frame at the waist's rest point)"}
         return docs
 
-    # --- pieces ----------------------------------------------------------------------------
-    def _sine(self, m, angle, issue, kidx):
-        """Interpolated sine of ``angle`` in a four-stage pipeline (see the model).
-
-        ``issue`` marks a valid angle for coordinate ``kidx``; returns the registered sine
-        with its valid bit and coordinate index, four clocks later.
-        """
-        cfg = self._cfg
-        fb = cfg.frac_bits
-        n = 1 << cfg.table_bits
-        quadrant = angle[PHASE_BITS - 2:PHASE_BITS]
-        r = angle[:PHASE_BITS - 2]
-        rr = Signal(PHASE_BITS - 1, name="sine_r")
-        m.d.comb += rr.eq(Mux(quadrant[0], QUARTER_TURN - r, r))
-        idx = Signal(cfg.table_bits + 1, name="sine_idx")
-        m.d.comb += idx.eq(rr >> fb)
-        i_sat = Mux(idx == n, n - 1, idx)[:cfg.table_bits]
-        # The table as a ROM with two synchronous read ports (entries i and i + 1): block
-        # or distributed RAM in synthesis, and no combinational decode of constants that
-        # a Verilog simulator could leave undefined at time 0.
-        m.submodules.sine_rom = rom = Memory(shape=shape(SHAPE), depth=n + 1,
-                                             init=list(cfg.table))
-        rd0 = rom.read_port(domain="sync")
-        rd1 = rom.read_port(domain="sync")
-        m.d.comb += [rd0.addr.eq(i_sat), rd1.addr.eq(i_sat + 1)]
-
-        # Stage 1: table entries read, interpolation fraction, sign.
-        v1, k1 = Signal(name="v1"), Signal.like(kidx, name="k1")
-        f_r = Signal(fb + 1, name="sine_f")
-        neg_r = Signal(name="sine_neg")
-        m.d.sync += [v1.eq(issue), k1.eq(kidx), f_r.eq(rr - (i_sat << fb)),
-                     neg_r.eq(quadrant[1])]
-        # Stage 2: first entry and slope.
-        v2, k2 = Signal(name="v2"), Signal.like(kidx, name="k2")
-        t0_r = Signal(shape(SHAPE), name="sine_t0")
-        d_r = Signal(signed(SHAPE.width + 1), name="sine_d")
-        f2, neg2 = Signal.like(f_r, name="sine_f2"), Signal(name="sine_neg2")
-        m.d.sync += [v2.eq(v1), k2.eq(k1), t0_r.eq(rd0.data), d_r.eq(rd1.data - rd0.data),
-                     f2.eq(f_r), neg2.eq(neg_r)]
-        # Stage 3: slope times fraction.
-        v3, k3 = Signal(name="v3"), Signal.like(kidx, name="k3")
-        prod = d_r * f2
-        p_r = Signal(prod.shape(), name="sine_p")
-        t0_3, neg3 = Signal.like(t0_r, name="sine_t0_3"), Signal(name="sine_neg3")
-        m.d.sync += [v3.eq(v2), k3.eq(k2), p_r.eq(prod), t0_3.eq(t0_r), neg3.eq(neg2)]
-        # Stage 4: interpolation.
-        v4, k4 = Signal(name="v4"), Signal.like(kidx, name="k4")
-        s_r = Signal(shape(SHAPE), name="sine_s")
-        interp = t0_3 + round_shift(p_r, fb)
-        m.d.sync += [v4.eq(v3), k4.eq(k3), s_r.eq(Mux(neg3, -interp, interp))]
-        return s_r, v4, k4
-
     # --- the core ------------------------------------------------------------------------
     def elaborate(self, platform):
         m = Module()
         cfg = self._cfg
         ncoord = len(Coord)
+        fb = cfg.frac_bits
+        n = 1 << cfg.table_bits
+        table_width = cfg.table[-1].bit_length()
+
+        # The quarter-wave table: one synchronous read port, read twice per coordinate (T[i]
+        # then T[i + 1]); a ROM rather than a decode of constants, which a Verilog simulator
+        # could leave undefined at time 0.
+        m.submodules.sine_rom = rom = Memory(shape=unsigned(table_width), depth=n + 1,
+                                             init=list(cfg.table))
+        rom_rd = rom.read_port(domain="sync")
 
         prm = Signal(PARAM_LAYOUT, name="prm")
         loaded = Signal(name="loaded")
@@ -276,31 +365,170 @@ class Oscillator(wiring.Component):
         new_stride = Signal(name="new_stride")
         acc = Signal(shape(PHASE), name="acc")
 
-        # Commands latched at a stride boundary.
-        phi_l = Signal(shape(PHI), name="phi_l")
-        # The 3:7 split of |phi| is latched with phi: out of PLAN's clock, which already
-        # derives and saturates every coordinate's A and B.
+        # Commands latched at a stride boundary, in the form the plan uses them.
+        phi_sign = Signal(2, name="phi_sign")
+        phi_mag = Signal(PHI.width, name="phi_mag")
+        quarter = Signal(shape(POS), name="quarter")
+        lift_l = Signal(shape(POS), name="lift_l")
         yaw3 = Signal(shape(YAW), name="yaw3")
         yaw7 = Signal(shape(YAW), name="yaw7")
-        mag = Signal(PHI.width, name="phi_mag")
-        yaw3_in = Signal(shape(YAW), name="yaw3_in")
-        yaw7_in = Signal(shape(YAW), name="yaw7_in")
-        m.d.comb += [mag.eq(Mux(self.phi < 0, -self.phi, self.phi)),
-                     yaw3_in.eq(round_shift(mag * K3_CODE, YAW_SHIFT)),
-                     yaw7_in.eq(round_shift(mag * K7_CODE, YAW_SHIFT))]
-        stride_l = Signal(shape(POS), name="stride_l")
-        lift_l = Signal(shape(POS), name="lift_l")
-        latched = (phi_l, yaw3, yaw7, stride_l, lift_l)
-        inputs = (self.phi, yaw3_in, yaw7_in, self.stride, self.lift)
 
-        # Per coordinate: where it is heading (E), the phase's A, B and shape.
-        end = [Signal(shape(POS), name=f"end_{c.name.lower()}") for c in Coord]
-        coef_a = [Signal(shape(COEF), name=f"a_{c.name.lower()}") for c in Coord]
-        coef_b = [Signal(shape(COEF), name=f"b_{c.name.lower()}") for c in Coord]
-        basis = [Signal(3, name=f"basis_{c.name.lower()}") for c in Coord]
+        # The schedule: slot in the round, round = coordinate entering the pipeline.
+        run = Signal(name="run")
+        slot = Signal(range(ROUND), name="slot")
+        rnd = Signal(range(ncoord + _C_OUT // ROUND), name="round")
+
+        def at(c):
+            return run & (slot == c % ROUND)
+
+        with m.If(run):
+            with m.If(slot == ROUND - 1):
+                m.d.sync += [slot.eq(0), rnd.eq(rnd + 1)]
+            with m.Else():
+                m.d.sync += slot.eq(slot + 1)
+
+        # The ring: A, B, shape and end value of every coordinate; the head is the
+        # coordinate entering the pipeline in this round.
+        end_shape = signed(POS.width + 1)   # -(-1 m) of a rest value needs one more bit
+        entry = data.StructLayout({"a": shape(COEF), "b": shape(COEF), "basis": unsigned(3),
+                                   "end": end_shape})
+        ring = [Signal(entry, name=f"ring{i}") for i in range(ncoord)]
+        head, tail = ring[0], ring[-1]
+        planned = Signal(entry, name="planned")
+        with m.If(at(_C_RING) & (rnd < ncoord)):
+            m.d.sync += [r.eq(nxt) for r, nxt in zip(ring, ring[1:])]
+            m.d.sync += tail.eq(Mux(new_phase, planned, head))
+
+        plan_basis = self._plan(m, at, rnd, phase, phi_sign, prm, quarter, lift_l, yaw3,
+                                yaw7, head, planned)
+
+        # --- shape: angle, folding, table, interpolation ----------------------------------
+        basis = Mux(new_phase, plan_basis, head.basis)
+        angle = Signal(PHASE_BITS, name="angle")
+        acc_q, acc_h = acc >> 2, acc >> 1
+        with m.If(at(_C_ANGLE)):
+            with m.Switch(basis):
+                with m.Case(Basis.S_QTR):
+                    m.d.sync += angle.eq(acc_q)
+                with m.Case(Basis.C_QTR):
+                    m.d.sync += angle.eq(_quarter_turn(acc_q))
+                with m.Case(Basis.S_HALF):
+                    m.d.sync += angle.eq(acc_h)
+                with m.Case(Basis.C_HALF):
+                    m.d.sync += angle.eq(_quarter_turn(acc_h))
+                with m.Default():
+                    m.d.sync += angle.eq(acc)
+
+        rr = Signal(PHASE_BITS - 1, name="sine_r")
+        neg = Signal(name="sine_neg")
+        quadrant = angle[PHASE_BITS - 2:]
+        r = angle[:PHASE_BITS - 2]
+        with m.If(at(_C_FOLD)):
+            m.d.sync += [rr.eq(Mux(quadrant[0], QUARTER_TURN - r, r)), neg.eq(quadrant[1])]
+        # rr is at most a quarter turn; at exactly a quarter turn the last segment is used
+        # with the fraction 2**fb, as the model saturates the index.
+        peak = rr[PHASE_BITS - 2]
+        i_sat = Mux(peak, n - 1, rr[fb:PHASE_BITS - 2])
+        frac = Cat(rr[:fb], peak)
+        i_r = Signal(cfg.table_bits, name="sine_i")
+        m.d.comb += rom_rd.addr.eq(Mux(slot == _C_ROM1 % ROUND, i_r + 1, i_sat))
+        t0 = Signal(table_width, name="sine_t0")
+        slope = Signal(self._slope_bits, name="sine_d")
+        with m.If(at(_C_ROM0)):
+            m.d.sync += i_r.eq(i_sat)
+        with m.If(at(_C_ROM1)):
+            m.d.sync += t0.eq(rom_rd.data)
+        with m.If(at(_C_SLOPE)):
+            m.d.sync += slope.eq(rom_rd.data - t0)
+
+        # --- the multiplier ---------------------------------------------------------------
+        mul_a = Signal(signed(_PORT), name="mul_a")
+        mul_b = Signal(signed(_PORT), name="mul_b")
+        prod = Signal(signed(2 * _PORT), name="mul_p")
+        m.d.sync += prod.eq(mul_a * mul_b)
+
+        s = Signal(shape(SHAPE), name="sine_s")
+        b_q = Signal(shape(COEF), name="eval_b")
+        b_lo, b_hi = b_q[:_PIECE], b_q[_PIECE:].as_signed()
+        s_lo, s_hi = s[:_PIECE], s[_PIECE:].as_signed()
+        fp = self._f_piece
+        with m.If(run):
+            with m.Switch(slot):
+                with m.Case(_C_I[0] % ROUND):
+                    m.d.sync += [mul_a.eq(slope), mul_b.eq(frac[:fp])]
+                with m.Case(_C_I[1] % ROUND):
+                    m.d.sync += [mul_a.eq(slope), mul_b.eq(frac[fp:])]
+                for c, (a, b), yaw_k in zip(_C_E, ((b_lo, s_lo), (b_hi, s_lo), (b_lo, s_hi),
+                                                   (b_hi, s_hi)), (_K3, _K7, None, None)):
+                    with m.Case(c % ROUND):
+                        if yaw_k is None:
+                            m.d.sync += [mul_a.eq(a), mul_b.eq(b)]
+                        else:
+                            with m.If(rnd == 0):
+                                m.d.sync += [mul_a.eq(phi_mag), mul_b.eq(yaw_k[0])]
+                            with m.Else():
+                                m.d.sync += [mul_a.eq(a), mul_b.eq(b)]
+
+        # The 3:7 split: yaw = round_shift(|phi| (hi 2**17 + lo), 14), once per sample.
+        for c, reg, (_, k_hi) in zip(_YAW_ARRIVE, (yaw3, yaw7), (_K3, _K7)):
+            with m.If(at(c) & (rnd == 0)):
+                extra = (phi_mag * k_hi) << (_PIECE - YAW_SHIFT + 1)
+                m.d.sync += reg.eq(_plus_one(prod[YAW_SHIFT - 1:2 * _PORT - 1], extra) >> 1)
+
+        # Interpolation: |s| = T[i] + round_shift(d f, fb) from the two products.
+        x1 = Signal(self._slope_bits, name="sine_x1")
+        x2 = Signal(self._slope_bits + fb + 1 - fp + 1, name="sine_x2")
+        neg_x, neg_s = Signal(name="sine_neg_x"), Signal(name="sine_neg_s")
+        smag = Signal(SHAPE.width, name="sine_mag")
+        with m.If(at(_C_X1)):
+            m.d.sync += [x1.eq(prod[fp:fp + len(x1)]), neg_x.eq(neg)]
+        with m.If(at(_C_X2)):
+            m.d.sync += x2.eq(x1 + prod[:self._slope_bits + fb + 1 - fp])
+        with m.If(at(_C_SMAG)):
+            # t0 + floor((floor(d f / 2**(fb - 1)) + 1) / 2), one carry chain
+            m.d.sync += [smag.eq((Cat(Const(1, 1), t0) + (x2 >> (fb - 1 - fp))) >> 1),
+                         neg_s.eq(neg_x)]
+        with m.If(at(_C_S)):
+            m.d.sync += s.eq(Mux(neg_s, -smag, smag))
+
+        # --- v = saturate(round_shift(A 2**18 + B s, 19)) -----------------------------------
+        a_q = Signal(shape(COEF), name="eval_a")
+        a_z = Signal(shape(COEF), name="eval_a_z")
+        with m.If(at(_C_TAKE_AB)):
+            m.d.sync += [b_q.eq(tail.b), a_q.eq(tail.a), a_z.eq(a_q)]
+        # B s = Bl sl + 2**17 (Bh sl + Bl sh) + 2**34 Bh sh; the low 17 bits of Bl sl are
+        # final at once, so the sum is kept as floor(B s / 2**17).
+        w_e2 = len(b_hi) + _PIECE + 1
+        w_e3 = _PIECE + 1 + len(s_hi)
+        w_e4 = len(b_hi) + len(s_hi)
+        y1 = Signal(_PIECE, name="eval_y1")
+        y2 = Signal(signed(max(_PIECE + 1, w_e2) + 1), name="eval_y2")
+        y3 = Signal(signed(max(len(y2), w_e3) + 1), name="eval_y3")
+        y3_hi = y3[_PIECE:].as_signed() + prod[:w_e4].as_signed()
+        y4 = Signal(signed(_PIECE + len(y3_hi)), name="eval_y4")
+        z = Signal(signed(max(len(y4) - 1, COEF.width) + 1), name="eval_z")
+        with m.If(at(_C_Y[0])):
+            m.d.sync += y1.eq(prod[_PIECE:2 * _PIECE])
+        with m.If(at(_C_Y[1])):
+            m.d.sync += y2.eq(y1 + prod[:w_e2].as_signed())
+        with m.If(at(_C_Y[2])):
+            m.d.sync += y3.eq(y2 + prod[:w_e3].as_signed())
+        with m.If(at(_C_Y[3])):
+            m.d.sync += y4.eq(Cat(y3[:_PIECE], y3_hi).as_signed())
+        with m.If(at(_C_Z)):
+            # floor((y4 + 2 A + 2) / 4) = floor((floor(y4 / 2) + A + 1) / 2)
+            m.d.sync += z.eq(_plus_one(y4 >> 1, a_z) >> 1)
+
+        # Output: a register chain the values walk into, coordinate 0 first; it holds still
+        # from the last coordinate's arrival until the sample is taken.
         out = [Signal(shape(POS), name=f"out_{c.name.lower()}") for c in Coord]
+        first_out_round = _C_OUT // ROUND
+        with m.If(at(_C_OUT) & (rnd >= first_out_round)):
+            m.d.sync += [o.eq(nxt) for o, nxt in zip(out, out[1:])]
+            m.d.sync += out[-1].eq(_clip(z, POS))
+        done = at(_C_OUT) & (rnd == first_out_round + ncoord - 1)
 
-        # Tick source and the one-deep pending tick.
+        # --- sequencer, tick source, stream -----------------------------------------------
         div_cnt = Signal(DIV_BITS, name="div_cnt")
         div_tick = Signal(name="div_tick")
         tick_now = Signal(name="tick_now")
@@ -322,57 +550,15 @@ class Oscillator(wiring.Component):
         with m.If(self.busy & self.stop):
             m.d.sync += stop_req.eq(1)
 
-        # Evaluation pipeline: coordinate k enters, five clocks later its sine is ready and
-        # three more its value.
-        k = Signal(range(ncoord), name="coord")
-        issue = Signal(name="issue")
-
-        acc_q = acc >> 2
-        acc_h = acc >> 1
-        basis_k = Array(basis)[k]
-        angle = Signal(PHASE_BITS, name="angle")
-        with m.Switch(basis_k):
-            with m.Case(Basis.S_QTR):
-                m.d.comb += angle.eq(acc_q)
-            with m.Case(Basis.C_QTR):
-                m.d.comb += angle.eq(acc_q + QUARTER_TURN)
-            with m.Case(Basis.S_HALF):
-                m.d.comb += angle.eq(acc_h)
-            with m.Case(Basis.C_HALF):
-                m.d.comb += angle.eq(acc_h + QUARTER_TURN)
-            with m.Default():
-                m.d.comb += angle.eq(acc)
-        # The angle in a clock of its own: the basis choice and its adder would otherwise run
-        # into the table's folding and fraction adders.
-        angle_r = Signal(PHASE_BITS, name="angle_r")
-        issue_r, k_r = Signal(name="issue_r"), Signal.like(k, name="k_r")
-        m.d.sync += [angle_r.eq(angle), issue_r.eq(issue), k_r.eq(k)]
-        s_r, s_valid, s_k = self._sine(m, angle_r, issue_r, k_r)
-        # The coordinate's A and B, picked out of eleven, in a clock of their own.
-        a_r = Signal.like(coef_a[0], name="eval_a")
-        b_r = Signal.like(coef_b[0], name="eval_b")
-        s5 = Signal.like(s_r, name="eval_s")
-        v5, k5 = Signal(name="v5"), Signal.like(k, name="k5")
-        m.d.sync += [a_r.eq(Array(coef_a)[s_k]), b_r.eq(Array(coef_b)[s_k]), s5.eq(s_r),
-                     v5.eq(s_valid), k5.eq(s_k)]
-        prod = b_r * s5
-        p_r = Signal(prod.shape(), name="eval_p")
-        a6 = Signal.like(a_r, name="eval_a6")
-        v6, k6 = Signal(name="v6"), Signal.like(k, name="k6")
-        m.d.sync += [p_r.eq(prod), a6.eq(a_r), v6.eq(v5), k6.eq(k5)]
-        value = saturate(_widened(m, round_shift((a6 << SHAPE.frac_bits) + p_r, EVAL_SHIFT),
-                                  POS, "v"), POS)
-        with m.If(v6):
-            with m.Switch(k6):
-                for c in Coord:
-                    with m.Case(c):
-                        m.d.sync += out[c].eq(value)
-
         half_phase = Signal(name="half_phase")
         m.d.comb += half_phase.eq((phase == 1) | (phase == 2) | (phase == 5) | (phase == 6))
         ticks_cur = Mux(half_phase, prm.ticks_half, prm.ticks_half << 1)
+        # Whether this tick ends the phase, decided ahead: index and phase only change in
+        # SEQ, which a WAIT clock always precedes, so the sequencer's clock starts from a
+        # register instead of a comparison.
+        phase_ends = Signal(name="phase_ends")
+        m.d.sync += phase_ends.eq(index + 1 >= ticks_cur)
 
-        # Output payload, held in registers until taken.
         for c, (part, axis) in zip(Coord, _COORD_FIELDS):
             m.d.comb += getattr(getattr(self.o.payload, part), axis).eq(out[c])
         mode = Signal(2, name="mode")
@@ -392,6 +578,12 @@ class Oscillator(wiring.Component):
         # a decode of the FSM state) is defined from time 0 in every Verilog simulator.
         m.d.comb += self.cfg.ready.eq(~self.busy)
 
+        def latch_commands():
+            mag = Mux(self.phi < 0, -self.phi, self.phi)
+            return [phi_sign.eq(Mux(self.phi > 0, 1, Mux(self.phi < 0, 2, 0))),
+                    phi_mag.eq(mag), quarter.eq(round_shift(self.stride, 2)),
+                    lift_l.eq(self.lift)]
+
         with m.FSM(name="osc"):
             with m.State("IDLE"):
                 with m.If(self.cfg.valid):
@@ -399,9 +591,6 @@ class Oscillator(wiring.Component):
                 with m.If(self.start & loaded):
                     m.d.sync += [self.busy.eq(1), started.eq(0), stop_req.eq(0),
                                  self.overrun.eq(0), pending.eq(0), div_cnt.eq(0)]
-                    m.d.sync += [e.eq(0) for e in end]
-                    m.d.sync += [end[Coord.LY].eq(prm.hip_y), end[Coord.RY].eq(-prm.hip_y),
-                                 end[Coord.LZ].eq(-prm.height), end[Coord.RZ].eq(-prm.height)]
                     m.next = "WAIT"
 
             with m.State("WAIT"):
@@ -410,15 +599,15 @@ class Oscillator(wiring.Component):
                     m.next = "SEQ"
 
             with m.State("SEQ"):
+                m.d.sync += [slot.eq(0), rnd.eq(0)]
+                m.next = "EVAL"
                 with m.If(~started):
                     m.d.sync += [started.eq(1), phase.eq(1), index.eq(0), stride_cnt.eq(0),
                                  new_phase.eq(1), new_stride.eq(1), acc.eq(0)]
-                    m.d.sync += [r.eq(v) for r, v in zip(latched, inputs)]
-                    m.next = "PLAN"
-                with m.Elif(index + 1 < ticks_cur):
+                    m.d.sync += latch_commands()
+                with m.Elif(~phase_ends):
                     m.d.sync += [index.eq(index + 1), new_phase.eq(0), new_stride.eq(0),
                                  acc.eq(acc + Mux(half_phase, prm.inc_half, prm.inc_gait))]
-                    m.next = "EVAL"
                 with m.Else():
                     m.d.sync += [index.eq(0), new_phase.eq(1), acc.eq(0)]
                     nxt = Signal(3, name="next_phase")
@@ -434,26 +623,13 @@ class Oscillator(wiring.Component):
                     m.d.sync += phase.eq(nxt)
                     with m.If((nxt == 3) | (nxt == 5)):
                         m.d.sync += [new_stride.eq(1), stride_cnt.eq(stride_cnt + 1)]
-                        m.d.sync += [r.eq(v) for r, v in zip(latched, inputs)]
+                        m.d.sync += latch_commands()
                     with m.Else():
                         m.d.sync += new_stride.eq(0)
-                    m.next = "PLAN"
-
-            with m.State("PLAN"):
-                self._plan(m, phase, prm, phi_l, yaw3, yaw7, stride_l, lift_l, end, coef_a,
-                           coef_b, basis)
-                m.next = "EVAL"
 
             with m.State("EVAL"):
-                m.d.comb += issue.eq(1)
-                with m.If(k == ncoord - 1):
-                    m.d.sync += k.eq(0)
-                    m.next = "DRAIN"
-                with m.Else():
-                    m.d.sync += k.eq(k + 1)
-
-            with m.State("DRAIN"):
-                with m.If(v6 & (k6 == ncoord - 1)):
+                m.d.comb += run.eq(1)
+                with m.If(done):
                     m.next = "OUT"
 
             with m.State("OUT"):
@@ -466,58 +642,99 @@ class Oscillator(wiring.Component):
                         m.next = "WAIT"
         return m
 
-    def _plan(self, m, phase, prm, phi_l, yaw3, yaw7, stride_l, lift_l, end, coef_a, coef_b,
-              basis):
-        """Set A, B, shape and the end value of every coordinate for the new phase."""
-        quarter = Signal(shape(POS), name="quarter")
-        m.d.comb += quarter.eq(round_shift(stride_l, 2))
+    def _plan(self, m, at, rnd, phase, phi_sign, prm, quarter, lift_l, yaw3, yaw7, head,
+              planned):
+        """A, B, shape and end value of the coordinate entering, for a new phase.
 
-        def values(sign):
-            return StrideValues(quarter=quarter, lift_start=prm.lift_start, lift_gait=lift_l,
-                                lift_end=prm.lift_end, sway_x=prm.sway_x,
-                                sway_y=prm.sway_y, bob_z=prm.bob_z, yaw3=yaw3, yaw7=yaw7,
-                                phi_sign=sign)
+        Runs every round (the ring takes ``planned`` only at a phase start); returns the
+        plan's shape, registered, for the angle step.
+        """
+        values = {"quarter": quarter, "lift_start": prm.lift_start, "lift_gait": lift_l,
+                  "lift_end": prm.lift_end, "sway_x": prm.sway_x, "sway_y": prm.sway_y,
+                  "bob_z": prm.bob_z, "yaw3": yaw3, "yaw7": yaw7}
+        assert set(values) == set(_SOURCES)
+        src_code = {None: 0, **{name: i + 1 for i, name in enumerate(_SOURCES)}}
 
-        def apply(plan):
-            for c, (kind, shape_, operand) in enumerate(plan):
-                v0 = end[c]
-                if kind == Kind.WAVE:
-                    a, b = v0 * 2, operand * 2
-                elif kind == Kind.RISE:
-                    a, b = v0 * 2, (operand - v0) * 2
-                elif kind == Kind.FALL:
-                    a, b = operand * 2, (v0 - operand) * 2
-                else:
-                    a, b = v0 + operand, v0 - operand
-                m.d.sync += [coef_a[c].eq(saturate(_widened(m, a, COEF, f"a{c}"), COEF)),
-                             coef_b[c].eq(saturate(_widened(m, b, COEF, f"b{c}"), COEF)),
-                             basis[c].eq(int(shape_))]
-                if kind != Kind.WAVE:
-                    m.d.sync += end[c].eq(operand)
+        kind = Signal(2, name="plan_kind")
+        basis = Signal(3, name="plan_basis")
+        src = Signal(range(len(src_code)), name="plan_src")
+        src_neg = Signal(name="plan_src_neg")
+        v0_val = Signal.like(head.end, name="plan_v0_val")
+        v0_neg = Signal(name="plan_v0_neg")
+        with m.If(at(_C_PLAN)):
+            with m.Switch(phase):
+                for ph in PHASES:
+                    with m.Case(ph):
+                        with m.Switch(phi_sign):
+                            for code in _SIGN_CODES:
+                                with m.Case(code):
+                                    with m.Switch(rnd):
+                                        for c, (k, b, opd) in enumerate(_PLAN[ph, code]):
+                                            with m.Case(c):
+                                                m.d.sync += [kind.eq(k), basis.eq(b),
+                                                             src.eq(src_code[opd.source]),
+                                                             src_neg.eq(opd.negate)]
+            # The walk's first phase starts from the rest pose (the model's rest_codes).
+            with m.If(phase == 1):
+                with m.Switch(rnd):
+                    for c, opd in enumerate(_REST):
+                        with m.Case(c):
+                            m.d.sync += [v0_val.eq(prm[opd.source] if opd.source else 0),
+                                         v0_neg.eq(opd.negate)]
+            with m.Else():
+                m.d.sync += [v0_val.eq(head.end), v0_neg.eq(0)]
 
-        with m.Switch(phase):
-            for ph in PHASES:
-                with m.Case(ph):
-                    if ph in (3, 4):
-                        with m.If(phi_l > 0):
-                            apply(phase_plan(ph, values(1)))
-                        with m.Elif(phi_l < 0):
-                            apply(phase_plan(ph, values(-1)))
-                        with m.Else():
-                            apply(phase_plan(ph, values(0)))
-                    else:
-                        apply(phase_plan(ph, values(0)))
+        val = Signal(shape(POS), name="plan_val")
+        with m.If(at(_C_PLAN_VAL)):
+            with m.Switch(src):
+                for name, code in src_code.items():
+                    with m.Case(code):
+                        m.d.sync += val.eq(values[name] if name else 0)
+
+        # Operand and start value with their signs; -(-1 m) needs the extra bit.
+        op = Signal(signed(POS.width + 1), name="plan_op")
+        v0 = Signal(signed(POS.width + 1), name="plan_v0")
+        with m.If(at(_C_PLAN_NEG)):
+            m.d.sync += [op.eq(Mux(src_neg, -val, val)), v0.eq(Mux(v0_neg, -v0_val, v0_val))]
+
+        # (A, B) as coef_codes: WAVE (2 v0, 2 op), RISE (2 v0, 2 (op - v0)),
+        # FALL (2 op, 2 (v0 - op)), BLEND (v0 + op, v0 - op).
+        is_wave, is_rise = kind == Kind.WAVE, kind == Kind.RISE
+        is_fall, is_blend = kind == Kind.FALL, kind == Kind.BLEND
+        a1 = Mux(is_fall, op, v0)
+        a2 = Mux(is_wave | is_rise, v0, op)
+        b1 = Mux(is_wave | is_rise, op, v0)
+        b2 = Mux(is_wave, 0, Mux(is_rise, v0, op))
+        a_sum = Signal(signed(len(op) + 1), name="plan_a")
+        b_dif = Signal(signed(len(op) + 1), name="plan_b")
+        with m.If(at(_C_PLAN_SUM)):
+            m.d.sync += [a_sum.eq(a1 + a2), b_dif.eq(b1 - b2)]
+        b_full = Mux(is_blend, b_dif, b_dif << 1)
+        with m.If(at(_C_PLAN_SAT)):
+            m.d.sync += [planned.a.eq(_clip(a_sum, COEF)), planned.b.eq(_clip(b_full, COEF)),
+                         planned.basis.eq(basis),
+                         planned.end.eq(Mux(is_wave, v0, op))]
+        return basis
 
 
-def _widened(m, value, fmt, name):
-    """``value`` sign-extended to at least ``fmt.width + 1`` bits.
+def _clip(value, fmt):
+    """``value`` (signed) saturated to the signed ``fmt``, as :func:`~.fixed.saturate` does,
+    decided on the bits above the format (all equal to the sign: it fits) instead of two
+    comparisons, which Yosys builds as two carry chains."""
+    assert fmt.signed and value.shape().signed
+    if len(value) <= fmt.width:
+        return value
+    top = value[fmt.width - 1:]
+    fits = (top == 0) | (top == (1 << len(top)) - 1)
+    lo, hi = Const(fmt.min_int, shape(fmt)), Const(fmt.max_int, shape(fmt))
+    return Mux(fits, value[:fmt.width].as_signed(), Mux(value[-1], lo, hi))
 
-    :func:`gaitcore.hdl.fixed.saturate` slices ``value[:fmt.width]``; a value narrower
-    than the format would come back zero-extended, so it is widened first.
-    """
-    w = Signal(signed(max(len(value), fmt.width) + 1), name=f"wide_{name}")
-    m.d.comb += w.eq(value)
-    return w
+
+def _quarter_turn(angle):
+    """``angle`` (at most a turn wide) plus a quarter turn, mod a turn: only the quadrant
+    bits change, so no carry chain runs through the other 26."""
+    full = Cat(angle, Const(0, PHASE_BITS - len(angle)))
+    return Cat(full[:PHASE_BITS - 2], full[PHASE_BITS - 2:] + 1)
 
 
 def default_core() -> Oscillator:

@@ -21,7 +21,7 @@ def test_random_walk_on_verilog(simulator, seed, waves_off):
 
 
 def test_internal_divider_on_icarus(waves_off):
-    sc = WalkScenario(GaitParams(period=0.08), [4.0, -4.0], out_stall=0.0, tick_div=40,
+    sc = WalkScenario(GaitParams(period=0.08), [4.0, -4.0], out_stall=0.0, tick_div=100,
                       name="divider")
     check_walk(sc, run_cocotb(sc, "icarus"))
 

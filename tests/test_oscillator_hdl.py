@@ -41,22 +41,23 @@ def test_default_gait_one_walk():
 def test_stop_during_start_mode_and_internal_divider():
     """No gait cycle at all (p2 straight into p5), ticks from the internal divider."""
     p = GaitParams(period=0.08, tick_rate=100.0)
-    sc = WalkScenario(p, [], out_stall=0.0, tick_div=40, name="divider")
+    sc = WalkScenario(p, [], out_stall=0.0, tick_div=100, name="divider")
     r = run_amaranth(sc, measure=True)
     check_walk(sc, r)
-    # The divider ticks every 40 cycles and the sample follows its tick 15 cycles later
-    # (16 at a phase start), so samples are taken 40 +- 1 cycles apart (the bench waits
-    # n cycles, then one more for the transfer) and average exactly 40.
+    # The divider ticks every 100 cycles and every sample follows its tick
+    # max_cycles_per_sample cycles later, so samples are taken 100 +- 1 cycles apart (the
+    # bench waits n cycles, then one more for the transfer) and average exactly 100.
     spacing = [n + 1 for n in r.cycles_to_valid[1:]]
-    assert set(spacing) <= {39, 40, 41}
-    assert abs(sum(spacing) - 40 * len(spacing)) <= 1
+    assert set(spacing) <= {99, 100, 101}
+    assert abs(sum(spacing) - 100 * len(spacing)) <= 1
 
 
 def test_cycles_per_sample_within_stated_bound():
     sc = WalkScenario(GaitParams(period=0.08), [1.0], out_stall=0.0, max_gap=0, name="lat")
     r = run_amaranth(sc, measure=True, busy_cfg=False)
     assert not r.errors
-    assert max(r.cycles_to_valid) <= Oscillator().max_cycles_per_sample
+    # Every sample takes the same clocks, at a phase start or not.
+    assert set(r.cycles_to_valid) == {Oscillator().max_cycles_per_sample}
 
 
 def test_rails_saturate_never_wrap():
