@@ -7,6 +7,9 @@ Figures (stable keys):
   cocotb tests check it bit for bit), and ``cycles_per_update_max``;
 * ``trace_cycles_by_length``: clocks per update of the trace algorithms against the trace
   list length ``n`` after the visit (the core needs ``9 + 5n``);
+* ``sequential``: the same three figures for ``Learner(arch="sequential")`` (84 clocks
+  for Q-learning and SARSA, ``131 + 50 (n - 1)`` with traces, for 9 actions), and its
+  ``cycles_per_action`` (request accepted to answer taken, ``ready`` held high);
 * ``error_bound``: the derived float/bit-true bounds (LSBs of ``learner_q``) and what the
   learning run measured;
 * ``trace_truncation``: on the recorded SARSA(lambda) run, the largest
@@ -54,7 +57,8 @@ def _config(args) -> LearnerConfig:
                          f"n_actions --actions, max_traces --traces)") from None
 
 
-def measure_cycles(cfg: LearnerConfig, n: int, seed: int = 0) -> tuple[dict, dict]:
+def measure_cycles(cfg: LearnerConfig, n: int, seed: int = 0,
+                   arch: str = "pipelined") -> tuple[dict, dict]:
     """Back-to-back random experiences per algorithm on the Amaranth simulator."""
     from gaitcore.cosim.learner_tb import param_ops, run_amaranth
 
@@ -67,7 +71,7 @@ def measure_cycles(cfg: LearnerConfig, n: int, seed: int = 0) -> tuple[dict, dic
                          int(rng.integers(min(cfg.n_actions, 4))), Kind.NORMAL,
                          int(rng.integers(min(cfg.n_states, 8))),
                          int(rng.integers(min(cfg.n_actions, 4)))) for _ in range(n)]
-        out = run_amaranth(cfg, param_ops(p) + [("exp", x) for x in xs])
+        out = run_amaranth(cfg, param_ops(p) + [("exp", x) for x in xs], arch=arch)
         gaps = np.diff(out.exp_cycles)
         per_alg[alg.name] = {"mean": float(gaps.mean()), "max": int(gaps.max())}
         if alg.uses_traces:
@@ -82,6 +86,16 @@ def measure_cycles(cfg: LearnerConfig, n: int, seed: int = 0) -> tuple[dict, dic
                 table.setdefault(length, []).append(int(gap))
             by_len[alg.name] = {k: float(np.mean(v)) for k, v in sorted(table.items())}
     return per_alg, by_len
+
+
+def measure_action_cycles(cfg: LearnerConfig, n: int = 8, arch: str = "sequential") -> float:
+    """Mean clocks per action request, from request offered to answer taken (the answers
+    are taken at once; a run of requests and nothing else)."""
+    from gaitcore.cosim.learner_tb import run_amaranth
+
+    base = run_amaranth(cfg, [], arch=arch).cycles
+    out = run_amaranth(cfg, [("act", s % cfg.n_states) for s in range(n)], arch=arch)
+    return (out.cycles - base) / n
 
 
 def learning_runs(cfg: LearnerConfig, episodes: int, seed: int = 1,
@@ -142,6 +156,7 @@ def run(args) -> dict:
     quick = getattr(args, "quick", False)
     episodes = min(args.episodes, 120) if quick else args.episodes
     per_alg, by_len = measure_cycles(cfg, 60 if quick else 400)
+    seq_alg, seq_len = measure_cycles(cfg, 40 if quick else 150, arch="sequential")
     # The field has 60 states and 9 actions whatever size the cycle figures were taken at.
     field_cfg = LearnerConfig(max_traces=cfg.max_traces, tick_hz=cfg.tick_hz)
     runs = learning_runs(field_cfg, episodes, seed=1, progress=not quick)
@@ -163,6 +178,12 @@ def run(args) -> dict:
         "cycles_per_update": {k: v["mean"] for k, v in per_alg.items()},
         "cycles_per_update_max": {k: v["max"] for k, v in per_alg.items()},
         "trace_cycles_by_length": by_len,
+        "sequential": {
+            "cycles_per_update": {k: v["mean"] for k, v in seq_alg.items()},
+            "cycles_per_update_max": {k: v["max"] for k, v in seq_alg.items()},
+            "trace_cycles_by_length": seq_len,
+            "cycles_per_action": measure_action_cycles(cfg),
+        },
         "error_bound": {
             "unit": "LSB of learner_q (2^-16)",
             "step_q_no_traces": step_error_bound(q_params)["q"] / Q_FMT.lsb,
@@ -188,7 +209,8 @@ def run(args) -> dict:
         plot_policy(policy_run, out_dir / "learner_policy.png",
                     POLICY_SEED if POLICY_SEED in by_seed else 1)
         plot_learning(by_seed, out_dir / "learner_learning.png")
-        plot_trace_cost(by_len, truncation, out_dir / "learner_trace_cost.png")
+        plot_trace_cost(by_len, truncation, out_dir / "learner_trace_cost.png", seq_len,
+                        cfg.n_actions)
     return figures
 
 
@@ -284,7 +306,8 @@ def plot_learning(by_seed: dict, path) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def plot_trace_cost(by_len: dict, truncation: dict, path) -> None:
+def plot_trace_cost(by_len: dict, truncation: dict, path, seq_len: dict | None = None,
+                    n_actions: int = 9) -> None:
     import io
 
     import matplotlib
@@ -304,6 +327,18 @@ def plot_trace_cost(by_len: dict, truncation: dict, path) -> None:
             lw=0.8, label="9 + 5n")
     one_step = cycles_per_update(Algorithm.Q)
     a1.axhline(one_step, color="tab:green", lw=0.8, label=f"Q-learning, SARSA: {one_step}")
+    if seq_len:
+        for name, table in seq_len.items():
+            sk = sorted(table)
+            a1.plot(sk, [table[k] for k in sk], "s-", ms=4,
+                    label=f"{name}, sequential (measured)")
+        sk = sorted({k for t in seq_len.values() for k in t})
+        a1.plot(sk, [cycles_per_update(Algorithm.SARSA_LAMBDA, k, "sequential", n_actions)
+                     for k in sk], "k:", lw=0.8, label="sequential formula")
+        seq_one = cycles_per_update(Algorithm.Q, arch="sequential", n_actions=n_actions)
+        a1.axhline(seq_one, color="tab:olive", lw=0.8,
+                   label=f"sequential Q-learning, SARSA: {seq_one}")
+        a1.set_yscale("log")
     a1.set_xlabel("trace list length n after the visit")
     a1.set_ylabel("clocks per update")
     a1.legend()

@@ -899,9 +899,20 @@ class Learner(wiring.Component):
 
         # Q(s, a) at word Cat(a, s): no adder in any address, and for 9 actions the unused
         # 7 words of 16 still fit the same two block RAMs as 540 packed words would.
-        m.submodules.table = table = memory.Memory(shape=qs, depth=ns << ab, init=[])
-        wr = table.write_port()
-        rd = table.read_port()
+        # Two memories side by side, 18 bits and the rest: each is one 1024 x 18 (2048 x 9)
+        # block for the default table, where one 24-bit memory of 960 words became two
+        # 512 x 36 blocks and a multiplexer after their slow clock-to-out.
+        depth = ns << ab
+        m.submodules.table_lo = table_lo = memory.Memory(shape=18, depth=depth, init=[])
+        m.submodules.table_hi = table_hi = memory.Memory(shape=Q_FMT.width - 18, depth=depth,
+                                                         init=[])
+        wr = Signal(data.StructLayout({"en": 1, "addr": sb + ab, "data": qs}))
+        rd = Signal(data.StructLayout({"addr": sb + ab, "data": qs}))
+        for k, (mem, bits) in enumerate(((table_lo, slice(0, 18)),
+                                         (table_hi, slice(18, Q_FMT.width)))):
+            w, r = mem.write_port(), mem.read_port()
+            m.d.comb += [w.en.eq(wr.en), w.addr.eq(wr.addr), w.data.eq(wr.data[bits]),
+                         r.addr.eq(rd.addr), rd.data[bits].eq(r.data)]
         # The trace list in two halves (Cat(index, half)): a walk reads one and writes the
         # other, so moving the visited pair to the front needs no shifting in place.
         entry = data.StructLayout({"s": unsigned(sb), "a": unsigned(ab),
@@ -928,16 +939,17 @@ class Learner(wiring.Component):
         uses_traces = (algorithm == Algorithm.WATKINS) | (algorithm == Algorithm.SARSA_LAMBDA)
         on_max = (algorithm == Algorithm.Q) | (algorithm == Algorithm.WATKINS)
 
-        div_want = Signal(shape(TIMER_FMT))
-        reward_ready, reward_code = _reward_divider(m, cfg, div_want)
-        m.d.comb += div_want.eq(timer)
+        # The divider works on t_acc, which follows the timer while idle and holds the
+        # accepted experience's value after: a register, not a state-selected multiplexer,
+        # in front of the divider's restart test.
+        t_acc = Signal(shape(TIMER_FMT))
+        reward_ready, reward_code = _reward_divider(m, cfg, t_acc)
 
         # The experience, the action or dump request in service.
         f_s, f_sn, act_s = Signal(sb), Signal(sb), Signal(sb)
         f_a, f_an = Signal(ab), Signal(ab)
         f_r = Signal(shape(REWARD_FMT))
         f_term = Signal()
-        t_acc = Signal(shape(TIMER_FMT))
         bad_s = Signal()
         act_a = Signal(ab)
         act_explored = Signal()
@@ -1011,11 +1023,15 @@ class Learner(wiring.Component):
                 m.d.sync += scan_on.eq(0)
         masked = Signal(qs)
         m.d.comb += masked.eq(Mux(bad_s, 0, q_rd))
+        # q_rd > best as the sign of a difference: a carry chain, where Yosys and ABC made
+        # the comparison a LUT tree repeated for every bit of `best`.
+        best_diff = Signal(signed(Q_FMT.width + 1))
+        m.d.comb += best_diff.eq(best - q_rd)
         with m.If(d2_ok):
             with m.If(d2_k == 0):
                 m.d.sync += q_sa.eq(q_rd)
             with m.Else():
-                with m.If(q_rd > best):
+                with m.If(best_diff[-1]):
                     m.d.sync += [best.eq(q_rd), best_i.eq(d2_col)]
                 with m.If(d2_col == f_an):
                     m.d.sync += q_next.eq(q_rd)
@@ -1104,6 +1120,7 @@ class Learner(wiring.Component):
             with m.State("IDLE"):
                 idle = Signal(name="idle")
                 p = self.exp.payload
+                m.d.sync += t_acc.eq(timer)
                 m.d.comb += [
                     idle.eq(1),
                     self.cfg.ready.eq(~clear_pending),
@@ -1143,8 +1160,8 @@ class Learner(wiring.Component):
                         term = (p.kind == Kind.TARGET) | (p.kind == Kind.DANGER) | (
                             (p.kind == Kind.GIVEN) & p.terminal)
                         m.d.sync += [f_s.eq(p.s), f_a.eq(p.a), f_sn.eq(p.s_next),
-                                     f_an.eq(p.a_next), f_term.eq(term), t_acc.eq(timer),
-                                     bad_s.eq(0), visiting.eq(0)]
+                                     f_an.eq(p.a_next), f_term.eq(term), bad_s.eq(0),
+                                     visiting.eq(0)]
                         with m.Switch(p.kind):
                             with m.Case(Kind.NORMAL):
                                 m.d.sync += f_r.eq(0)
@@ -1215,7 +1232,6 @@ class Learner(wiring.Component):
                     m.next = "IDLE"
 
             with m.State("EXP_WAIT"):
-                m.d.comb += div_want.eq(t_acc)
                 with m.If(reward_ready):
                     m.d.sync += f_r.eq(reward_code)
                     start_scan(f_sn)

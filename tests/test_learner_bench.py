@@ -6,6 +6,8 @@ import re
 import pytest
 
 from gaitcore.cli import main
+from gaitcore.golden.learner import Algorithm
+from gaitcore.hdl.learner import cycles_per_update
 
 
 def test_bench_quick_figures(tmp_path):
@@ -20,6 +22,17 @@ def test_bench_quick_figures(tmp_path):
     for alg in ("WATKINS", "SARSA_LAMBDA"):
         by_len = fig["trace_cycles_by_length"][alg]
         assert all(v == 9 + 5 * int(n) for n, v in by_len.items())
+    seq = fig["sequential"]
+    for alg in Algorithm:
+        if alg.uses_traces:
+            by_len = seq["trace_cycles_by_length"][alg.name]
+            assert len(by_len) >= 2
+            assert all(v == cycles_per_update(alg, int(n), "sequential")
+                       for n, v in by_len.items())
+        else:
+            assert seq["cycles_per_update"][alg.name] == seq["cycles_per_update_max"][
+                alg.name] == cycles_per_update(alg, arch="sequential")
+    assert 32 < seq["cycles_per_action"] < 40   # 32 LFSR steps, decision, handshakes
     bound = fig["error_bound"]
     assert all(0 < v <= bound["run_q_learning_this_run"]
                for k, v in bound["measured_max_diff"].items() if k in ("Q", "SARSA"))
