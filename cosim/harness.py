@@ -36,7 +36,6 @@ import os
 import random
 import re
 import shutil
-import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
@@ -576,26 +575,16 @@ def run_cocotb(case: StreamCase, simulator: str = "icarus", seed: int = 0,
 
 
 def _run_cocotb_in(case: StreamCase, simulator: str, prep: _Prepared, folder: Path) -> Outputs:
-    from .verilog import VERILATOR_WAIVERS, icarus_time_zero, verilator_make_env, write_core
-
-    v_path, j_path = write_core(prep.core, TOPLEVEL, folder, TOPLEVEL)
-    if json.loads(j_path.read_text())["clock"] is None:
-        raise ValueError(f"case {case.name}: the core has no clock (no sync logic); the "
-                         f"cocotb bench drives clk and rst")
-    if simulator == "icarus":
-        v_path = icarus_time_zero(v_path)
+    from .verilog import build_for_cocotb
 
     runner = _runner(simulator)
     # Waves support is always compiled in (cheap); dumping is switched on per run, so a
     # failing case is rerun with waves without a second build.
-    try:
-        with verilator_make_env():
-            runner.build(sources=[v_path], hdl_toplevel=TOPLEVEL, build_dir=folder,
-                         timescale=("1ns", "1ps"), waves=True, log_file=folder / "build.log",
-                         build_args=VERILATOR_WAIVERS if simulator == "verilator" else [])
-    except (subprocess.CalledProcessError, SystemExit, RuntimeError) as exc:
-        raise RuntimeError(f"case {case.name}: {simulator} build of {v_path} failed ({exc}); "
-                           f"see {folder / 'build.log'}") from None
+    _, j_path = build_for_cocotb(prep.core, simulator, runner, folder, toplevel=TOPLEVEL,
+                                 waves=True, what=f"case {case.name}: ")
+    if json.loads(j_path.read_text())["clock"] is None:
+        raise ValueError(f"case {case.name}: the core has no clock (no sync logic); the "
+                         f"cocotb bench drives clk and rst")
 
     spec = {
         "case": case.name, "simulator": simulator, **prep.kwargs,

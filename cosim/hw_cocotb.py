@@ -17,7 +17,6 @@ import fcntl
 import json
 import os
 import shutil
-import subprocess
 from pathlib import Path
 
 __all__ = ["CocotbBus", "run_job", "JOB_ENV", "SIMULATORS"]
@@ -124,8 +123,7 @@ def _with_progress(fn, progress: Path, job: dict) -> None:
 def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
     """Run a hardware-in-the-loop job on the controller's Verilog; return its result."""
     from gaitcore.cosim.harness import _skip_or_fail, build_root
-    from gaitcore.cosim.verilog import (VERILATOR_WAIVERS, icarus_time_zero,
-                                        verilator_make_env, write_core)
+    from gaitcore.cosim.verilog import build_for_cocotb
     from gaitcore.hdl.controller import Controller
 
     if simulator not in SIMULATORS:
@@ -141,20 +139,9 @@ def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
     folder.mkdir(parents=True, exist_ok=True)
     with open(folder / ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        v_path, _ = write_core(Controller(ik_arch=job.get("ik_arch", "pipelined")), TOPLEVEL,
-                               folder, TOPLEVEL)
-        if simulator == "icarus":
-            v_path = icarus_time_zero(v_path)
         runner = get_runner(simulator)
-        try:
-            with verilator_make_env():
-                runner.build(sources=[v_path], hdl_toplevel=TOPLEVEL, build_dir=folder,
-                             timescale=("1ns", "1ps"), log_file=folder / "build.log",
-                             build_args=(VERILATOR_WAIVERS + ["-O3"]
-                                         if simulator == "verilator" else []))
-        except (subprocess.CalledProcessError, SystemExit, RuntimeError) as exc:
-            raise RuntimeError(f"{simulator} build of {v_path} failed ({exc}); see "
-                               f"{folder / 'build.log'}") from None
+        build_for_cocotb(Controller(ik_arch=job.get("ik_arch", "pipelined")), simulator,
+                         runner, folder, toplevel=TOPLEVEL, verilator_args=("-O3",))
         result = folder / "result.npz"
         if result.exists():
             result.unlink()

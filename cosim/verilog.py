@@ -27,7 +27,7 @@ from gaitcore.golden.fixedpoint import Fixed
 
 __all__ = ["convert", "verilog_ports", "payload_fields", "stream_members", "port_map",
            "write_core", "HANDSHAKE_RULES", "VERILATOR_WAIVERS", "verilator_make_env",
-           "icarus_time_zero"]
+           "icarus_time_zero", "build_for_cocotb"]
 
 HANDSHAKE_RULES = [
     "A transfer happens at a rising clk edge where valid and ready are both 1.",
@@ -278,4 +278,32 @@ def write_core(component: wiring.Component, module: str, out_dir, stem: str,
     if not (v_path.is_file() and v_path.read_text() == text):
         atomic_write_text(v_path, text)
     j_path = atomic_write_json(out_dir / f"{stem}.json", pmap)
+    return v_path, j_path
+
+
+def build_for_cocotb(component: wiring.Component, simulator: str, runner, folder, *,
+                     toplevel: str = "dut", waves: bool = False,
+                     verilator_args: tuple = (), what: str = "") -> tuple[Path, Path]:
+    """Write a core's Verilog into ``folder`` and build it with a cocotb ``runner``.
+
+    The one place that knows what each simulator needs of Amaranth's Verilog: Icarus gets
+    the time-zero copy (:func:`icarus_time_zero`), Verilator the project's waivers and the
+    PCH make fix.  ``what`` prefixes the error of a failed build.  Returns the paths of the
+    ``.v`` built and of the port map.
+    """
+    import subprocess
+
+    folder = Path(folder)
+    v_path, j_path = write_core(component, toplevel, folder, toplevel)
+    if simulator == "icarus":
+        v_path = icarus_time_zero(v_path)
+    args = VERILATOR_WAIVERS + list(verilator_args) if simulator == "verilator" else []
+    try:
+        with verilator_make_env():
+            runner.build(sources=[v_path], hdl_toplevel=toplevel, build_dir=folder,
+                         timescale=("1ns", "1ps"), waves=waves, log_file=folder / "build.log",
+                         build_args=args)
+    except (subprocess.CalledProcessError, SystemExit, RuntimeError) as exc:
+        raise RuntimeError(f"{what}{simulator} build of {v_path} failed ({exc}); see "
+                           f"{folder / 'build.log'}") from None
     return v_path, j_path
