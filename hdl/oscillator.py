@@ -84,9 +84,9 @@ _PIECE = 17
 _PORT = _PIECE + 1
 
 # Clock of each step in a coordinate's life, counted from the clock it enters (its round's
-# first).  A step at clock c runs in slot c % ROUND of every round; a register written by a
-# step holds for ROUND clocks, so every step reads within ROUND clocks of the step that feeds
-# it (or through a second register: _C_TAKE_AB, the A pipeline).
+# first).  A step at clock c runs in slot c % ROUND of every round, for whichever coordinate
+# is then at that step; a register written at clock c therefore holds its coordinate's value
+# from c + 1 through c + ROUND, and every reader must fall in that window (checked below).
 _C_PLAN = 0          # plan table: kind, shape and operand source; the start value v0
 _C_PLAN_VAL = 1      # the operand's value
 _C_PLAN_NEG = 2      # operand and v0 with their signs
@@ -103,29 +103,37 @@ _C_X1 = 8            # first product arrives
 _C_X2 = 9            # second product arrives: floor(d f / 2**piece)
 _C_SMAG = 10         # |s| = T[i] + round_shift(d f, fb)
 _C_S = 11            # s with its sign
-_C_TAKE_AB = 11      # A and B of the coordinate taken from the ring's tail
+_C_TAKE_AB = 11      # A and B taken from the ring's tail (A again one round later)
 _C_E = (14, 15, 16, 17)  # Bl x sl, Bh x sl, Bl x sh, Bh x sh
 _C_Y = (16, 17, 18, 19)  # those products arrive and are summed
 _C_Z = 20            # round_shift(A 2**18 + B s, 19), before saturation
 _C_OUT = 21          # saturated into the output register chain
 _PRODUCT_LATENCY = 2  # operands registered, product registered
 
-# The two yaw products of the 3:7 split take the first round's free E slots (the first
-# coordinate's B x shape products come two rounds later).
+# The two yaw products of the 3:7 split take the first round's E slots: the first
+# coordinate's B x shape products come two rounds later.
 _YAW_ISSUE = _C_E[:2]
-_YAW_ARRIVE = _C_Y[:2]
+_YAW_ARRIVE = tuple(c + _PRODUCT_LATENCY for c in _YAW_ISSUE)
 
+# (written at, read at) of every register between steps.
+_READS = [
+    (_C_PLAN, _C_PLAN_VAL), (_C_PLAN, _C_PLAN_NEG), (_C_PLAN, _C_PLAN_SUM),
+    (_C_PLAN, _C_PLAN_SAT), (_C_PLAN, _C_ANGLE), (_C_PLAN_VAL, _C_PLAN_NEG),
+    (_C_PLAN_NEG, _C_PLAN_SUM), (_C_PLAN_NEG, _C_PLAN_SAT), (_C_PLAN_SUM, _C_PLAN_SAT),
+    (_C_PLAN_SAT, _C_RING), (_C_ANGLE, _C_FOLD), (_C_FOLD, _C_ROM0), (_C_ROM0, _C_ROM1),
+    (_C_ROM1, _C_SLOPE), (_C_FOLD, _C_I[0]), (_C_FOLD, _C_I[1]), (_C_FOLD, _C_X1),
+    (_C_SLOPE, _C_I[0]), (_C_SLOPE, _C_I[1]), (_C_X1, _C_X2), (_C_X2, _C_SMAG),
+    (_C_ROM1, _C_SMAG), (_C_X1, _C_SMAG), (_C_SMAG, _C_S),
+    *((_C_S, c) for c in _C_E), *((_C_TAKE_AB, c) for c in _C_E),
+    *zip(_C_Y, _C_Y[1:]), (_C_Y[-1], _C_Z), (_C_TAKE_AB + ROUND, _C_Z), (_C_Z, _C_OUT),
+]
+assert all(w < r <= w + ROUND for w, r in _READS), "a value read after it was replaced"
 assert len({c % ROUND for c in _C_I + _C_E}) == ROUND, "two products in one slot"
 assert all(y - e == _PRODUCT_LATENCY for e, y in zip(_C_E, _C_Y))
 assert _C_X1 - _C_I[0] == _C_X2 - _C_I[1] == _PRODUCT_LATENCY
-assert _C_E[-1] - _C_S <= ROUND, "s must hold until the last B x shape product"
-# The tail holds a coordinate through the round after it left the head; B is taken there in
-# time for the products, and A passes a second register to reach the final sum.
-assert _C_TAKE_AB // ROUND == _C_RING // ROUND + 1
-assert _C_TAKE_AB < _C_E[0] and _C_E[-1] - _C_TAKE_AB <= ROUND
-assert 0 < _C_Z - (_C_TAKE_AB + ROUND) <= ROUND
-# The first round's E slots are free for the yaw split.
-assert _C_E[0] // ROUND >= 1 and _C_E[1] // ROUND == _C_E[0] // ROUND
+# The head holds a coordinate through its first round, the tail through its second.
+assert max(_C_PLAN, _C_ANGLE) <= _C_RING < ROUND <= _C_TAKE_AB < 2 * ROUND
+assert all(c // ROUND == 2 for c in _C_E)
 
 
 # --- the phase plan as a table ---------------------------------------------------------------
@@ -194,10 +202,12 @@ assert YAW_SHIFT <= _PIECE + 1
 def _plus_one(x, y):
     """``x + y + 1`` on one carry chain: ``(2x + 1) + (2y + 1)`` halved.
 
-    Two's complement sums with a rounding 1 otherwise become two adders in Yosys.
+    A sum with a rounding 1 otherwise becomes two adders in Yosys.
     """
-    one = Const(1, 1)
-    return (Cat(one, x).as_signed() + Cat(one, y).as_signed()) >> 1
+    def odd(v):
+        v = v if v.shape().signed else Cat(v, Const(0, 1)).as_signed()
+        return Cat(Const(1, 1), v).as_signed()
+    return (odd(x) + odd(y)) >> 1
 
 
 def cfg_payload(codes: ParamCodes, tick_div: int = 0) -> dict:
@@ -245,10 +255,10 @@ class Oscillator(wiring.Component):
     Attributes
     ----------
     latency : None
-        Variable (see :attr:`max_cycles_per_sample`).
+        Not a one-in, one-out stream core (see :attr:`max_cycles_per_sample`).
     max_cycles_per_sample : int
-        Clock cycles from taking a tick to the sample becoming valid, at most (every
-        sample takes exactly this many).
+        Clock cycles from taking a tick to the sample becoming valid (every sample takes
+        exactly this many).
     """
 
     def __init__(self, config: OscConfig = DEFAULT_OSC):
@@ -458,18 +468,21 @@ class Oscillator(wiring.Component):
                     m.d.sync += [mul_a.eq(slope), mul_b.eq(frac[:fp])]
                 with m.Case(_C_I[1] % ROUND):
                     m.d.sync += [mul_a.eq(slope), mul_b.eq(frac[fp:])]
-                for c, (a, b), yaw_k in zip(_C_E, ((b_lo, s_lo), (b_hi, s_lo), (b_lo, s_hi),
-                                                   (b_hi, s_hi)), (_K3, _K7, None, None)):
+                yaw_k = dict(zip(_YAW_ISSUE, (_K3[0], _K7[0])))
+                for c, (a, b) in zip(_C_E, ((b_lo, s_lo), (b_hi, s_lo), (b_lo, s_hi),
+                                            (b_hi, s_hi))):
                     with m.Case(c % ROUND):
-                        if yaw_k is None:
-                            m.d.sync += [mul_a.eq(a), mul_b.eq(b)]
-                        else:
+                        if c in yaw_k:
                             with m.If(rnd == 0):
-                                m.d.sync += [mul_a.eq(phi_mag), mul_b.eq(yaw_k[0])]
+                                m.d.sync += [mul_a.eq(phi_mag), mul_b.eq(yaw_k[c])]
                             with m.Else():
                                 m.d.sync += [mul_a.eq(a), mul_b.eq(b)]
+                        else:
+                            m.d.sync += [mul_a.eq(a), mul_b.eq(b)]
 
-        # The 3:7 split: yaw = round_shift(|phi| (hi 2**17 + lo), 14), once per sample.
+        # The 3:7 split, once per sample: yaw = round_shift(|phi| K, 14) with K = hi 2**17 + lo
+        # and p = |phi| lo from the multiplier.  |phi| hi 2**17 is a multiple of 2**14, so
+        # yaw = floor((floor(p / 2**13) + 2 |phi| hi 2**3 + 1) / 2).
         for c, reg, (_, k_hi) in zip(_YAW_ARRIVE, (yaw3, yaw7), (_K3, _K7)):
             with m.If(at(c) & (rnd == 0)):
                 extra = (phi_mag * k_hi) << (_PIECE - YAW_SHIFT + 1)

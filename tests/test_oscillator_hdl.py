@@ -60,6 +60,27 @@ def test_cycles_per_sample_within_stated_bound():
     assert set(r.cycles_to_valid) == {Oscillator().max_cycles_per_sample}
 
 
+@pytest.mark.parametrize("table_bits", [3, 10])
+def test_other_table_sizes_bit_true(table_bits):
+    """The extremes of the fraction's split over the multiplier ports: 24 bits (17 + 7)
+    with 8 segments, 17 bits (15 + 2) with 1024."""
+    sc = random_walk(50 + table_bits, max_ticks_half=3)
+    sc.config = OscConfig(table_bits)
+    check_walk(sc, run_amaranth(sc, busy_cfg=False))
+
+
+def test_rest_pose_beyond_the_rail():
+    """A raw d^y of -1 m puts the right foot's rest at +1 m, one LSB past the rail: the core
+    must carry it and clip the sample, as the model does, not wrap it to -1 m."""
+    p = GaitParams(period=0.08)
+    codes = encode_params(p)._replace(hip_y=POS.min_int)
+    sc = WalkScenario(p, [0.0], codes=codes, out_stall=0.0, name="rest_rail")
+    r = run_amaranth(sc, busy_cfg=False)
+    assert not r.errors, r.errors[:3]
+    assert {s["right"]["y"] for s in r.samples} == {POS.max_int}
+    assert {s["left"]["y"] for s in r.samples} == {POS.min_int}
+
+
 def test_rails_saturate_never_wrap():
     """Raw codes beyond anything valid: the ankle z sums past -1 m and must clip there."""
     p = GaitParams(period=0.08)
