@@ -23,6 +23,8 @@ dump requests 3.
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal, Value, signed, unsigned
 from amaranth.lib import data, memory, stream, wiring
 from amaranth.lib.wiring import In, Out
@@ -906,8 +908,11 @@ class Learner(wiring.Component):
         m.submodules.table_lo = table_lo = memory.Memory(shape=18, depth=depth, init=[])
         m.submodules.table_hi = table_hi = memory.Memory(shape=Q_FMT.width - 18, depth=depth,
                                                          init=[])
-        wr = Signal(data.StructLayout({"en": 1, "addr": sb + ab, "data": qs}))
-        rd = Signal(data.StructLayout({"addr": sb + ab, "data": qs}))
+        # Separate signals, not one struct: Yosys writes a struct assigned in parts as a
+        # `reg` with a bare `always @*` per part, which Icarus never runs while its inputs
+        # keep their initial values (the first write to word 0 went to address X).
+        wr = SimpleNamespace(en=Signal(), addr=Signal(sb + ab), data=Signal(qs))
+        rd = SimpleNamespace(addr=Signal(sb + ab), data=Signal(qs))
         for k, (mem, bits) in enumerate(((table_lo, slice(0, 18)),
                                          (table_hi, slice(18, Q_FMT.width)))):
             w, r = mem.write_port(), mem.read_port()
