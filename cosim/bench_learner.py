@@ -339,9 +339,11 @@ def plot_trace_cost(by_len: dict, truncation: dict, path, seq_len: dict | None =
         a1.axhline(seq_one, color="tab:olive", lw=0.8,
                    label=f"sequential Q-learning, SARSA: {seq_one}")
         a1.set_yscale("log")
+        # Room above the curves for the legend.
+        a1.set_ylim(1, 3e4)
     a1.set_xlabel("trace list length n after the visit")
     a1.set_ylabel("clocks per update")
-    a1.legend()
+    a1.legend(fontsize=7, ncol=2, loc="upper left")
     a1.grid(alpha=0.3)
     ks = sorted(truncation)
     a2.semilogy(ks, [max(truncation[k], 1e-12) for k in ks], "o-")
