@@ -29,6 +29,12 @@ def shipped_qtable() -> Path:
     return path if path.is_file() else SHIPPED_QTABLE
 
 
+def shipped_settings(qtable: Path) -> dict:
+    """The training settings of a shipped Q-table (its ``.json`` beside it), or ``{}``."""
+    meta = qtable.with_suffix(".json")
+    return json.loads(meta.read_text())["settings"] if meta.is_file() else {}
+
+
 def configure(parser):
     parser.add_argument("--out", default="runs/demo", help="run folder (default runs/demo)")
     parser.add_argument("--backend", default="icarus",
@@ -44,6 +50,7 @@ def configure(parser):
 
 def run(args) -> int:
     from gaitcore.cosim import bench_cordic
+    from gaitcore.cosim.train import LEGACY_TARGET_BAND_CM
     from gaitcore.cosim.verilog import write_core
     from gaitcore.cosim.walk_cli import walk
     from gaitcore.hdl.registry import CORES, load_core, module_name
@@ -57,12 +64,15 @@ def run(args) -> int:
         names.append(name)
 
     qtable = shipped_qtable()
+    # The walk's field is the one the table was learnt on (its target band).
+    band = shipped_settings(qtable).get("target_band_cm")
     print(f"[2/4] {args.backend} in the loop: learned Q-table {qtable.name}, one episode of "
           f"at most {seconds:g} s")
     hw = walk(args.backend, qtable, out / "walk", max_seconds=seconds, record_goals=True,
-              video=str(out / "walk" / "walk.mp4") if args.video else None)
+              video=str(out / "walk" / "walk.mp4") if args.video else None, target_band=band)
     print("[3/4] the same episode on the bit-true model")
-    ref = walk("fixed", qtable, out / "walk_fixed", max_seconds=seconds, record_goals=True)
+    ref = walk("fixed", qtable, out / "walk_fixed", max_seconds=seconds, record_goals=True,
+               target_band=band)
     g_hw, g_ref = hw["goals"][0], ref["goals"][0]
     identical = bool(g_hw.shape == g_ref.shape and np.array_equal(g_hw, g_ref)
                      and np.array_equal(hw["actions"][0], ref["actions"][0]))
@@ -75,7 +85,8 @@ def run(args) -> int:
 
     summary = {"backend": args.backend, "identical_to_bit_true": identical,
                "ticks": int(len(g_hw)), "episode": hw["rows"][0],
-               "hardware_wall_s": hw["wall_s"], "model_wall_s": ref["wall_s"]}
+               "hardware_wall_s": hw["wall_s"], "model_wall_s": ref["wall_s"],
+               "target_band_cm": list(band or LEGACY_TARGET_BAND_CM)}
     atomic_write_json(out / "summary.json", summary)
     report = demo_report(summary, cordic, names, args.video)
     atomic_write_text(out / "report.md", report)
@@ -96,7 +107,10 @@ def demo_report(s: dict, f: dict, cores: list[str], video: bool) -> str:
         "# gaitcore demo", "",
         f"## Hardware in the loop ({s['backend']})", "",
         "The controller core (learner, oscillator, two-leg CORDIC IK) loaded with the "
-        "shipped Q-table walked the default robot from the start cell:", "",
+        "shipped Q-table walked the default robot from the start cell towards the target "
+        f"region (past x = 221 cm, {s['target_band_cm'][0]:g} <= y < "
+        f"{s['target_band_cm'][1]:g} cm):",
+        "",
         "| outcome | duration | walking distance | lateral offset | mean path deviation | "
         "decisions |", "|---|---|---|---|---|---|",
         f"| {r['outcome']} | {r['duration_s']:.1f} s | {r['walking_distance_m'] * 100:.1f} cm"

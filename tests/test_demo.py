@@ -1,0 +1,28 @@
+"""The README's main job, as a smoke run: hardware in the loop against the bit-true model."""
+
+import json
+
+from gaitcore.cli import main
+from gaitcore.cosim.demo import shipped_qtable, shipped_settings
+from gaitcore.cosim.train import read_qtable
+
+
+def test_shipped_policy_and_its_settings():
+    q = read_qtable(shipped_qtable())
+    assert q.shape == (60, 9) and q.any()
+    settings = shipped_settings(shipped_qtable())
+    lo, hi = settings["target_band_cm"]
+    assert lo < 59.5 < hi   # the band is centred on the start row
+
+
+def test_quick_demo_on_icarus(tmp_path):
+    out = tmp_path / "demo"
+    assert main(["demo", "--quick", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["identical_to_bit_true"] is True
+    assert summary["ticks"] == 300
+    assert summary["target_band_cm"] == shipped_settings(shipped_qtable())["target_band_cm"]
+    assert summary["episode"]["walking_distance_m"] > 0.1
+    for name in ("report.md", "cordic.json", "walk/walk_paths.png", "walk/walk.json",
+                 "verilog/controller.v"):
+        assert (out / name).is_file(), name
