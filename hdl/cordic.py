@@ -178,17 +178,31 @@ class Cordic(wiring.Component):
                 m.d.comb += sel.eq(int(md))
         return sel
 
-    @staticmethod
-    def _direction(m, core, name):
+    def _is(self, mode, md):
+        """``mode == md`` for a mode register or signal that only ever holds a built mode:
+        constant when the built modes decide it (an engine without DIVIDE has no divider
+        logic)."""
+        if md not in self._modes:
+            return Const(0)
+        if len(self._modes) == 1:
+            return Const(1)
+        return mode == int(md)
+
+    def _direction(self, m, core, name):
         """``d = +1`` for the next micro-rotation: computed once, then registered with the
         step, so a clock cycle holds only shift, add and register."""
+        rule = {Mode.ROTATE: ~core.z[-1], Mode.VECTOR: core.y[-1],
+                Mode.DIVIDE: core.y[-1] ^ core.x[-1]}
+        built = [md for md in Mode if md in self._modes]
+        out = rule[built[-1]]
+        for md in reversed(built[:-1]):
+            out = Mux(core.mode == int(md), rule[md], out)
         plus = Signal(name=f"{name}_plus")
-        m.d.comb += plus.eq(Mux(core.mode == Mode.ROTATE, ~core.z[-1],
-                                Mux(core.mode == Mode.VECTOR, core.y[-1],
-                                    core.y[-1] ^ core.x[-1])))
+        m.d.comb += plus.eq(out)
         return plus
 
     def _prerotate(self, m, payload, st):
+        """Fold the operands into the CORDIC's range of convergence (into ``st``)."""
         cfg = self._cfg
         g = cfg.guard
         mode = self._mode_of(m, payload.mode)
@@ -196,10 +210,10 @@ class Cordic(wiring.Component):
         y0 = Signal(signed(cfg.xw), name="pre_y")
         z0 = Signal(signed(cfg.zw), name="pre_z")
         m.d.comb += [x0.eq(payload.x << g), y0.eq(payload.y << g)]
-        with m.If(mode == Mode.ROTATE):
+        with m.If(self._is(mode, Mode.ROTATE)):
             m.d.comb += z0.eq(payload.z << g)
-        flip_rot = (mode == Mode.ROTATE) & (z0[-1] != z0[-2])
-        flip_vec = (mode == Mode.VECTOR) & x0[-1]
+        flip_rot = self._is(mode, Mode.ROTATE) & (z0[-1] != z0[-2])
+        flip_vec = self._is(mode, Mode.VECTOR) & x0[-1]
         m.d.comb += [
             st.mode.eq(mode),
             st.x.eq(Mux(flip_rot | flip_vec, -x0, x0)),
@@ -211,7 +225,6 @@ class Cordic(wiring.Component):
             m.d.comb += st.z.eq(-(1 << (cfg.zw - 1)))
         with m.Else():
             m.d.comb += st.z.eq(z0)
-        return self._direction(m, st, "pre")
 
     def _z_step(self, m, mode, i, atan, name):
         """The angle (or quotient) step of micro-rotation ``i``: ``atan`` or, in DIVIDE,
@@ -224,14 +237,14 @@ class Cordic(wiring.Component):
             lin_step = Signal(signed(cfg.zw), name=f"{name}_lin")
             m.d.comb += lin_step.eq(Const(1 << quo_frac, signed(cfg.zw + 1)) >> i)
         step = Signal(signed(cfg.zw), name=f"{name}_step")
-        m.d.comb += step.eq(Mux(mode == Mode.DIVIDE, lin_step, atan))
+        m.d.comb += step.eq(Mux(self._is(mode, Mode.DIVIDE), lin_step, atan))
         return step
 
     def _iterate(self, m, cur, nxt, xs, ys, step):
         """One micro-rotation: ``xs``, ``ys`` are ``cur.x >> i``, ``cur.y >> i`` and
         ``step`` the angle step of :meth:`_z_step`; :meth:`_direction` of ``nxt`` gives
         the next step's direction."""
-        div = cur.mode == Mode.DIVIDE
+        div = self._is(cur.mode, Mode.DIVIDE)
         plus = cur.plus
         m.d.comb += [
             nxt.mode.eq(cur.mode),
@@ -262,7 +275,7 @@ class Cordic(wiring.Component):
             out.x.eq(sat(x >> g, fmt.min_int, fmt.max_int, fmt.width, "x_sat")),
             out.y.eq(sat(y >> g, fmt.min_int, fmt.max_int, fmt.width, "y_sat")),
             # Angles wrap (the low bits of the rounded value); quotients saturate.
-            out.z.eq(Mux(mode == Mode.DIVIDE,
+            out.z.eq(Mux(self._is(mode, Mode.DIVIDE),
                          sat(zr, q.min_int, q.max_int, q.width, "z_quo"),
                          zr[:cfg.angle_width])),
         ]
@@ -306,7 +319,8 @@ class Cordic(wiring.Component):
         m.d.comb += [en.eq(~self.o.valid | self.o.ready), self.i.ready.eq(en)]
 
         pre = Signal(_core_layout(cfg), name="pre")
-        pre_plus = self._prerotate(m, self.i.payload, pre)
+        self._prerotate(m, self.i.payload, pre)
+        pre_plus = self._direction(m, pre, "pre")
         stages = [Signal(layout, name=f"s{k}") for k in range(n + 1)]
         valid = [Signal(name=f"v{k}") for k in range(n + 1)]
         with m.If(en):
@@ -323,7 +337,7 @@ class Cordic(wiring.Component):
 
         # Gain: terms (v >> e) and the rounding half, two adder levels per register.
         last = stages[n]
-        div = last.mode == Mode.DIVIDE
+        div = self._is(last.mode, Mode.DIVIDE)
         half = Const(1 << (cfg.guard - 1), signed(cfg.xw + 1))
         n_nodes = len(cfg.gain_terms) + 1
         levels = max(1, (n_nodes - 1).bit_length())
@@ -397,17 +411,20 @@ class Cordic(wiring.Component):
         step_next = self._z_step(m, st.mode, count, atan_rom[count], "it")
         step = Signal(signed(cfg.zw), name="step")
         with m.If(busy & ~add):
-            # The next direction from the registered step, not from the adders' sums.
             m.d.sync += [xs.eq(st.x >> amount), ys.eq(st.y >> amount), step.eq(step_next),
-                         neg.eq(neg_rom[count]), st.plus.eq(self._direction(m, st, "it"))]
+                         neg.eq(neg_rom[count])]
+        # The first direction from the pre-rotated operands once they are registered (not
+        # through the pre-rotation's negations); every later one from the adders' sums.
+        with m.If(busy & ~add & ~gain & (count == 0)):
+            m.d.sync += st.plus.eq(self._direction(m, st, "first"))
 
         pre = Signal(_core_layout(cfg), name="pre")
-        pre_plus = self._prerotate(m, self.i.payload, pre)
+        self._prerotate(m, self.i.payload, pre)
         nxt = Signal(_core_layout(cfg), name="it")
         self._iterate(m, st, nxt, xs, ys, step)
 
         half = 1 << (cfg.guard - 1)
-        div = st.mode == Mode.DIVIDE
+        div = self._is(st.mode, Mode.DIVIDE)
         # The angle is final once the iterations are; its rounding is registered during the
         # gain steps, well before the result is.
         zr = Signal(signed(cfg.zw + 1 - cfg.guard), name="zr")
@@ -416,13 +433,14 @@ class Cordic(wiring.Component):
         self._finish(m, st.mode, acc_x, acc_y, zr, res)
 
         with m.If(self.i.valid & self.i.ready):
-            m.d.sync += [*_load(st, pre, pre_plus), count.eq(0), busy.eq(1), gain.eq(0),
+            m.d.sync += [st.mode.eq(pre.mode), st.x.eq(pre.x), st.y.eq(pre.y),
+                         st.z.eq(pre.z), count.eq(0), busy.eq(1), gain.eq(0),
                          add.eq(0), amount.eq(0),
                          acc_x.eq(half), acc_y.eq(half)]
         with m.If(busy & ~add & ~(gain & (count == len(terms)))):
             m.d.sync += add.eq(1)
         with m.If(busy & add & ~gain):
-            m.d.sync += [st.mode.eq(nxt.mode), st.x.eq(nxt.x), st.y.eq(nxt.y), st.z.eq(nxt.z),
+            m.d.sync += [*_load(st, nxt, self._direction(m, nxt, "it")),
                          count.eq(count + 1), add.eq(0),
                          amount.eq(count + 1)]
             with m.If(count == n - 1):

@@ -84,15 +84,16 @@ def _setup_schedule(cfg: IKConfig) -> dict:
     """Set-up clocks of a leg (counted from the clock after it is taken).
 
     ``square``: the clocks the three squares go into the multiplier; ``sum``: the clocks
-    their products come out and add into ``r^2``; ``offset``, ``clamp``: the clocks that
-    form ``A``, ``B``, ``N1``, ``N2`` from ``r^2``; ``ab``: the clock ``A * B`` goes in;
-    ``done``: the clock its product is out (the square root may start).
+    their products come out and add into ``r^2``; ``offset``: the clock that forms the
+    offset sums of ``A``, ``B``, ``N1``, ``N2`` from ``r^2``; ``clamp``: the clock that
+    clamps them (``A`` and ``B`` straight into the multiplier's operands); ``done``: the
+    clock ``A * B`` is out (the square root may start).
     """
     # Operand register, tile register, one register per adder level.
     delay = 2 + _tree_levels(_mul_width(cfg))
     offset = 2 + delay + 1
     return {"square": (0, 1, 2), "sum": (delay, delay + 1, delay + 2), "offset": offset,
-            "clamp": offset + 1, "ab": offset + 2, "done": offset + 2 + delay}
+            "clamp": offset + 1, "done": offset + 1 + delay}
 
 
 def _mul_width(cfg: IKConfig) -> int:
@@ -104,10 +105,21 @@ def _mul_width(cfg: IKConfig) -> int:
 # Selections are written as Mux chains, not If blocks: they become continuous assignments
 # in the Verilog, which Icarus evaluates at time zero even when no input ever changes.
 def _first(conds, values):
-    """The value of the first true condition (the last value if none is)."""
-    out = values[-1]
-    for c, v in zip(reversed(conds[:-1]), reversed(values[:-1])):
-        out = Mux(c, v, out)
+    """The value of the first true condition (the last value if none is).
+
+    Neighbours holding the same value (the same object, or equal integers) share one Mux
+    input, their conditions ORed."""
+    groups = []
+    for c, v in zip(conds, values):
+        prev = groups[-1][1] if groups else None
+        if groups and (prev is v or (isinstance(v, int) and isinstance(prev, int)
+                                     and prev == v)):
+            groups[-1][0].append(c)
+        else:
+            groups.append(([c], v))
+    out = groups[-1][1]
+    for cs, v in reversed(groups[:-1]):
+        out = Mux(_any(cs), v, out)
     return out
 
 
@@ -127,6 +139,32 @@ def _shift_right(value, shift: int):
     """``value >> shift``, a left shift for ``shift < 0``: with :func:`_half` added first,
     the twin of the models' round-half-up ``round_shift``."""
     return value >> shift if shift >= 0 else value << -shift
+
+
+def _plus_const(value, c: int):
+    """Signed ``value + c``; the bits of ``value`` below the constant's lowest set bit pass
+    by the adder (a rounding half, alone, costs a carry chain only from its own bit up)."""
+    if c == 0:
+        return value.as_signed() if not value.shape().signed else value
+    j = (c & -c).bit_length() - 1
+    return Cat(value[:j], value[j:] + (c >> j)).as_signed()
+
+
+def _below_half(value, shift: int):
+    """``value < 2**(shift - 1)`` (``value < 0`` for ``shift <= 0``) for a signed value, as
+    a sign bit and an all-zero test instead of a comparator."""
+    if shift <= 0:
+        return value[-1]
+    high = value[shift - 1:]
+    return high[-1] | (high == 0)
+
+
+def _clamp_unsigned(value, bits: int):
+    """A signed ``value`` clipped to ``[0, 2**bits - 1]`` with bit tests (the sign, an OR of
+    the bits above), no comparator."""
+    top = Const((1 << bits) - 1, bits)
+    above = value[bits:-1].any() if len(value) > bits + 1 else Const(0)
+    return Mux(value[-1], 0, Mux(above, top, value[:bits]))
 
 
 def _any(conds):
@@ -174,6 +212,7 @@ class _Lane:
         self.prod = Signal(unsigned(2 * mw), name=f"{n}_prod")
         self.r2 = Signal(unsigned(cfg.r2_bits), name=f"{n}_r2")
         self.flag = Signal(name=f"{n}_flag")
+        self.lz_le0 = Signal(name=f"{n}_lz_le0")
         # Offset sums before the clamps: r2_max + 1/2 - r^2 and the like, two bits of
         # headroom for the sign and the carry.
         self.a_raw = Signal(signed(cfg.r2_bits + 2), name=f"{n}_a_raw")
@@ -181,8 +220,6 @@ class _Lane:
         c1_bits = max(cfg.r2_bits, abs(cfg.c1).bit_length()) + 2
         self.n1_raw = Signal(signed(c1_bits), name=f"{n}_n1_raw")
         self.n2_raw = Signal(signed(c1_bits), name=f"{n}_n2_raw")
-        self.a = Signal(unsigned(cfg.a_bits), name=f"{n}_a")
-        self.b = Signal(unsigned(cfg.b_bits), name=f"{n}_b")
         self.n1 = Signal(shape(din), name=f"{n}_n1")
         self.n2 = Signal(shape(din), name=f"{n}_n2")
         self.sq_issued = Signal(name=f"{n}_sq_issued")
@@ -360,46 +397,52 @@ class LegIK(wiring.Component):
         with m.If(lane.busy & (lane.setup < sched["done"])):
             m.d.sync += lane.setup.eq(lane.setup + 1)
 
-        for t, v in zip(sched["square"], (leg.lx, leg.ly, leg.lz)):
-            mag = Mux(v[-1], -v, v)[:len(v)]
-            with m.If(at[t]):
-                m.d.sync += [lane.op_a.eq(mag), lane.op_b.eq(mag)]
-        first, *rest = sched["sum"]
-        with m.If(at[first]):
-            m.d.sync += lane.r2.eq(lane.prod)
-        with m.If(_any([at[t] for t in rest])):
+        # One magnitude for the three squares: the coordinate is picked first.
+        squares = [at[t] for t in sched["square"]]
+        v = Signal(shape(cfg.length), name=f"{lane.prefix}_sq_in")
+        m.d.comb += v.eq(_first(squares, [leg.lx, leg.ly, leg.lz]))
+        mag = Mux(v[-1], -v, v)[:len(v)]
+        with m.If(_any(squares)):
+            m.d.sync += [lane.op_a.eq(mag), lane.op_b.eq(mag)]
+        with m.If(at[0]):
+            m.d.sync += lane.lz_le0.eq(leg.lz[-1] | (leg.lz == 0))
+        # Cleared, then accumulated (a clear is the flip-flops' own reset, no Mux).
+        with m.If(at[0]):
+            m.d.sync += lane.r2.eq(0)
+        with m.If(_any([at[t] for t in sched["sum"]])):
             m.d.sync += lane.r2.eq(lane.r2 + lane.prod)
 
         with m.If(at[sched["offset"]]):
             half_ab = _half(cfg.ab_shift)
             half_n = _half(cfg.r2_frac - cfg.nq)
-            # With equal thigh and calf nothing is too near (and the comparison is constant).
-            too_near = lane.r2 < cfg.r2_min if cfg.r2_min > 0 else Const(0)
             m.d.sync += [
                 lane.a_raw.eq(Const(cfg.r2_max + half_ab, signed(len(lane.a_raw))) - lane.r2),
-                lane.b_raw.eq(lane.r2 - Const(cfg.r2_min - half_ab,
-                                              signed(len(lane.b_raw)))),
-                lane.n1_raw.eq(lane.r2 + Const(cfg.c1 + half_n, signed(len(lane.n1_raw)))),
-                lane.n2_raw.eq(lane.r2 - Const(cfg.c1 - half_n, signed(len(lane.n2_raw)))),
-                lane.flag.eq((lane.r2 > cfg.r2_max) | too_near | (leg.lz <= 0)),
+                lane.b_raw.eq(_plus_const(lane.r2, half_ab - cfg.r2_min)),
+                lane.n1_raw.eq(_plus_const(lane.r2, cfg.c1 + half_n)),
+                lane.n2_raw.eq(_plus_const(lane.r2, half_n - cfg.c1)),
             ]
         with m.If(at[sched["clamp"]]):
             a = _shift_right(lane.a_raw, cfg.ab_shift)
             b = _shift_right(lane.b_raw, cfg.ab_shift)
             shift = cfg.r2_frac - cfg.nq
-            a_max, b_max = (1 << cfg.a_bits) - 1, (1 << cfg.b_bits) - 1
+            # r^2 > r2_max exactly when r2_max + 1/2 - r^2 < 1/2 (the offset sum's bits
+            # from the half up are <= 0); too near likewise from B's offset sum.  With equal
+            # thigh and calf nothing is too near (r2_min = 0).
+            too_far = _below_half(lane.a_raw, cfg.ab_shift)
+            too_near = _below_half(lane.b_raw, cfg.ab_shift) if cfg.r2_min > 0 else Const(0)
             m.d.sync += [
-                lane.a.eq(Mux(a < 0, 0, Mux(a > a_max, a_max, a))),
-                lane.b.eq(Mux(b < 0, 0, Mux(b > b_max, b_max, b))),
+                lane.op_a.eq(_clamp_unsigned(a, cfg.a_bits)),
+                lane.op_b.eq(_clamp_unsigned(b, cfg.b_bits)),
+                lane.flag.eq(too_far | too_near | lane.lz_le0),
                 lane.n1.eq(saturate(_shift_right(lane.n1_raw, shift), din)),
                 lane.n2.eq(saturate(_shift_right(lane.n2_raw, shift), din)),
             ]
-        with m.If(at[sched["ab"]]):
-            m.d.sync += [lane.op_a.eq(lane.a), lane.op_b.eq(lane.b)]
 
     def _request(self, m, lane):
         """The lane's next CORDIC operation whose operands are ready (combinational)."""
-        leg = lane.leg
+        # Each operand bound once, so that operations sharing it share a Mux input.
+        lx, ly, lz = lane.leg.lx, lane.leg.ly, lane.leg.lz
+        yaw = lane.leg.yaw
         ready = [
             lane.busy,
             lane.done[OP_ROTATE],
@@ -408,8 +451,8 @@ class LegIK(wiring.Component):
             lane.sq_done,
         ]
         operands = [
-            (Mode.ROTATE, leg.lx, leg.ly, (-leg.yaw)[:len(leg.yaw)].as_signed()),
-            (Mode.VECTOR, leg.lz, lane.lyp, 0),
+            (Mode.ROTATE, lx, ly, (-yaw)[:len(yaw)].as_signed()),
+            (Mode.VECTOR, lz, lane.lyp, 0),
             (Mode.VECTOR, lane.lzp, lane.lxp, 0),
             (Mode.VECTOR, lane.n1, lane.s, 0),
             (Mode.VECTOR, lane.n2, lane.s, 0),
@@ -447,24 +490,28 @@ class LegIK(wiring.Component):
         with m.If(lane.busy & lane.angled & ~lane.full):
             m.d.sync += lane.full.eq(1)
             for k, j in enumerate(JOINTS):
-                code = lane.result.angles[j]
-                goal = [self._goal(m, code, side, k, f"{lane.prefix}_{j}_{side}")
-                        for side in SIDES]
-                m.d.sync += lane.result.goals[j].eq(Mux(lane.result.side, goal[1], goal[0]))
+                m.d.sync += lane.result.goals[j].eq(
+                    self._goal(m, lane.result.angles[j], lane.result.side, k,
+                               f"{lane.prefix}_{j}"))
 
     def _goal(self, m, code, side, joint, name):
+        """Goal position of one joint for either side with one adder: ``bias + code``, or
+        ``bias - code = (bias + 1) + ~code``, the constant and the inversion picked by side."""
         cfg = self._cfg
-        sign = int(cfg.servo_map.sign(side)[joint])
-        bias = int(cfg.goal_bias(side)[joint])
-        # One adder: bias + code or bias - code.
-        raw = Signal(signed(len(code) + 3), name=f"{name}_raw")
-        m.d.comb += raw.eq((bias + code if sign > 0 else bias - code) >> cfg.goal_shift)
-        # The rails of an unsigned format are 0 and 2**width - 1: a sign bit and an OR of
-        # the bits above the format, no comparator.
-        top = Const(GOAL.max_int, shape(GOAL))
-        above = raw[GOAL.width:-1].any()
+        consts, inverts = [], []
+        for sd in SIDES:
+            negative = int(cfg.servo_map.sign(sd)[joint]) < 0
+            consts.append(int(cfg.goal_bias(sd)[joint]) + int(negative))
+            inverts.append(Const(int(negative), 1))
+        width = len(code) + 3
+        k = Signal(signed(width), name=f"{name}_bias")
+        inv = Signal(name=f"{name}_inv")
+        m.d.comb += [k.eq(Mux(side, consts[1], consts[0])), inv.eq(Mux(side, *inverts[::-1]))]
+        raw = Signal(signed(width), name=f"{name}_raw")
+        m.d.comb += raw.eq((k + (code ^ inv.replicate(len(code)).as_signed()))
+                           >> cfg.goal_shift)
         goal = Signal(shape(GOAL), name=f"{name}_goal")
-        m.d.comb += goal.eq(Mux(raw[-1], 0, Mux(above, top, raw[:GOAL.width])))
+        m.d.comb += goal.eq(_clamp_unsigned(raw, GOAL.width))
         return goal
 
     # --- top ------------------------------------------------------------------------------
