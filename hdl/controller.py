@@ -30,7 +30,7 @@ from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from gaitcore.golden.controller import YAW_TO_ANGLE, YAW_TO_ANGLE_FMT
-from gaitcore.golden.gait_bittrue import PHI, POS, TICK_BITS
+from gaitcore.golden.gait_bittrue import PHI, POS, TICK_BITS, YAW
 from gaitcore.golden.geometry import DEFAULT_LEG
 from gaitcore.golden.ik import JOINTS
 from gaitcore.golden.ik_bittrue import DEFAULT_IK, GOAL, IKConfig
@@ -217,32 +217,62 @@ class Controller(wiring.Component):
         resp = Signal(self.cmd.payload.shape())
         phi_rom = Array(Const(PHI.to_int(float(p)), shape(PHI)) for p in ACTION_PHI)
 
-        # The tick's sample and the IK inputs derived from it.
+        # The tick's sample and the IK inputs derived from it, in registered stages that run
+        # freely from (sample, side): the leg picked by side, the hip-relative differences,
+        # their saturation to the IK's length format.  The yaw's constant product is
+        # shift-and-add, one multiplier bit a clock (Horner: acc = 2 acc + bit * yaw, the
+        # rounding half as the carry in at its bit), modulo 2**(frac + angle width): the
+        # binary angle wraps, so only those bits matter.  ``prep`` counts the clocks since
+        # sample or side last changed; the IK input is valid once every stage has settled.
         sample = Signal(osc.o.payload.shape())
         side = Signal()
         hip = POS.to_int(DEFAULT_LEG.hip_spacing / 2)
         shift = cfg.length.frac_bits - POS.frac_bits
         foot = [sample.left, sample.right]
         w = sample.waist
-        lx = Signal(shape(cfg.length))
-        ly = Signal(shape(cfg.length))
-        lz = Signal(shape(cfg.length))
-        yaw = Signal(shape(cfg.angle))
         fx = Signal(shape(POS))
         fy = Signal(shape(POS))
         fz = Signal(shape(POS))
-        fyaw = Signal(shape(POS))
+        fyaw = Signal(shape(YAW))
         hy = Signal(signed(POS.width))
-        m.d.comb += [
+        m.d.sync += [
             fx.eq(Mux(side, foot[1].x, foot[0].x)), fy.eq(Mux(side, foot[1].y, foot[0].y)),
             fz.eq(Mux(side, foot[1].z, foot[0].z)),
             fyaw.eq(Mux(side, foot[1].yaw, foot[0].yaw)),
             hy.eq(Mux(side, -hip, hip)),
-            lx.eq(saturate((fx - w.x) << shift, cfg.length)),
-            ly.eq(saturate((fy - w.y - hy) << shift, cfg.length)),
-            lz.eq(saturate((w.z - fz) << shift, cfg.length)),
-            yaw.eq(((fyaw * YAW_TO_ANGLE + (1 << (YAW_TO_ANGLE_FMT.frac_bits - 1)))
-                    >> YAW_TO_ANGLE_FMT.frac_bits)[:cfg.angle.width]),
+        ]
+        dx = Signal(signed(POS.width + 1))
+        dy = Signal(signed(POS.width + 2))
+        dz = Signal(signed(POS.width + 1))
+        m.d.sync += [dx.eq(fx - w.x), dy.eq(fy - w.y - hy), dz.eq(w.z - fz)]
+        lx = Signal(shape(cfg.length))
+        ly = Signal(shape(cfg.length))
+        lz = Signal(shape(cfg.length))
+        m.d.sync += [lx.eq(saturate(dx << shift, cfg.length)),
+                     ly.eq(saturate(dy << shift, cfg.length)),
+                     lz.eq(saturate(dz << shift, cfg.length))]
+
+        frac = YAW_TO_ANGLE_FMT.frac_bits
+        steps = max(YAW_TO_ANGLE.bit_length(), frac)
+        acc = Signal(frac + cfg.angle.width, name="yaw_acc")
+        prep_done = max(3, steps + 1)
+        prep = Signal(range(prep_done + 1))
+        with m.If(prep != prep_done):
+            m.d.sync += prep.eq(prep + 1)
+        # Step k (prep = k + 1) takes multiplier bit steps - 1 - k; the carry in adds
+        # 2**(frac - 1) once every later doubling is counted.
+        bit_rom = Array(Const((YAW_TO_ANGLE >> (steps - p)) & 1 if 1 <= p <= steps else 0, 1)
+                        for p in range(prep_done + 1))
+        cin_rom = Array(Const(int(frac > 0 and steps - p == frac - 1), 1)
+                        for p in range(prep_done + 1))
+        with m.If(prep == 0):
+            m.d.sync += acc.eq(0)
+        with m.Elif(prep <= steps):
+            addend = Mux(bit_rom[prep], fyaw, 0)
+            m.d.sync += acc.eq((acc << 1) + addend + cin_rom[prep])
+        yaw = Signal(shape(cfg.angle))
+        m.d.comb += [
+            yaw.eq(acc[frac:]),
             ik.i.payload.side.eq(side),
             ik.i.payload.lx.eq(lx), ik.i.payload.ly.eq(ly), ik.i.payload.lz.eq(lz),
             ik.i.payload.yaw.eq(yaw),
@@ -333,19 +363,19 @@ class Controller(wiring.Component):
             with m.State("SAMPLE"):
                 m.d.comb += osc.o.ready.eq(1)
                 with m.If(osc.o.valid):
-                    m.d.sync += [sample.eq(osc.o.payload), side.eq(0),
+                    m.d.sync += [sample.eq(osc.o.payload), side.eq(0), prep.eq(0),
                                  resp.unreachable.eq(0), resp.walking.eq(1)]
                     m.next = "IK_LEFT"
 
             with m.State("IK_LEFT"):
-                m.d.comb += ik.i.valid.eq(1)
-                with m.If(ik.i.ready):
-                    m.d.sync += side.eq(1)
+                m.d.comb += ik.i.valid.eq(prep == prep_done)
+                with m.If(ik.i.valid & ik.i.ready):
+                    m.d.sync += [side.eq(1), prep.eq(0)]
                     m.next = "IK_RIGHT"
 
             with m.State("IK_RIGHT"):
-                m.d.comb += ik.i.valid.eq(1)
-                with m.If(ik.i.ready):
+                m.d.comb += ik.i.valid.eq(prep == prep_done)
+                with m.If(ik.i.valid & ik.i.ready):
                     m.next = "IK_COLLECT_LEFT"
 
             for name, base, nxt in (("IK_COLLECT_LEFT", 0, "IK_COLLECT_RIGHT"),
@@ -369,7 +399,7 @@ class Controller(wiring.Component):
 
 def default_core() -> Controller:
     """The deployable configuration: the IK on the iterative CORDIC and square root (a
-    fraction of the pipelined one's area; 627 clocks per 12-joint update is nothing at a
+    fraction of the pipelined one's area; 635 clocks per 12-joint update is nothing at a
     100 Hz tick).  Simulation in the loop uses ``ik_arch="pipelined"`` for speed; the two
     are bit-identical (tests/test_ik_hdl.py)."""
     return Controller(ik_arch="iterative")
