@@ -97,8 +97,8 @@ def _setup_schedule(cfg: IKConfig) -> dict:
 
 
 def _mul_width(cfg: IKConfig) -> int:
-    """Operand width of the set-up multiplier: ``|L|`` (one bit less than the signed code
-    but for its most negative value) or ``A``, ``B``."""
+    """Operand width of the set-up multiplier: ``|L|`` (a signed length code's magnitude
+    fits its width unsigned) or ``A``, ``B``."""
     return max(cfg.length.width, cfg.a_bits, cfg.b_bits)
 
 
@@ -145,9 +145,9 @@ def _plus_const(value, c: int):
     """Signed ``value + c``; the bits of ``value`` below the constant's lowest set bit pass
     by the adder (a rounding half, alone, costs a carry chain only from its own bit up)."""
     if c == 0:
-        return value.as_signed() if not value.shape().signed else value
+        return value if value.shape().signed else Cat(value, Const(0, 1)).as_signed()
     j = (c & -c).bit_length() - 1
-    return Cat(value[:j], value[j:] + (c >> j)).as_signed()
+    return Cat(value[:j], (value >> j) + (c >> j)).as_signed()
 
 
 def _below_half(value, shift: int):
@@ -276,7 +276,11 @@ class LegIK(wiring.Component):
     Attributes
     ----------
     latency : None
-        Variable (lanes share the engines); :mod:`gaitcore.cosim.bench_ik` measures it.
+        Variable (lanes share the engines); :mod:`gaitcore.cosim.bench_ik` measures it
+        (default configuration: 317 clocks per leg iterative, 81 pipelined).
+    setup_cycles : int
+        Clocks from taking a leg to its ``A * B`` being ready for the square root (12 by
+        default); the CORDIC's ROTATE chain runs beside it.
     """
 
     def __init__(self, config: IKConfig = DEFAULT_IK, arch: str = "pipelined",
