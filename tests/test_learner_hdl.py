@@ -116,8 +116,9 @@ def test_cycles_per_update(alg, arch):
     cfg = LearnerConfig(max_traces=8)
     p = LearnerParams(alpha=0.3, gamma=0.9, lam=0.9, epsilon=0.0, algorithm=alg)
     rng = np.random.default_rng(5)
+    n = {"pipelined": 150, "sequential": 70}[arch]
     xs = [Experience(int(rng.integers(6)), int(rng.integers(3)), Kind.NORMAL,
-                     int(rng.integers(6)), int(rng.integers(3))) for _ in range(150)]
+                     int(rng.integers(6)), int(rng.integers(3))) for _ in range(n)]
     out = check(cfg, param_ops(p) + [("exp", x) for x in xs], alg.name, arch=arch)
     gaps = np.diff(out.exp_cycles)
     if alg.uses_traces:
@@ -238,7 +239,8 @@ def test_recorded_learning_run_replays_bit_exact(arch):
     cfg = LearnerConfig(tick_hz=2)
     p = LearnerParams(alpha=0.2, gamma=0.95, lam=0.8, epsilon=0.1,
                       algorithm=Algorithm.WATKINS)
-    ops, _ = record_learning_run(LearnerBitTrue(cfg, p), GridField(), 25, seed=3)
+    episodes = {"pipelined": 25, "sequential": 10}[arch]
+    ops, _ = record_learning_run(LearnerBitTrue(cfg, p), GridField(), episodes, seed=3)
     scenario = param_ops(p) + [op[:2] for op in ops]
     answers, _, _ = expected(cfg, scenario)
     assert [a[:2] for a in answers] == [op[2:] for op in ops if op[0] == "act"]

@@ -183,6 +183,20 @@ def test_terminal_ignores_the_next_state_and_rewards_eq_21():
     assert Q_FMT.to_float(m.q[1, 4]) == pytest.approx(60 / 20.0, abs=Q_FMT.lsb)
 
 
+@pytest.mark.parametrize("model", [LearnerBitTrue, LearnerFloat])
+def test_restart_timer_forgets_a_timed_out_episode(model):
+    """A timed-out episode leaves no terminal to restart the timer; restart_timer() does,
+    and touches nothing else."""
+    m = model(LearnerConfig(tick_hz=10), LearnerParams(alpha=1.0, gamma=0.0))
+    m.update(Experience(2, 2, Kind.NORMAL, 5, 0, ticks=300))
+    q, seed = m.q.copy(), m.lfsr
+    m.restart_timer()
+    assert m.timer == 0 and np.array_equal(m.q, q) and m.lfsr == seed
+    m.update(Experience(1, 4, Kind.TARGET, 5, 0, ticks=20))
+    assert float(Q_FMT.to_float(m.q[1, 4]) if model is LearnerBitTrue else m.q[1, 4]) \
+        == pytest.approx(60 / 2.0, abs=Q_FMT.lsb)
+
+
 def _exact_sarsa_lambda(q, e, x, alpha, gamma, lam, accumulate):
     """Sutton and Barto's SARSA(lambda) on full arrays, written independently."""
     delta = x[2] + gamma * q[x[3], x[4]] - q[x[0], x[1]]
