@@ -22,7 +22,7 @@ from gaitcore.hdl.learner import (ARCHS, ERR_ACTION, ERR_CONFIG, ERR_STATE, Lear
 SMALL = LearnerConfig(tick_hz=4)
 #: Experiences per random scenario: the sequential core takes 80-800 clocks per update, so
 #: the Amaranth simulator gets fewer (the cocotb tests run many more on Verilator).
-N_RANDOM = {"pipelined": 1000, "sequential": 200}
+N_RANDOM = {"pipelined": 1000, "sequential": 120}
 
 arch_param = pytest.mark.parametrize("arch", ARCHS)
 
