@@ -3,9 +3,13 @@
 The core computes exactly :class:`gaitcore.golden.learner_bittrue.LearnerBitTrue`.  It
 serves one transaction at a time from an idle state, in this priority order: a pending
 clear, a config write, a table-row load, a dump request, an experience, an action request
-(so an action asked for together with an experience sees the updated table).
+(so an action asked for together with an experience sees the updated table).  Two
+architectures share the ports and the results (``Learner(arch=...)``): the pipelined one
+described here, for throughput, and the sequential one (``_elaborate_sequential``), a
+quarter of the area at 84 clocks per Q-learning or SARSA update and ``131 + 50 (n - 1)``
+with traces (:func:`cycles_per_update`), which the gait controller uses.
 
-Storage: the Q-table is one memory of ``n_states`` words, a word holding a whole row
+Pipelined storage: the Q-table is one memory of ``n_states`` words, a word holding a whole row
 (``n_actions`` values), so ``max_a' Q(s', a')`` and ``Q(s, a)`` come from two reads in the
 same cycle (read port A for ``s``, B for ``s'``).  The trace list is ``max_traces``
 registers of ``(s, a, e)`` kept in move-to-front order.

@@ -68,7 +68,9 @@ def mixed_scenario(cfg, alg, mode, n, seed):
             ops.append(("exp", Experience(1, 9, Kind.NORMAL, 3, 3)))        # bad a
         elif u < 0.155:
             ops.append(("act", 63))
-    ops += [("exp", Experience(60, 1, Kind.NORMAL, 3, 3)), ("exp", Experience(1, 9, Kind.NORMAL, 3, 3))]
+    # Bad indices at least once, however few the experiences.
+    ops += [("exp", Experience(60, 1, Kind.NORMAL, 3, 3)),
+            ("exp", Experience(1, 9, Kind.NORMAL, 3, 3))]
     return ops
 
 
