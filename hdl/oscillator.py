@@ -234,6 +234,9 @@ class Oscillator(wiring.Component):
         while the core is idle, so a new gait needs no new synthesis.
     start : In(1)
         Pulse: begin a walk with the loaded parameters (ignored until a ``cfg`` was taken).
+        While a walk waits for its next tick, it abandons that walk: the next tick makes
+        the first sample of a new one from the rest pose, as when idle (an episode the
+        bridge stops by timeout is followed by a fresh walk, as the models do).
     stop : In(1)
         Pulse: finish the current gait cycle, then walk the end mode.
     tick : In(1)
@@ -607,9 +610,14 @@ class Oscillator(wiring.Component):
                     m.next = "WAIT"
 
             with m.State("WAIT"):
-                m.d.comb += take.eq(pending | tick_now)
-                with m.If(take):
-                    m.next = "SEQ"
+                with m.If(self.start):
+                    # A new walk: the pending tick belongs to the old one.
+                    m.d.sync += [started.eq(0), stop_req.eq(0), self.overrun.eq(0),
+                                 pending.eq(0), div_cnt.eq(0)]
+                with m.Else():
+                    m.d.comb += take.eq(pending | tick_now)
+                    with m.If(take):
+                        m.next = "SEQ"
 
             with m.State("SEQ"):
                 m.d.sync += [slot.eq(0), rnd.eq(0)]

@@ -90,14 +90,12 @@ def test_core_timeout_then_target_equals_model():
 
     got, q = run_in_amaranth(CFG, body)
     assert len(got) == len(want)
-    # The oscillator core takes `start` only when idle, so after a timeout it walks on
-    # where the model starts from the rest pose: goals are compared in the first episode
-    # only.  Decisions (and the reward) come from the controller and the learner, which
-    # both restart with `start`.
+    # `start` restarts the learner's timer, the controller's episode state and the
+    # oscillator's walk (from the rest pose, mid-walk too): every tick of both episodes
+    # equals the model's.
     for k, (g, w) in enumerate(zip(got, want)):
-        assert g[1:6] == w[1:6], k
-        if k < TIMEOUT_TICKS:
-            assert np.array_equal(g.goals, w.goals) and g[6] == w[6], k
+        assert g[1:] == w[1:], k
+        assert np.array_equal(g.goals, w.goals), k
     assert sum(w.decided for w in want) == 2    # one per episode
     np.testing.assert_array_equal(q, model.q_table)
     assert target_entry(q) == expected_entry()
