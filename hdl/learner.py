@@ -396,18 +396,8 @@ class Learner(wiring.Component):
         rd_b = table.read_port()
 
         # --- registers -------------------------------------------------------------------
-        defaults = LearnerParams()
-        codes = defaults.codes()
-        alpha = Signal(shape(PARAM_FMT), init=codes["alpha"])
-        gamma = Signal(shape(PARAM_FMT), init=codes["gamma"])
-        lam = Signal(shape(PARAM_FMT), init=codes["lam"])
-        epsilon = Signal(shape(PARAM_FMT), init=codes["epsilon"])
-        algorithm = Signal(2, init=int(defaults.algorithm))
-        trace_mode = Signal(1, init=int(defaults.trace_mode))
-        lfsr = Signal(golden_lfsr.LFSR_WIDTH, init=golden_lfsr.LFSR_DEFAULT_SEED)
-        error = Signal(3)
-        clear_pending = Signal()
-        timer = Signal(shape(TIMER_FMT))
+        (alpha, gamma, lam, epsilon, algorithm, trace_mode, lfsr, error, clear_pending,
+         timer) = self._registers()
         m.d.comb += [self.error.eq(error), self.timer.eq(timer)]
 
         uses_traces = (algorithm == Algorithm.WATKINS) | (algorithm == Algorithm.SARSA_LAMBDA)
@@ -931,18 +921,8 @@ class Learner(wiring.Component):
         trd = traces.read_port()
 
         # --- registers -------------------------------------------------------------------
-        defaults = LearnerParams()
-        codes = defaults.codes()
-        alpha = Signal(shape(PARAM_FMT), init=codes["alpha"])
-        gamma = Signal(shape(PARAM_FMT), init=codes["gamma"])
-        lam = Signal(shape(PARAM_FMT), init=codes["lam"])
-        epsilon = Signal(shape(PARAM_FMT), init=codes["epsilon"])
-        algorithm = Signal(2, init=int(defaults.algorithm))
-        trace_mode = Signal(1, init=int(defaults.trace_mode))
-        lfsr = Signal(golden_lfsr.LFSR_WIDTH, init=golden_lfsr.LFSR_DEFAULT_SEED)
-        error = Signal(3)
-        clear_pending = Signal()
-        timer = Signal(shape(TIMER_FMT))
+        (alpha, gamma, lam, epsilon, algorithm, trace_mode, lfsr, error, clear_pending,
+         timer) = self._registers()
         n_tr = Signal(range(nk + 1))
         m.d.comb += [self.error.eq(error), self.timer.eq(timer), self.n_traces.eq(n_tr)]
         uses_traces = (algorithm == Algorithm.WATKINS) | (algorithm == Algorithm.SARSA_LAMBDA)
@@ -1342,6 +1322,23 @@ class Learner(wiring.Component):
         with m.If(self.restart):
             m.d.sync += timer.eq(0)
         return m
+
+    @staticmethod
+    def _registers():
+        """The registers both architectures keep: the parameters (at their defaults), the
+        LFSR, the error flags, a pending clear and the episode timer."""
+        defaults = LearnerParams()
+        codes = defaults.codes()
+        return (Signal(shape(PARAM_FMT), init=codes["alpha"], name="alpha"),
+                Signal(shape(PARAM_FMT), init=codes["gamma"], name="gamma"),
+                Signal(shape(PARAM_FMT), init=codes["lam"], name="lam"),
+                Signal(shape(PARAM_FMT), init=codes["epsilon"], name="epsilon"),
+                Signal(2, init=int(defaults.algorithm), name="algorithm"),
+                Signal(1, init=int(defaults.trace_mode), name="trace_mode"),
+                Signal(golden_lfsr.LFSR_WIDTH, init=golden_lfsr.LFSR_DEFAULT_SEED,
+                       name="lfsr"),
+                Signal(3, name="error"), Signal(name="clear_pending"),
+                Signal(shape(TIMER_FMT), name="timer"))
 
     def _config_write(self, m, regs, error):
         """The register write offered on ``cfg`` (accepted this cycle)."""
