@@ -42,7 +42,7 @@ def configure(parser):
                         help="controller in the loop (default icarus)")
     parser.add_argument("--max-seconds", type=float, default=40.0,
                         help="walk for at most this long, s of simulated time (default 40: "
-                             "the whole field, about 2 minutes on Icarus on a quiet machine)")
+                             "the whole field, about 3 minutes on Icarus)")
     parser.add_argument("--video", action="store_true", help="also film the walk")
     parser.add_argument("--quick", action="store_true",
                         help="a 3 s walk and fewer CORDIC samples (smoke test)")
