@@ -124,3 +124,13 @@ def test_every_core_synthesises(core, tmp_path):
             assert fig["placed"][res] >= need
         else:
             assert fig["placed"][res] == need
+
+
+@pytest.mark.synth
+def test_controller_meets_the_issue_goals(tmp_path):
+    """Issue 8: the whole gait controller in <= 10,000 LUT4 (a carry cell counted as two)
+    at >= 100 MHz, placed and routed on the LFE5U-25F."""
+    fig = synth.synth_core("controller", tmp_path, synth.Target(), log=lambda *_: None)
+    assert fig["fits"] and fig["pnr_part"] == "LFE5U-25F", fig["over"]
+    assert fig["lut4_total"] <= 10_000
+    assert fig["fmax_mhz"] >= 100.0
