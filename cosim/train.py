@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitcore.files import atomic_write_bytes, atomic_write_json, atomic_write_text
+from gaitcore.sim.field import TARGET_Y_MAX, TARGET_Y_MIN
 
 __all__ = ["TrainSettings", "train", "configure", "run", "BACKENDS"]
 
@@ -65,9 +66,9 @@ def settings_from_args(args) -> dict:
     return s
 
 
-#: The target band of runs whose settings predate ``--target-band`` (the three boundary
-#: cells centred on the start row).
-LEGACY_TARGET_BAND_CM = [34.0, 85.0]
+#: The field's own target band in cm (the three boundary cells centred on the start row):
+#: ``--target-band``'s default, and the band of runs whose settings predate the option.
+LEGACY_TARGET_BAND_CM = [round(TARGET_Y_MIN * 100, 6), round(TARGET_Y_MAX * 100, 6)]
 
 
 def field_of(settings: dict):
