@@ -1,1 +1,2 @@
-"""Verification harness: one scenario layer run on the Amaranth simulator and under cocotb."""
+"""Verification and experiments: core verification (verify/), RTL and synthesis (rtl/), the
+closed loop (loop/), experiments (experiments/) and benchmarks (bench/)."""

@@ -14,13 +14,13 @@ import sys
 # name -> (module, one-line help, longer description)
 COMMANDS: dict[str, tuple[str, str, str]] = {
     "demo": (
-        "gaitcore.cosim.demo",
+        "gaitcore.cosim.experiments.straight_walk.demo",
         "the main job: build, check and report into a run folder",
         "Run the main job of the README's first command and write its plots and report "
         "under --out.",
     ),
     "train": (
-        "gaitcore.cosim.train",
+        "gaitcore.cosim.experiments.straight_walk.train",
         "learn to walk straight: Q-learning in closed loop with the MuJoCo humanoid",
         "Train the controller (bit-true or float model) on the simulated training "
         "platform. Writes per-episode metrics (JSON, CSV), walking-path plots by stage, "
@@ -28,7 +28,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "--out; checkpoints after every episode, --resume continues an interrupted run.",
     ),
     "verilog": (
-        "gaitcore.cosim.verilog_cli",
+        "gaitcore.commands.verilog",
         "write Verilog and a JSON port map for each core",
         "Convert cores to Verilog with stable module and port names. For each core CORE, "
         "writes DIR/CORE.v and DIR/CORE.json (ports, widths, fixed-point formats, units, "
@@ -41,26 +41,26 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "project. `gaitcore bench --list` shows the benchmarks.",
     ),
     "plot": (
-        "gaitcore.cosim.plot_cli",
+        "gaitcore.commands.plot",
         "draw figures (PNG) and write their data (JSON/CSV)",
         "Draw a figure of one part of the project: `gaitcore plot TARGET --out DIR`. "
         "`gaitcore plot --help` lists the targets; each has its own --help.",
     ),
     "synth": (
-        "gaitcore.cosim.synth",
+        "gaitcore.cosim.rtl.synth",
         "area and fmax of cores on the open ECP5 flow (Yosys + nextpnr)",
         "Synthesise cores with Yosys synth_ecp5 and place and route them with nextpnr-ecp5 "
         "(LFE5U-25F, CABGA256, speed 6, 100 MHz by default; out of context). Prints a "
         "table of LUT4, FF, CCU2C, MULT18X18D, DP16KD and fmax; --json FILE writes it.",
     ),
     "formats": (
-        "gaitcore.cosim.formats_cli",
+        "gaitcore.commands.formats",
         "list every fixed-point format of the project",
         "Print the table of fixed-point formats (the source of docs/fixed-point.md), "
         "or write it as Markdown with --markdown FILE.",
     ),
     "ik": (
-        "gaitcore.cosim.ik_cli",
+        "gaitcore.commands.ik",
         "joint angles and servo goals of one leg for an ankle target",
         "Solve the leg inverse kinematics (docs/ik.md) for the ankle position LX LY LZ "
         "relative to the hip (LZ downwards, > 0) and print the six joint angles, the servo "
@@ -75,7 +75,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "FILE.json (outcome and platform events) and optionally a still PNG.",
     ),
     "walk": (
-        "gaitcore.cosim.walk_cli",
+        "gaitcore.cosim.experiments.straight_walk.walk",
         "walk a learned policy with the hardware (or a model) driving the robot",
         "Hardware in the loop: the controller core (Amaranth simulator, or its Verilog on "
         "Icarus or Verilator) or a model runs a Q-table (--qtable, from `gaitcore train`) "
@@ -83,7 +83,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "walk.csv, the paths plot and, with --video, a film of the walk.",
     ),
     "drift": (
-        "gaitcore.sim.drift_cli",
+        "gaitcore.cosim.experiments.straight_walk.drift",
         "walk robot instances untrained (phi = 0) and plot their drift",
         "Seeded open-loop walks of the MuJoCo robot from the start cell towards the target "
         "line, alone on a flat floor. Writes DIR/walk.json, DIR/walk.csv (distance walked, "

@@ -276,7 +276,7 @@ class LegIK(wiring.Component):
     Attributes
     ----------
     latency : None
-        Variable (lanes share the engines); :mod:`gaitcore.cosim.bench_ik` measures it
+        Variable (lanes share the engines); :mod:`gaitcore.cosim.bench.ik` measures it
         (default configuration: 317 clocks per leg iterative, 81 pipelined).
     setup_cycles : int
         Clocks from taking a leg to its ``A * B`` being ready for the square root (12 by

@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from gaitcore.cosim.bench_cordic import measure_timing
-from gaitcore.cosim.harness import StreamCase, run_amaranth, run_cocotb
+from gaitcore.cosim.bench.cordic import measure_timing
+from gaitcore.cosim.verify.harness import StreamCase, run_amaranth, run_cocotb
 from gaitcore.golden.cordic import (DEFAULT_CONFIG, CordicConfig, Mode, angle_error,
                                     cordic_bittrue)
 from gaitcore.golden.cordic_accuracy import DIV_MIN_DIVISOR, atan2_bound_deg

@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from gaitcore.cosim.formats_cli import markdown_table, table_in_doc
+from gaitcore.commands.formats import markdown_table, table_in_doc
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 

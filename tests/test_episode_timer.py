@@ -5,7 +5,7 @@ next episode's 60/t.  On the bit-true controller and on the top-level core."""
 import numpy as np
 import pytest
 
-from gaitcore.cosim.hw_port import run_in_amaranth
+from gaitcore.cosim.loop.hardware import run_in_amaranth
 from gaitcore.golden.controller import BitTrueController, ControllerConfig, FloatController
 from gaitcore.golden.fixedpoint import round_shift
 from gaitcore.golden.learner import PARAM_FMT, Algorithm, Kind, LearnerParams

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given, settings, strategies as st
 
-from gaitcore.cosim.oscillator_tb import POS_TOL_MM, YAW_TOL_DEG
+from gaitcore.cosim.verify.oscillator import POS_TOL_MM, YAW_TOL_DEG
 from gaitcore.golden.fixedpoint import registered_formats
 from gaitcore.golden.gait import NINE_ACTIONS, FloatGait, GaitParams, trajectory
 from gaitcore.golden.gait_bittrue import (

@@ -12,8 +12,8 @@ from amaranth.lib.wiring import In, Out
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gaitcore.cosim import harness
-from gaitcore.cosim.harness import (HarnessError, PayloadCodec, StreamCase, run_amaranth,
+from gaitcore.cosim.verify import harness
+from gaitcore.cosim.verify.harness import (HarnessError, PayloadCodec, StreamCase, run_amaranth,
                                     run_cocotb)
 from gaitcore.golden.isqrt import IsqrtConfig, isqrt_bittrue
 from gaitcore.hdl.isqrt import Isqrt

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gaitcore.cosim.harness import StreamCase, run_amaranth, run_cocotb
+from gaitcore.cosim.verify.harness import StreamCase, run_amaranth, run_cocotb
 from gaitcore.golden.isqrt import (MAX_WIDTH, MIN_WIDTH, IsqrtConfig, isqrt_bittrue,
                                    isqrt_float, isqrt_round)
 from gaitcore.hdl.isqrt import Isqrt

@@ -5,7 +5,7 @@ experiences per algorithm."""
 import numpy as np
 import pytest
 
-from gaitcore.cosim.learner_tb import (expected, param_ops, random_experiences, run_cocotb)
+from gaitcore.cosim.verify.learner import (expected, param_ops, random_experiences, run_cocotb)
 from gaitcore.golden.gridfield import GridField, record_learning_run
 from gaitcore.golden.learner import (
     Q_FMT, TIMER_FMT, Algorithm, Experience, Kind, LearnerConfig, LearnerFloat,

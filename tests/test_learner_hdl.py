@@ -9,7 +9,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from gaitcore.cosim.learner_tb import (expected, param_ops, random_experiences,
+from gaitcore.cosim.verify.learner import (expected, param_ops, random_experiences,
                                        run_amaranth)
 from gaitcore.golden.gridfield import GridField, record_learning_run
 from gaitcore.golden.learner import (

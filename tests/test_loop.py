@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 
 from gaitcore.cli import main
-from gaitcore.cosim.hil import run_backend
-from gaitcore.cosim.hw_port import run_in_amaranth
-from gaitcore.cosim.train import read_qtable, write_qtable
+from gaitcore.cosim.experiments.straight_walk.jobs import run_backend
+from gaitcore.cosim.loop.hardware import run_in_amaranth
+from gaitcore.cosim.experiments.straight_walk.train import read_qtable, write_qtable
 from gaitcore.golden.controller import BitTrueController, ControllerConfig, FloatController
 from gaitcore.golden.learner import ACTION_PHI, Algorithm, Kind, LearnerParams, Q_FMT
 from gaitcore.sim.walker import WALK_GAIT

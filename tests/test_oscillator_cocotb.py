@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import pytest
 
-from gaitcore.cosim.oscillator_cocotb import run_cocotb
-from gaitcore.cosim.oscillator_tb import WalkScenario, check_walk, random_walk
+from gaitcore.cosim.verify.oscillator_cocotb import run_cocotb
+from gaitcore.cosim.verify.oscillator import WalkScenario, check_walk, random_walk
 from gaitcore.golden.gait import GaitParams
 
 

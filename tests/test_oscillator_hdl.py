@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gaitcore.cosim.oscillator_tb import WalkScenario, check_walk, random_walk, run_amaranth
+from gaitcore.cosim.verify.oscillator import WalkScenario, check_walk, random_walk, run_amaranth
 from gaitcore.golden.gait import NINE_ACTIONS, GaitParams
 from gaitcore.golden.gait_bittrue import (
     POS, OscConfig, ParamCodes, encode_params, shape_code, PHASE_BITS)
@@ -100,7 +100,7 @@ def test_rails_saturate_never_wrap():
 
 def test_overrun_flag_when_ticks_come_faster_than_samples_are_taken():
     from amaranth.sim import Simulator
-    from gaitcore.cosim.oscillator_tb import cfg_codec
+    from gaitcore.cosim.verify.oscillator import cfg_codec
 
     dut = Oscillator()
     p = GaitParams(period=0.08)

@@ -159,7 +159,7 @@ def test_walk_command_writes_figures_and_refuses_bad_input(tmp_path, capsys):
 
 
 def test_sim_bench_reports_its_figures():
-    from gaitcore.cosim import bench_sim
+    from gaitcore.cosim.bench import sim as bench_sim
 
     figures = bench_sim.run(argparse.Namespace(quick=True, strides=25, robot="perfect"))
     assert figures["strides"] == 4 and not figures["fell"]

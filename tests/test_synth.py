@@ -2,7 +2,7 @@
 
 import pytest
 
-from gaitcore.cosim import synth
+from gaitcore.cosim.rtl import synth
 from gaitcore.hdl.registry import CORES
 
 

@@ -13,7 +13,7 @@ from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from gaitcore.cli import main
-from gaitcore.cosim.verilog import VERILATOR_WAIVERS, port_map, write_core
+from gaitcore.cosim.rtl.verilog import VERILATOR_WAIVERS, port_map, write_core
 from gaitcore.hdl import registry
 from gaitcore.hdl.registry import CORES, load_core
 
@@ -163,7 +163,7 @@ class Tiny(wiring.Component):
 
 
 def test_port_docs_typo_is_an_error():
-    from gaitcore.cosim.verilog import convert
+    from gaitcore.cosim.rtl.verilog import convert
     core = Tiny({"i.payload.aa": {"format": None, "unit": "", "meaning": "typo"}})
     with pytest.raises(ValueError, match="do not exist: i.payload.aa"):
         port_map(core, "tiny", convert(core, "tiny"))

@@ -3,7 +3,7 @@
 The oscillator is not a one-in, one-out stream core (it has a configuration stream, control
 pulses, per-stride command inputs and a sample stream out), so it has its own bench in the
 harness's style: :class:`WalkBench` is the simulator-free part shared by the Amaranth
-backend here and the cocotb test (:mod:`gaitcore.cosim.oscillator_cocotb`).  Per
+backend here and the cocotb test (:mod:`gaitcore.cosim.verify.oscillator_cocotb`).  Per
 transaction (one control tick):
 
 * driver: pulses ``tick`` after a random gap (or lets the core's divider tick), and after a
@@ -32,13 +32,13 @@ __all__ = ["random_walk", "float_errors", "phase_runs", "check_walk", "WalkScena
 
 
 def payload_codec():
-    from gaitcore.cosim.harness import PayloadCodec
+    from gaitcore.cosim.verify.harness import PayloadCodec
     from gaitcore.hdl.oscillator import SAMPLE_LAYOUT
     return PayloadCodec.from_layout(SAMPLE_LAYOUT)
 
 
 def cfg_codec():
-    from gaitcore.cosim.harness import PayloadCodec
+    from gaitcore.cosim.verify.harness import PayloadCodec
     from gaitcore.hdl.oscillator import PARAM_LAYOUT
     return PayloadCodec.from_layout(PARAM_LAYOUT)
 

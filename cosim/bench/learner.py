@@ -60,7 +60,7 @@ def _config(args) -> LearnerConfig:
 def measure_cycles(cfg: LearnerConfig, n: int, seed: int = 0,
                    arch: str = "pipelined") -> tuple[dict, dict]:
     """Back-to-back random experiences per algorithm on the Amaranth simulator."""
-    from gaitcore.cosim.learner_tb import param_ops, run_amaranth
+    from gaitcore.cosim.verify.learner import param_ops, run_amaranth
 
     rng = np.random.default_rng(seed)
     per_alg, by_len = {}, {}
@@ -91,7 +91,7 @@ def measure_cycles(cfg: LearnerConfig, n: int, seed: int = 0,
 def measure_action_cycles(cfg: LearnerConfig, n: int = 8, arch: str = "sequential") -> float:
     """Mean clocks per action request, from request offered to answer taken (the answers
     are taken at once; a run of requests and nothing else)."""
-    from gaitcore.cosim.learner_tb import run_amaranth
+    from gaitcore.cosim.verify.learner import run_amaranth
 
     base = run_amaranth(cfg, [], arch=arch).cycles
     out = run_amaranth(cfg, [("act", s % cfg.n_states) for s in range(n)], arch=arch)

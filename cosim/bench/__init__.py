@@ -19,19 +19,19 @@ from gaitcore.files import atomic_write_json
 
 # name -> (module, help)
 BENCHES: dict[str, tuple[str, str]] = {
-    "cordic": ("gaitcore.cosim.bench_cordic",
+    "cordic": ("gaitcore.cosim.bench.cordic",
                "CORDIC accuracy, latency, throughput and simulator speed"),
-    "oscillator": ("gaitcore.cosim.bench_oscillator",
+    "oscillator": ("gaitcore.cosim.bench.oscillator",
                    "gait oscillator cycles per sample, error against the float model, area"),
-    "ik": ("gaitcore.cosim.bench_ik",
+    "ik": ("gaitcore.cosim.bench.ik",
            "leg IK accuracy vs the float model, cycles per leg and update, area"),
-    "learner": ("gaitcore.cosim.bench_learner",
+    "learner": ("gaitcore.cosim.bench.learner",
                 "RL core cycles per update and trace cost, error bounds, grid-field run"),
-    "loop": ("gaitcore.cosim.bench_loop",
+    "loop": ("gaitcore.cosim.bench.loop",
              "closed loop: real-time factor of every controller backend, side by side"),
-    "sim": ("gaitcore.cosim.bench_sim",
+    "sim": ("gaitcore.cosim.bench.sim",
             "MuJoCo robot walking with the training platform: real-time factor"),
-    "platform": ("gaitcore.sim.platform_bench",
+    "platform": ("gaitcore.cosim.bench.platform",
                  "training platform following the walking robot: tracking error, rope "
                  "slack, cost per tick (ideal and camera)"),
 }

@@ -1,7 +1,7 @@
 """Scenarios for the learner core, and their Amaranth-simulator backend.
 
 A *scenario* is a list of operations, the same for every backend (this module's Amaranth
-testbench, and the cocotb testbench in :mod:`gaitcore.cosim.learner_cocotb`):
+testbench, and the cocotb testbench in :mod:`gaitcore.cosim.verify.learner_cocotb`):
 
 * ``("cfg", addr, value)`` -- a register write (:class:`gaitcore.hdl.learner.Reg`);
 * ``("clear",)`` -- the clear strobe (the backend waits until the core is idle again);
@@ -350,7 +350,7 @@ def run_cocotb(config: LearnerConfig, ops, name: str, simulator: str = "icarus",
 
     from .harness import PayloadCodec, _runner, _skip_or_fail, case_dir
     from .learner_cocotb import CASE_ENV
-    from .verilog import VERILATOR_WAIVERS, write_core
+    from gaitcore.cosim.rtl.verilog import VERILATOR_WAIVERS, write_core
 
     exe = "iverilog" if simulator == "icarus" else "verilator"
     if shutil.which(exe) is None:
@@ -384,7 +384,7 @@ def run_cocotb(config: LearnerConfig, ops, name: str, simulator: str = "icarus",
     case_file = folder / f"{name}.case.json"
     case_file.write_text(json.dumps(spec))
     try:
-        runner.test(test_module="gaitcore.cosim.learner_cocotb", hdl_toplevel="dut",
+        runner.test(test_module="gaitcore.cosim.verify.learner_cocotb", hdl_toplevel="dut",
                     test_dir=folder, build_dir=folder, extra_env={CASE_ENV: str(case_file)},
                     timescale=("1ns", "1ps"), log_file=folder / f"{name}.sim.log")
     except SystemExit:

@@ -11,7 +11,7 @@ import importlib
 
 # target -> (module, help)
 TARGETS: dict[str, tuple[str, str]] = {
-    "gait": ("gaitcore.cosim.plot_gait",
+    "gait": ("gaitcore.cosim.experiments.straight_walk.gait_figure",
              "CoM and ankle trajectories and footprints of walks (paper 000, Fig. 14)"),
 }
 

@@ -1,6 +1,6 @@
-"""cocotb testbench of the learner core: the cocotb backend of :mod:`gaitcore.cosim.learner_tb`.
+"""cocotb testbench of the learner core: the cocotb backend of :mod:`gaitcore.cosim.verify.learner`.
 
-Launched by :func:`gaitcore.cosim.learner_tb.run_cocotb`, never by hand.  The scenario file
+Launched by :func:`gaitcore.cosim.verify.learner.run_cocotb`, never by hand.  The scenario file
 named by ``$GAITCORE_LEARNER_CASE`` holds the operations, the payload layouts of every
 stream and the answers the bit-true model gave; :class:`TB` plays the operations
 (:class:`Driver`), collects what the core answers (:class:`Monitor`), compares each answer
@@ -20,7 +20,7 @@ import cocotb
 from cocotb.clock import Clock
 from cocotb.triggers import ReadOnly, RisingEdge
 
-from gaitcore.cosim.harness import PayloadCodec
+from gaitcore.cosim.verify.harness import PayloadCodec
 
 CASE_ENV = "GAITCORE_LEARNER_CASE"
 CLOCK_NS = 10

@@ -1,4 +1,4 @@
-"""cocotb backend of the oscillator walk bench (:class:`~gaitcore.cosim.oscillator_tb.WalkBench`).
+"""cocotb backend of the oscillator walk bench (:class:`~gaitcore.cosim.verify.oscillator.WalkBench`).
 
 :func:`run_cocotb` converts the core to Verilog, builds it for Icarus Verilog or Verilator
 and runs :func:`walk` (the cocotb test in this module) with the scenario passed through a
@@ -23,14 +23,14 @@ RESET_CYCLES = 3
 
 
 def run_cocotb(scenario, simulator: str = "icarus"):
-    """Run a :class:`~gaitcore.cosim.oscillator_tb.WalkScenario` on the generated Verilog.
+    """Run a :class:`~gaitcore.cosim.verify.oscillator.WalkScenario` on the generated Verilog.
 
-    Returns a :class:`~gaitcore.cosim.oscillator_tb.WalkResult`.  Under pytest a missing
+    Returns a :class:`~gaitcore.cosim.verify.oscillator.WalkResult`.  Under pytest a missing
     simulator skips the test.
     """
-    from gaitcore.cosim.harness import SIMULATORS, _runner, _skip_or_fail, case_dir
-    from gaitcore.cosim.oscillator_tb import WalkResult
-    from gaitcore.cosim.verilog import VERILATOR_WAIVERS, verilator_make_env, write_core
+    from gaitcore.cosim.verify.harness import SIMULATORS, _runner, _skip_or_fail, case_dir
+    from gaitcore.cosim.verify.oscillator import WalkResult
+    from gaitcore.cosim.rtl.verilog import VERILATOR_WAIVERS, verilator_make_env, write_core
     from gaitcore.hdl.oscillator import Oscillator
 
     if simulator not in SIMULATORS:
@@ -55,7 +55,7 @@ def run_cocotb(scenario, simulator: str = "icarus"):
     case = folder / "walk.json"
     case.write_text(json.dumps({"scenario": scenario.to_json(), "result": str(result)}))
     try:
-        runner.test(test_module="gaitcore.cosim.oscillator_cocotb", hdl_toplevel=TOPLEVEL,
+        runner.test(test_module="gaitcore.cosim.verify.oscillator_cocotb", hdl_toplevel=TOPLEVEL,
                     test_dir=folder, build_dir=folder, extra_env={WALK_ENV: str(case)},
                     timescale=("1ns", "1ps"), log_file=folder / "sim.log")
     except SystemExit:
@@ -85,7 +85,7 @@ if cocotb is not None:
 
     @cocotb.test()
     async def walk(dut):
-        from gaitcore.cosim.oscillator_tb import WalkBench, WalkScenario, cfg_codec
+        from gaitcore.cosim.verify.oscillator import WalkBench, WalkScenario, cfg_codec
 
         spec = json.loads(Path(os.environ[WALK_ENV]).read_text())
         sc = WalkScenario.from_json(spec["scenario"])

@@ -21,7 +21,7 @@ The bench, per clock cycle:
 
 Payloads are packed and unpacked from the component's signature (the ``StructLayout`` field
 offsets; signed fields are sign-extended), never by hand per core.  Nothing here imports
-cocotb: the cocotb side (:mod:`gaitcore.cosim.tb_stream`) imports this module.
+cocotb: the cocotb side (:mod:`gaitcore.cosim.verify.stream_cocotb`) imports this module.
 
 A failing case raises :class:`HarnessError` naming the transaction, the fields and the VCD
 of a rerun with waves on, under ``build/cosim/<case>/<backend>/``.  ``GAITCORE_WAVES=1``
@@ -120,7 +120,7 @@ class PayloadCodec:
 
     @classmethod
     def from_layout(cls, layout) -> PayloadCodec:
-        from .verilog import payload_fields
+        from gaitcore.cosim.rtl.verilog import payload_fields
         layout = data.Layout.cast(layout)
         return cls(payload_fields(layout), layout.size)
 
@@ -556,7 +556,7 @@ def run_cocotb(case: StreamCase, simulator: str = "icarus", seed: int = 0,
 
     The core is converted to ``build/cosim/<case>/<simulator>/dut.v`` and built there
     (an unchanged ``.v`` is not rebuilt).  Stimulus and expected outputs reach the cocotb
-    test (:mod:`gaitcore.cosim.tb_stream`) through ``case.json``, whose path is passed in
+    test (:mod:`gaitcore.cosim.verify.stream_cocotb`) through ``case.json``, whose path is passed in
     the ``GAITCORE_STREAM_CASE`` environment variable; the test writes ``result.json``.
     Parameters as :func:`run_amaranth`, plus ``simulator`` (``"icarus"`` or
     ``"verilator"``).  Under pytest a missing simulator skips the test with the reason.
@@ -575,7 +575,7 @@ def run_cocotb(case: StreamCase, simulator: str = "icarus", seed: int = 0,
 
 
 def _run_cocotb_in(case: StreamCase, simulator: str, prep: _Prepared, folder: Path) -> Outputs:
-    from .verilog import build_for_cocotb
+    from gaitcore.cosim.rtl.verilog import build_for_cocotb
 
     runner = _runner(simulator)
     # Waves support is always compiled in (cheap); dumping is switched on per run, so a
@@ -608,7 +608,7 @@ def _run_cocotb_in(case: StreamCase, simulator: str, prep: _Prepared, folder: Pa
             args = ({"plusargs": [f"+dumpfile_path={vcd_path}"]} if simulator == "icarus"
                     else {"test_args": ["--trace-file", str(vcd_path)]})
         try:
-            runner.test(test_module="gaitcore.cosim.tb_stream", hdl_toplevel=TOPLEVEL,
+            runner.test(test_module="gaitcore.cosim.verify.stream_cocotb", hdl_toplevel=TOPLEVEL,
                         test_dir=folder, build_dir=folder, extra_env={CASE_ENV: str(case_file)},
                         waves=waves, timescale=("1ns", "1ps"), log_file=folder / "sim.log",
                         **args)

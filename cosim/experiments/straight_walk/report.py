@@ -170,7 +170,7 @@ def plot_qtable(q_codes, path: Path) -> None:
 
 
 def write_report(out: Path, rows, paths, q_codes, settings: dict) -> None:
-    from gaitcore.cosim.train import field_of
+    from gaitcore.cosim.experiments.straight_walk.train import field_of
 
     out = Path(out)
     field = field_of(settings)

@@ -2,11 +2,11 @@
 
 :func:`run_job` converts the top-level controller to Verilog (``build/cosim/controller/
 <simulator>/``; an unchanged ``.v`` is not rebuilt), builds it and runs the cocotb test
-:mod:`gaitcore.cosim.tb_controller`, which starts the clock, resets the core and runs a
-*job* (:mod:`gaitcore.cosim.hil`) with the MuJoCo plant inside the same process.  The job's
+:mod:`gaitcore.cosim.loop.controller_cocotb`, which starts the clock, resets the core and runs a
+*job* (:mod:`gaitcore.cosim.experiments.straight_walk.jobs`) with the MuJoCo plant inside the same process.  The job's
 description and its result travel as JSON/NPZ files named in environment variables.
 
-:class:`CocotbBus` is the cocotb twin of :class:`gaitcore.cosim.hw_port.AmaranthBus`: it
+:class:`CocotbBus` is the cocotb twin of :class:`gaitcore.cosim.loop.hardware.AmaranthBus`: it
 wakes on the handshake edges (``await RisingEdge(valid)`` while the core computes), not on
 every clock.
 """
@@ -48,7 +48,7 @@ class CocotbBus:
     """Bus over the cocotb handle of the controller's Verilog (``<port>__valid`` etc.)."""
 
     def __init__(self, dut, component):
-        from gaitcore.cosim.harness import PayloadCodec
+        from gaitcore.cosim.verify.harness import PayloadCodec
 
         self.dut = dut
         self._codec = {}
@@ -122,8 +122,8 @@ def _with_progress(fn, progress: Path, job: dict) -> None:
 
 def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
     """Run a hardware-in-the-loop job on the controller's Verilog; return its result."""
-    from gaitcore.cosim.harness import _skip_or_fail, build_root
-    from gaitcore.cosim.verilog import build_for_cocotb
+    from gaitcore.cosim.verify.harness import _skip_or_fail, build_root
+    from gaitcore.cosim.rtl.verilog import build_for_cocotb
     from gaitcore.hdl.controller import Controller
 
     if simulator not in SIMULATORS:
@@ -157,7 +157,7 @@ def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
 
         def simulate():
             try:
-                runner.test(test_module="gaitcore.cosim.tb_controller",
+                runner.test(test_module="gaitcore.cosim.loop.controller_cocotb",
                             hdl_toplevel=TOPLEVEL, test_dir=folder, build_dir=folder,
                             extra_env=env, timescale=("1ns", "1ps"),
                             log_file=folder / "sim.log")
@@ -168,5 +168,5 @@ def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
         if not result.exists():
             raise RuntimeError(f"the {simulator} closed-loop run left no result; see "
                                f"{folder / 'sim.log'}")
-        from gaitcore.cosim.hil import load_result
+        from gaitcore.cosim.experiments.straight_walk.jobs import load_result
         return load_result(result)

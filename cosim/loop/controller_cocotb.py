@@ -1,7 +1,7 @@
 """cocotb test: the controller's Verilog in closed loop with the MuJoCo plant.
 
-Launched by :func:`gaitcore.cosim.hw_cocotb.run_job`, never by hand: the job file named by
-``$GAITCORE_HIL_JOB`` says what to run (:func:`gaitcore.cosim.hil.walk_job`); the result
+Launched by :func:`gaitcore.cosim.loop.cocotb_run.run_job`, never by hand: the job file named by
+``$GAITCORE_HIL_JOB`` says what to run (:func:`gaitcore.cosim.experiments.straight_walk.jobs.walk_job`); the result
 goes to the file the job names.
 """
 
@@ -14,9 +14,9 @@ import cocotb
 from cocotb.clock import Clock
 from cocotb.triggers import RisingEdge
 
-from gaitcore.cosim.hil import job_config, save_result, walk_job
-from gaitcore.cosim.hw_cocotb import JOB_ENV, CocotbBus
-from gaitcore.cosim.hw_port import HardwarePort
+from gaitcore.cosim.experiments.straight_walk.jobs import job_config, save_result, walk_job
+from gaitcore.cosim.loop.cocotb_run import JOB_ENV, CocotbBus
+from gaitcore.cosim.loop.hardware import HardwarePort
 
 
 @cocotb.test()

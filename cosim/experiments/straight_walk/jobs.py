@@ -25,14 +25,14 @@ BACKENDS = ("float", "fixed", "amaranth", "icarus", "verilator")
 
 
 def job_config(job: dict):
-    from gaitcore.cosim.train import controller_config
+    from gaitcore.cosim.experiments.straight_walk.train import controller_config
     return controller_config(job["settings"], job.get("epsilon", 0.0))
 
 
 async def walk_job(port, job: dict) -> dict:
-    from gaitcore.cosim.loop import run_episode
-    from gaitcore.cosim.plant import Plant
-    from gaitcore.cosim.train import episode_seed, field_of, robot_instance
+    from gaitcore.cosim.loop.episode import run_episode
+    from gaitcore.cosim.experiments.straight_walk.plant import Plant
+    from gaitcore.cosim.experiments.straight_walk.train import episode_seed, field_of, robot_instance
     from gaitcore.sim.walker import WALK_GAIT
 
     t0 = time.perf_counter()
@@ -124,17 +124,17 @@ class VideoRecorder:
 
 def run_backend(backend: str, job: dict) -> dict:
     """Run ``job`` on a backend by name; return :func:`walk_job`'s result."""
-    from gaitcore.cosim.loop import ModelPort, run_sync
+    from gaitcore.cosim.loop.episode import ModelPort, run_sync
 
     if backend not in BACKENDS:
         raise ValueError(f"--backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     if backend in ("float", "fixed"):
         return run_sync(walk_job(ModelPort(backend, job_config(job)), job))
     if backend == "amaranth":
-        from gaitcore.cosim.hw_port import run_in_amaranth
+        from gaitcore.cosim.loop.hardware import run_in_amaranth
         return run_in_amaranth(job_config(job), lambda port: walk_job(port, job),
                                configure=False)
-    from gaitcore.cosim.hw_cocotb import run_job
+    from gaitcore.cosim.loop.cocotb_run import run_job
     return run_job(backend, job)
 
 

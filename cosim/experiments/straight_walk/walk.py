@@ -21,7 +21,7 @@ __all__ = ["configure", "run"]
 
 
 def configure(parser) -> None:
-    from gaitcore.cosim.hil import BACKENDS
+    from gaitcore.cosim.experiments.straight_walk.jobs import BACKENDS
     parser.add_argument("--backend", default="icarus", choices=BACKENDS,
                         help="controller: amaranth, icarus or verilator (the hardware), "
                              "fixed or float (models); default icarus")
@@ -44,8 +44,8 @@ def walk(backend: str, qtable, out: Path, *, robot: str = "default", episodes: i
          seed: int = 1, epsilon: float = 0.0, max_seconds: float = 60.0,
          video: str | None = None, record_goals: bool = False,
          target_band=None) -> dict:
-    from gaitcore.cosim.hil import run_backend
-    from gaitcore.cosim.train import LEGACY_TARGET_BAND_CM, field_of, read_qtable, robot_instance
+    from gaitcore.cosim.experiments.straight_walk.jobs import run_backend
+    from gaitcore.cosim.experiments.straight_walk.train import LEGACY_TARGET_BAND_CM, field_of, read_qtable, robot_instance
 
     if not 1 <= episodes <= 100:
         raise ValueError(f"--episodes must be in [1, 100], got {episodes}")
@@ -87,7 +87,7 @@ def plot_walks(rows, paths, path: Path, backend: str, field=None) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from gaitcore.cosim.report import _field, _save
+    from gaitcore.cosim.experiments.straight_walk.report import _field, _save
     from gaitcore.sim.field import DEFAULT_FIELD
 
     fig, ax = plt.subplots(figsize=(8, 4.4))

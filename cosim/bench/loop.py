@@ -43,7 +43,7 @@ def job(seconds: float, seed: int = 7) -> dict:
 
 
 def run(args) -> dict:
-    from gaitcore.cosim.hil import run_backend
+    from gaitcore.cosim.experiments.straight_walk.jobs import run_backend
 
     seconds = 1.0 if args.quick else args.seconds
     am_seconds = min(seconds, 0.5 if args.quick else args.amaranth_seconds)

@@ -162,8 +162,8 @@ def prepare_out(out: Path, settings: dict, resume: bool) -> bool:
 
 def train(settings: dict, episodes: int, out: Path, resume: bool = False,
           progress: bool = True, log=print) -> list[dict]:
-    from gaitcore.cosim.loop import ModelPort, run_episode, run_sync
-    from gaitcore.cosim.plant import Plant
+    from gaitcore.cosim.loop.episode import ModelPort, run_episode, run_sync
+    from gaitcore.cosim.experiments.straight_walk.plant import Plant
     from gaitcore.sim.walker import WALK_GAIT
 
     if settings["backend"] not in TRAIN_BACKENDS:
@@ -212,7 +212,7 @@ def train(settings: dict, episodes: int, out: Path, resume: bool = False,
             bar.close()
         plant.close()
     write_qtable(out, port.q_codes())
-    from gaitcore.cosim.report import write_report
+    from gaitcore.cosim.experiments.straight_walk.report import write_report
     write_report(out, rows, paths, port.q_codes(), settings)
     return rows
 

@@ -49,10 +49,10 @@ def configure(parser):
 
 
 def run(args) -> int:
-    from gaitcore.cosim import bench_cordic
-    from gaitcore.cosim.train import LEGACY_TARGET_BAND_CM
-    from gaitcore.cosim.verilog import write_core
-    from gaitcore.cosim.walk_cli import walk
+    from gaitcore.cosim.bench import cordic as bench_cordic
+    from gaitcore.cosim.experiments.straight_walk.train import LEGACY_TARGET_BAND_CM
+    from gaitcore.cosim.rtl.verilog import write_core
+    from gaitcore.cosim.experiments.straight_walk.walk import walk
     from gaitcore.hdl.registry import CORES, load_core, module_name
 
     out = ensure_out_dir(args.out)

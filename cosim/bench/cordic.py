@@ -119,7 +119,7 @@ def plot_iterations(rows: list[dict], path: str) -> None:
 
 
 def _speed_case(cfg: CordicConfig, n: int, seed: int = 11):
-    from gaitcore.cosim.harness import StreamCase
+    from gaitcore.cosim.verify.harness import StreamCase
     from gaitcore.hdl.cordic import Cordic
 
     rng = np.random.default_rng(seed)
@@ -137,7 +137,7 @@ def _speed_case(cfg: CordicConfig, n: int, seed: int = 11):
 
 
 def sim_speed(cfg: CordicConfig, simulators: list[str], n: int) -> dict:
-    from gaitcore.cosim import harness
+    from gaitcore.cosim.verify import harness
 
     out = {}
     case = _speed_case(cfg, n)

@@ -1,9 +1,9 @@
 """cocotb testbench for one-in, one-out stream cores: the cocotb backend of the harness.
 
-Launched by :func:`gaitcore.cosim.harness.run_cocotb`, never by hand: the case file named by
+Launched by :func:`gaitcore.cosim.verify.harness.run_cocotb`, never by hand: the case file named by
 ``$GAITCORE_STREAM_CASE`` holds the packed input payloads, the expected outputs, the payload
 layouts and the stall settings.  :class:`TB` wires the shared cycle-level bench
-(:class:`~gaitcore.cosim.harness.StreamBench`: driver, monitor, reference outputs, in-order
+(:class:`~gaitcore.cosim.verify.harness.StreamBench`: driver, monitor, reference outputs, in-order
 scoreboard) to the simulator and writes the outputs, statistics and errors to the result
 file that the harness reads back.
 
@@ -24,7 +24,7 @@ import cocotb
 from cocotb.clock import Clock
 from cocotb.triggers import ReadOnly, RisingEdge
 
-from gaitcore.cosim.harness import CASE_ENV, PayloadCodec, StreamBench
+from gaitcore.cosim.verify.harness import CASE_ENV, PayloadCodec, StreamBench
 
 CLOCK_NS = 10
 RESET_CYCLES = 2

@@ -8,7 +8,7 @@ import traceback
 from gaitcore.files import ensure_out_dir
 from gaitcore.hdl.registry import CORES, check_names, load_core, module_name
 
-from .verilog import write_core
+from gaitcore.cosim.rtl.verilog import write_core
 
 
 def configure(parser):

@@ -3,7 +3,7 @@
 :class:`HardwarePort` speaks to the core's ports through a small *bus* with three
 coroutines (``put`` a stream transaction, ``get`` one, ``pulse`` a strobe), so the same port
 drives the Amaranth simulator (:class:`AmaranthBus`) and the generated Verilog under cocotb
-(:class:`gaitcore.cosim.hw_cocotb.CocotbBus`); ``set`` holds a level input.  Either way Python wakes once per
+(:class:`gaitcore.cosim.loop.cocotb_run.CocotbBus`); ``set`` holds a level input.  Either way Python wakes once per
 transaction, never once per clock.
 """
 

@@ -42,7 +42,7 @@ def configure(parser):
 
 
 def _bittrue_errors(cfg, params: GaitParams, phis) -> tuple[float, float]:
-    from gaitcore.cosim.oscillator_tb import WalkScenario, float_errors
+    from gaitcore.cosim.verify.oscillator import WalkScenario, float_errors
     sc = WalkScenario(params, phis, config=cfg)
     codes = np.array([s.codes for s in sc.expected()], dtype=np.int64)
     return float_errors(sc, codes)
@@ -83,7 +83,7 @@ def synth_stats(component, top: str) -> dict:
 def run(args) -> dict:
     from tqdm import tqdm
 
-    from gaitcore.cosim.oscillator_tb import (
+    from gaitcore.cosim.verify.oscillator import (
         WalkScenario, check_walk, random_walk, run_amaranth)
     from gaitcore.golden.gait_bittrue import DEFAULT_OSC, OscConfig
 

@@ -1,0 +1,1 @@
+"""Experiments, one folder each, on the shared run-folder library (:mod:`.runfolder`)."""

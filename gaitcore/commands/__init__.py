@@ -1,0 +1,2 @@
+"""The command line's subcommands, one thin module each: parse, call a library function,
+print.  Library code never imports these modules."""
