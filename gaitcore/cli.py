@@ -1,8 +1,9 @@
 """The ``gaitcore`` command line: one entry point, one subcommand per job.
 
-Each subcommand lives in its own module, which provides ``configure(parser)`` and
-``run(args) -> int``; the module is imported only when its subcommand runs, so ``--help``
-stays fast and a missing optional tool only affects the command that needs it.
+Each subcommand lives in its own module of :mod:`gaitcore.commands`, which provides
+``configure(parser)`` and ``run(args) -> int``; the module is imported only when its
+subcommand runs (by name, below), so ``--help`` stays fast and a missing optional tool only
+affects the command that needs it.
 """
 
 from __future__ import annotations
@@ -14,13 +15,13 @@ import sys
 # name -> (module, one-line help, longer description)
 COMMANDS: dict[str, tuple[str, str, str]] = {
     "demo": (
-        "gaitcore.cosim.experiments.straight_walk.demo",
+        "gaitcore.commands.demo",
         "the main job: build, check and report into a run folder",
         "Run the main job of the README's first command and write its plots and report "
         "under --out.",
     ),
     "train": (
-        "gaitcore.cosim.experiments.straight_walk.train",
+        "gaitcore.commands.train",
         "learn to walk straight: Q-learning in closed loop with the MuJoCo humanoid",
         "Train the controller (bit-true or float model) on the simulated training "
         "platform. Writes per-episode metrics (JSON, CSV), walking-path plots by stage, "
@@ -35,7 +36,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "handshake and latency). With no CORE, writes every core.",
     ),
     "bench": (
-        "gaitcore.cosim.bench",
+        "gaitcore.commands.bench",
         "run a benchmark and report its figures (optionally as JSON)",
         "Measure accuracy, latency, throughput and simulation speed of a part of the "
         "project. `gaitcore bench --list` shows the benchmarks.",
@@ -47,7 +48,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "`gaitcore plot --help` lists the targets; each has its own --help.",
     ),
     "synth": (
-        "gaitcore.cosim.rtl.synth",
+        "gaitcore.commands.synth",
         "area and fmax of cores on the open ECP5 flow (Yosys + nextpnr)",
         "Synthesise cores with Yosys synth_ecp5 and place and route them with nextpnr-ecp5 "
         "(LFE5U-25F, CABGA256, speed 6, 100 MHz by default; out of context). Prints a "
@@ -67,7 +68,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "goal positions, the reach flag and the forward-kinematics check as JSON.",
     ),
     "render": (
-        "gaitcore.sim.render",
+        "gaitcore.commands.render",
         "film an episode of the training platform offscreen (MP4)",
         "Film one episode offscreen: the field with its grid and regions, the gantry and "
         "its rope, the robot walking from the start cell until target, danger or a fall, "
@@ -75,7 +76,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "FILE.json (outcome and platform events) and optionally a still PNG.",
     ),
     "walk": (
-        "gaitcore.cosim.experiments.straight_walk.walk",
+        "gaitcore.commands.walk",
         "walk a learned policy with the hardware (or a model) driving the robot",
         "Hardware in the loop: the controller core (Amaranth simulator, or its Verilog on "
         "Icarus or Verilator) or a model runs a Q-table (--qtable, from `gaitcore train`) "
@@ -83,7 +84,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "walk.csv, the paths plot and, with --video, a film of the walk.",
     ),
     "drift": (
-        "gaitcore.cosim.experiments.straight_walk.drift",
+        "gaitcore.commands.drift",
         "walk robot instances untrained (phi = 0) and plot their drift",
         "Seeded open-loop walks of the MuJoCo robot from the start cell towards the target "
         "line, alone on a flat floor. Writes DIR/walk.json, DIR/walk.csv (distance walked, "

@@ -57,8 +57,12 @@ import numpy as np
 
 from .fixedpoint import Fixed, ceil_log2, register, round_shift
 
-__all__ = ["Mode", "CordicConfig", "DEFAULT_CONFIG", "cordic_bittrue", "cordic_float",
+__all__ = ["ARCHS", "Mode", "CordicConfig", "DEFAULT_CONFIG", "cordic_bittrue", "cordic_float",
            "angle_error"]
+
+#: Architectures of the CORDIC-family datapaths (the CORDIC, the square root and the leg IK
+#: built from them): one register stage per step, or one stage used step after step.
+ARCHS = ("pipelined", "iterative")
 
 
 class Mode(enum.IntEnum):

@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from tqdm import tqdm
 
 from gaitcore.golden.learner import ACTION_PHI, Experience, Kind
 
@@ -148,7 +149,6 @@ def record_learning_run(learner, field: GridField, episodes: int, seed: int = 0,
     ops, stats = [], []
     loop = range(episodes)
     if progress:
-        from tqdm import tqdm
         loop = tqdm(loop, desc="episodes", unit="ep")
     for _ in loop:
         s = field.reset(rng)

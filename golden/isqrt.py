@@ -25,6 +25,7 @@ from functools import cached_property
 
 import numpy as np
 
+from .cordic import ARCHS
 from .fixedpoint import Fixed, register
 
 __all__ = ["IsqrtConfig", "DEFAULT_CONFIG", "ARCHS", "isqrt_round", "isqrt_bittrue", "isqrt_float",
@@ -97,7 +98,6 @@ class IsqrtConfig:
         return 1 if arch == "pipelined" else self.digits + 3
 
 
-ARCHS = ("pipelined", "iterative")
 
 
 def _check_arch(arch):

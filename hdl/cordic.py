@@ -11,13 +11,12 @@ from amaranth.hdl import Array, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from gaitcore.golden.cordic import DEFAULT_CONFIG, CordicConfig, Mode
+from gaitcore.golden.cordic import ARCHS, DEFAULT_CONFIG, CordicConfig, Mode
 
 from .fixed import shape
 
 __all__ = ["Cordic", "default_core", "ARCHS"]
 
-ARCHS = ("pipelined", "iterative")
 
 
 def _input_layout(cfg: CordicConfig) -> data.StructLayout:

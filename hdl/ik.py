@@ -33,7 +33,7 @@ from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, fifo, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from gaitcore.golden.cordic import Mode
+from gaitcore.golden.cordic import ARCHS, Mode
 from gaitcore.golden.ik import JOINTS, SIDES
 from gaitcore.golden.ik_bittrue import CORDIC_OPS_PER_LEG, DEFAULT_IK, GOAL, IKConfig
 
@@ -43,9 +43,8 @@ from .isqrt import Isqrt
 
 __all__ = ["LegIK", "ARCHS", "default_lanes", "default_core", "iterative_core"]
 
-#: ``pipelined``: pipelined CORDIC and square root, two lanes (both legs in flight at once).
-#: ``iterative``: iterative CORDIC and square root, one lane (one leg at a time).
-ARCHS = ("pipelined", "iterative")
+# ARCHS: ``pipelined``: pipelined CORDIC and square root, two lanes (both legs in flight at
+# once); ``iterative``: iterative CORDIC and square root, one lane (one leg at a time).
 _DEFAULT_LANES = {"pipelined": 2, "iterative": 1}
 
 

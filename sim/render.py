@@ -1,4 +1,4 @@
-"""``gaitcore render``: film one episode of the training platform offscreen.
+"""Film one episode of the training platform offscreen (``gaitcore render``).
 
 The film shows the field with its grid and regions, the gantry, the rope and the robot from
 the overview camera, with the gantry camera's own image (what the tracker sees) inset in a
@@ -12,7 +12,6 @@ Beside ``FILE.mp4`` it writes ``FILE.json``: the episode's outcome and every pla
 
 from __future__ import annotations
 
-import argparse
 import os
 import tempfile
 from pathlib import Path
@@ -21,43 +20,12 @@ import numpy as np
 
 from gaitcore.files import atomic_write_json, ensure_out_dir
 
-__all__ = ["configure", "run", "film_episode", "POLICIES"]
+__all__ = ["film_episode", "caption", "POLICIES"]
 
 POLICIES = ("straight", "random")
 
 
-def _size(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--size must be WIDTHxHEIGHT, got {text!r}") from None
-    return w, h
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", required=True, metavar="FILE.mp4", help="video to write")
-    parser.add_argument("--still", metavar="FILE.png",
-                        help="also save one frame of the walk (at --still-time) as a PNG")
-    parser.add_argument("--still-time", type=float, default=5.0, metavar="S",
-                        help="episode time of the still frame (s, default 5)")
-    parser.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
-    parser.add_argument("--policy", choices=POLICIES, default="straight",
-                        help="straight: phi = 0 every stride (the untrained gait); random: "
-                             "a random action every stride")
-    parser.add_argument("--robot", default="default", metavar="NAME|FILE.toml",
-                        help="robot config (shipped name or TOML file; default: default)")
-    parser.add_argument("--tracking", choices=("ideal", "camera"), default="ideal",
-                        help="marker tracking of the platform (default: ideal)")
-    parser.add_argument("--size", type=_size, default=(640, 480), metavar="WxH",
-                        help="frame size (default 640x480; both multiples of 16)")
-    parser.add_argument("--fps", type=int, default=30, help="frames per second (default 30)")
-    parser.add_argument("--max-strides", type=int, default=60,
-                        help="longest episode in strides (default 60)")
-    parser.add_argument("--no-return", action="store_true",
-                        help="stop when the episode ends, without the lift/return/lower cycle")
-
-
-def _caption(frame: np.ndarray, text: str) -> np.ndarray:
+def caption(frame: np.ndarray, text: str) -> np.ndarray:
     from PIL import Image, ImageDraw
 
     img = Image.fromarray(frame)
@@ -133,7 +101,7 @@ def film_episode(out: str | os.PathLike, *, still: str | os.PathLike | None = No
         text = (f"{p.state.value:9s}  t={p.elapsed:5.1f} s  s={s:2d}  "
                 f"phi={state['phi']:+.0f}  x={p.reading[0] * 100:5.1f} cm  "
                 f"y={p.reading[1] * 100:5.1f} cm")
-        frame = _caption(frame, text)
+        frame = caption(frame, text)
         writer.append_data(frame)
         if still is not None and not state["still_saved"] and p.elapsed >= still_time \
                 and p.state.value == "operation":
@@ -183,20 +151,3 @@ def film_episode(out: str | os.PathLike, *, still: str | os.PathLike | None = No
                "episode": outcome, "platform_events": events}
     atomic_write_json(out.with_suffix(".json"), summary)
     return summary
-
-
-def run(args) -> int:
-    from gaitcore.sim.mechanism import load_instance
-
-    instance = load_instance(args.robot)
-    summary = film_episode(args.out, still=args.still, still_time=args.still_time,
-                           seed=args.seed, policy=args.policy, instance=instance,
-                           tracking=args.tracking, size=args.size, fps=args.fps,
-                           max_strides=args.max_strides, carry_back=not args.no_return)
-    ep = summary["episode"]
-    print(f"wrote {summary['video']}: {summary['frames']} frames ({summary['seconds']:.1f} s); "
-          f"episode ended by {ep['end_reason']} after {ep['strides']} strides, "
-          f"t = {ep['t']:.1f} s, reward {ep['reward']:+.3f}")
-    if summary["still"]:
-        print(f"wrote {summary['still']}")
-    return 0

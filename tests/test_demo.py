@@ -4,7 +4,7 @@ import json
 
 from gaitcore.cli import main
 from gaitcore.cosim.experiments.straight_walk.demo import shipped_qtable, shipped_settings
-from gaitcore.cosim.experiments.straight_walk.train import read_qtable
+from gaitcore.cosim.experiments.straight_walk.settings import read_qtable
 
 
 def test_shipped_policy_and_its_settings():

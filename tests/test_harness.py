@@ -12,9 +12,9 @@ from amaranth.lib.wiring import In, Out
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gaitcore.cosim.verify import harness
-from gaitcore.cosim.verify.harness import (HarnessError, PayloadCodec, StreamCase, run_amaranth,
-                                    run_cocotb)
+from gaitcore.cosim.verify import simulators
+from gaitcore.cosim.verify.harness import HarnessError, StreamCase, run_amaranth, run_cocotb
+from gaitcore.cosim.verify.payload import PayloadCodec
 from gaitcore.golden.isqrt import IsqrtConfig, isqrt_bittrue
 from gaitcore.hdl.isqrt import Isqrt
 
@@ -54,14 +54,14 @@ def test_amaranth_wrong_expected_names_transaction_and_vcd(waves_off):
     assert "transaction 7 " in msg and f"input {{'x': {XS[7]}}}" in msg
     assert f"expected {good_expected()[7]['r'] + 1}" in msg
     assert str(info.value.vcd) in msg
-    assert info.value.vcd.parent == harness.case_dir(case.name, "amaranth")
+    assert info.value.vcd.parent == simulators.case_dir(case.name, "amaranth")
     assert_vcd(info.value.vcd)
     assert len(info.value.errors) == 1
 
 
 def test_amaranth_passing_case_leaves_no_vcd(waves_off):
     case = isqrt_case("harness_good_amaranth", good_expected())
-    vcd = harness.case_dir(case.name, "amaranth") / f"{case.name}.vcd"
+    vcd = simulators.case_dir(case.name, "amaranth") / f"{case.name}.vcd"
     vcd.write_text("stale")
     run_amaranth(case)
     assert not vcd.exists()
@@ -71,7 +71,7 @@ def test_waves_on_request(monkeypatch):
     monkeypatch.setenv("GAITCORE_WAVES", "1")
     case = isqrt_case("harness_waves_amaranth", good_expected())
     run_amaranth(case)
-    assert_vcd(harness.case_dir(case.name, "amaranth") / f"{case.name}.vcd")
+    assert_vcd(simulators.case_dir(case.name, "amaranth") / f"{case.name}.vcd")
 
 
 def test_icarus_wrong_expected_names_transaction_and_vcd(waves_off):
@@ -81,7 +81,7 @@ def test_icarus_wrong_expected_names_transaction_and_vcd(waves_off):
     msg = str(info.value)
     assert "icarus" in msg and "transaction 11 " in msg
     assert str(info.value.vcd) in msg
-    assert info.value.vcd.parent == harness.case_dir(case.name, "icarus")
+    assert info.value.vcd.parent == simulators.case_dir(case.name, "icarus")
     assert_vcd(info.value.vcd)
 
 
@@ -279,7 +279,7 @@ def test_core_without_streams_is_refused():
 
 def test_missing_simulator_skips_with_reason(monkeypatch):
     real = shutil.which
-    monkeypatch.setattr(harness.shutil, "which",
+    monkeypatch.setattr(simulators.shutil, "which",
                         lambda exe: None if exe == "verilator" else real(exe))
     with pytest.raises(pytest.skip.Exception, match="verilator is not on PATH"):
         run_cocotb(isqrt_case("harness_skip", good_expected()), "verilator")

@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 
 from gaitcore.cli import main
-from gaitcore.cosim.experiments.straight_walk.jobs import run_backend
+from gaitcore.cosim.experiments.straight_walk.jobs import walk_on
 from gaitcore.cosim.loop.hardware import run_in_amaranth
-from gaitcore.cosim.experiments.straight_walk.train import read_qtable, write_qtable
+from gaitcore.cosim.experiments.straight_walk.settings import read_qtable, write_qtable
 from gaitcore.golden.controller import BitTrueController, ControllerConfig, FloatController
 from gaitcore.golden.learner import ACTION_PHI, Algorithm, Kind, LearnerParams, Q_FMT
 from gaitcore.sim.walker import WALK_GAIT
@@ -43,7 +43,7 @@ def walk_job(seed=3, epsilon=0.5, ticks=TICKS):
 
 @pytest.fixture(scope="module")
 def fixed_run():
-    return run_backend("fixed", walk_job())
+    return walk_on("fixed", walk_job())
 
 
 def assert_same_run(ref, got, name):
@@ -63,22 +63,22 @@ def test_fixed_run_makes_a_decision_and_learns(fixed_run):
 
 
 def test_float_within_one_servo_position(fixed_run):
-    got = run_backend("float", walk_job())
+    got = walk_on("float", walk_job())
     np.testing.assert_array_equal(got["actions"][0], fixed_run["actions"][0])
     diff = np.abs(got["goals"][0] - fixed_run["goals"][0])
     assert diff.max() <= 1 and (diff > 0).mean() < 0.02
 
 
 def test_amaranth_equals_fixed(fixed_run):
-    assert_same_run(fixed_run, run_backend("amaranth", walk_job()), "amaranth")
+    assert_same_run(fixed_run, walk_on("amaranth", walk_job()), "amaranth")
 
 
 def test_icarus_equals_fixed(fixed_run):
-    assert_same_run(fixed_run, run_backend("icarus", walk_job()), "icarus")
+    assert_same_run(fixed_run, walk_on("icarus", walk_job()), "icarus")
 
 
 def test_verilator_equals_fixed(fixed_run):
-    assert_same_run(fixed_run, run_backend("verilator", walk_job()), "verilator")
+    assert_same_run(fixed_run, walk_on("verilator", walk_job()), "verilator")
 
 
 @pytest.mark.parametrize("algorithm", [Algorithm.Q, Algorithm.SARSA_LAMBDA])

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from gaitcore.cosim.verify.oscillator_cocotb import run_cocotb
+from gaitcore.cosim.verify.oscillator import run_cocotb
 from gaitcore.cosim.verify.oscillator import WalkScenario, check_walk, random_walk
 from gaitcore.golden.gait import GaitParams
 

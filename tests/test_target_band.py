@@ -5,7 +5,7 @@ import json
 import pytest
 
 from gaitcore.cli import main
-from gaitcore.cosim.experiments.straight_walk.train import LEGACY_TARGET_BAND_CM, field_of
+from gaitcore.cosim.experiments.straight_walk.settings import LEGACY_TARGET_BAND_CM, field_of
 from gaitcore.sim.field import DEFAULT_FIELD, Region
 
 TRAIN = ["--no-progress", "--max-seconds", "2", "--no-carry-back", "--seed", "5"]

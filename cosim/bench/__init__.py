@@ -1,21 +1,19 @@
-"""``gaitcore bench NAME``: benchmarks, each printing its figures and writing them as JSON.
+"""Benchmarks (``gaitcore bench NAME``), one module each, and what they share.
 
-A benchmark module provides ``configure(parser)`` (optional extra options) and
+A benchmark module provides ``configure(parser)`` (its own options, if any) and
 ``run(args) -> dict``; the dict's keys are the stable names that the issues give
 (``atan2_max_err_deg``, ``sim_cycles_per_s``, ...).  Speed figures are measured side by side
-in one run and reported as rates or ratios, never asserted in timed tests.
+in one run and reported as rates or ratios, never asserted in timed tests.  A benchmark is
+added with a module here and one line in :data:`BENCHES`.
 """
 
 from __future__ import annotations
 
-import argparse
 import datetime
-import importlib
-import json
+import os
 import platform
-import sys
 
-from gaitcore.files import atomic_write_json
+__all__ = ["BENCHES", "machine_info"]
 
 # name -> (module, help)
 BENCHES: dict[str, tuple[str, str]] = {
@@ -37,49 +35,11 @@ BENCHES: dict[str, tuple[str, str]] = {
 }
 
 
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("name", nargs="?", choices=sorted(BENCHES), metavar="NAME",
-                        help="benchmark to run: " + ", ".join(sorted(BENCHES)))
-    parser.add_argument("--json", metavar="FILE", help="also write the figures to FILE")
-    parser.add_argument("--list", action="store_true", help="list the benchmarks and exit")
-    parser.add_argument("--quick", action="store_true",
-                        help="fewer samples (for smoke tests); figures are less tight")
-    # Benchmark-specific options are parsed by the benchmark from the rest.
-    parser.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
-
-
 def machine_info() -> dict:
     return {
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "python": platform.python_version(),
         "machine": platform.machine(),
         "processor": platform.processor() or platform.machine(),
-        "cpus": __import__("os").cpu_count(),
+        "cpus": os.cpu_count(),
     }
-
-
-def run(args) -> int:
-    if args.list or not args.name:
-        for name, (_, help_) in sorted(BENCHES.items()):
-            print(f"{name:12s} {help_}")
-        return 0 if args.list else 2
-    module = importlib.import_module(BENCHES[args.name][0])
-    # Common options may also follow the benchmark's name: `gaitcore bench sim --quick`.
-    sub = argparse.ArgumentParser(prog=f"gaitcore bench {args.name}")
-    sub.add_argument("--json", metavar="FILE", default=args.json,
-                     help="also write the figures to FILE")
-    sub.add_argument("--quick", action="store_true", default=args.quick,
-                     help="fewer samples (for smoke tests)")
-    if hasattr(module, "configure"):
-        module.configure(sub)
-    extra = sub.parse_args(args.rest)
-    args.json = extra.json
-    figures = module.run(extra)
-    result = {"bench": args.name, "machine": machine_info(), **figures}
-    if args.json:
-        atomic_write_json(args.json, result)
-        print(f"wrote {args.json}", file=sys.stderr)
-    else:
-        json.dump(result, sys.stdout, indent=2)
-        print()
-    return 0

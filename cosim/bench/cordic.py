@@ -16,11 +16,14 @@ import math
 import shutil
 
 import numpy as np
+from amaranth.sim import Simulator
 
+from gaitcore.cosim.verify import harness
+from gaitcore.cosim.verify.harness import StreamCase
 from gaitcore.golden.cordic import DEFAULT_CONFIG, CordicConfig, Mode, cordic_bittrue
 from gaitcore.golden.cordic_accuracy import measure
-
-ARCHS = ("pipelined", "iterative")
+from gaitcore.hdl.cordic import ARCHS, Cordic
+from gaitcore.plots import pyplot, save_png
 
 
 def configure(parser):
@@ -36,9 +39,6 @@ def configure(parser):
 
 def measure_timing(cfg: CordicConfig, arch: str, burst: int = 64) -> dict:
     """Latency and results per clock of the core, measured in the Amaranth simulator."""
-    from amaranth.sim import Simulator
-
-    from gaitcore.hdl.cordic import Cordic
 
     dut = Cordic(cfg, arch=arch)
     accepts, results = [], []
@@ -88,12 +88,7 @@ def error_vs_iterations(width: int, samples: int) -> list[dict]:
 
 
 def plot_iterations(rows: list[dict], path: str) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from gaitcore.files import atomic_write_bytes
-    import io
+    plt = pyplot()
 
     it = [r["iterations"] for r in rows]
     fig, ax = plt.subplots(figsize=(7, 4.2))
@@ -112,16 +107,10 @@ def plot_iterations(rows: list[dict], path: str) -> None:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    save_png(fig, path)
 
 
 def _speed_case(cfg: CordicConfig, n: int, seed: int = 11):
-    from gaitcore.cosim.verify.harness import StreamCase
-    from gaitcore.hdl.cordic import Cordic
-
     rng = np.random.default_rng(seed)
     f, a = cfg.data_in, cfg.angle
     modes = rng.integers(0, 3, n)
@@ -137,8 +126,6 @@ def _speed_case(cfg: CordicConfig, n: int, seed: int = 11):
 
 
 def sim_speed(cfg: CordicConfig, simulators: list[str], n: int) -> dict:
-    from gaitcore.cosim.verify import harness
-
     out = {}
     case = _speed_case(cfg, n)
     for sim in simulators:

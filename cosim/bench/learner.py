@@ -25,11 +25,33 @@ from __future__ import annotations
 
 import numpy as np
 
-from gaitcore.golden.gridfield import GridField, record_learning_run
+from gaitcore.cosim.verify.learner import param_ops, run_amaranth
+from gaitcore.files import ensure_out_dir
+from gaitcore.golden.gridfield import (
+    CELL_CM,
+    FIELD_CELLS,
+    START_CM,
+    TARGET_Y_CM,
+    GridField,
+    cell_of_state,
+    record_learning_run,
+)
 from gaitcore.golden.learner import (
-    Q_FMT, Algorithm, Experience, Kind, LearnerConfig, LearnerFloat, LearnerParams,
-    run_error_bound, step_error_bound)
+    ACTION_PHI,
+    Q_FMT,
+    Algorithm,
+    Experience,
+    Kind,
+    LearnerConfig,
+    LearnerFloat,
+    LearnerParams,
+    greedy_action,
+    run_error_bound,
+    step_error_bound,
+)
 from gaitcore.golden.learner_bittrue import LearnerBitTrue
+from gaitcore.hdl.learner import cycles_per_update
+from gaitcore.plots import pyplot, save_png
 
 STAGES = ((0, 200), (200, 400), (400, 600))
 #: Field-noise seeds of the learning runs; the policy figure shows Q-learning at POLICY_SEED.
@@ -60,8 +82,6 @@ def _config(args) -> LearnerConfig:
 def measure_cycles(cfg: LearnerConfig, n: int, seed: int = 0,
                    arch: str = "pipelined") -> tuple[dict, dict]:
     """Back-to-back random experiences per algorithm on the Amaranth simulator."""
-    from gaitcore.cosim.verify.learner import param_ops, run_amaranth
-
     rng = np.random.default_rng(seed)
     per_alg, by_len = {}, {}
     for alg in Algorithm:
@@ -91,8 +111,6 @@ def measure_cycles(cfg: LearnerConfig, n: int, seed: int = 0,
 def measure_action_cycles(cfg: LearnerConfig, n: int = 8, arch: str = "sequential") -> float:
     """Mean clocks per action request, from request offered to answer taken (the answers
     are taken at once; a run of requests and nothing else)."""
-    from gaitcore.cosim.verify.learner import run_amaranth
-
     base = run_amaranth(cfg, [], arch=arch).cycles
     out = run_amaranth(cfg, [("act", s % cfg.n_states) for s in range(n)], arch=arch)
     return (out.cycles - base) / n
@@ -203,7 +221,6 @@ def run(args) -> dict:
         "episodes": episodes,
     }
     if args.plot:
-        from gaitcore.files import ensure_out_dir
         out_dir = ensure_out_dir(args.plot, "--plot")
         policy_run = by_seed.get(POLICY_SEED, runs)[Algorithm.Q]
         plot_policy(policy_run, out_dir / "learner_policy.png",
@@ -215,9 +232,8 @@ def run(args) -> dict:
 
 
 def _axes_field(ax):
-    from matplotlib.patches import Rectangle
+    from matplotlib.patches import Rectangle  # matplotlib: the optional plots extra
 
-    from gaitcore.golden.gridfield import CELL_CM, FIELD_CELLS, START_CM, TARGET_Y_CM
     for cx in range(FIELD_CELLS[0]):
         for cy in range(FIELD_CELLS[1]):
             inner = 1 <= cx <= FIELD_CELLS[0] - 2 and 1 <= cy <= FIELD_CELLS[1] - 2
@@ -234,13 +250,7 @@ def _axes_field(ax):
 
 
 def plot_policy(run_: dict, path, seed: int) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from gaitcore.files import atomic_write_bytes
-    from gaitcore.golden.gridfield import CELL_CM, cell_of_state
-    from gaitcore.golden.learner import ACTION_PHI, greedy_action
+    plt = pyplot()
 
     q = Q_FMT.to_float(run_["bittrue"].q)
     fig, ax = plt.subplots(figsize=(9, 5))
@@ -264,21 +274,11 @@ def plot_policy(run_: dict, path, seed: int) -> None:
                  f"Q-learning (seed {seed}; arrows at 6x the turn), last 15 paths",
                  fontsize=10)
     fig.tight_layout()
-    import io
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    save_png(fig, path)
 
 
 def plot_learning(by_seed: dict, path) -> None:
-    import io
-
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from gaitcore.files import atomic_write_bytes
+    plt = pyplot()
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
     for k, alg in enumerate(Algorithm):
@@ -300,28 +300,18 @@ def plot_learning(by_seed: dict, path) -> None:
     fig.suptitle(f"Learning on the grid field, mean of {len(by_seed)} noise seeds (bit-true "
                  "learner, alpha 0.2, gamma 0.95, lambda 0.8, epsilon 0.1)", fontsize=10)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    save_png(fig, path)
 
 
 def plot_trace_cost(by_len: dict, truncation: dict, path, seq_len: dict | None = None,
                     n_actions: int = 9) -> None:
-    import io
-
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from gaitcore.files import atomic_write_bytes
+    plt = pyplot()
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
     for name, table in by_len.items():
         ks = sorted(table)
         a1.plot(ks, [table[k] for k in ks], "o-", label=f"{name} (measured)")
     ks = sorted({k for t in by_len.values() for k in t})
-    from gaitcore.hdl.learner import cycles_per_update
 
     a1.plot(ks, [cycles_per_update(Algorithm.SARSA_LAMBDA, k) for k in ks], "k--",
             lw=0.8, label="9 + 5n")
@@ -353,7 +343,4 @@ def plot_trace_cost(by_len: dict, truncation: dict, path, seq_len: dict | None =
     a2.set_title("Truncation error, SARSA(lambda) grid run")
     a2.grid(alpha=0.3, which="both")
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    save_png(fig, path)

@@ -18,7 +18,9 @@ import shutil
 
 import numpy as np
 
-BACKENDS = ("float", "fixed", "amaranth", "icarus", "verilator")
+from gaitcore.cosim.experiments.straight_walk.jobs import walk_on
+from gaitcore.cosim.loop.ports import BACKENDS
+from gaitcore.golden.learner import Q_FMT
 
 
 def configure(parser):
@@ -31,8 +33,6 @@ def configure(parser):
 
 
 def job(seconds: float, seed: int = 7) -> dict:
-    from gaitcore.golden.learner import Q_FMT
-
     rng = np.random.default_rng(seed)
     q = Q_FMT.to_int(rng.uniform(-0.5, 0.5, (60, 9)))
     return {"kind": "walk",
@@ -43,8 +43,6 @@ def job(seconds: float, seed: int = 7) -> dict:
 
 
 def run(args) -> dict:
-    from gaitcore.cosim.experiments.straight_walk.jobs import run_backend
-
     seconds = 1.0 if args.quick else args.seconds
     am_seconds = min(seconds, 0.5 if args.quick else args.amaranth_seconds)
     backends = [b.strip() for b in args.backends.split(",") if b.strip()]
@@ -59,7 +57,7 @@ def run(args) -> dict:
             rtf[b] = None
             continue
         s = am_seconds if b == "amaranth" else seconds
-        res = run_backend(b, job(s))
+        res = walk_on(b, job(s))
         ticks = res["rows"][0]["ticks"]
         sim_s[b] = ticks / 100
         wall[b] = res["wall_s"]

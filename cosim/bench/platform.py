@@ -20,12 +20,19 @@ against eq. 13's area band.
 
 from __future__ import annotations
 
-import io
 import time
 
+import mujoco
 import numpy as np
 
-from gaitcore.files import atomic_write_bytes
+from gaitcore.plots import pyplot, save_png
+from gaitcore.sim.field import DEFAULT_FIELD
+from gaitcore.sim.mechanism import load_instance
+from gaitcore.sim.platform import Platform, PlatformState
+from gaitcore.sim.robot import build_robot_mjcf
+from gaitcore.sim.scene import build_scene_mjcf
+from gaitcore.sim.tracking import IdealTracker
+from gaitcore.sim.walker import WALK_GAIT, Walker
 
 __all__ = ["configure", "run", "follow_walk"]
 
@@ -42,14 +49,6 @@ def configure(parser) -> None:
 
 def follow_walk(instance, tracking: str, seconds: float, compare_ideal: bool = False) -> dict:
     """Walk ``seconds`` under the platform; per camera frame: time, errors, area."""
-    import mujoco
-
-    from gaitcore.sim.field import DEFAULT_FIELD
-    from gaitcore.sim.platform import Platform, PlatformState
-    from gaitcore.sim.robot import build_robot_mjcf
-    from gaitcore.sim.scene import build_scene_mjcf
-    from gaitcore.sim.tracking import IdealTracker
-    from gaitcore.sim.walker import WALK_GAIT, Walker
 
     gait = WALK_GAIT
     model = mujoco.MjModel.from_xml_string(build_scene_mjcf(
@@ -104,9 +103,7 @@ def _fractions(r: dict) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _plot(path, runs: dict) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
     for mode, r in runs.items():
@@ -128,15 +125,10 @@ def _plot(path, runs: dict) -> None:
     axes[0].set_title("Platform following the default robot (phi = 0): marker in the "
                       "gantry camera")
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    save_png(fig, path)
 
 
 def run(args) -> dict:
-    from gaitcore.sim.mechanism import load_instance
-
     seconds = 3.0 if args.quick else args.seconds
     cam_seconds = 2.0 if args.quick else args.camera_seconds
     for name, v in (("--seconds", seconds), ("--camera-seconds", cam_seconds)):

@@ -13,6 +13,13 @@ import time
 
 import mujoco
 
+from gaitcore.sim.field import DEFAULT_FIELD
+from gaitcore.sim.mechanism import load_instance
+from gaitcore.sim.platform import Platform
+from gaitcore.sim.robot import build_robot_mjcf
+from gaitcore.sim.scene import build_scene_mjcf
+from gaitcore.sim.walker import WALK_GAIT, Walker, robot_alone
+
 __all__ = ["configure", "run"]
 
 
@@ -33,13 +40,6 @@ def _measure(step) -> tuple[float, float]:
 
 
 def run(args) -> dict:
-    from gaitcore.sim.field import DEFAULT_FIELD
-    from gaitcore.sim.mechanism import load_instance
-    from gaitcore.sim.platform import Platform
-    from gaitcore.sim.robot import build_robot_mjcf
-    from gaitcore.sim.scene import build_scene_mjcf
-    from gaitcore.sim.walker import WALK_GAIT, Walker, robot_alone
-
     strides = 4 if args.quick else args.strides
     if isinstance(strides, bool) or not 1 <= strides <= 1000:
         raise ValueError(f"--strides must be an integer in 1..1000, got {strides!r}")

@@ -1,8 +1,8 @@
-"""cocotb test: the controller's Verilog in closed loop with the MuJoCo plant.
+"""cocotb test: the controller's Verilog in closed loop with a plant.
 
-Launched by :func:`gaitcore.cosim.loop.cocotb_run.run_job`, never by hand: the job file named by
-``$GAITCORE_HIL_JOB`` says what to run (:func:`gaitcore.cosim.experiments.straight_walk.jobs.walk_job`); the result
-goes to the file the job names.
+Launched by :func:`gaitcore.cosim.loop.cocotb_run.run_job`, never by hand: the job file
+named by ``$GAITCORE_HIL_JOB`` says what to run (its ``module``, see
+:mod:`gaitcore.cosim.loop.backends`); the result goes to the file the job names.
 """
 
 from __future__ import annotations
@@ -14,26 +14,31 @@ import cocotb
 from cocotb.clock import Clock
 from cocotb.triggers import RisingEdge
 
-from gaitcore.cosim.experiments.straight_walk.jobs import job_config, save_result, walk_job
-from gaitcore.cosim.loop.cocotb_run import JOB_ENV, CocotbBus
+from gaitcore.cosim.loop.backends import job_module
+from gaitcore.cosim.loop.cocotb_bus import CocotbBus
+from gaitcore.cosim.loop.cocotb_run import JOB_ENV
 from gaitcore.cosim.loop.hardware import HardwarePort
+from gaitcore.cosim.loop.results import save_result
+from gaitcore.cosim.rtl.verilog import stream_members
+from gaitcore.cosim.verify.simulators import CLOCK_NS, RESET_CYCLES
+from gaitcore.hdl.controller import Controller
 
 
 @cocotb.test()
 async def closed_loop(dut):
-    from gaitcore.hdl.controller import Controller
-
     job = json.loads(open(os.environ[JOB_ENV]).read())
-    cocotb.start_soon(Clock(dut.clk, 10, unit="ns").start())
-    for name in ("obs__valid", "cmd__ready", "osc_cfg__valid", "learner_cfg__valid",
-                 "load__valid", "dump_req__valid", "dump__ready", "start", "clear"):
+    module = job_module(job)
+    cocotb.start_soon(Clock(dut.clk, CLOCK_NS, unit="ns").start())
+    component = Controller(ik_arch=job.get("ik_arch", "pipelined"))
+    for name in ("start", "clear"):
         getattr(dut, name).value = 0
+    for name, role in stream_members(component).items():
+        getattr(dut, f"{name}__{'valid' if role == 'sink' else 'ready'}").value = 0
     dut.rst.value = 1
-    for _ in range(3):
+    for _ in range(RESET_CYCLES):
         await RisingEdge(dut.clk)
     dut.rst.value = 0
     await RisingEdge(dut.clk)
-    component = Controller(ik_arch=job.get("ik_arch", "pipelined"))
-    port = HardwarePort(CocotbBus(dut, component), job_config(job))
-    result = await walk_job(port, job)
+    port = HardwarePort(CocotbBus(dut, component), module.controller_config(job))
+    result = await module.run(port, job)
     save_result(job["result"], result)

@@ -3,32 +3,26 @@
 :class:`HardwarePort` speaks to the core's ports through a small *bus* with three
 coroutines (``put`` a stream transaction, ``get`` one, ``pulse`` a strobe), so the same port
 drives the Amaranth simulator (:class:`AmaranthBus`) and the generated Verilog under cocotb
-(:class:`gaitcore.cosim.loop.cocotb_run.CocotbBus`); ``set`` holds a level input.  Either way Python wakes once per
-transaction, never once per clock.
+(:class:`gaitcore.cosim.loop.cocotb_bus.CocotbBus`); ``set`` holds a level input.  Either
+way Python wakes once per transaction, never once per clock.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from amaranth.hdl import Const
+from amaranth.lib import data
+from amaranth.sim import Simulator
 
+from gaitcore.cosim.verify.learner import register_writes
 from gaitcore.golden.controller import ControllerConfig, TickOut
-from gaitcore.golden.gait_bittrue import encode_params
-from gaitcore.golden.learner import Kind, Q_FMT
+from gaitcore.golden.gait_bittrue import POS, encode_params
+from gaitcore.golden.learner import PARAM_FMT, Q_FMT, Kind
+from gaitcore.hdl.controller import Controller
+from gaitcore.hdl.learner import Reg
+from gaitcore.hdl.oscillator import cfg_payload
 
-__all__ = ["HardwarePort", "AmaranthBus", "run_in_amaranth", "learner_writes"]
-
-
-def learner_writes(config: ControllerConfig, epsilon: float | None = None) -> list[tuple]:
-    """``(addr, data)`` register writes that configure the learner core."""
-    from dataclasses import replace
-
-    from gaitcore.hdl.learner import Reg
-
-    params = config.learner if epsilon is None else replace(config.learner, epsilon=epsilon)
-    c = params.codes()
-    return [(Reg.ALPHA, c["alpha"]), (Reg.GAMMA, c["gamma"]), (Reg.LAMBDA, c["lam"]),
-            (Reg.EPSILON, c["epsilon"]), (Reg.ALGORITHM, int(params.algorithm)),
-            (Reg.TRACE_MODE, int(params.trace_mode))]
+__all__ = ["HardwarePort", "AmaranthBus", "run_in_amaranth"]
 
 
 class HardwarePort:
@@ -42,31 +36,22 @@ class HardwarePort:
     """
 
     def __init__(self, bus, config: ControllerConfig):
-        from gaitcore.hdl.oscillator import cfg_payload
-
         self.bus = bus
         self.config = config
         self._osc_cfg = cfg_payload(encode_params(config.gait), tick_div=0)
         self._last = None
 
     async def configure(self, seed: bool = True) -> None:
-        from gaitcore.hdl.learner import Reg
-
-        from gaitcore.golden.gait_bittrue import POS
-
         self.bus.set("stride", POS.to_int(self.config.gait.stride))
         self.bus.set("lift", POS.to_int(self.config.gait.lift_gait))
         await self.bus.put("osc_cfg", self._osc_cfg)
-        for addr, value in learner_writes(self.config):
+        for addr, value in register_writes(self.config.learner):
             await self.bus.put("learner_cfg", {"addr": addr, "data": value})
         if seed:
             await self.bus.put("learner_cfg", {"addr": Reg.SEED,
                                                "data": self.config.lfsr_seed})
 
     async def set_epsilon(self, epsilon: float) -> None:
-        from gaitcore.hdl.learner import Reg
-        from gaitcore.golden.learner import PARAM_FMT
-
         await self.bus.put("learner_cfg", {"addr": Reg.EPSILON,
                                            "data": PARAM_FMT.to_int(epsilon)})
 
@@ -130,8 +115,6 @@ class AmaranthBus:
 
 def _plain(value):
     """A sampled payload (struct and array constants) as plain dicts, lists and ints."""
-    from amaranth.hdl import Const
-    from amaranth.lib import data
     if isinstance(value, (data.View, data.Const)):
         layout = data.Layout.cast(value.shape())
         if isinstance(layout, data.ArrayLayout):
@@ -146,10 +129,6 @@ def run_in_amaranth(config: ControllerConfig, body, *, ik_arch: str = "pipelined
                     vcd: str | None = None, configure: bool = True):
     """Elaborate the controller, configure it (unless ``body`` does), and run
     ``await body(port)`` in the Amaranth simulator; return its result."""
-    from amaranth.sim import Simulator
-
-    from gaitcore.hdl.controller import Controller
-
     dut = Controller(ik_arch=ik_arch, learner_config=config.learner_config,
                      ik_config=config.ik)
     sim = Simulator(dut)

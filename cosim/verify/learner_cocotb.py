@@ -20,11 +20,10 @@ import cocotb
 from cocotb.clock import Clock
 from cocotb.triggers import ReadOnly, RisingEdge
 
-from gaitcore.cosim.verify.harness import PayloadCodec
+from gaitcore.cosim.verify.payload import PayloadCodec
+from gaitcore.cosim.verify.simulators import CLOCK_NS, RESET_CYCLES
 
 CASE_ENV = "GAITCORE_LEARNER_CASE"
-CLOCK_NS = 10
-RESET_CYCLES = 2
 
 
 def _int(handle) -> int:

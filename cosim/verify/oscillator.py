@@ -17,29 +17,51 @@ transaction (one control tick):
 from __future__ import annotations
 
 import dataclasses
+import json
 import random
 from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
+from amaranth.sim import Simulator
 
-from gaitcore.golden.gait import PHASES, Coord, GaitParams
+from gaitcore.cosim.verify import simulators
+from gaitcore.cosim.verify.payload import PayloadCodec
+from gaitcore.golden.gait import NINE_ACTIONS, PHASES, Coord, GaitParams, trajectory
 from gaitcore.golden.gait_bittrue import (
-    DEFAULT_OSC, PHI, POS, BitTrueGait, CodeSample, OscConfig, ParamCodes, encode_params)
+    DEFAULT_OSC,
+    PHI,
+    POS,
+    YAW,
+    BitTrueGait,
+    CodeSample,
+    OscConfig,
+    ParamCodes,
+    encode_params,
+)
+from gaitcore.hdl.oscillator import (
+    MODE_CODES,
+    PARAM_LAYOUT,
+    SAMPLE_LAYOUT,
+    SWING_CODES,
+    Oscillator,
+    cfg_payload,
+)
 
-__all__ = ["random_walk", "float_errors", "phase_runs", "check_walk", "WalkScenario", "WalkBench", "expected_payload", "run_amaranth", "WalkResult",
-           "payload_codec"]
+__all__ = ["random_walk", "float_errors", "phase_runs", "check_walk", "WalkScenario",
+           "WalkBench", "expected_payload", "run_amaranth", "run_cocotb", "WalkResult",
+           "payload_codec", "cfg_codec", "WALK_ENV"]
+
+#: Environment variable through which the cocotb test finds its scenario file.
+WALK_ENV = "GAITCORE_WALK_CASE"
+
 
 
 def payload_codec():
-    from gaitcore.cosim.verify.harness import PayloadCodec
-    from gaitcore.hdl.oscillator import SAMPLE_LAYOUT
     return PayloadCodec.from_layout(SAMPLE_LAYOUT)
 
 
 def cfg_codec():
-    from gaitcore.cosim.verify.harness import PayloadCodec
-    from gaitcore.hdl.oscillator import PARAM_LAYOUT
     return PayloadCodec.from_layout(PARAM_LAYOUT)
 
 
@@ -102,7 +124,6 @@ class WalkScenario:
         return PHI.to_int(phi), POS.to_int(s), POS.to_int(h)
 
     def cfg(self) -> dict:
-        from gaitcore.hdl.oscillator import cfg_payload
         return cfg_payload(self.param_codes(), self.tick_div)
 
     def param_codes(self) -> ParamCodes:
@@ -150,7 +171,6 @@ def random_walk(seed: int, *, max_ticks_half: int = 8, cycles: int = 9,
     The first nine gait cycles take the nine actions in a random order (more cycles repeat
     random actions); ``max_ticks_half`` bounds the phase length to keep simulations short.
     """
-    from gaitcore.golden.gait import NINE_ACTIONS
     rng = random.Random(seed)
     rate = rng.choice([50.0, 83.3, 100.0, 200.0, 500.0, 1000.0])
     ticks_half = rng.randint(2, max_ticks_half)
@@ -170,7 +190,6 @@ def random_walk(seed: int, *, max_ticks_half: int = 8, cycles: int = 9,
 
 def expected_payload(s: CodeSample) -> dict:
     """A model sample as the nested payload dict of the core's output."""
-    from gaitcore.hdl.oscillator import MODE_CODES, SWING_CODES
     c = s.codes
     info = PHASES[s.phase]
     return {
@@ -338,9 +357,6 @@ def run_amaranth(scenarios: WalkScenario | Sequence[WalkScenario], *, measure: b
     cycle while waiting).  Returns one :class:`WalkResult` per scenario (or the single one
     for a single scenario).
     """
-    from amaranth.sim import Simulator
-
-    from gaitcore.hdl.oscillator import Oscillator
 
     single = isinstance(scenarios, WalkScenario)
     scenarios = [scenarios] if single else list(scenarios)
@@ -376,8 +392,6 @@ def float_errors(scenario: WalkScenario, codes: np.ndarray) -> tuple[float, floa
 
     Positions: the largest coordinate error of any sample; yaw: of either hip.
     """
-    from gaitcore.golden.gait import trajectory
-    from gaitcore.golden.gait_bittrue import YAW
     ref = trajectory(scenario.params, scenario.phis, scenario.strides)
     want = np.hstack([ref["waist"], ref["left"], ref["right"]])
     if len(want) != len(codes):
@@ -424,3 +438,34 @@ def check_walk(sc: WalkScenario, r: WalkResult) -> tuple[float, float]:
     pos_mm, yaw_deg = float_errors(sc, r.codes())
     assert pos_mm <= POS_TOL_MM and yaw_deg <= YAW_TOL_DEG, (pos_mm, yaw_deg)
     return pos_mm, yaw_deg
+
+
+def run_cocotb(scenario, simulator: str = "icarus"):
+    """Run a :class:`~gaitcore.cosim.verify.oscillator.WalkScenario` on the generated Verilog.
+
+    Returns a :class:`~gaitcore.cosim.verify.oscillator.WalkResult`.  Under pytest a missing
+    simulator skips the test.
+    """
+    simulators.require(simulator)
+    folder = simulators.case_dir(f"oscillator_{scenario.name}_tb{scenario.config.table_bits}",
+                                 simulator)
+    with simulators.folder_lock(folder):
+        built = simulators.build(Oscillator(scenario.config), simulator, folder,
+                                 what="oscillator: ")
+        return _run_built(built, scenario)
+
+
+def _run_built(built, scenario) -> WalkResult:
+    folder = built.folder
+    result = folder / "result.json"
+    if result.exists():
+        result.unlink()
+    case = folder / "walk.json"
+    case.write_text(json.dumps({"scenario": scenario.to_json(), "result": str(result)}))
+    log = simulators.run_test(built, "gaitcore.cosim.verify.oscillator_cocotb",
+                              {WALK_ENV: str(case)})
+    if not result.exists():
+        raise RuntimeError(f"oscillator walk on {built.simulator} left no result; see {log}")
+    res = json.loads(result.read_text())
+    return WalkResult(res["samples"], res["errors"], overrun=res["overrun"],
+                      busy_after=res["busy"])

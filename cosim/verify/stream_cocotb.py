@@ -24,10 +24,9 @@ import cocotb
 from cocotb.clock import Clock
 from cocotb.triggers import ReadOnly, RisingEdge
 
-from gaitcore.cosim.verify.harness import CASE_ENV, PayloadCodec, StreamBench
-
-CLOCK_NS = 10
-RESET_CYCLES = 2
+from gaitcore.cosim.verify.harness import CASE_ENV, StreamBench
+from gaitcore.cosim.verify.payload import PayloadCodec
+from gaitcore.cosim.verify.simulators import CLOCK_NS, RESET_CYCLES
 
 
 class TB:

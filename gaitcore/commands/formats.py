@@ -5,13 +5,13 @@ from __future__ import annotations
 import importlib
 import pkgutil
 
+import gaitcore.golden as pkg
 from gaitcore.files import atomic_write_text
 from gaitcore.golden.fixedpoint import registered_formats
 
 
 def load_all_formats():
     """Import every golden module so that each registers its formats; return them by name."""
-    import gaitcore.golden as pkg
     for info in pkgutil.iter_modules(pkg.__path__):
         importlib.import_module(f"{pkg.__name__}.{info.name}")
     return registered_formats()

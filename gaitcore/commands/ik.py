@@ -10,6 +10,7 @@ import numpy as np
 from gaitcore.files import atomic_write_json
 from gaitcore.golden.geometry import DEFAULT_LEG, LegGeometry
 from gaitcore.golden.ik import JOINTS, SIDES, angle_to_goal, forward_kinematics, leg_ik
+from gaitcore.golden.ik_bittrue import DEFAULT_IK, angle_codes_to_rad, ik_bittrue, quantize_inputs
 
 
 def configure(parser):
@@ -44,8 +45,6 @@ def solve(args) -> dict:
         "fk_L_m": forward_kinematics(angles, geom).tolist(),
     }
     if args.bittrue:
-        from gaitcore.golden.ik_bittrue import (DEFAULT_IK, angle_codes_to_rad, ik_bittrue,
-                                                quantize_inputs)
         if geom != DEFAULT_IK.geom:
             raise ValueError("--bittrue models the default leg only: leave --thigh and "
                              f"--calf at {DEFAULT_IK.geom.thigh} and {DEFAULT_IK.geom.calf}")

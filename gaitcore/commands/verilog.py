@@ -5,10 +5,9 @@ from __future__ import annotations
 import sys
 import traceback
 
+from gaitcore.cosim.rtl.verilog import write_core
 from gaitcore.files import ensure_out_dir
 from gaitcore.hdl.registry import CORES, check_names, load_core, module_name
-
-from gaitcore.cosim.rtl.verilog import write_core
 
 
 def configure(parser):

@@ -1,4 +1,4 @@
-"""``gaitcore demo``: the main job of the README's first command.
+"""The main job of the README's first command (``gaitcore demo``).
 
 1. Verilog and port maps of every core (``verilog/``).
 2. Hardware in the loop: the top-level controller's Verilog on Icarus (cocotb), loaded with
@@ -14,19 +14,24 @@ from __future__ import annotations
 
 import argparse
 import json
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
+from gaitcore.cosim.bench import cordic as bench_cordic
+from gaitcore.cosim.experiments.straight_walk.settings import LEGACY_TARGET_BAND_CM
+from gaitcore.cosim.experiments.straight_walk.walk import walk
+from gaitcore.cosim.rtl.verilog import write_core
 from gaitcore.files import atomic_write_json, atomic_write_text, ensure_out_dir
+from gaitcore.hdl.registry import CORES, load_core, module_name
 
-SHIPPED_QTABLE = Path(__file__).resolve().parents[1] / "sim" / "policies" / "default.csv"
+__all__ = ["run_demo", "demo_report", "shipped_qtable", "shipped_settings"]
 
 
 def shipped_qtable() -> Path:
-    from importlib import resources
-    path = Path(str(resources.files("gaitcore.sim") / "policies" / "default.csv"))
-    return path if path.is_file() else SHIPPED_QTABLE
+    """The Q-table that ships with gaitcore (``gaitcore.sim``'s ``policies/default.csv``)."""
+    return Path(str(resources.files("gaitcore.sim") / "policies" / "default.csv"))
 
 
 def shipped_settings(qtable: Path) -> dict:
@@ -35,29 +40,13 @@ def shipped_settings(qtable: Path) -> dict:
     return json.loads(meta.read_text())["settings"] if meta.is_file() else {}
 
 
-def configure(parser):
-    parser.add_argument("--out", default="runs/demo", help="run folder (default runs/demo)")
-    parser.add_argument("--backend", default="icarus",
-                        choices=("icarus", "verilator", "amaranth", "fixed"),
-                        help="controller in the loop (default icarus)")
-    parser.add_argument("--max-seconds", type=float, default=40.0,
-                        help="walk for at most this long, s of simulated time (default 40: "
-                             "the whole field, about 3 minutes on Icarus)")
-    parser.add_argument("--video", action="store_true", help="also film the walk")
-    parser.add_argument("--quick", action="store_true",
-                        help="a 3 s walk and fewer CORDIC samples (smoke test)")
-
-
-def run(args) -> int:
-    from gaitcore.cosim.bench import cordic as bench_cordic
-    from gaitcore.cosim.experiments.straight_walk.train import LEGACY_TARGET_BAND_CM
-    from gaitcore.cosim.rtl.verilog import write_core
-    from gaitcore.cosim.experiments.straight_walk.walk import walk
-    from gaitcore.hdl.registry import CORES, load_core, module_name
-
-    out = ensure_out_dir(args.out)
-    seconds = 3.0 if args.quick else args.max_seconds
-    print(f"[1/4] Verilog and port maps of {len(CORES)} cores -> {out / 'verilog'}")
+def run_demo(out, *, backend: str = "icarus", max_seconds: float = 40.0,
+             video: bool = False, quick: bool = False, log=print) -> dict:
+    """The main job into the folder ``out``; return its summary (``identical_to_bit_true``
+    says whether the hardware's servo commands equalled the bit-true model's)."""
+    out = ensure_out_dir(out)
+    seconds = 3.0 if quick else max_seconds
+    log(f"[1/4] Verilog and port maps of {len(CORES)} cores -> {out / 'verilog'}")
     names = []
     for name in sorted(CORES):
         write_core(load_core(name), module_name(name), out / "verilog", name, core=name)
@@ -66,33 +55,33 @@ def run(args) -> int:
     qtable = shipped_qtable()
     # The walk's field is the one the table was learnt on (its target band).
     band = shipped_settings(qtable).get("target_band_cm")
-    print(f"[2/4] {args.backend} in the loop: learned Q-table {qtable.name}, one episode of "
+    log(f"[2/4] {backend} in the loop: learned Q-table {qtable.name}, one episode of "
           f"at most {seconds:g} s")
-    hw = walk(args.backend, qtable, out / "walk", max_seconds=seconds, record_goals=True,
-              video=str(out / "walk" / "walk.mp4") if args.video else None, target_band=band)
-    print("[3/4] the same episode on the bit-true model")
+    hw = walk(backend, qtable, out / "walk", max_seconds=seconds, record_goals=True,
+              video=str(out / "walk" / "walk.mp4") if video else None, target_band=band)
+    log("[3/4] the same episode on the bit-true model")
     ref = walk("fixed", qtable, out / "walk_fixed", max_seconds=seconds, record_goals=True,
                target_band=band)
     g_hw, g_ref = hw["goals"][0], ref["goals"][0]
     identical = bool(g_hw.shape == g_ref.shape and np.array_equal(g_hw, g_ref)
                      and np.array_equal(hw["actions"][0], ref["actions"][0]))
 
-    print("[4/4] CORDIC accuracy")
-    ns = argparse.Namespace(quick=args.quick, samples=100_000, transactions=300,
+    log("[4/4] CORDIC accuracy")
+    ns = argparse.Namespace(quick=quick, samples=100_000, transactions=300,
                             plot=None, simulators="amaranth")
     cordic = bench_cordic.run(ns)
     atomic_write_json(out / "cordic.json", cordic)
 
-    summary = {"backend": args.backend, "identical_to_bit_true": identical,
+    summary = {"backend": backend, "identical_to_bit_true": identical,
                "ticks": int(len(g_hw)), "episode": hw["rows"][0],
                "hardware_wall_s": hw["wall_s"], "model_wall_s": ref["wall_s"],
                "target_band_cm": list(band or LEGACY_TARGET_BAND_CM)}
     atomic_write_json(out / "summary.json", summary)
-    report = demo_report(summary, cordic, names, args.video)
+    report = demo_report(summary, cordic, names, video)
     atomic_write_text(out / "report.md", report)
-    print(report)
-    print(f"wrote {out}/report.md")
-    return 0 if identical else 1
+    log(report)
+    log(f"wrote {out}/report.md")
+    return summary
 
 
 def demo_report(s: dict, f: dict, cores: list[str], video: bool) -> str:

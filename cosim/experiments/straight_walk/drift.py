@@ -1,4 +1,4 @@
-"""``gaitcore drift``: the untrained walk (phi = 0) of robot instances, as figures and a plot.
+"""The untrained walk (phi = 0) of robot instances, as figures and a plot (``gaitcore drift``).
 
 Each run sets the robot down on the start cell facing +x and walks it open loop, alone on
 a flat floor, until it crosses the target line, falls or has walked ``--max-strides`` gait
@@ -8,27 +8,19 @@ cycles.  Writes ``walk.json`` (per run and summary), ``walk.csv`` (per run) and
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-import io
 
 import numpy as np
+from tqdm import tqdm
 
-from gaitcore.files import atomic_write_bytes, atomic_write_json, atomic_write_text, ensure_out_dir
+from gaitcore.cosim.experiments.runfolder import write_csv
+from gaitcore.files import atomic_write_json, ensure_out_dir
+from gaitcore.plots import pyplot, save_png
+from gaitcore.sim.field import DEFAULT_FIELD as F
+from gaitcore.sim.mechanism import load_instance
+from gaitcore.sim.walker import WALK_GAIT, robot_alone, straight_walk
 
-__all__ = ["configure", "run"]
-
-
-def configure(parser) -> None:
-    parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    parser.add_argument("--robot", action="append", metavar="CONFIG",
-                        help="robot instance: a shipped name (default, perfect, seed1, ...) "
-                             "or a TOML file; repeat for several (default: default and "
-                             "perfect)")
-    parser.add_argument("--runs", type=int, default=20,
-                        help="seeded runs per robot (1..200, default 20)")
-    parser.add_argument("--max-strides", type=int, default=40,
-                        help="gait cycles at most per run (1..200, default 40)")
+__all__ = ["drift"]
 
 
 def _check_int(name: str, v, lo: int, hi: int) -> int:
@@ -42,20 +34,13 @@ def _finite_or_none(v: float) -> float | None:
     return round(float(v), 4) if np.isfinite(v) else None
 
 
-def run(args) -> int:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from tqdm import tqdm
-
-    from gaitcore.sim.field import DEFAULT_FIELD as F
-    from gaitcore.sim.mechanism import load_instance
-    from gaitcore.sim.walker import WALK_GAIT, robot_alone, straight_walk
-
-    runs = _check_int("--runs", args.runs, 1, 200)
-    max_strides = _check_int("--max-strides", args.max_strides, 1, 200)
-    out = ensure_out_dir(args.out)
-    robots = args.robot or ["default", "perfect"]
+def drift(out, robots=None, runs: int = 20, max_strides: int = 40) -> dict:
+    """Seeded untrained walks of each robot into the folder ``out``; return the summary per
+    robot (also in ``walk.json``, with every run; ``walk.csv``; ``drift.png``)."""
+    runs = _check_int("--runs", runs, 1, 200)
+    max_strides = _check_int("--max-strides", max_strides, 1, 200)
+    out = ensure_out_dir(out)
+    robots = robots or ["default", "perfect"]
     instances = [load_instance(r) for r in robots]
 
     rows, summary, paths = [], {}, {}
@@ -95,13 +80,14 @@ def run(args) -> int:
     atomic_write_json(out / "walk.json", {"gait": dataclasses.asdict(WALK_GAIT), "start": F.start,
                                           "target_line_x": F.target_line_x,
                                           "summary": summary, "runs": rows})
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
-    writer.writeheader()
-    writer.writerows(rows)
-    atomic_write_text(out / "walk.csv", buf.getvalue())
+    write_csv(out / "walk.csv", rows, list(rows[0]))
+    plot_drift(paths, out / "drift.png")
+    return summary
 
-    fig, ax = plt.subplots(figsize=(9, 5))
+
+def plot_drift(paths: dict, path) -> None:
+    """Top view of every run's path over the field's grid."""
+    fig, ax = pyplot().subplots(figsize=(9, 5))
     for k in range(F.n_cells_x + 1):
         ax.axvline(100 * k * F.cell, color="0.88", lw=0.6, zorder=0)
     for k in range(F.n_cells_y + 1):
@@ -119,16 +105,4 @@ def run(args) -> int:
            xlabel="x (cm)", ylabel="y (cm)",
            title="Untrained walk (phi = 0), torso path averaged over a gait cycle")
     ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    atomic_write_bytes(out / "drift.png", buf.getvalue())
-
-    for name, s in summary.items():
-        print(f"{name}: walked >= 150 cm without a fall in "
-              f"{100 * s['walked_150cm_without_fall']:.0f} % of {s['runs']} runs; drifted "
-              f"> {100 * F.cell:.0f} cm before the target line in "
-              f"{100 * s['drifted_more_than_a_cell']:.0f} %; largest offset "
-              f"{100 * s['max_lateral_m']['min']:.1f}..{100 * s['max_lateral_m']['max']:.1f} cm")
-    print(f"wrote {out / 'walk.json'}, {out / 'walk.csv'}, {out / 'drift.png'}")
-    return 0
+    save_png(fig, path, bbox_inches="tight")

@@ -17,10 +17,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from tqdm import tqdm
 
 from gaitcore.files import atomic_write_json, atomic_write_text, ensure_out_dir
-from gaitcore.golden.gait import (
-    DEFAULT_TOML, PHI_UNIT, GaitParams, trajectory, world_frame)
+from gaitcore.golden.gait import DEFAULT_TOML, PHI_UNIT, GaitParams, trajectory, world_frame
+from gaitcore.golden.gait_bittrue import bittrue_trajectory
+from gaitcore.golden.geometry import DEFAULT_LEG
+from gaitcore.plots import pyplot, save_png
 
 MODELS = ("float", "bittrue")
 MAX_CYCLES = 200
@@ -45,7 +48,6 @@ def configure(parser):
 def walk(params: GaitParams, phi: float, cycles: int, model: str) -> dict:
     phis = [phi] * cycles
     if model == "bittrue":
-        from gaitcore.golden.gait_bittrue import bittrue_trajectory
         traj = bittrue_trajectory(params, phis)
     else:
         traj = trajectory(params, phis)
@@ -53,7 +55,7 @@ def walk(params: GaitParams, phi: float, cycles: int, model: str) -> dict:
 
 
 def _footprint(ax, x, y, yaw, side, colour, length, width):
-    from matplotlib.patches import Polygon
+    from matplotlib.patches import Polygon  # matplotlib: the optional plots extra
     c, s = math.cos(yaw), math.sin(yaw)
     corners = [(-length / 2, -width / 2), (length / 2, -width / 2), (length / 2, width / 2),
                (-length / 2, width / 2)]
@@ -63,11 +65,7 @@ def _footprint(ax, x, y, yaw, side, colour, length, width):
 
 
 def fig14(walks: list[dict], params: GaitParams, path):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from gaitcore.golden.geometry import DEFAULT_LEG
+    plt = pyplot()
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 9))
     colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(walks)))
@@ -96,14 +94,11 @@ def fig14(walks: list[dict], params: GaitParams, path):
                  f" S_Wy = {params.sway_y * 100:g} cm, H^G = {params.lift_gait * 100:g} cm: "
                  f"{len(walks[0]['traj']['t'])} ticks at {params.tick_rate:g} Hz per walk")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_png(fig, path)
 
 
 def timeseries(w: dict, params: GaitParams, path):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     tr = w["traj"]
     t = tr["t"]
@@ -133,8 +128,7 @@ def timeseries(w: dict, params: GaitParams, path):
     fig.suptitle(f"Body-frame oscillators, phi = {w['phi']:+g} {PHI_UNIT} "
                  "(ankles relative to the waist's rest point)", y=0.995)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_png(fig, path)
 
 
 def summary(w: dict, params: GaitParams) -> dict:
@@ -163,8 +157,6 @@ def csv_text(w: dict) -> str:
 
 
 def run(args) -> int:
-    from tqdm import tqdm
-
     if not 0 <= args.cycles <= MAX_CYCLES:
         raise ValueError(f"--cycles must be in [0, {MAX_CYCLES}], got {args.cycles}")
     params = GaitParams.from_toml(args.params or DEFAULT_TOML)

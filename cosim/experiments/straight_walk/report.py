@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
 
-from gaitcore.files import atomic_write_bytes, atomic_write_text
+from gaitcore.cosim.experiments.straight_walk.settings import field_of
+from gaitcore.files import atomic_write_json, atomic_write_text
+from gaitcore.golden.learner import ACTION_PHI, Q_FMT
+from gaitcore.plots import pyplot, save_png
+from gaitcore.sim.field import DEFAULT_FIELD
 
-__all__ = ["stage_table", "write_report", "plot_paths", "plot_curves", "plot_qtable"]
+__all__ = ["stages", "stage_table", "write_report", "plot_paths", "plot_curves", "plot_qtable",
+           "draw_field"]
 
 STAGES = ("initial", "middle", "final")
 
@@ -40,16 +44,10 @@ def stage_table(rows: list[dict]) -> list[dict]:
     return out
 
 
-def _save(fig, path: Path) -> None:
-    import matplotlib.pyplot as plt
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+def draw_field(ax, field) -> None:
+    """The field on ``ax`` in cm: grid, boundary, target region, start cell and line."""
+    from matplotlib.patches import Rectangle  # matplotlib: the optional plots extra
 
-
-def _field(ax, field) -> None:
-    from matplotlib.patches import Rectangle
     w, h, c = field.length, field.width, field.cell
     for x in np.arange(0, w + 1e-9, c):
         ax.axvline(x * 100, color="0.88", lw=0.5, zorder=0)
@@ -73,17 +71,12 @@ def _field(ax, field) -> None:
 
 
 def plot_paths(rows, paths, path: Path, field=None) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from gaitcore.sim.field import DEFAULT_FIELD
-
+    plt = pyplot()
     colours = {"target": "tab:green", "danger": "tab:red", "fall": "tab:purple",
                "timeout": "tab:orange"}
     fig, axes = plt.subplots(3, 1, figsize=(8, 11))
     for ax, (name, lo, hi), st in zip(axes, stages(len(rows)), stage_table(rows) + [None] * 3):
-        _field(ax, DEFAULT_FIELD if field is None else field)
+        draw_field(ax, DEFAULT_FIELD if field is None else field)
         for r, p in zip(rows[lo:hi], paths[lo:hi]):
             p = np.asarray(p, dtype=float)
             ax.plot(p[:, 0] * 100, p[:, 1] * 100, color=colours.get(r["outcome"], "k"),
@@ -95,14 +88,11 @@ def plot_paths(rows, paths, path: Path, field=None) -> None:
                          f"{100 * st['target_fraction']:.0f} %", fontsize=9)
     fig.suptitle("Walking paths by stage (green: target, red: danger, purple: fall)")
     fig.tight_layout()
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def plot_curves(rows, path: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     ep = np.array([r["episode"] for r in rows])
     dist = np.array([r["walking_distance_m"] for r in rows]) * 100
     off = np.array([r["lateral_offset_m"] for r in rows]) * 100
@@ -130,16 +120,11 @@ def plot_curves(rows, path: Path) -> None:
         ax.grid(alpha=0.3)
     fig.suptitle("Learning curves")
     fig.tight_layout()
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def plot_qtable(q_codes, path: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from gaitcore.golden.learner import ACTION_PHI, Q_FMT
-
+    plt = pyplot()
     q = Q_FMT.to_float(np.asarray(q_codes))
     fig, (a0, a1) = plt.subplots(1, 2, figsize=(12, 6.5),
                                  gridspec_kw={"width_ratios": [1, 1.6]})
@@ -166,12 +151,10 @@ def plot_qtable(q_codes, path: Path) -> None:
     a1.set_title("greedy phi per cell (colour: max Q; blank: never updated)")
     fig.colorbar(im1, ax=a1, shrink=0.6)
     fig.tight_layout()
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def write_report(out: Path, rows, paths, q_codes, settings: dict) -> None:
-    from gaitcore.cosim.experiments.straight_walk.train import field_of
-
     out = Path(out)
     field = field_of(settings)
     plot_paths(rows, paths, out / "paths_by_stage.png", field)
@@ -199,5 +182,4 @@ def write_report(out: Path, rows, paths, q_codes, settings: dict) -> None:
               "![paths](paths_by_stage.png)", "", "![curves](learning_curves.png)", "",
               "![q-table](qtable_heatmap.png)", ""]
     atomic_write_text(out / "report.md", "\n".join(lines))
-    from gaitcore.files import atomic_write_json
     atomic_write_json(out / "stages.json", table)

@@ -1,10 +1,10 @@
-"""The closed loop: a controller backend drives the plant, one control tick at a time.
+"""One episode of the straight walk: the controller, behind a port, drives the plant.
 
-Every backend is reached through a *port* with the same two coroutines,
-``begin_episode()`` and ``tick(state, event) -> TickOut``.  The episode loop below is a
+The controller is reached through a port (:mod:`gaitcore.cosim.loop.ports`) with the
+coroutines ``begin_episode()`` and ``tick(state, event) -> TickOut``.  The episode loop is a
 coroutine too, so it runs unchanged inside an Amaranth testbench or a cocotb test (where a
 port's ``tick`` awaits the hardware's transaction: it wakes once per tick, not per clock)
-and, through :func:`run_sync`, with the models.
+and, through :func:`gaitcore.cosim.loop.ports.run_sync`, with the models.
 """
 
 from __future__ import annotations
@@ -13,60 +13,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from gaitcore.golden.controller import BitTrueController, ControllerConfig, FloatController
-from gaitcore.golden.learner import ACTION_PHI, Kind
-
-__all__ = ["ModelPort", "EpisodeResult", "run_episode", "run_sync", "sway_averaged",
-           "MODEL_BACKENDS"]
-
-class ModelPort:
-    """A model controller (``float`` or ``fixed``) behind the port interface."""
-
-    def __init__(self, kind: str, config: ControllerConfig):
-        if kind not in MODEL_BACKENDS:
-            raise ValueError(f"backend must be one of {sorted(MODEL_BACKENDS)} here, "
-                             f"got {kind!r}")
-        self.kind = kind
-        self.controller = MODEL_BACKENDS[kind](config)
-
-    @property
-    def learner(self):
-        return self.controller.learner
-
-    async def configure(self) -> None:
-        """The model was configured on creation (the hardware ports write registers)."""
-
-    async def set_epsilon(self, epsilon: float) -> None:
-        from dataclasses import replace
-        self.learner.set_params(replace(self.learner.params, epsilon=epsilon))
-
-    async def load_table(self, q_codes) -> None:
-        from gaitcore.golden.learner import Q_FMT
-        q = np.asarray(q_codes, dtype=np.int64)
-        Q_FMT.check_code(q, "Q-table")
-        if self.kind == "fixed":
-            self.learner.load_table(q)
-        else:
-            self.learner.q = Q_FMT.to_float(q)
-
-    async def dump_table(self) -> np.ndarray:
-        return self.q_codes()
-
-    async def begin_episode(self) -> None:
-        self.controller.begin_episode()
-
-    async def tick(self, state: int, event: Kind):
-        return self.controller.tick(state, event)
-
-    def q_codes(self) -> np.ndarray:
-        """The Q-table as integer codes (the float model's values are quantised)."""
-        from gaitcore.golden.learner import Q_FMT
-        q = np.asarray(self.controller.learner.q)
-        return q.astype(np.int64) if np.issubdtype(q.dtype, np.integer) else Q_FMT.to_int(q)
-
-
-MODEL_BACKENDS = {"fixed": BitTrueController, "float": FloatController}
-
+__all__ = ["EpisodeResult", "run_episode", "reward_of", "sway_averaged"]
 
 @dataclass
 class EpisodeResult:
@@ -164,13 +111,3 @@ def sway_averaged(xy: np.ndarray, window: int) -> np.ndarray:
     idx = np.arange(1, len(xy) + 1)
     lo = np.maximum(idx - window, 0)
     return (c[idx] - c[lo]) / (idx - lo)[:, None]
-
-
-def run_sync(coro):
-    """Run a coroutine that never really suspends (the model ports) to completion."""
-    try:
-        coro.send(None)
-    except StopIteration as stop:
-        return stop.value
-    coro.close()
-    raise RuntimeError("a model port suspended: use an event loop or a simulator")

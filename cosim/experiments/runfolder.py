@@ -1,0 +1,90 @@
+"""The run folder every experiment writes: settings, checkpoints, per-episode figures.
+
+A run folder holds everything a run is: ``settings.json`` (what was asked for; a resume
+with other settings is refused), a checkpoint (``checkpoint.npz`` with the arrays, then
+``checkpoint.json`` with the rest, each written atomically after every episode), the
+per-episode figures (``episodes.json`` and ``episodes.csv``) and whatever the experiment
+adds (plots, tables, ``report.md``).  Every file is written atomically
+(:mod:`gaitcore.files`), so a killed run leaves complete files only.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+
+from gaitcore.files import atomic_write_bytes, atomic_write_json, atomic_write_text, ensure_out_dir
+
+__all__ = ["SETTINGS_FILE", "prepare", "save_checkpoint", "load_checkpoint",
+           "has_checkpoint", "write_rows", "write_csv"]
+
+SETTINGS_FILE = "settings.json"
+
+
+def prepare(out: Path, settings: dict, resume: bool, defaults: dict | None = None) -> bool:
+    """Check the run folder ``out`` (``--out``) against ``settings``; return True if a
+    checkpoint is to be resumed.
+
+    A new folder gets ``settings.json``.  A folder that holds a run must hold the same
+    settings (``defaults`` fills keys its settings predate) and needs ``resume``.
+    """
+    out = Path(out)
+    ensure_out_dir(out, "--out")
+    sfile = out / SETTINGS_FILE
+    if sfile.exists():
+        old = {**(defaults or {}), **json.loads(sfile.read_text())}
+        if old != settings:
+            diff = {k: (old.get(k), settings.get(k)) for k in set(old) | set(settings)
+                    if old.get(k) != settings.get(k)}
+            raise ValueError(f"--out {out} holds a run with other settings "
+                             f"(was, now: {diff}); choose another folder")
+        if not resume:
+            raise ValueError(f"--out {out} already holds this run; pass --resume to go on "
+                             f"with it, or choose another folder")
+        return has_checkpoint(out)
+    if resume:
+        raise ValueError(f"--resume: {out} holds no run to resume")
+    atomic_write_json(sfile, settings)
+    return False
+
+
+def has_checkpoint(out: Path) -> bool:
+    return (Path(out) / "checkpoint.json").exists()
+
+
+def save_checkpoint(out: Path, meta: dict, arrays: dict) -> None:
+    """Write the checkpoint: ``arrays`` (NumPy, object arrays allowed) and ``meta`` (JSON)."""
+    out = Path(out)
+    buf = io.BytesIO()
+    np.savez(buf, allow_pickle=True, **arrays)
+    atomic_write_bytes(out / "checkpoint.npz", buf.getvalue())
+    atomic_write_json(out / "checkpoint.json", meta)
+
+
+def load_checkpoint(out: Path) -> tuple[dict, dict]:
+    """The checkpoint's ``(meta, arrays)``."""
+    out = Path(out)
+    meta = json.loads((out / "checkpoint.json").read_text())
+    with np.load(out / "checkpoint.npz", allow_pickle=True) as z:
+        arrays = {k: z[k] for k in z.files}
+    return meta, arrays
+
+
+def write_rows(out: Path, rows: list[dict], keys, stem: str = "episodes") -> None:
+    """``<stem>.json`` (every figure of every row) and ``<stem>.csv`` (the columns ``keys``)."""
+    out = Path(out)
+    atomic_write_json(out / f"{stem}.json", rows)
+    write_csv(out / f"{stem}.csv", rows, keys)
+
+
+def write_csv(path: Path, rows: list[dict], keys) -> None:
+    """``rows`` as CSV with the columns ``keys``, written atomically."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(keys), extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+    atomic_write_text(path, buf.getvalue())

@@ -1,0 +1,79 @@
+"""The cocotb twin of :class:`gaitcore.cosim.loop.hardware.AmaranthBus`.
+
+:class:`CocotbBus` drives a core's generated Verilog through its cocotb handle
+(``<port>__valid`` etc.), payloads packed from the component's signature.  It wakes on the
+handshake edges (``await RisingEdge(valid)`` while the core computes), not on every clock.
+"""
+
+from __future__ import annotations
+
+from cocotb.triggers import ReadOnly, RisingEdge
+
+from gaitcore.cosim.rtl.verilog import stream_members
+from gaitcore.cosim.verify.payload import PayloadCodec
+
+__all__ = ["CocotbBus"]
+
+
+def _lists(v):
+    """Nested dicts whose keys are array indices ("0", "1", ...) as lists."""
+    if isinstance(v, dict):
+        if v and all(isinstance(k, str) and k.isdigit() for k in v):
+            return [_lists(v[str(i)]) for i in range(len(v))]
+        return {k: _lists(x) for k, x in v.items()}
+    return v
+
+
+def _dicts(v):
+    """Lists as dicts keyed by index strings, as the payload codec expects."""
+    if isinstance(v, (list, tuple)):
+        return {str(i): _dicts(x) for i, x in enumerate(v)}
+    if isinstance(v, dict):
+        return {k: _dicts(x) for k, x in v.items()}
+    return v
+
+
+class CocotbBus:
+    """Bus over the cocotb handle of the controller's Verilog (``<port>__valid`` etc.)."""
+
+    def __init__(self, dut, component):
+        self.dut = dut
+        self._codec = {}
+        for name in stream_members(component):
+            self._codec[name] = PayloadCodec.from_layout(
+                getattr(component, name).payload.shape())
+
+    def _h(self, port: str, part: str):
+        return getattr(self.dut, f"{port}__{part}")
+
+    async def put(self, name: str, payload: dict) -> None:
+        self._h(name, "payload").value = self._codec[name].pack(_dicts(payload), name)
+        self._h(name, "valid").value = 1
+        while True:
+            await ReadOnly()
+            ready = int(self._h(name, "ready").value)
+            await RisingEdge(self.dut.clk)
+            if ready:
+                break
+        self._h(name, "valid").value = 0
+
+    async def get(self, name: str) -> dict:
+        valid = self._h(name, "valid")
+        self._h(name, "ready").value = 1
+        await ReadOnly()
+        while not int(valid.value):
+            await RisingEdge(valid)
+            await ReadOnly()
+        bits = int(self._h(name, "payload").value)
+        await RisingEdge(self.dut.clk)
+        self._h(name, "ready").value = 0
+        return _lists(self._codec[name].unpack(bits))
+
+    def set(self, name: str, value: int) -> None:
+        sig = getattr(self.dut, name)
+        sig.value = int(value) & ((1 << len(sig)) - 1)
+
+    async def pulse(self, name: str) -> None:
+        getattr(self.dut, name).value = 1
+        await RisingEdge(self.dut.clk)
+        getattr(self.dut, name).value = 0

@@ -1,0 +1,219 @@
+"""The one way a core's Verilog is built and run under cocotb (Icarus Verilog, Verilator).
+
+Every cocotb run of the project goes through here: the stream harness
+(:mod:`.harness`), the oscillator and learner benches (:mod:`.oscillator`, :mod:`.learner`)
+and the closed loop (:mod:`gaitcore.cosim.loop.cocotb_run`).  This module is the one place
+that knows
+
+* which simulators there are and how a missing one is reported (:func:`require`);
+* what each simulator needs of Amaranth's Verilog: Icarus the time-zero copy
+  (:func:`icarus_time_zero`), Verilator the project's waivers
+  (:data:`gaitcore.cosim.rtl.verilog.VERILATOR_WAIVERS`) and the PCH make fix
+  (:func:`verilator_make_env`);
+* where builds live (:func:`build_root`, :func:`case_dir`), how two sessions share a build
+  folder (:func:`folder_lock`), and that an unchanged ``.v`` is not rebuilt;
+* the cocotb runner's settings (``timescale``, VCD rather than FST from Icarus).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import os
+import re
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from amaranth.lib import wiring
+from cocotb_tools.runner import Icarus, Runner, get_runner
+
+from gaitcore.cosim.rtl.verilog import VERILATOR_WAIVERS, write_core
+from gaitcore.files import atomic_write_text
+
+__all__ = ["SIMULATORS", "TOPLEVEL", "TIMESCALE", "CLOCK_NS", "RESET_CYCLES", "Build", "require", "build", "run_test",
+           "build_root", "case_dir", "folder_lock", "waves_requested", "icarus_time_zero",
+           "verilator_make_env"]
+
+#: The cocotb simulators the project runs on.
+SIMULATORS = ("icarus", "verilator")
+#: Toplevel module name of every Verilog built for cocotb.
+TOPLEVEL = "dut"
+#: cocotb time unit and precision of every build and run.
+TIMESCALE = ("1ns", "1ps")
+#: Clock period of every cocotb bench (ns).
+CLOCK_NS = 10
+#: Clocks of reset at the start of every cocotb bench.
+RESET_CYCLES = 3
+
+_EXECUTABLE = {"icarus": "iverilog", "verilator": "verilator"}
+
+
+def require(simulator: str) -> None:
+    """Check that ``simulator`` is one we run and that its tool is on PATH.
+
+    A missing tool is a printed skip under pytest and a ``ValueError`` elsewhere (the CLI
+    reports it as one line, exit 2).
+    """
+    if simulator not in SIMULATORS:
+        raise ValueError(f"simulator must be one of {', '.join(SIMULATORS)}, got "
+                         f"{simulator!r}")
+    exe = _EXECUTABLE[simulator]
+    if shutil.which(exe) is not None:
+        return
+    reason = (f"{exe} is not on PATH (Icarus: apt-get install iverilog; Verilator: "
+              f". scripts/env.sh after installing gaitcore[verilator])")
+    if "pytest" in sys.modules:
+        import pytest  # only under pytest, which is then already loaded
+
+        print(f"SKIPPED: {reason}", file=sys.stderr)
+        pytest.skip(reason)
+    raise ValueError(reason)
+
+
+def build_root() -> Path:
+    """Folder for generated builds and waves: ``$GAITCORE_BUILD_DIR``, else ``build/`` of
+    the source checkout (or of the current folder for an installed package)."""
+    env = os.environ.get("GAITCORE_BUILD_DIR")
+    if env:
+        return Path(env).resolve()
+    checkout = Path(__file__).resolve().parents[2]
+    if (checkout / "pyproject.toml").is_file():
+        return checkout / "build"
+    return Path.cwd() / "build"
+
+
+def case_dir(case_name: str, backend: str) -> Path:
+    """``build/cosim/<case>/<backend>/``, created."""
+    d = build_root() / "cosim" / case_name / backend
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def waves_requested() -> bool:
+    """True when ``GAITCORE_WAVES=1`` (record waves on every run, not only on failure)."""
+    return os.environ.get("GAITCORE_WAVES", "") not in ("", "0")
+
+
+@contextlib.contextmanager
+def folder_lock(folder: Path):
+    """Hold ``folder`` for this process: two test sessions on one checkout may build and run
+    the same case, one at a time."""
+    with open(Path(folder) / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        yield
+
+
+@contextlib.contextmanager
+def verilator_make_env():
+    """Build environment for Verilator's generated Makefile.
+
+    The PyPI Verilator's ``verilated.mk`` leaves ``CFG_CXXFLAGS_PCH_I`` empty, so as soon as
+    a design is large enough for Verilator to precompile a header, the compile rule passes
+    the header's name to the compiler as a bare file and the build fails ("linker input file
+    not found").  A variable definition in ``MAKEFLAGS`` acts as one on make's command line
+    and overrides the Makefile's empty value with GCC's ``-include``.
+    """
+    old = os.environ.get("MAKEFLAGS")
+    fix = "CFG_CXXFLAGS_PCH_I=-include"
+    os.environ["MAKEFLAGS"] = f"{old} {fix}" if old else fix
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop("MAKEFLAGS", None)
+        else:
+            os.environ["MAKEFLAGS"] = old
+
+
+def icarus_time_zero(v_path) -> Path:
+    """A copy of the Verilog (``<name>_icarus.v``) whose ``always @*`` blocks all run once
+    before the first clock edge.
+
+    Yosys makes every combinational block read a dummy register initialised to 0 so that it
+    runs at time zero; Icarus applies declaration initialisers before the blocks wait, so an
+    output that depends only on registers still at their initial value stays X.  Changing
+    every module's dummy at 1 ns wakes every block.
+    """
+    v_path = Path(v_path)
+    text = v_path.read_text()
+    fixed = re.sub(r"(reg (\\\$auto\$verilog_backend\S*)\s*= 0;)",
+                   lambda mt: f"{mt.group(1)}\n  initial #1 {mt.group(2)} = 1;", text)
+    out = v_path.with_name(f"{v_path.stem}_icarus.v")
+    if not (out.is_file() and out.read_text() == fixed):
+        atomic_write_text(out, fixed)
+    return out
+
+
+class _IcarusVcd(Icarus):
+    """Icarus writing VCD rather than FST, so every backend leaves the same format."""
+
+    def _test_command(self):
+        return [["-vcd" if a == "-fst" else a for a in cmd] for cmd in super()._test_command()]
+
+
+@dataclass(frozen=True)
+class Build:
+    """A core built for one simulator: its runner, folder, Verilog and port map."""
+
+    simulator: str
+    runner: Runner
+    folder: Path
+    verilog: Path
+    port_map: Path
+
+
+def build(component: wiring.Component, simulator: str, folder, *, waves: bool = False,
+          verilator_args: tuple = (), what: str = "") -> Build:
+    """Write ``component``'s Verilog into ``folder`` as module :data:`TOPLEVEL` and build it.
+
+    ``waves`` compiles wave support in (dumping is switched on per run by
+    :func:`run_test`); ``verilator_args`` are added to the waivers; ``what`` prefixes the
+    error of a failed build.  Checks the simulator first (:func:`require`).
+    """
+    require(simulator)
+    folder = Path(folder)
+    v_path, j_path = write_core(component, TOPLEVEL, folder, TOPLEVEL)
+    if simulator == "icarus":
+        v_path = icarus_time_zero(v_path)
+    runner = _IcarusVcd() if simulator == "icarus" else get_runner(simulator)
+    args = [*VERILATOR_WAIVERS, *verilator_args] if simulator == "verilator" else []
+    try:
+        with verilator_make_env():
+            runner.build(sources=[v_path], hdl_toplevel=TOPLEVEL, build_dir=folder,
+                         timescale=TIMESCALE, waves=waves, log_file=folder / "build.log",
+                         build_args=args)
+    except (subprocess.CalledProcessError, SystemExit, RuntimeError) as exc:
+        raise RuntimeError(f"{what}{simulator} build of {v_path} failed ({exc}); see "
+                           f"{folder / 'build.log'}") from None
+    return Build(simulator, runner, folder, v_path, j_path)
+
+
+def run_test(built: Build, test_module: str, env: dict, *, log_name: str = "sim.log",
+             waves_to: Path | None = None) -> Path:
+    """Run the cocotb test module ``test_module`` on a build; return the log's path.
+
+    ``env`` is added to the simulator's environment (the case or job file the test reads;
+    ``MUJOCO_GL``/``PYOPENGL_PLATFORM`` pass through).  ``waves_to`` dumps waves to that
+    file.  A failing cocotb test is not an exception here: each test writes its own result
+    file, which the caller reads (and whose absence it reports with the log).
+    """
+    env = dict(env)
+    for key in ("MUJOCO_GL", "PYOPENGL_PLATFORM"):
+        if key in os.environ:
+            env.setdefault(key, os.environ[key])
+    args = {}
+    if waves_to is not None:
+        args = ({"plusargs": [f"+dumpfile_path={waves_to}"]} if built.simulator == "icarus"
+                else {"test_args": ["--trace-file", str(waves_to)]})
+    log = built.folder / log_name
+    try:
+        built.runner.test(test_module=test_module, hdl_toplevel=TOPLEVEL,
+                          test_dir=built.folder, build_dir=built.folder, extra_env=env,
+                          waves=waves_to is not None, timescale=TIMESCALE, log_file=log,
+                          **args)
+    except SystemExit:
+        pass  # a failed cocotb test: the reasons are in the test's result file
+    return log

@@ -1,0 +1,50 @@
+"""``gaitcore walk``: a learned policy walks the robot, with the hardware in the loop.
+
+The backend — the controller core in the Amaranth simulator, its Verilog on Icarus or
+Verilator under cocotb, or a model — loads the Q-table, runs greedily (or with
+``--epsilon``) and drives the MuJoCo humanoid on the training platform, one control tick per
+transaction.  Writes ``walk.json`` and ``walk.csv`` (per-episode figures, the backend and
+its wall-clock time), ``walk_paths.png`` and, with ``--video``, a film of the walk.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from gaitcore.cosim.experiments.straight_walk.walk import walk
+from gaitcore.cosim.loop.ports import BACKENDS
+
+__all__ = ["configure", "run"]
+
+
+def configure(parser) -> None:
+    parser.add_argument("--backend", default="icarus", choices=BACKENDS,
+                        help="controller: amaranth, icarus or verilator (the hardware), "
+                             "fixed or float (models); default icarus")
+    parser.add_argument("--qtable", required=True, help="Q-table CSV (from gaitcore train)")
+    parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    parser.add_argument("--robot", default="default", help="robot instance (default)")
+    parser.add_argument("--episodes", type=int, default=1, help="walks (1..100, default 1)")
+    parser.add_argument("--seed", type=int, default=1, help="seed of the set-down and noise")
+    parser.add_argument("--epsilon", type=float, default=0.0,
+                        help="exploration rate while walking (default 0: greedy)")
+    parser.add_argument("--max-seconds", type=float, default=60.0,
+                        help="longest walk (s of simulated time)")
+    parser.add_argument("--video", metavar="FILE.mp4", help="film the walk")
+    parser.add_argument("--target-band", type=float, nargs=2, metavar=("LO", "HI"),
+                        default=None, help="target region LO <= y < HI in cm past the "
+                                           "target line (default 34 85, as gaitcore train)")
+
+
+def run(args) -> int:
+    res = walk(args.backend, args.qtable, Path(args.out), robot=args.robot,
+               episodes=args.episodes, seed=args.seed, epsilon=args.epsilon,
+               max_seconds=args.max_seconds, video=args.video, target_band=args.target_band)
+    for r in res["rows"]:
+        print(f"episode {r['episode']}: {r['outcome']} after {r['duration_s']:.1f} s, "
+              f"walked {r['walking_distance_m'] * 100:.1f} cm, lateral offset "
+              f"{r['lateral_offset_m'] * 100:.1f} cm ({args.backend}, "
+              f"{res['wall_s']:.1f} s wall)")
+    print(f"wrote {args.out}/walk.json, walk.csv, walk_paths.png"
+          + (f", {args.video}" if args.video else ""))
+    return 0
