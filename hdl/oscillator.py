@@ -1,9 +1,11 @@
 """The six-phase oscillator gait generator as hardware.
 
-Its arithmetic is specified step by step in :mod:`gaitcore.golden.gait_bittrue`, and the
-phase plan (what every coordinate does in every phase) is the very function the float and
-bit-true models use, :func:`gaitcore.golden.gait.phase_plan`, evaluated here once at
-elaboration on symbolic operands: the three cannot disagree on the reading of Table 3.
+Its arithmetic is specified step by step in :mod:`gaitcore.golden.gait_bittrue`, whose
+formats and codes it shares.  The phase plan (what every coordinate does in every phase,
+:data:`PHASE_PLAN`) and the rest pose (:data:`REST_POSE`) are the hardware's own reading of
+Table 3, written out here, not taken from the models: tests/test_oscillator_plan.py checks
+them entry by entry against :func:`gaitcore.golden.gait.phase_plan`, so a slip in either
+reading shows up there even where the bit-true model would share it.
 
 Datapath: one tick runs the sequencer (one clock), then the eleven coordinates go through
 one pipeline, a new coordinate every :data:`ROUND` clocks.  Every product of a sample is
@@ -19,23 +21,23 @@ taken.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from gaitcore.golden.gait import PHASES, Basis, Coord, Kind, StrideValues, phase_plan
+from gaitcore.golden.gait import PHASES, Basis, Coord, Kind
 from gaitcore.golden.gait_bittrue import (
     COEF, DEFAULT_OSC, DIV_BITS, K3_CODE, K7_CODE, PHASE, PHASE_BITS, PHI, POS,
-    QUARTER_TURN, SHAPE, STRIDE_BITS, TICK_BITS, YAW, YAW_SHIFT, OscConfig, ParamCodes,
-    rest_codes)
+    QUARTER_TURN, SHAPE, STRIDE_BITS, TICK_BITS, YAW, YAW_SHIFT, OscConfig, ParamCodes)
 
 from .fixed import round_shift, shape
 
 __all__ = ["Oscillator", "PARAM_LAYOUT", "SAMPLE_LAYOUT", "MODE_CODES", "SWING_CODES",
-           "ROUND", "default_core", "cfg_payload"]
+           "ROUND", "PLAN_SOURCES", "PHI_SIGN_CODES", "PlanEntry", "PHASE_PLAN", "REST_POSE",
+           "default_core", "cfg_payload"]
 
 #: ``mode`` field of a sample.
 MODE_CODES = {"start": 1, "gait": 2, "end": 3}
@@ -136,54 +138,127 @@ assert max(_C_PLAN, _C_ANGLE) <= _C_RING < ROUND <= _C_TAKE_AB < 2 * ROUND
 assert all(c // ROUND == 2 for c in _C_E)
 
 
-# --- the phase plan as a table ---------------------------------------------------------------
-@dataclass(frozen=True)
-class _Operand:
-    """A symbolic plan operand: which register it comes from, and whether it is negated.
+# --- the phase plan (the hardware's reading of Table 3) ---------------------------------------
+#: Operand registers of the plan, in source-code order (code 0 is the zero operand): S/4 of
+#: the latched stride, the three lifts (start p2, latched gait, end p5), the waist's sway
+#: and bob, and 0.3 and 0.7 of the latched |phi| as hip yaw.
+PLAN_SOURCES = ("quarter", "lift_start", "lift_gait", "lift_end", "sway_x", "sway_y",
+                "bob_z", "yaw3", "yaw7")
+#: ``phi_sign`` register code -> sign of the latched turning command.
+PHI_SIGN_CODES = {0: 0, 1: +1, 2: -1}
+_LEFT_TURN, _RIGHT_TURN = 1, 2
 
-    ``phase_plan`` uses only unary minus and a product with 0 (its zero), so evaluating it
-    on these yields, for every phase and coordinate, the source and sign of the operand.
-    """
-    source: str | None      # a field of StrideValues or ParamCodes; None: zero
+
+class PlanEntry(NamedTuple):
+    """What one coordinate does in one phase: the operand is ``source`` (a register of
+    :data:`PLAN_SOURCES`, or 0 when None), negated when ``negate``."""
+    kind: Kind
+    basis: Basis
+    source: str | None
     negate: bool = False
 
-    def __neg__(self):
-        return _Operand(self.source, not self.negate) if self.source else self
 
-    def __mul__(self, other):
-        if other != 0:
-            raise TypeError("the plan may scale an operand only by 0")
-        return _Operand(None)
-
-    __rmul__ = __mul__
-
-
-def _symbolic(value) -> _Operand:
-    if isinstance(value, _Operand):
-        return value
-    if value == 0:
-        return _Operand(None)
-    raise TypeError(f"plan operand {value!r} is not a register, its negation or 0")
+def _entry(kind: Kind, basis: Basis, operand: str) -> PlanEntry:
+    """``operand`` as ``"+reg"``, ``"-reg"`` or ``"0"``."""
+    if operand == "0":
+        return PlanEntry(kind, basis, None)
+    sign, source = operand[0], operand[1:]
+    if sign not in "+-" or source not in PLAN_SOURCES:
+        raise ValueError(f"plan operand {operand!r} is not +reg, -reg or 0")
+    return PlanEntry(kind, basis, source, sign == "-")
 
 
-_SOURCES = tuple(f for f in StrideValues._fields if f != "phi_sign")
-#: phi sign code (register) -> the plan's phi_sign.
-_SIGN_CODES = {0: 0, 1: 1, 2: -1}
+_WAVE, _RISE, _FALL, _BLEND = Kind.WAVE, Kind.RISE, Kind.FALL, Kind.BLEND
+_S_QTR, _C_QTR, _S_HALF = Basis.S_QTR, Basis.C_QTR, Basis.S_HALF
+_C_HALF, _S_FULL = Basis.C_HALF, Basis.S_FULL
+#: A coordinate a phase does not list stands still: a wave of amplitude 0.
+_HOLD = (_WAVE, _S_HALF, "0")
+
+# Table 3, phase by phase: the coordinates that move (the others hold).  A coordinate that
+# depends on the turning direction maps each phi sign code to its entry.  The operand is the
+# target of RISE/FALL/BLEND and the amplitude of WAVE.  Hip yaw (eq. 17-18): the foot on the
+# turning side swings first and both hips ramp to the 3:7 split during that swing; the next
+# step ramps them back (left turn: out in p3, back in p4; right turn: out in p4, back in the
+# next p3 or in p5).
+_TABLE3 = {
+    1: {  # start: the waist moves over the left foot
+        Coord.WY: (_RISE, _S_QTR, "+sway_y"),
+        Coord.WZ: (_WAVE, _S_HALF, "-bob_z"),
+    },
+    2: {  # start: the right foot's first half step
+        Coord.WX: (_WAVE, _S_HALF, "+sway_x"),
+        Coord.WY: (_FALL, _C_QTR, "0"),
+        Coord.WZ: (_WAVE, _S_HALF, "+bob_z"),
+        Coord.LX: (_RISE, _S_QTR, "-quarter"),
+        Coord.RX: (_RISE, _S_QTR, "+quarter"),
+        Coord.RZ: (_WAVE, _S_HALF, "+lift_start"),
+    },
+    3: {  # gait cycle: the left foot swings
+        Coord.WX: (_WAVE, _S_FULL, "-sway_x"),
+        Coord.WY: (_WAVE, _S_HALF, "-sway_y"),
+        Coord.WZ: (_WAVE, _S_FULL, "-bob_z"),
+        Coord.LX: (_BLEND, _C_HALF, "+quarter"),
+        Coord.LZ: (_WAVE, _S_HALF, "+lift_gait"),
+        Coord.LYAW: {0: (_BLEND, _C_HALF, "0"),
+                     _LEFT_TURN: (_BLEND, _C_HALF, "+yaw3"),
+                     _RIGHT_TURN: (_BLEND, _C_HALF, "0")},
+        Coord.RX: (_BLEND, _C_HALF, "-quarter"),
+        Coord.RYAW: {0: (_BLEND, _C_HALF, "0"),
+                     _LEFT_TURN: (_BLEND, _C_HALF, "-yaw7"),
+                     _RIGHT_TURN: (_BLEND, _C_HALF, "0")},
+    },
+    4: {  # gait cycle: the right foot swings
+        Coord.WX: (_WAVE, _S_FULL, "-sway_x"),
+        Coord.WY: (_WAVE, _S_HALF, "+sway_y"),
+        Coord.WZ: (_WAVE, _S_FULL, "-bob_z"),
+        Coord.LX: (_BLEND, _C_HALF, "-quarter"),
+        Coord.LYAW: {0: (_BLEND, _C_HALF, "0"),
+                     _LEFT_TURN: (_BLEND, _C_HALF, "0"),
+                     _RIGHT_TURN: (_BLEND, _C_HALF, "+yaw7")},
+        Coord.RX: (_BLEND, _C_HALF, "+quarter"),
+        Coord.RZ: (_WAVE, _S_HALF, "+lift_gait"),
+        Coord.RYAW: {0: (_BLEND, _C_HALF, "0"),
+                     _LEFT_TURN: (_BLEND, _C_HALF, "0"),
+                     _RIGHT_TURN: (_BLEND, _C_HALF, "-yaw3")},
+    },
+    5: {  # end: the left foot comes back beside the right
+        Coord.WX: (_WAVE, _S_HALF, "-sway_x"),
+        Coord.WY: (_RISE, _S_QTR, "-sway_y"),
+        Coord.WZ: (_WAVE, _S_HALF, "-bob_z"),
+        Coord.LX: (_FALL, _C_QTR, "0"),
+        Coord.LZ: (_WAVE, _S_HALF, "+lift_end"),
+        Coord.LYAW: (_BLEND, _C_HALF, "0"),
+        Coord.RX: (_FALL, _C_QTR, "0"),
+        Coord.RYAW: (_BLEND, _C_HALF, "0"),
+    },
+    6: {  # end: the waist comes back to the middle
+        Coord.WY: (_FALL, _C_QTR, "0"),
+        Coord.WZ: (_WAVE, _S_HALF, "+bob_z"),
+    },
+}
 
 
-def _plan_table() -> dict[tuple[int, int], list[tuple[Kind, Basis, _Operand]]]:
-    ops = {f: _Operand(f) for f in _SOURCES}
+def _expand_plan() -> dict[tuple[int, int], tuple[PlanEntry, ...]]:
     table = {}
-    for ph in PHASES:
-        for code, sign in _SIGN_CODES.items():
-            plan = phase_plan(ph, StrideValues(**ops, phi_sign=sign))
-            table[ph, code] = [(Kind(k), Basis(b), _symbolic(o)) for k, b, o in plan]
+    for ph, moves in _TABLE3.items():
+        for code in PHI_SIGN_CODES:
+            row = []
+            for c in Coord:
+                spec = moves.get(c, _HOLD)
+                row.append(_entry(*(spec[code] if isinstance(spec, dict) else spec)))
+            table[ph, code] = tuple(row)
     return table
 
 
-_PLAN = _plan_table()
-_REST = [_symbolic(v) for v in
-         rest_codes(ParamCodes(*(_Operand(f) for f in ParamCodes._fields)))]
+#: (phase 1..6, phi sign code) -> the :class:`PlanEntry` of each coordinate, in Coord order.
+PHASE_PLAN = _expand_plan()
+
+#: The rest pose the walk starts from, per coordinate: a field of the parameter registers
+#: and its sign (None: 0).  The feet stand at hip width, ``height`` below the waist.
+REST_POSE = tuple(
+    {Coord.LY: ("hip_y", False), Coord.RY: ("hip_y", True),
+     Coord.LZ: ("height", True), Coord.RZ: ("height", True)}.get(c, (None, False))
+    for c in Coord)
 
 
 def _piece_split(k: int) -> tuple[int, int]:
@@ -673,8 +748,8 @@ class Oscillator(wiring.Component):
         values = {"quarter": quarter, "lift_start": prm.lift_start, "lift_gait": lift_l,
                   "lift_end": prm.lift_end, "sway_x": prm.sway_x, "sway_y": prm.sway_y,
                   "bob_z": prm.bob_z, "yaw3": yaw3, "yaw7": yaw7}
-        assert set(values) == set(_SOURCES)
-        src_code = {None: 0, **{name: i + 1 for i, name in enumerate(_SOURCES)}}
+        assert set(values) == set(PLAN_SOURCES)
+        src_code = {None: 0, **{name: i + 1 for i, name in enumerate(PLAN_SOURCES)}}
 
         kind = Signal(2, name="plan_kind")
         basis = Signal(3, name="plan_basis")
@@ -687,21 +762,22 @@ class Oscillator(wiring.Component):
                 for ph in PHASES:
                     with m.Case(ph):
                         with m.Switch(phi_sign):
-                            for code in _SIGN_CODES:
+                            for code in PHI_SIGN_CODES:
                                 with m.Case(code):
                                     with m.Switch(rnd):
-                                        for c, (k, b, opd) in enumerate(_PLAN[ph, code]):
+                                        for c, e in enumerate(PHASE_PLAN[ph, code]):
                                             with m.Case(c):
-                                                m.d.sync += [kind.eq(k), basis.eq(b),
-                                                             src.eq(src_code[opd.source]),
-                                                             src_neg.eq(opd.negate)]
-            # The walk's first phase starts from the rest pose (the model's rest_codes).
+                                                m.d.sync += [kind.eq(e.kind),
+                                                             basis.eq(e.basis),
+                                                             src.eq(src_code[e.source]),
+                                                             src_neg.eq(e.negate)]
+            # The walk's first phase starts from the rest pose.
             with m.If(phase == 1):
                 with m.Switch(rnd):
-                    for c, opd in enumerate(_REST):
+                    for c, (source, negate) in enumerate(REST_POSE):
                         with m.Case(c):
-                            m.d.sync += [v0_val.eq(prm[opd.source] if opd.source else 0),
-                                         v0_neg.eq(opd.negate)]
+                            m.d.sync += [v0_val.eq(prm[source] if source else 0),
+                                         v0_neg.eq(negate)]
             with m.Else():
                 m.d.sync += [v0_val.eq(head.end), v0_neg.eq(0)]
 
