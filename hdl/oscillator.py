@@ -21,6 +21,7 @@ taken.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import NamedTuple
 
 from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
@@ -293,6 +294,67 @@ def cfg_payload(codes: ParamCodes, tick_div: int = 0) -> dict:
     return {**codes._asdict(), "tick_div": int(tick_div)}
 
 
+# --- the core's registers, by owner -----------------------------------------------------------
+@dataclass(frozen=True)
+class _Walk:
+    """The sequencer's state: where the walk stands."""
+    phase: Signal
+    index: Signal
+    stride_cnt: Signal
+    started: Signal
+    stop_req: Signal
+    new_phase: Signal    # the sample is a phase's first: the plan sets its coordinates
+    new_stride: Signal
+    acc: Signal          # phase accumulator
+
+    @classmethod
+    def create(cls) -> _Walk:
+        return cls(phase=Signal(3, name="phase"), index=Signal(TICK_BITS, name="index"),
+                   stride_cnt=Signal(STRIDE_BITS, name="stride_cnt"),
+                   started=Signal(name="started"), stop_req=Signal(name="stop_req"),
+                   new_phase=Signal(name="new_phase"), new_stride=Signal(name="new_stride"),
+                   acc=Signal(shape(PHASE), name="acc"))
+
+
+@dataclass(frozen=True)
+class _Commands:
+    """Commands latched at a stride boundary, in the form the plan uses them."""
+    phi_sign: Signal     # a PHI_SIGN_CODES code
+    phi_mag: Signal
+    quarter: Signal
+    lift_l: Signal
+    yaw3: Signal         # made by the yaw split in the first round of a sample
+    yaw7: Signal
+
+    @classmethod
+    def create(cls) -> _Commands:
+        return cls(phi_sign=Signal(2, name="phi_sign"),
+                   phi_mag=Signal(PHI.width, name="phi_mag"),
+                   quarter=Signal(shape(POS), name="quarter"),
+                   lift_l=Signal(shape(POS), name="lift_l"),
+                   yaw3=Signal(shape(YAW), name="yaw3"), yaw7=Signal(shape(YAW), name="yaw7"))
+
+
+@dataclass(frozen=True)
+class _Schedule:
+    """Slot in the round and round (= the coordinate entering the pipeline)."""
+    run: Signal
+    slot: Signal
+    rnd: Signal
+
+    def at(self, c: int):
+        """The clock of step ``c`` for whichever coordinate is at it."""
+        return self.run & (self.slot == c % ROUND)
+
+
+@dataclass(frozen=True)
+class _Ticks:
+    div_cnt: Signal
+    div_tick: Signal
+    now: Signal          # a tick this clock
+    pending: Signal
+
+
 class Oscillator(wiring.Component):
     """Oscillator gait generator: P_W, P_LA, P_RA and hip yaw, one sample per control tick.
 
@@ -427,74 +489,178 @@ class Oscillator(wiring.Component):
     # --- the core ------------------------------------------------------------------------
     def elaborate(self, platform):
         m = Module()
-        cfg = self._cfg
-        ncoord = len(Coord)
-        fb = cfg.frac_bits
-        n = 1 << cfg.table_bits
-        table_width = cfg.table[-1].bit_length()
-
-        # The quarter-wave table: one synchronous read port, read twice per coordinate (T[i]
-        # then T[i + 1]); a ROM rather than a decode of constants, which a Verilog simulator
-        # could leave undefined at time 0.
-        m.submodules.sine_rom = rom = Memory(shape=unsigned(table_width), depth=n + 1,
-                                             init=list(cfg.table))
-        rom_rd = rom.read_port(domain="sync")
-
+        rom_rd = self._sine_rom(m)
         prm = Signal(PARAM_LAYOUT, name="prm")
         loaded = Signal(name="loaded")
+        walk = _Walk.create()
+        cmd = _Commands.create()
+        sch = self._schedule(m)
 
-        # Sequencer state.
-        phase = Signal(3, name="phase")
-        index = Signal(TICK_BITS, name="index")
-        stride_cnt = Signal(STRIDE_BITS, name="stride_cnt")
-        started = Signal(name="started")
-        stop_req = Signal(name="stop_req")
-        new_phase = Signal(name="new_phase")
-        new_stride = Signal(name="new_stride")
-        acc = Signal(shape(PHASE), name="acc")
+        head, tail, planned = self._ring(m, sch, walk.new_phase)
+        plan_basis = self._plan(m, sch, walk.phase, cmd, prm, head, planned)
+        neg, frac, t0, slope = self._sine_lookup(m, sch, walk, plan_basis, head, rom_rd)
+        s = Signal(shape(SHAPE), name="sine_s")
+        b_q = Signal(shape(COEF), name="eval_b")
+        prod = self._multiplier(m, sch, slope, frac, s, b_q, cmd.phi_mag)
+        self._yaw_split(m, sch, prod, cmd)
+        self._interpolate(m, sch, prod, neg, t0, s)
+        z = self._evaluate(m, sch, prod, tail, b_q, s)
+        out, done = self._output_chain(m, sch, z)
 
-        # Commands latched at a stride boundary, in the form the plan uses them.
-        phi_sign = Signal(2, name="phi_sign")
-        phi_mag = Signal(PHI.width, name="phi_mag")
-        quarter = Signal(shape(POS), name="quarter")
-        lift_l = Signal(shape(POS), name="lift_l")
-        yaw3 = Signal(shape(YAW), name="yaw3")
-        yaw7 = Signal(shape(YAW), name="yaw7")
+        take = Signal(name="take")
+        ticks = self._tick_source(m, prm, take)
+        with m.If(self.busy & self.stop):
+            m.d.sync += walk.stop_req.eq(1)
+        half_phase, phase_ends = self._phase_length(m, walk, prm)
+        last = self._sample_fields(m, out, walk, prm)
+        # busy is high exactly outside IDLE; a plain expression of a register (rather than
+        # a decode of the FSM state) is defined from time 0 in every Verilog simulator.
+        m.d.comb += self.cfg.ready.eq(~self.busy)
+        self._control(m, prm, loaded, walk, cmd, sch, ticks, take, half_phase, phase_ends,
+                      done, last)
+        return m
 
-        # The schedule: slot in the round, round = coordinate entering the pipeline.
-        run = Signal(name="run")
-        slot = Signal(range(ROUND), name="slot")
-        rnd = Signal(range(ncoord + _C_OUT // ROUND), name="round")
+    def _sine_rom(self, m):
+        """The quarter-wave table: one synchronous read port, read twice per coordinate
+        (T[i] then T[i + 1]); a ROM rather than a decode of constants, which a Verilog
+        simulator could leave undefined at time 0."""
+        cfg = self._cfg
+        table_width = cfg.table[-1].bit_length()
+        m.submodules.sine_rom = rom = Memory(shape=unsigned(table_width),
+                                             depth=(1 << cfg.table_bits) + 1,
+                                             init=list(cfg.table))
+        rom_rd = rom.read_port(domain="sync")
+        return rom_rd
 
-        def at(c):
-            return run & (slot == c % ROUND)
-
-        with m.If(run):
-            with m.If(slot == ROUND - 1):
-                m.d.sync += [slot.eq(0), rnd.eq(rnd + 1)]
+    def _schedule(self, m) -> _Schedule:
+        """Slot in the round and round (the coordinate entering the pipeline), counted while
+        ``run``."""
+        sch = _Schedule(run=Signal(name="run"), slot=Signal(range(ROUND), name="slot"),
+                        rnd=Signal(range(len(Coord) + _C_OUT // ROUND), name="round"))
+        with m.If(sch.run):
+            with m.If(sch.slot == ROUND - 1):
+                m.d.sync += [sch.slot.eq(0), sch.rnd.eq(sch.rnd + 1)]
             with m.Else():
-                m.d.sync += slot.eq(slot + 1)
+                m.d.sync += sch.slot.eq(sch.slot + 1)
+        return sch
 
-        # The ring: A, B, shape and end value of every coordinate; the head is the
-        # coordinate entering the pipeline in this round.
+    def _ring(self, m, sch, new_phase):
+        """The ring: A, B, shape and end value of every coordinate; the head is the
+        coordinate entering the pipeline in this round.  At a phase start the tail takes
+        ``planned`` instead of the head.  Returns (head, tail, planned)."""
+        ncoord = len(Coord)
         end_shape = signed(POS.width + 1)   # -(-1 m) of a rest value needs one more bit
         entry = data.StructLayout({"a": shape(COEF), "b": shape(COEF), "basis": unsigned(3),
                                    "end": end_shape})
         ring = [Signal(entry, name=f"ring{i}") for i in range(ncoord)]
         head, tail = ring[0], ring[-1]
         planned = Signal(entry, name="planned")
-        with m.If(at(_C_RING) & (rnd < ncoord)):
+        with m.If(sch.at(_C_RING) & (sch.rnd < ncoord)):
             m.d.sync += [r.eq(nxt) for r, nxt in zip(ring, ring[1:])]
             m.d.sync += tail.eq(Mux(new_phase, planned, head))
+        return head, tail, planned
 
-        plan_basis = self._plan(m, at, rnd, phase, phi_sign, prm, quarter, lift_l, yaw3,
-                                yaw7, head, planned)
+    # --- the plan ------------------------------------------------------------------------
+    def _plan(self, m, sch, phase, cmd, prm, head, planned):
+        """A, B, shape and end value of the coordinate entering, for a new phase.
 
-        # --- shape: angle, folding, table, interpolation ----------------------------------
-        basis = Mux(new_phase, plan_basis, head.basis)
+        Runs every round (the ring takes ``planned`` only at a phase start); returns the
+        plan's shape, registered, for the angle step.
+        """
+        values = {"quarter": cmd.quarter, "lift_start": prm.lift_start,
+                  "lift_gait": cmd.lift_l, "lift_end": prm.lift_end, "sway_x": prm.sway_x,
+                  "sway_y": prm.sway_y, "bob_z": prm.bob_z, "yaw3": cmd.yaw3,
+                  "yaw7": cmd.yaw7}
+        assert set(values) == set(PLAN_SOURCES)
+        src_code = {None: 0, **{name: i + 1 for i, name in enumerate(PLAN_SOURCES)}}
+        kind, basis, src, src_neg, v0_val, v0_neg = self._plan_lookup(
+            m, sch, phase, cmd.phi_sign, prm, head, src_code)
+
+        val = Signal(shape(POS), name="plan_val")
+        with m.If(sch.at(_C_PLAN_VAL)):
+            with m.Switch(src):
+                for name, code in src_code.items():
+                    with m.Case(code):
+                        m.d.sync += val.eq(values[name] if name else 0)
+
+        # Operand and start value with their signs; -(-1 m) needs the extra bit.
+        op = Signal(signed(POS.width + 1), name="plan_op")
+        v0 = Signal(signed(POS.width + 1), name="plan_v0")
+        with m.If(sch.at(_C_PLAN_NEG)):
+            m.d.sync += [op.eq(Mux(src_neg, -val, val)), v0.eq(Mux(v0_neg, -v0_val, v0_val))]
+
+        self._plan_coefficients(m, sch, kind, basis, op, v0, planned)
+        return basis
+
+    def _plan_lookup(self, m, sch, phase, phi_sign, prm, head, src_code):
+        """The coordinate's :data:`PHASE_PLAN` entry (kind, shape, operand source and sign)
+        and its start value (the rest pose in phase 1, else where it ended) with its sign,
+        registered."""
+        kind = Signal(2, name="plan_kind")
+        basis = Signal(3, name="plan_basis")
+        src = Signal(range(len(src_code)), name="plan_src")
+        src_neg = Signal(name="plan_src_neg")
+        v0_val = Signal.like(head.end, name="plan_v0_val")
+        v0_neg = Signal(name="plan_v0_neg")
+        with m.If(sch.at(_C_PLAN)):
+            with m.Switch(phase):
+                for ph in PHASES:
+                    with m.Case(ph):
+                        with m.Switch(phi_sign):
+                            for code in PHI_SIGN_CODES:
+                                with m.Case(code):
+                                    with m.Switch(sch.rnd):
+                                        for c, e in enumerate(PHASE_PLAN[ph, code]):
+                                            with m.Case(c):
+                                                m.d.sync += [kind.eq(e.kind),
+                                                             basis.eq(e.basis),
+                                                             src.eq(src_code[e.source]),
+                                                             src_neg.eq(e.negate)]
+            # The walk's first phase starts from the rest pose.
+            with m.If(phase == 1):
+                with m.Switch(sch.rnd):
+                    for c, (source, negate) in enumerate(REST_POSE):
+                        with m.Case(c):
+                            m.d.sync += [v0_val.eq(prm[source] if source else 0),
+                                         v0_neg.eq(negate)]
+            with m.Else():
+                m.d.sync += [v0_val.eq(head.end), v0_neg.eq(0)]
+        return kind, basis, src, src_neg, v0_val, v0_neg
+
+    def _plan_coefficients(self, m, sch, kind, basis, op, v0, planned):
+        """(A, B) as coef_codes, saturated, and the end value into ``planned``: WAVE (2 v0,
+        2 op), RISE (2 v0, 2 (op - v0)), FALL (2 op, 2 (v0 - op)), BLEND (v0 + op,
+        v0 - op)."""
+        is_wave, is_rise = kind == Kind.WAVE, kind == Kind.RISE
+        is_fall, is_blend = kind == Kind.FALL, kind == Kind.BLEND
+        a1 = Mux(is_fall, op, v0)
+        a2 = Mux(is_wave | is_rise, v0, op)
+        b1 = Mux(is_wave | is_rise, op, v0)
+        b2 = Mux(is_wave, 0, Mux(is_rise, v0, op))
+        a_sum = Signal(signed(len(op) + 1), name="plan_a")
+        b_dif = Signal(signed(len(op) + 1), name="plan_b")
+        with m.If(sch.at(_C_PLAN_SUM)):
+            m.d.sync += [a_sum.eq(a1 + a2), b_dif.eq(b1 - b2)]
+        b_full = Mux(is_blend, b_dif, b_dif << 1)
+        with m.If(sch.at(_C_PLAN_SAT)):
+            m.d.sync += [planned.a.eq(_clip(a_sum, COEF)), planned.b.eq(_clip(b_full, COEF)),
+                         planned.basis.eq(basis),
+                         planned.end.eq(Mux(is_wave, v0, op))]
+
+    # --- the shape -----------------------------------------------------------------------
+    def _sine_lookup(self, m, sch, walk, plan_basis, head, rom_rd):
+        """Angle from the phase accumulator, quadrant folding, and the two table reads.
+
+        Returns (sign of the shape, fraction, T[i], slope T[i + 1] - T[i]).
+        """
+        cfg = self._cfg
+        fb = cfg.frac_bits
+        n = 1 << cfg.table_bits
+        table_width = cfg.table[-1].bit_length()
+        basis = Mux(walk.new_phase, plan_basis, head.basis)
         angle = Signal(PHASE_BITS, name="angle")
-        acc_q, acc_h = acc >> 2, acc >> 1
-        with m.If(at(_C_ANGLE)):
+        acc_q, acc_h = walk.acc >> 2, walk.acc >> 1
+        with m.If(sch.at(_C_ANGLE)):
             with m.Switch(basis):
                 with m.Case(Basis.S_QTR):
                     m.d.sync += angle.eq(acc_q)
@@ -505,13 +671,13 @@ class Oscillator(wiring.Component):
                 with m.Case(Basis.C_HALF):
                     m.d.sync += angle.eq(_quarter_turn(acc_h))
                 with m.Default():
-                    m.d.sync += angle.eq(acc)
+                    m.d.sync += angle.eq(walk.acc)
 
         rr = Signal(PHASE_BITS - 1, name="sine_r")
         neg = Signal(name="sine_neg")
         quadrant = angle[PHASE_BITS - 2:]
         r = angle[:PHASE_BITS - 2]
-        with m.If(at(_C_FOLD)):
+        with m.If(sch.at(_C_FOLD)):
             m.d.sync += [rr.eq(Mux(quadrant[0], QUARTER_TURN - r, r)), neg.eq(quadrant[1])]
         # rr is at most a quarter turn; at exactly a quarter turn the last segment is used
         # with the fraction 2**fb, as the model saturates the index.
@@ -519,29 +685,32 @@ class Oscillator(wiring.Component):
         i_sat = Mux(peak, n - 1, rr[fb:PHASE_BITS - 2])
         frac = Cat(rr[:fb], peak)
         i_r = Signal(cfg.table_bits, name="sine_i")
-        m.d.comb += rom_rd.addr.eq(Mux(slot == _C_ROM1 % ROUND, i_r + 1, i_sat))
+        m.d.comb += rom_rd.addr.eq(Mux(sch.slot == _C_ROM1 % ROUND, i_r + 1, i_sat))
         t0 = Signal(table_width, name="sine_t0")
         slope = Signal(self._slope_bits, name="sine_d")
-        with m.If(at(_C_ROM0)):
+        with m.If(sch.at(_C_ROM0)):
             m.d.sync += i_r.eq(i_sat)
-        with m.If(at(_C_ROM1)):
+        with m.If(sch.at(_C_ROM1)):
             m.d.sync += t0.eq(rom_rd.data)
-        with m.If(at(_C_SLOPE)):
+        with m.If(sch.at(_C_SLOPE)):
             m.d.sync += slope.eq(rom_rd.data - t0)
+        return neg, frac, t0, slope
 
-        # --- the multiplier ---------------------------------------------------------------
+    # --- the multiplier and what its products make -------------------------------------------
+    def _multiplier(self, m, sch, slope, frac, s, b_q, phi_mag):
+        """The one 18 x 18 multiplier, operands and product registered, with its operands
+        for every slot: slope x fraction pieces, B pieces x shape pieces, and in the first
+        round the two yaw split constants.  Returns the product."""
         mul_a = Signal(signed(_PORT), name="mul_a")
         mul_b = Signal(signed(_PORT), name="mul_b")
         prod = Signal(signed(2 * _PORT), name="mul_p")
         m.d.sync += prod.eq(mul_a * mul_b)
 
-        s = Signal(shape(SHAPE), name="sine_s")
-        b_q = Signal(shape(COEF), name="eval_b")
         b_lo, b_hi = b_q[:_PIECE], b_q[_PIECE:].as_signed()
         s_lo, s_hi = s[:_PIECE], s[_PIECE:].as_signed()
         fp = self._f_piece
-        with m.If(run):
-            with m.Switch(slot):
+        with m.If(sch.run):
+            with m.Switch(sch.slot):
                 with m.Case(_C_I[0] % ROUND):
                     m.d.sync += [mul_a.eq(slope), mul_b.eq(frac[:fp])]
                 with m.Case(_C_I[1] % ROUND):
@@ -551,44 +720,52 @@ class Oscillator(wiring.Component):
                                             (b_hi, s_hi))):
                     with m.Case(c % ROUND):
                         if c in yaw_k:
-                            with m.If(rnd == 0):
+                            with m.If(sch.rnd == 0):
                                 m.d.sync += [mul_a.eq(phi_mag), mul_b.eq(yaw_k[c])]
                             with m.Else():
                                 m.d.sync += [mul_a.eq(a), mul_b.eq(b)]
                         else:
                             m.d.sync += [mul_a.eq(a), mul_b.eq(b)]
+        return prod
 
-        # The 3:7 split, once per sample: yaw = round_shift(|phi| K, 14) with K = hi 2**17 + lo
-        # and p = |phi| lo from the multiplier.  |phi| hi 2**17 is a multiple of 2**14, so
-        # yaw = floor((floor(p / 2**13) + 2 |phi| hi 2**3 + 1) / 2).
-        for c, reg, (_, k_hi) in zip(_YAW_ARRIVE, (yaw3, yaw7), (_K3, _K7)):
-            with m.If(at(c) & (rnd == 0)):
-                extra = (phi_mag * k_hi) << (_PIECE - YAW_SHIFT + 1)
+    def _yaw_split(self, m, sch, prod, cmd):
+        """The 3:7 split, once per sample: yaw = round_shift(|phi| K, 14) with
+        K = hi 2**17 + lo and p = |phi| lo from the multiplier.  |phi| hi 2**17 is a
+        multiple of 2**14, so yaw = floor((floor(p / 2**13) + 2 |phi| hi 2**3 + 1) / 2)."""
+        for c, reg, (_, k_hi) in zip(_YAW_ARRIVE, (cmd.yaw3, cmd.yaw7), (_K3, _K7)):
+            with m.If(sch.at(c) & (sch.rnd == 0)):
+                extra = (cmd.phi_mag * k_hi) << (_PIECE - YAW_SHIFT + 1)
                 m.d.sync += reg.eq(_plus_one(prod[YAW_SHIFT - 1:2 * _PORT - 1], extra) >> 1)
 
-        # Interpolation: |s| = T[i] + round_shift(d f, fb) from the two products.
+    def _interpolate(self, m, sch, prod, neg, t0, s):
+        """The shape ``s``: |s| = T[i] + round_shift(d f, fb) from the two products, then
+        its sign."""
+        fb, fp = self._cfg.frac_bits, self._f_piece
         x1 = Signal(self._slope_bits, name="sine_x1")
         x2 = Signal(self._slope_bits + fb + 1 - fp + 1, name="sine_x2")
         neg_x, neg_s = Signal(name="sine_neg_x"), Signal(name="sine_neg_s")
         smag = Signal(SHAPE.width, name="sine_mag")
-        with m.If(at(_C_X1)):
+        with m.If(sch.at(_C_X1)):
             m.d.sync += [x1.eq(prod[fp:fp + len(x1)]), neg_x.eq(neg)]
-        with m.If(at(_C_X2)):
+        with m.If(sch.at(_C_X2)):
             m.d.sync += x2.eq(x1 + prod[:self._slope_bits + fb + 1 - fp])
-        with m.If(at(_C_SMAG)):
+        with m.If(sch.at(_C_SMAG)):
             # t0 + floor((floor(d f / 2**(fb - 1)) + 1) / 2), one carry chain
             m.d.sync += [smag.eq((Cat(Const(1, 1), t0) + (x2 >> (fb - 1 - fp))) >> 1),
                          neg_s.eq(neg_x)]
-        with m.If(at(_C_S)):
+        with m.If(sch.at(_C_S)):
             m.d.sync += s.eq(Mux(neg_s, -smag, smag))
 
-        # --- v = saturate(round_shift(A 2**18 + B s, 19)) -----------------------------------
+    def _evaluate(self, m, sch, prod, tail, b_q, s):
+        """round_shift(A 2**18 + B s, 19), before saturation, with A and B (into ``b_q``)
+        taken from the ring's tail.  Returns it."""
         a_q = Signal(shape(COEF), name="eval_a")
         a_z = Signal(shape(COEF), name="eval_a_z")
-        with m.If(at(_C_TAKE_AB)):
+        with m.If(sch.at(_C_TAKE_AB)):
             m.d.sync += [b_q.eq(tail.b), a_q.eq(tail.a), a_z.eq(a_q)]
         # B s = Bl sl + 2**17 (Bh sl + Bl sh) + 2**34 Bh sh; the low 17 bits of Bl sl are
         # final at once, so the sum is kept as floor(B s / 2**17).
+        b_hi, s_hi = b_q[_PIECE:], s[_PIECE:]
         w_e2 = len(b_hi) + _PIECE + 1
         w_e3 = _PIECE + 1 + len(s_hi)
         w_e4 = len(b_hi) + len(s_hi)
@@ -598,133 +775,123 @@ class Oscillator(wiring.Component):
         y3_hi = y3[_PIECE:].as_signed() + prod[:w_e4].as_signed()
         y4 = Signal(signed(_PIECE + len(y3_hi)), name="eval_y4")
         z = Signal(signed(max(len(y4) - 1, COEF.width) + 1), name="eval_z")
-        with m.If(at(_C_Y[0])):
+        with m.If(sch.at(_C_Y[0])):
             m.d.sync += y1.eq(prod[_PIECE:2 * _PIECE])
-        with m.If(at(_C_Y[1])):
+        with m.If(sch.at(_C_Y[1])):
             m.d.sync += y2.eq(y1 + prod[:w_e2].as_signed())
-        with m.If(at(_C_Y[2])):
+        with m.If(sch.at(_C_Y[2])):
             m.d.sync += y3.eq(y2 + prod[:w_e3].as_signed())
-        with m.If(at(_C_Y[3])):
+        with m.If(sch.at(_C_Y[3])):
             m.d.sync += y4.eq(Cat(y3[:_PIECE], y3_hi).as_signed())
-        with m.If(at(_C_Z)):
+        with m.If(sch.at(_C_Z)):
             # floor((y4 + 2 A + 2) / 4) = floor((floor(y4 / 2) + A + 1) / 2)
             m.d.sync += z.eq(_plus_one(y4 >> 1, a_z) >> 1)
+        return z
 
-        # Output: a register chain the values walk into, coordinate 0 first; it holds still
-        # from the last coordinate's arrival until the sample is taken.
+    def _output_chain(self, m, sch, z):
+        """A register chain the values walk into, coordinate 0 first; it holds still from
+        the last coordinate's arrival until the sample is taken.  Returns (the chain, done:
+        the last coordinate arrives)."""
         out = [Signal(shape(POS), name=f"out_{c.name.lower()}") for c in Coord]
         first_out_round = _C_OUT // ROUND
-        with m.If(at(_C_OUT) & (rnd >= first_out_round)):
+        with m.If(sch.at(_C_OUT) & (sch.rnd >= first_out_round)):
             m.d.sync += [o.eq(nxt) for o, nxt in zip(out, out[1:])]
             m.d.sync += out[-1].eq(_clip(z, POS))
-        done = at(_C_OUT) & (rnd == first_out_round + ncoord - 1)
+        done = sch.at(_C_OUT) & (sch.rnd == first_out_round + len(Coord) - 1)
+        return out, done
 
-        # --- sequencer, tick source, stream -----------------------------------------------
-        div_cnt = Signal(DIV_BITS, name="div_cnt")
-        div_tick = Signal(name="div_tick")
-        tick_now = Signal(name="tick_now")
-        pending = Signal(name="pending")
-        take = Signal(name="take")
-        with m.If(div_cnt == 0):
-            m.d.comb += div_tick.eq(self.busy)
-            m.d.sync += div_cnt.eq(prm.tick_div - 1)
+    # --- sequencer, tick source, stream --------------------------------------------------
+    def _tick_source(self, m, prm, take) -> _Ticks:
+        """Ticks from the input or the internal divider; a tick not yet ``take``-n is
+        pending, and one arriving while another is pending sets ``overrun``."""
+        t = _Ticks(div_cnt=Signal(DIV_BITS, name="div_cnt"),
+                   div_tick=Signal(name="div_tick"), now=Signal(name="tick_now"),
+                   pending=Signal(name="pending"))
+        with m.If(t.div_cnt == 0):
+            m.d.comb += t.div_tick.eq(self.busy)
+            m.d.sync += t.div_cnt.eq(prm.tick_div - 1)
         with m.Else():
-            m.d.sync += div_cnt.eq(div_cnt - 1)
-        m.d.comb += tick_now.eq(Mux(prm.tick_div == 0, self.tick & self.busy, div_tick))
+            m.d.sync += t.div_cnt.eq(t.div_cnt - 1)
+        m.d.comb += t.now.eq(Mux(prm.tick_div == 0, self.tick & self.busy, t.div_tick))
         with m.If(take):
-            m.d.sync += pending.eq(pending & tick_now)
-        with m.Elif(tick_now):
-            m.d.sync += pending.eq(1)
-            with m.If(pending):
+            m.d.sync += t.pending.eq(t.pending & t.now)
+        with m.Elif(t.now):
+            m.d.sync += t.pending.eq(1)
+            with m.If(t.pending):
                 m.d.sync += self.overrun.eq(1)
+        return t
 
-        with m.If(self.busy & self.stop):
-            m.d.sync += stop_req.eq(1)
-
+    def _phase_length(self, m, walk, prm):
+        """Whether the phase is a half one, and whether this tick ends it.  The latter is
+        decided ahead: index and phase only change in SEQ, which a WAIT clock always
+        precedes, so the sequencer's clock starts from a register instead of a comparison.
+        """
         half_phase = Signal(name="half_phase")
+        phase = walk.phase
         m.d.comb += half_phase.eq((phase == 1) | (phase == 2) | (phase == 5) | (phase == 6))
         ticks_cur = Mux(half_phase, prm.ticks_half, prm.ticks_half << 1)
-        # Whether this tick ends the phase, decided ahead: index and phase only change in
-        # SEQ, which a WAIT clock always precedes, so the sequencer's clock starts from a
-        # register instead of a comparison.
         phase_ends = Signal(name="phase_ends")
-        m.d.sync += phase_ends.eq(index + 1 >= ticks_cur)
+        m.d.sync += phase_ends.eq(walk.index + 1 >= ticks_cur)
+        return half_phase, phase_ends
 
+    def _sample_fields(self, m, out, walk, prm):
+        """The output payload: the coordinates and the sequencer's state.  Returns
+        ``last``."""
         for c, (part, axis) in zip(Coord, _COORD_FIELDS):
             m.d.comb += getattr(getattr(self.o.payload, part), axis).eq(out[c])
         mode = Signal(2, name="mode")
         swing = Signal(2, name="swing")
-        with m.Switch(phase):
+        with m.Switch(walk.phase):
             for ph, info in PHASES.items():
                 with m.Case(ph):
                     m.d.comb += [mode.eq(MODE_CODES[info.mode]),
                                  swing.eq(SWING_CODES[info.swing])]
         last = Signal(name="last")
-        m.d.comb += last.eq((phase == 6) & (index == prm.ticks_half - 1))
-        m.d.comb += [self.o.payload.phase.eq(phase), self.o.payload.mode.eq(mode),
-                     self.o.payload.swing.eq(swing), self.o.payload.stride.eq(stride_cnt),
-                     self.o.payload.boundary.eq(new_stride), self.o.payload.last.eq(last)]
+        m.d.comb += last.eq((walk.phase == 6) & (walk.index == prm.ticks_half - 1))
+        m.d.comb += [self.o.payload.phase.eq(walk.phase), self.o.payload.mode.eq(mode),
+                     self.o.payload.swing.eq(swing),
+                     self.o.payload.stride.eq(walk.stride_cnt),
+                     self.o.payload.boundary.eq(walk.new_stride),
+                     self.o.payload.last.eq(last)]
+        return last
 
-        # busy is high exactly outside IDLE; a plain expression of a register (rather than
-        # a decode of the FSM state) is defined from time 0 in every Verilog simulator.
-        m.d.comb += self.cfg.ready.eq(~self.busy)
+    def _latch_commands(self, cmd):
+        mag = Mux(self.phi < 0, -self.phi, self.phi)
+        return [cmd.phi_sign.eq(Mux(self.phi > 0, 1, Mux(self.phi < 0, 2, 0))),
+                cmd.phi_mag.eq(mag), cmd.quarter.eq(round_shift(self.stride, 2)),
+                cmd.lift_l.eq(self.lift)]
 
-        def latch_commands():
-            mag = Mux(self.phi < 0, -self.phi, self.phi)
-            return [phi_sign.eq(Mux(self.phi > 0, 1, Mux(self.phi < 0, 2, 0))),
-                    phi_mag.eq(mag), quarter.eq(round_shift(self.stride, 2)),
-                    lift_l.eq(self.lift)]
-
+    def _control(self, m, prm, loaded, walk, cmd, sch, ticks, take, half_phase, phase_ends,
+                 done, last):
+        """IDLE (configuration) -> WAIT (for a tick) -> SEQ (the sequencer's clock) -> EVAL
+        (the pipeline runs) -> OUT (the sample is offered) -> WAIT, or IDLE after the last."""
         with m.FSM(name="osc"):
             with m.State("IDLE"):
                 with m.If(self.cfg.valid):
                     m.d.sync += [prm.eq(self.cfg.payload), loaded.eq(1)]
                 with m.If(self.start & loaded):
-                    m.d.sync += [self.busy.eq(1), started.eq(0), stop_req.eq(0),
-                                 self.overrun.eq(0), pending.eq(0), div_cnt.eq(0)]
+                    m.d.sync += [self.busy.eq(1), walk.started.eq(0), walk.stop_req.eq(0),
+                                 self.overrun.eq(0), ticks.pending.eq(0),
+                                 ticks.div_cnt.eq(0)]
                     m.next = "WAIT"
 
             with m.State("WAIT"):
                 with m.If(self.start):
                     # A new walk: the pending tick belongs to the old one.
-                    m.d.sync += [started.eq(0), stop_req.eq(0), self.overrun.eq(0),
-                                 pending.eq(0), div_cnt.eq(0)]
+                    m.d.sync += [walk.started.eq(0), walk.stop_req.eq(0), self.overrun.eq(0),
+                                 ticks.pending.eq(0), ticks.div_cnt.eq(0)]
                 with m.Else():
-                    m.d.comb += take.eq(pending | tick_now)
+                    m.d.comb += take.eq(ticks.pending | ticks.now)
                     with m.If(take):
                         m.next = "SEQ"
 
             with m.State("SEQ"):
-                m.d.sync += [slot.eq(0), rnd.eq(0)]
+                m.d.sync += [sch.slot.eq(0), sch.rnd.eq(0)]
                 m.next = "EVAL"
-                with m.If(~started):
-                    m.d.sync += [started.eq(1), phase.eq(1), index.eq(0), stride_cnt.eq(0),
-                                 new_phase.eq(1), new_stride.eq(1), acc.eq(0)]
-                    m.d.sync += latch_commands()
-                with m.Elif(~phase_ends):
-                    m.d.sync += [index.eq(index + 1), new_phase.eq(0), new_stride.eq(0),
-                                 acc.eq(acc + Mux(half_phase, prm.inc_half, prm.inc_gait))]
-                with m.Else():
-                    m.d.sync += [index.eq(0), new_phase.eq(1), acc.eq(0)]
-                    nxt = Signal(3, name="next_phase")
-                    with m.Switch(phase):
-                        with m.Case(1):
-                            m.d.comb += nxt.eq(2)
-                        with m.Case(2, 4):
-                            m.d.comb += nxt.eq(Mux(stop_req, 5, 3))
-                        with m.Case(3):
-                            m.d.comb += nxt.eq(4)
-                        with m.Default():
-                            m.d.comb += nxt.eq(6)
-                    m.d.sync += phase.eq(nxt)
-                    with m.If((nxt == 3) | (nxt == 5)):
-                        m.d.sync += [new_stride.eq(1), stride_cnt.eq(stride_cnt + 1)]
-                        m.d.sync += latch_commands()
-                    with m.Else():
-                        m.d.sync += new_stride.eq(0)
+                self._step_walk(m, prm, walk, cmd, half_phase, phase_ends)
 
             with m.State("EVAL"):
-                m.d.comb += run.eq(1)
+                m.d.comb += sch.run.eq(1)
                 with m.If(done):
                     m.next = "OUT"
 
@@ -736,82 +903,37 @@ class Oscillator(wiring.Component):
                         m.next = "IDLE"
                     with m.Else():
                         m.next = "WAIT"
-        return m
 
-    def _plan(self, m, at, rnd, phase, phi_sign, prm, quarter, lift_l, yaw3, yaw7, head,
-              planned):
-        """A, B, shape and end value of the coordinate entering, for a new phase.
-
-        Runs every round (the ring takes ``planned`` only at a phase start); returns the
-        plan's shape, registered, for the angle step.
-        """
-        values = {"quarter": quarter, "lift_start": prm.lift_start, "lift_gait": lift_l,
-                  "lift_end": prm.lift_end, "sway_x": prm.sway_x, "sway_y": prm.sway_y,
-                  "bob_z": prm.bob_z, "yaw3": yaw3, "yaw7": yaw7}
-        assert set(values) == set(PLAN_SOURCES)
-        src_code = {None: 0, **{name: i + 1 for i, name in enumerate(PLAN_SOURCES)}}
-
-        kind = Signal(2, name="plan_kind")
-        basis = Signal(3, name="plan_basis")
-        src = Signal(range(len(src_code)), name="plan_src")
-        src_neg = Signal(name="plan_src_neg")
-        v0_val = Signal.like(head.end, name="plan_v0_val")
-        v0_neg = Signal(name="plan_v0_neg")
-        with m.If(at(_C_PLAN)):
-            with m.Switch(phase):
-                for ph in PHASES:
-                    with m.Case(ph):
-                        with m.Switch(phi_sign):
-                            for code in PHI_SIGN_CODES:
-                                with m.Case(code):
-                                    with m.Switch(rnd):
-                                        for c, e in enumerate(PHASE_PLAN[ph, code]):
-                                            with m.Case(c):
-                                                m.d.sync += [kind.eq(e.kind),
-                                                             basis.eq(e.basis),
-                                                             src.eq(src_code[e.source]),
-                                                             src_neg.eq(e.negate)]
-            # The walk's first phase starts from the rest pose.
-            with m.If(phase == 1):
-                with m.Switch(rnd):
-                    for c, (source, negate) in enumerate(REST_POSE):
-                        with m.Case(c):
-                            m.d.sync += [v0_val.eq(prm[source] if source else 0),
-                                         v0_neg.eq(negate)]
+    def _step_walk(self, m, prm, walk, cmd, half_phase, phase_ends):
+        """The sequencer's clock: start the walk, step the phase's index and accumulator,
+        or go to the next phase (latching the commands at a stride boundary)."""
+        with m.If(~walk.started):
+            m.d.sync += [walk.started.eq(1), walk.phase.eq(1), walk.index.eq(0),
+                         walk.stride_cnt.eq(0), walk.new_phase.eq(1), walk.new_stride.eq(1),
+                         walk.acc.eq(0)]
+            m.d.sync += self._latch_commands(cmd)
+        with m.Elif(~phase_ends):
+            m.d.sync += [walk.index.eq(walk.index + 1), walk.new_phase.eq(0),
+                         walk.new_stride.eq(0),
+                         walk.acc.eq(walk.acc + Mux(half_phase, prm.inc_half, prm.inc_gait))]
+        with m.Else():
+            m.d.sync += [walk.index.eq(0), walk.new_phase.eq(1), walk.acc.eq(0)]
+            nxt = Signal(3, name="next_phase")
+            with m.Switch(walk.phase):
+                with m.Case(1):
+                    m.d.comb += nxt.eq(2)
+                with m.Case(2, 4):
+                    m.d.comb += nxt.eq(Mux(walk.stop_req, 5, 3))
+                with m.Case(3):
+                    m.d.comb += nxt.eq(4)
+                with m.Default():
+                    m.d.comb += nxt.eq(6)
+            m.d.sync += walk.phase.eq(nxt)
+            with m.If((nxt == 3) | (nxt == 5)):
+                m.d.sync += [walk.new_stride.eq(1), walk.stride_cnt.eq(walk.stride_cnt + 1)]
+                m.d.sync += self._latch_commands(cmd)
             with m.Else():
-                m.d.sync += [v0_val.eq(head.end), v0_neg.eq(0)]
-
-        val = Signal(shape(POS), name="plan_val")
-        with m.If(at(_C_PLAN_VAL)):
-            with m.Switch(src):
-                for name, code in src_code.items():
-                    with m.Case(code):
-                        m.d.sync += val.eq(values[name] if name else 0)
-
-        # Operand and start value with their signs; -(-1 m) needs the extra bit.
-        op = Signal(signed(POS.width + 1), name="plan_op")
-        v0 = Signal(signed(POS.width + 1), name="plan_v0")
-        with m.If(at(_C_PLAN_NEG)):
-            m.d.sync += [op.eq(Mux(src_neg, -val, val)), v0.eq(Mux(v0_neg, -v0_val, v0_val))]
-
-        # (A, B) as coef_codes: WAVE (2 v0, 2 op), RISE (2 v0, 2 (op - v0)),
-        # FALL (2 op, 2 (v0 - op)), BLEND (v0 + op, v0 - op).
-        is_wave, is_rise = kind == Kind.WAVE, kind == Kind.RISE
-        is_fall, is_blend = kind == Kind.FALL, kind == Kind.BLEND
-        a1 = Mux(is_fall, op, v0)
-        a2 = Mux(is_wave | is_rise, v0, op)
-        b1 = Mux(is_wave | is_rise, op, v0)
-        b2 = Mux(is_wave, 0, Mux(is_rise, v0, op))
-        a_sum = Signal(signed(len(op) + 1), name="plan_a")
-        b_dif = Signal(signed(len(op) + 1), name="plan_b")
-        with m.If(at(_C_PLAN_SUM)):
-            m.d.sync += [a_sum.eq(a1 + a2), b_dif.eq(b1 - b2)]
-        b_full = Mux(is_blend, b_dif, b_dif << 1)
-        with m.If(at(_C_PLAN_SAT)):
-            m.d.sync += [planned.a.eq(_clip(a_sum, COEF)), planned.b.eq(_clip(b_full, COEF)),
-                         planned.basis.eq(basis),
-                         planned.end.eq(Mux(is_wave, v0, op))]
-        return basis
+                m.d.sync += walk.new_stride.eq(0)
 
 
 def _clip(value, fmt):
