@@ -25,6 +25,8 @@ ended by timeout leaves nothing in the next one's 60/t).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from amaranth.hdl import Array, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
@@ -56,6 +58,24 @@ def cmd_layout(config: LearnerConfig) -> data.StructLayout:
         "explored": unsigned(1),
         "unreachable": unsigned(1),
     })
+
+
+@dataclass(frozen=True)
+class _Episode:
+    """What the controller keeps of the episode between ticks."""
+    walking: Signal
+    have_prev: Signal    # a decision was made this episode: its experience is due
+    s_prev: Signal
+    a_prev: Signal
+    until: Signal        # ticks until the next stride boundary
+    obs_s: Signal
+
+    @classmethod
+    def create(cls, lc: LearnerConfig) -> _Episode:
+        return cls(walking=Signal(name="walking"), have_prev=Signal(name="have_prev"),
+                   s_prev=Signal(lc.state_bits, name="s_prev"),
+                   a_prev=Signal(lc.action_bits, name="a_prev"),
+                   until=Signal(TICK_BITS + 2, name="until"), obs_s=Signal(6, name="obs_s"))
 
 
 class Controller(wiring.Component):
@@ -184,11 +204,45 @@ class Controller(wiring.Component):
         m.d.comb += [learner.clear.eq(self.clear), learner.restart.eq(self.start),
                      self.error.eq(learner.error)]
 
-        cfg = self._ik_cfg
-        lc = self._lc
+        ticks_half, act_first = self._snoop_config(m)
+        ep = _Episode.create(self._lc)
+        m.d.comb += self.walking.eq(ep.walking)
+        m.d.comb += osc.start.eq(self.start)
+        with m.If(self.start):
+            m.d.sync += [ep.walking.eq(1), ep.have_prev.eq(0), ep.until.eq(ticks_half << 1)]
 
-        # Snooped configuration: the stride length in ticks and the algorithm (the order of
-        # action request and experience depends on it).
+        # Decision and response registers.
+        phi = Signal(shape(PHI))
+        m.d.comb += [osc.phi.eq(phi), osc.stride.eq(self.stride), osc.lift.eq(self.lift)]
+        resp = Signal(self.cmd.payload.shape())
+
+        sample = Signal(osc.o.payload.shape())
+        side = Signal()
+        lx, ly, lz, fyaw = self._leg_target(m, sample, side)
+        yaw, prep, prep_done = self._yaw_to_angle(m, fyaw)
+        m.d.comb += [
+            ik.i.payload.side.eq(side),
+            ik.i.payload.lx.eq(lx), ik.i.payload.ly.eq(ly), ik.i.payload.lz.eq(lz),
+            ik.i.payload.yaw.eq(yaw),
+        ]
+
+        exp = Signal(learner.exp.payload.shape())
+        m.d.comb += [
+            self.cmd.payload.eq(resp),
+            # The experience is a register image (its constant fields stay registers at
+            # their reset value, not constant logic).
+            learner.exp.payload.eq(exp),
+            learner.action_req.payload.s.eq(ep.obs_s),
+        ]
+
+        with m.FSM():
+            self._decide(m, ep, exp, resp, phi, ticks_half, act_first)
+            self._sample_and_solve(m, resp, sample, side, prep, prep_done)
+        return m
+
+    def _snoop_config(self, m):
+        """The stride length in ticks and whether the algorithm acts first (the order of
+        action request and experience depends on it), snooped from the configuration."""
         ticks_half = Signal(TICK_BITS - 1)
         with m.If(self.osc_cfg.valid & self.osc_cfg.ready):
             m.d.sync += ticks_half.eq(self.osc_cfg.payload.ticks_half)
@@ -198,34 +252,17 @@ class Controller(wiring.Component):
             alg = self.learner_cfg.payload.data
             with m.If(alg <= max(Algorithm)):
                 m.d.sync += act_first.eq(alg != Algorithm.Q)
+        return ticks_half, act_first
 
-        # Episode state.
-        walking = Signal()
-        have_prev = Signal()
-        s_prev = Signal(lc.state_bits)
-        a_prev = Signal(lc.action_bits)
-        until = Signal(TICK_BITS + 2)          # ticks until the next stride boundary
-        obs_s = Signal(6)
-        m.d.comb += self.walking.eq(walking)
-        m.d.comb += osc.start.eq(self.start)
-        with m.If(self.start):
-            m.d.sync += [walking.eq(1), have_prev.eq(0), until.eq(ticks_half << 1)]
-
-        # Decision and response registers.
-        phi = Signal(shape(PHI))
-        m.d.comb += [osc.phi.eq(phi), osc.stride.eq(self.stride), osc.lift.eq(self.lift)]
-        resp = Signal(self.cmd.payload.shape())
-        phi_rom = Array(Const(PHI.to_int(float(p)), shape(PHI)) for p in ACTION_PHI)
-
-        # The tick's sample and the IK inputs derived from it, in registered stages that run
-        # freely from (sample, side): the leg picked by side, the hip-relative differences,
-        # their saturation to the IK's length format.  The yaw's constant product is
-        # shift-and-add, one multiplier bit a clock (Horner: acc = 2 acc + bit * yaw, the
-        # rounding half as the carry in at its bit), modulo 2**(frac + angle width): the
-        # binary angle wraps, so only those bits matter.  ``prep`` counts the clocks since
-        # sample or side last changed; the IK input is valid once every stage has settled.
-        sample = Signal(osc.o.payload.shape())
-        side = Signal()
+    # --- from the sample to the IK's input ---------------------------------------------------
+    # The tick's sample and the IK inputs derived from it, in registered stages that run
+    # freely from (sample, side): the leg picked by side, the hip-relative differences,
+    # their saturation to the IK's length format, and the yaw's constant product.  The IK
+    # input is valid once every stage has settled (``prep == prep_done``).
+    def _leg_target(self, m, sample, side):
+        """The ``side`` leg's ankle relative to its hip, in the IK's length format (three
+        registered stages), and its yaw (one).  Returns (lx, ly, lz, yaw)."""
+        cfg = self._ik_cfg
         hip = POS.to_int(DEFAULT_LEG.hip_spacing / 2)
         shift = cfg.length.frac_bits - POS.frac_bits
         foot = [sample.left, sample.right]
@@ -251,7 +288,18 @@ class Controller(wiring.Component):
         m.d.sync += [lx.eq(saturate(dx << shift, cfg.length)),
                      ly.eq(saturate(dy << shift, cfg.length)),
                      lz.eq(saturate(dz << shift, cfg.length))]
+        return lx, ly, lz, fyaw
 
+    def _yaw_to_angle(self, m, fyaw):
+        """``fyaw`` times YAW_TO_ANGLE, bit-serial: shift-and-add, one multiplier bit a clock
+        (Horner: acc = 2 acc + bit * yaw, the rounding half as the carry in at its bit),
+        modulo 2**(frac + angle width): the binary angle wraps, so only those bits matter.
+
+        ``prep`` counts the clocks since sample or side last changed (the caller sets it to
+        0 then); the product, and every stage of :meth:`_leg_target`, has settled at
+        ``prep_done``.  Returns (yaw, prep, prep_done).
+        """
+        cfg = self._ik_cfg
         frac = YAW_TO_ANGLE_FMT.frac_bits
         steps = max(YAW_TO_ANGLE.bit_length(), frac)
         acc = Signal(frac + cfg.angle.width, name="yaw_acc")
@@ -271,130 +319,126 @@ class Controller(wiring.Component):
             addend = Mux(bit_rom[prep], fyaw, 0)
             m.d.sync += acc.eq((acc << 1) + addend + cin_rom[prep])
         yaw = Signal(shape(cfg.angle))
-        m.d.comb += [
-            yaw.eq(acc[frac:]),
-            ik.i.payload.side.eq(side),
-            ik.i.payload.lx.eq(lx), ik.i.payload.ly.eq(ly), ik.i.payload.lz.eq(lz),
-            ik.i.payload.yaw.eq(yaw),
-        ]
+        m.d.comb += yaw.eq(acc[frac:])
+        return yaw, prep, prep_done
 
-        exp = Signal(learner.exp.payload.shape())
-        m.d.comb += [
-            self.cmd.payload.eq(resp),
-            # The experience is a register image (its constant fields stay registers at
-            # their reset value, not constant logic).
-            learner.exp.payload.eq(exp),
-            learner.action_req.payload.s.eq(obs_s),
-        ]
-
-        with m.FSM():
-            with m.State("IDLE"):
-                m.d.comb += self.obs.ready.eq(1)
-                with m.If(self.obs.valid):
-                    m.d.sync += [obs_s.eq(self.obs.payload.state),
-                                 exp.s.eq(s_prev), exp.a.eq(a_prev),
-                                 exp.s_next.eq(self.obs.payload.state),
-                                 exp.kind.eq(self.obs.payload.event),
-                                 exp.a_next.eq(0),
-                                 resp.decided.eq(0), resp.explored.eq(0),
-                                 resp.state.eq(0), resp.action.eq(0)]
-                    with m.If(~walking):
-                        m.d.sync += resp.walking.eq(0)
-                        m.next = "RESPOND"
-                    with m.Else():
-                        m.d.comb += learner.tick.eq(1)
-                        with m.If(self.obs.payload.event != Kind.NORMAL):
-                            m.next = "TERMINAL"
-                        with m.Elif(until == 0):
-                            m.d.sync += until.eq((ticks_half << 2) - 1)
-                            with m.If(act_first):
-                                m.next = "ACT"
-                            with m.Elif(have_prev):
-                                m.next = "LEARN"
-                            with m.Else():
-                                m.next = "ACT"
-                        with m.Else():
-                            m.d.sync += until.eq(until - 1)
-                            m.next = "TICK"
-
-            with m.State("TERMINAL"):
-                with m.If(have_prev):
-                    m.d.comb += learner.exp.valid.eq(1)
-                with m.If(~have_prev | learner.exp.ready):
-                    m.d.sync += [walking.eq(0), resp.walking.eq(0), resp.unreachable.eq(0)]
+    # --- the control tick ------------------------------------------------------------------
+    def _decide(self, m, ep, exp, resp, phi, ticks_half, act_first):
+        """FSM states from taking ``obs`` to the oscillator's phi: the terminal experience,
+        or at a stride boundary the learner's experience and action (in the algorithm's
+        order); every other tick goes straight to TICK."""
+        learner = self.learner
+        phi_rom = Array(Const(PHI.to_int(float(p)), shape(PHI)) for p in ACTION_PHI)
+        with m.State("IDLE"):
+            m.d.comb += self.obs.ready.eq(1)
+            with m.If(self.obs.valid):
+                m.d.sync += [ep.obs_s.eq(self.obs.payload.state),
+                             exp.s.eq(ep.s_prev), exp.a.eq(ep.a_prev),
+                             exp.s_next.eq(self.obs.payload.state),
+                             exp.kind.eq(self.obs.payload.event),
+                             exp.a_next.eq(0),
+                             resp.decided.eq(0), resp.explored.eq(0),
+                             resp.state.eq(0), resp.action.eq(0)]
+                with m.If(~ep.walking):
+                    m.d.sync += resp.walking.eq(0)
                     m.next = "RESPOND"
+                with m.Else():
+                    m.d.comb += learner.tick.eq(1)
+                    with m.If(self.obs.payload.event != Kind.NORMAL):
+                        m.next = "TERMINAL"
+                    with m.Elif(ep.until == 0):
+                        m.d.sync += ep.until.eq((ticks_half << 2) - 1)
+                        with m.If(act_first):
+                            m.next = "ACT"
+                        with m.Elif(ep.have_prev):
+                            m.next = "LEARN"
+                        with m.Else():
+                            m.next = "ACT"
+                    with m.Else():
+                        m.d.sync += ep.until.eq(ep.until - 1)
+                        m.next = "TICK"
 
-            with m.State("LEARN"):
-                # The previous decision's experience, r = 0 (not terminal); a_next is the
-                # action just chosen when the algorithm acts first, else 0.
+        with m.State("TERMINAL"):
+            with m.If(ep.have_prev):
                 m.d.comb += learner.exp.valid.eq(1)
-                with m.If(learner.exp.ready):
-                    with m.If(act_first):
-                        m.next = "SET_PHI"
-                    with m.Else():
-                        m.next = "ACT"
+            with m.If(~ep.have_prev | learner.exp.ready):
+                m.d.sync += [ep.walking.eq(0), resp.walking.eq(0), resp.unreachable.eq(0)]
+                m.next = "RESPOND"
 
-            with m.State("ACT"):
-                m.d.comb += learner.action_req.valid.eq(1)
-                with m.If(learner.action_req.ready):
-                    m.next = "ACT_WAIT"
+        with m.State("LEARN"):
+            # The previous decision's experience, r = 0 (not terminal); a_next is the
+            # action just chosen when the algorithm acts first, else 0.
+            m.d.comb += learner.exp.valid.eq(1)
+            with m.If(learner.exp.ready):
+                with m.If(act_first):
+                    m.next = "SET_PHI"
+                with m.Else():
+                    m.next = "ACT"
 
-            with m.State("ACT_WAIT"):
-                m.d.comb += learner.action.ready.eq(1)
-                with m.If(learner.action.valid):
-                    m.d.sync += [resp.action.eq(learner.action.payload.a),
-                                 resp.explored.eq(learner.action.payload.explored),
-                                 resp.decided.eq(1), resp.state.eq(obs_s),
-                                 exp.a_next.eq(learner.action.payload.a)]
-                    with m.If(act_first & have_prev):
-                        m.next = "LEARN"
-                    with m.Else():
-                        m.next = "SET_PHI"
+        with m.State("ACT"):
+            m.d.comb += learner.action_req.valid.eq(1)
+            with m.If(learner.action_req.ready):
+                m.next = "ACT_WAIT"
 
-            with m.State("SET_PHI"):
-                m.d.sync += [phi.eq(phi_rom[resp.action]), have_prev.eq(1),
-                             s_prev.eq(obs_s), a_prev.eq(resp.action)]
-                m.next = "TICK"
+        with m.State("ACT_WAIT"):
+            m.d.comb += learner.action.ready.eq(1)
+            with m.If(learner.action.valid):
+                m.d.sync += [resp.action.eq(learner.action.payload.a),
+                             resp.explored.eq(learner.action.payload.explored),
+                             resp.decided.eq(1), resp.state.eq(ep.obs_s),
+                             exp.a_next.eq(learner.action.payload.a)]
+                with m.If(act_first & ep.have_prev):
+                    m.next = "LEARN"
+                with m.Else():
+                    m.next = "SET_PHI"
 
-            with m.State("TICK"):
-                m.d.comb += osc.tick.eq(1)
-                m.next = "SAMPLE"
+        with m.State("SET_PHI"):
+            m.d.sync += [phi.eq(phi_rom[resp.action]), ep.have_prev.eq(1),
+                         ep.s_prev.eq(ep.obs_s), ep.a_prev.eq(resp.action)]
+            m.next = "TICK"
 
-            with m.State("SAMPLE"):
-                m.d.comb += osc.o.ready.eq(1)
-                with m.If(osc.o.valid):
-                    m.d.sync += [sample.eq(osc.o.payload), side.eq(0), prep.eq(0),
-                                 resp.unreachable.eq(0), resp.walking.eq(1)]
-                    m.next = "IK_LEFT"
+    def _sample_and_solve(self, m, resp, sample, side, prep, prep_done):
+        """FSM states from the oscillator's tick to ``cmd``: take the sample, solve the left
+        leg then the right, collect the goals, respond."""
+        osc, ik = self.osc, self.ik
+        with m.State("TICK"):
+            m.d.comb += osc.tick.eq(1)
+            m.next = "SAMPLE"
 
-            with m.State("IK_LEFT"):
-                m.d.comb += ik.i.valid.eq(prep == prep_done)
-                with m.If(ik.i.valid & ik.i.ready):
-                    m.d.sync += [side.eq(1), prep.eq(0)]
-                    m.next = "IK_RIGHT"
+        with m.State("SAMPLE"):
+            m.d.comb += osc.o.ready.eq(1)
+            with m.If(osc.o.valid):
+                m.d.sync += [sample.eq(osc.o.payload), side.eq(0), prep.eq(0),
+                             resp.unreachable.eq(0), resp.walking.eq(1)]
+                m.next = "IK_LEFT"
 
-            with m.State("IK_RIGHT"):
-                m.d.comb += ik.i.valid.eq(prep == prep_done)
-                with m.If(ik.i.valid & ik.i.ready):
-                    m.next = "IK_COLLECT_LEFT"
+        with m.State("IK_LEFT"):
+            m.d.comb += ik.i.valid.eq(prep == prep_done)
+            with m.If(ik.i.valid & ik.i.ready):
+                m.d.sync += [side.eq(1), prep.eq(0)]
+                m.next = "IK_RIGHT"
 
-            for name, base, nxt in (("IK_COLLECT_LEFT", 0, "IK_COLLECT_RIGHT"),
-                                    ("IK_COLLECT_RIGHT", 6, "RESPOND")):
-                with m.State(name):
-                    m.d.comb += ik.o.ready.eq(1)
-                    with m.If(ik.o.valid):
-                        goals = ik.o.payload.goals
-                        m.d.sync += [resp.goals[base + k].eq(getattr(goals, j))
-                                     for k, j in enumerate(JOINTS)]
-                        with m.If(ik.o.payload.unreachable):
-                            m.d.sync += resp.unreachable.eq(1)
-                        m.next = nxt
+        with m.State("IK_RIGHT"):
+            m.d.comb += ik.i.valid.eq(prep == prep_done)
+            with m.If(ik.i.valid & ik.i.ready):
+                m.next = "IK_COLLECT_LEFT"
 
-            with m.State("RESPOND"):
-                m.d.comb += self.cmd.valid.eq(1)
-                with m.If(self.cmd.ready):
-                    m.next = "IDLE"
-        return m
+        for name, base, nxt in (("IK_COLLECT_LEFT", 0, "IK_COLLECT_RIGHT"),
+                                ("IK_COLLECT_RIGHT", 6, "RESPOND")):
+            with m.State(name):
+                m.d.comb += ik.o.ready.eq(1)
+                with m.If(ik.o.valid):
+                    goals = ik.o.payload.goals
+                    m.d.sync += [resp.goals[base + k].eq(getattr(goals, j))
+                                 for k, j in enumerate(JOINTS)]
+                    with m.If(ik.o.payload.unreachable):
+                        m.d.sync += resp.unreachable.eq(1)
+                    m.next = nxt
+
+        with m.State("RESPOND"):
+            m.d.comb += self.cmd.valid.eq(1)
+            with m.If(self.cmd.ready):
+                m.next = "IDLE"
 
 
 def default_core() -> Controller:
