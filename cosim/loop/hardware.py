@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 from amaranth.hdl import Const
 from amaranth.lib import data
-from amaranth.sim import Simulator
 
 from gaitcore.cosim.verify.learner import register_writes
+from gaitcore.cosim.verify.simulators import simulate
 from gaitcore.golden.controller import ControllerConfig, TickOut
 from gaitcore.golden.gait_bittrue import POS, encode_params
 from gaitcore.golden.learner import PARAM_FMT, Q_FMT, Kind
@@ -131,8 +131,6 @@ def run_in_amaranth(config: ControllerConfig, body, *, ik_arch: str = "pipelined
     ``await body(port)`` in the Amaranth simulator; return its result."""
     dut = Controller(ik_arch=ik_arch, learner_config=config.learner_config,
                      ik_config=config.ik)
-    sim = Simulator(dut)
-    sim.add_clock(1e-8)
     out = {}
 
     async def testbench(ctx):
@@ -141,10 +139,5 @@ def run_in_amaranth(config: ControllerConfig, body, *, ik_arch: str = "pipelined
             await port.configure()
         out["result"] = await body(port)
 
-    sim.add_testbench(testbench)
-    if vcd:
-        with sim.write_vcd(vcd):
-            sim.run()
-    else:
-        sim.run()
+    simulate(dut, testbench, vcd=vcd or None)
     return out["result"]

@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from amaranth.hdl import Module, Signal
-from amaranth.sim import Simulator
 
 from gaitcore.cosim.verify import simulators
 from gaitcore.cosim.verify.learner_cocotb import CASE_ENV
@@ -265,14 +264,7 @@ def run_amaranth(config: LearnerConfig, ops, vcd: str | None = None,
             table[s] = _row_codes((await get(ctx, dut.dump)).q, na)
         out.table = table
 
-    sim = Simulator(top)
-    sim.add_clock(1e-8)
-    sim.add_testbench(bench)
-    if vcd:
-        with sim.write_vcd(vcd):
-            sim.run()
-    else:
-        sim.run()
+    simulators.simulate(top, bench, vcd=vcd or None)
     return out
 
 

@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
-from amaranth.sim import Simulator
 
 from gaitcore.cosim.verify import simulators
 from gaitcore.cosim.verify.payload import PayloadCodec
@@ -376,14 +375,7 @@ def run_amaranth(scenarios: WalkScenario | Sequence[WalkScenario], *, measure: b
                 decoy = cfg_codec().pack({**bench.sc.cfg(), **other._asdict()}, "cfg")
             results.append(await _walk_amaranth(ctx, dut, bench, measure, decoy))
 
-    sim = Simulator(dut)
-    sim.add_clock(1e-8)
-    sim.add_testbench(testbench)
-    if vcd:
-        with sim.write_vcd(vcd):
-            sim.run()
-    else:
-        sim.run()
+    simulators.simulate(dut, testbench, vcd=vcd or None)
     return results[0] if single else results
 
 

@@ -1,4 +1,5 @@
-"""The one way a core's Verilog is built and run under cocotb (Icarus Verilog, Verilator).
+"""The one way a core is simulated: in the Amaranth simulator (:func:`simulate`), or as
+generated Verilog built and run under cocotb (Icarus Verilog, Verilator).
 
 Every cocotb run of the project goes through here: the stream harness
 (:mod:`.harness`), the oscillator and learner benches (:mod:`.oscillator`, :mod:`.learner`)
@@ -28,12 +29,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from amaranth.lib import wiring
+from amaranth.sim import Simulator
 from cocotb_tools.runner import Icarus, Runner, get_runner
 
 from gaitcore.cosim.rtl.verilog import VERILATOR_WAIVERS, write_core
 from gaitcore.files import atomic_write_text
 
-__all__ = ["SIMULATORS", "TOPLEVEL", "TIMESCALE", "CLOCK_NS", "RESET_CYCLES", "Build", "require", "build", "run_test",
+__all__ = ["simulate", "SIMULATORS", "TOPLEVEL", "TIMESCALE", "CLOCK_NS", "RESET_CYCLES", "Build", "require", "build", "run_test",
            "build_root", "case_dir", "folder_lock", "waves_requested", "icarus_time_zero",
            "verilator_make_env"]
 
@@ -49,6 +51,20 @@ CLOCK_NS = 10
 RESET_CYCLES = 3
 
 _EXECUTABLE = {"icarus": "iverilog", "verilator": "verilator"}
+
+
+def simulate(design, *testbenches, vcd=None) -> None:
+    """Run async ``testbenches`` on ``design`` in the Amaranth simulator, with the clock of
+    every bench (:data:`CLOCK_NS`); with ``vcd``, waves go to that file."""
+    sim = Simulator(design)
+    sim.add_clock(CLOCK_NS * 1e-9)
+    for bench in testbenches:
+        sim.add_testbench(bench)
+    if vcd is None:
+        sim.run()
+    else:
+        with sim.write_vcd(str(vcd)):
+            sim.run()
 
 
 def require(simulator: str) -> None:
