@@ -26,9 +26,10 @@ from pathlib import Path
 import numpy as np
 
 from gaitcore.golden.cordic import angle_error
-from gaitcore.golden.ik import GAIT_WORKSPACE, JOINTS, forward_kinematics, leg_ik
+from gaitcore.golden.ik import GAIT_WORKSPACE, forward_kinematics, leg_ik
 from gaitcore.golden.ik_bittrue import (DEFAULT_IK, IKConfig, angle_codes_to_rad, ik_bittrue,
                                         ik_float, quantize_inputs)
+from gaitcore.golden.shared.geometry import JOINTS
 
 ARCHS = ("pipelined", "iterative")
 TARGETS = {"angle_max_err_deg": 0.01, "goal_exact_fraction": 0.99, "goal_max_err": 1}

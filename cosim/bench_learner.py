@@ -26,9 +26,9 @@ from __future__ import annotations
 import numpy as np
 
 from gaitcore.golden.gridfield import GridField, record_learning_run
-from gaitcore.golden.learner import (
-    Q_FMT, Algorithm, Experience, Kind, LearnerConfig, LearnerFloat, LearnerParams,
-    run_error_bound, step_error_bound)
+from gaitcore.golden.learner import (Q_FMT, Algorithm, Experience, Kind, LearnerConfig,
+                                     LearnerFloat, LearnerParams, run_error_bound,
+                                     step_error_bound)
 from gaitcore.golden.learner_bittrue import LearnerBitTrue
 
 STAGES = ((0, 200), (200, 400), (400, 600))
@@ -240,7 +240,8 @@ def plot_policy(run_: dict, path, seed: int) -> None:
 
     from gaitcore.files import atomic_write_bytes
     from gaitcore.golden.gridfield import CELL_CM, cell_of_state
-    from gaitcore.golden.learner import ACTION_PHI, greedy_action
+    from gaitcore.golden.learner import greedy_action
+    from gaitcore.golden.shared.actions import ACTION_PHI
 
     q = Q_FMT.to_float(run_["bittrue"].q)
     fig, ax = plt.subplots(figsize=(9, 5))

@@ -28,7 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitcore.golden.gait import NINE_ACTIONS, GaitParams
+from gaitcore.golden.gait import GaitParams
+from gaitcore.golden.shared.actions import ACTION_PHI
 
 N_WALKS = 20
 TABLE_SIZES = (3, 4, 5, 6, 7, 8)
@@ -83,8 +84,7 @@ def synth_stats(component, top: str) -> dict:
 def run(args) -> dict:
     from tqdm import tqdm
 
-    from gaitcore.cosim.oscillator_tb import (
-        WalkScenario, check_walk, random_walk, run_amaranth)
+    from gaitcore.cosim.oscillator_tb import WalkScenario, check_walk, random_walk, run_amaranth
     from gaitcore.golden.gait_bittrue import DEFAULT_OSC, OscConfig
 
     n_walks = args.walks if args.walks is not None else (3 if args.quick else N_WALKS)
@@ -111,7 +111,7 @@ def run(args) -> dict:
     samples = sum(len(res.samples) for res in results)
 
     # Long walks of the default gait, bit-true model only, per table size.
-    long_phis = list(NINE_ACTIONS) * (1 if args.quick else 2)
+    long_phis = list(ACTION_PHI) * (1 if args.quick else 2)
     rates = (100.0,) if args.quick else (100.0, 1000.0)
     sweep = {}
     for tb in tqdm(TABLE_SIZES, desc="table sizes", unit="size"):

@@ -8,8 +8,9 @@ import math
 import numpy as np
 
 from gaitcore.files import atomic_write_json
-from gaitcore.golden.geometry import DEFAULT_LEG, LegGeometry
-from gaitcore.golden.ik import JOINTS, SIDES, angle_to_goal, forward_kinematics, leg_ik
+from gaitcore.golden.ik import forward_kinematics, leg_ik
+from gaitcore.golden.shared.geometry import DEFAULT_LEG, JOINTS, SIDES, LegGeometry
+from gaitcore.golden.shared.servo import angle_to_goal
 
 
 def configure(parser):

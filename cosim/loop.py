@@ -14,7 +14,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from gaitcore.golden.controller import BitTrueController, ControllerConfig, FloatController
-from gaitcore.golden.learner import ACTION_PHI, Kind
+from gaitcore.golden.learner import Kind
+from gaitcore.golden.shared.actions import ACTION_PHI
 
 __all__ = ["ModelPort", "EpisodeResult", "run_episode", "run_sync", "sway_averaged",
            "MODEL_BACKENDS"]

@@ -24,8 +24,8 @@ from typing import Sequence
 import numpy as np
 
 from gaitcore.golden.gait import PHASES, Coord, GaitParams
-from gaitcore.golden.gait_bittrue import (
-    DEFAULT_OSC, PHI, POS, BitTrueGait, CodeSample, OscConfig, ParamCodes, encode_params)
+from gaitcore.golden.gait_bittrue import (DEFAULT_OSC, PHI, POS, BitTrueGait, CodeSample,
+                                          OscConfig, ParamCodes, encode_params)
 
 __all__ = ["random_walk", "float_errors", "phase_runs", "check_walk", "WalkScenario", "WalkBench", "expected_payload", "run_amaranth", "WalkResult",
            "payload_codec"]
@@ -150,7 +150,7 @@ def random_walk(seed: int, *, max_ticks_half: int = 8, cycles: int = 9,
     The first nine gait cycles take the nine actions in a random order (more cycles repeat
     random actions); ``max_ticks_half`` bounds the phase length to keep simulations short.
     """
-    from gaitcore.golden.gait import NINE_ACTIONS
+    from gaitcore.golden.shared.actions import ACTION_PHI
     rng = random.Random(seed)
     rate = rng.choice([50.0, 83.3, 100.0, 200.0, 500.0, 1000.0])
     ticks_half = rng.randint(2, max_ticks_half)
@@ -160,9 +160,9 @@ def random_walk(seed: int, *, max_ticks_half: int = 8, cycles: int = 9,
         bob_z=rng.uniform(0.0, 0.01), lift_start=rng.uniform(0.0, 0.03),
         lift_gait=rng.uniform(0.0, 0.03), lift_end=rng.uniform(0.0, 0.03),
         height=rng.uniform(0.16, 0.2), tick_rate=rate)
-    phis = list(NINE_ACTIONS)
+    phis = list(ACTION_PHI)
     rng.shuffle(phis)
-    phis = (phis + [rng.choice(NINE_ACTIONS) for _ in range(cycles)])[:cycles]
+    phis = (phis + [rng.choice(ACTION_PHI) for _ in range(cycles)])[:cycles]
     strides = [(rng.uniform(0.0, 0.1), rng.uniform(0.0, 0.03)) for _ in phis]
     return WalkScenario(params, phis, strides, seed=seed, out_stall=rng.uniform(0.0, 0.6),
                         max_gap=rng.randint(0, 6), name=name or f"random{seed}")

@@ -19,8 +19,8 @@ import math
 import numpy as np
 
 from gaitcore.files import atomic_write_json, atomic_write_text, ensure_out_dir
-from gaitcore.golden.gait import (
-    DEFAULT_TOML, PHI_UNIT, GaitParams, trajectory, world_frame)
+from gaitcore.golden.gait import DEFAULT_TOML, GaitParams, trajectory, world_frame
+from gaitcore.golden.shared.actions import PHI_UNIT
 
 MODELS = ("float", "bittrue")
 MAX_CYCLES = 200
@@ -67,7 +67,7 @@ def fig14(walks: list[dict], params: GaitParams, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from gaitcore.golden.geometry import DEFAULT_LEG
+    from gaitcore.golden.shared.geometry import DEFAULT_LEG
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 9))
     colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(walks)))

@@ -138,7 +138,8 @@ def plot_qtable(q_codes, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from gaitcore.golden.learner import ACTION_PHI, Q_FMT
+    from gaitcore.golden.learner import Q_FMT
+    from gaitcore.golden.shared.actions import ACTION_PHI
 
     q = Q_FMT.to_float(np.asarray(q_codes))
     fig, (a0, a1) = plt.subplots(1, 2, figsize=(12, 6.5),

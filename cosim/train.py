@@ -233,7 +233,8 @@ def write_metrics(out: Path, rows: list[dict]) -> None:
 
 def write_qtable(out: Path, q_codes: np.ndarray) -> None:
     """The final Q-table as CSV: one row per state (0..59), values as numbers and codes."""
-    from gaitcore.golden.learner import ACTION_PHI, Q_FMT
+    from gaitcore.golden.learner import Q_FMT
+    from gaitcore.golden.shared.actions import ACTION_PHI
 
     buf = io.StringIO()
     w = csv.writer(buf)
@@ -246,7 +247,8 @@ def write_qtable(out: Path, q_codes: np.ndarray) -> None:
 
 def read_qtable(path) -> np.ndarray:
     """Q-table codes from a ``qtable.csv`` (refuses a file of the wrong shape or format)."""
-    from gaitcore.golden.learner import ACTION_PHI, Q_FMT, LearnerConfig
+    from gaitcore.golden.learner import Q_FMT, LearnerConfig
+    from gaitcore.golden.shared.actions import ACTION_PHI
 
     path = Path(path)
     if not path.is_file():

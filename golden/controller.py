@@ -32,12 +32,13 @@ import numpy as np
 from .fixedpoint import Fixed, register, round_shift
 from .gait import GaitParams
 from .gait_bittrue import POS, YAW, BitTrueGait
-from .geometry import DEFAULT_LEG
-from .ik import angle_to_goal, legs_from_gait
+from .ik import legs_from_gait
 from .ik_bittrue import DEFAULT_IK, IKConfig, ik_bittrue
-from .learner import (ACTION_PHI, Algorithm, Experience, Kind, LearnerConfig, LearnerFloat,
-                      LearnerParams)
+from .learner import Algorithm, Experience, Kind, LearnerConfig, LearnerFloat, LearnerParams
 from .learner_bittrue import LearnerBitTrue
+from .shared.actions import ACTION_PHI
+from .shared.geometry import DEFAULT_LEG
+from .shared.servo import angle_to_goal
 
 __all__ = ["ControllerConfig", "TickOut", "BitTrueController", "FloatController",
            "gait_to_ik_codes", "YAW_TO_ANGLE", "YAW_TO_ANGLE_FMT", "ticks_in_stride"]

@@ -14,8 +14,8 @@ displacement of the waist from its rest point; the ankles are given in the same
 body-fixed frame whose origin is the waist's rest point, so the hip-to-ankle vector for the
 inverse kinematics is ``P_A - P_W - (0, +-d^y, 0)``.  Hip yaw is in radians, positive turns
 the foot to the left (counter-clockwise seen from above).  The turning command phi is in
-**degrees of hip yaw** (:data:`PHI_UNIT`): a gait cycle commanded with phi turns the robot by
-about phi degrees.
+**degrees of hip yaw** (:data:`~gaitcore.golden.shared.actions.PHI_UNIT`): a gait cycle
+commanded with phi turns the robot by about phi degrees.
 
 This module is the float golden model; :mod:`gaitcore.golden.gait_bittrue` follows the same
 plan with integer codes, and :mod:`gaitcore.hdl.oscillator` is the hardware.
@@ -33,19 +33,16 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from gaitcore.golden.geometry import DEFAULT_LEG
+from gaitcore.golden.shared.actions import PHI_UNIT
+from gaitcore.golden.shared.geometry import DEFAULT_LEG
 
 __all__ = [
-    "PHI_UNIT", "NINE_ACTIONS", "DEFAULT_TOML",
+    "DEFAULT_TOML",
     "GaitParams", "GaitSample", "FloatGait", "Basis", "Kind", "Coord", "PhaseInfo",
     "PHASES", "phase_plan", "eval_basis", "trajectory", "drive", "samples_to_arrays",
     "heading_from_yaw", "world_frame", "yaw_split", "Sequencer", "StrideValues",
 ]
 
-#: Unit of the turning command phi: degrees of hip yaw.
-PHI_UNIT = "deg"
-#: The nine turning actions of paper 000, Table 5 (in :data:`PHI_UNIT`).
-NINE_ACTIONS = (-7.0, -4.0, -2.0, -1.0, 0.0, 1.0, 2.0, 4.0, 7.0)
 #: Default parameters shipped with the package (equal to ``GaitParams()``).
 DEFAULT_TOML = Path(__file__).with_name("gait_default.toml")
 

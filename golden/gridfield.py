@@ -23,7 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gaitcore.golden.learner import ACTION_PHI, Experience, Kind
+from gaitcore.golden.learner import Experience, Kind
+from gaitcore.golden.shared.actions import ACTION_PHI
 
 __all__ = ["CELL_CM", "FIELD_CELLS", "START_CM", "TARGET_X_CM", "TARGET_Y_CM",
            "state_of_cell", "cell_of_state", "GridField", "Episode", "record_learning_run"]

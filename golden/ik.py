@@ -11,7 +11,8 @@ positive vertical hip-to-ankle distance (``Lz = hip_z - ankle_z > 0``).  ``Lx`` 
 are plain robot-frame offsets (ankle in front of the hip: ``Lx > 0``; ankle to the left of
 the hip: ``Ly > 0``).  :func:`ankle_to_leg` builds ``L`` from the gait oscillator's outputs.
 
-Joints, in the order of :data:`JOINTS` (the kinematic chain from the pelvis to the foot).
+Joints, in the order of :data:`gaitcore.golden.shared.geometry.JOINTS` (the kinematic chain
+from the pelvis to the foot).
 Zero pose: leg straight down, foot flat, toes forward.  Each joint's axis is given in the
 robot frame at the zero pose; a positive angle turns right-handed about that axis.
 
@@ -29,7 +30,8 @@ ankle_roll    -x      undoes hip roll; paper's theta_A^rol = theta_H^rol (eq. 8)
 The axes are chosen so that the paper's angles are the joint angles unchanged: the foot
 stays flat because ``hip_pitch - knee + ankle_pitch = 0`` (eq. 2 gives
 ``theta_K = theta_H + theta_A``) and ``ankle_roll = hip_roll``.  Both legs use the same axes;
-the mirror between the legs lives only in the servo mapping (:data:`DEFAULT_SERVO_MAP`).
+the mirror between the legs lives only in the servo mapping
+(:data:`gaitcore.golden.shared.servo.DEFAULT_SERVO_MAP`).
 
 Reading of the equations
 ------------------------
@@ -52,33 +54,14 @@ Reading of the equations
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-
 import numpy as np
 
-from gaitcore.golden.geometry import (DEFAULT_LEG, SERVO_CENTRE, SERVO_TICKS_PER_TURN,
-                                      LegGeometry)
+from gaitcore.golden.shared.geometry import DEFAULT_LEG, JOINTS, JOINT_AXES, SIDES, LegGeometry
 
 __all__ = [
-    "JOINTS", "JOINT_AXES", "SIDES", "ServoMap", "DEFAULT_SERVO_MAP",
     "leg_ik", "forward_kinematics", "foot_rotation", "ankle_to_leg", "legs_from_gait",
-    "angle_to_goal", "goal_to_angle", "reach_squared_limits", "GAIT_WORKSPACE",
+    "reach_squared_limits", "GAIT_WORKSPACE",
 ]
-
-JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
-
-#: Joint axis in the robot frame at the zero pose (positive angle right-handed about it).
-JOINT_AXES = {
-    "hip_yaw": (0.0, 0.0, 1.0),
-    "hip_roll": (1.0, 0.0, 0.0),
-    "hip_pitch": (0.0, -1.0, 0.0),
-    "knee": (0.0, 1.0, 0.0),
-    "ankle_pitch": (0.0, -1.0, 0.0),
-    "ankle_roll": (-1.0, 0.0, 0.0),
-}
-
-SIDES = ("L", "R")
 
 _ROLL_MODES = ("exact", "paper")
 
@@ -91,65 +74,6 @@ GAIT_WORKSPACE = {
     "Lz": (0.15, 0.20),
     "yaw": (-0.15, 0.15),
 }
-
-
-@dataclass(frozen=True)
-class ServoMap:
-    """Joint angle to Dynamixel goal position, per side and joint.
-
-    ``goal = round_half_up(centre + offset + sign * angle * ticks_per_turn / (2 pi))``,
-    clipped to ``0 .. ticks_per_turn - 1``.
-
-    Parameters
-    ----------
-    signs : dict
-        ``{"L": 6 signs, "R": 6 signs}`` in :data:`JOINTS` order, each +1 or -1.  The
-        default mirrors yaw and roll on the right leg, as mirrored servo mounting does: a
-        motion and its mirror image across the sagittal plane then command the same goal
-        positions on both legs.
-    offsets : dict
-        ``{"L": 6 ints, "R": 6 ints}``: calibration offsets in ticks added to the centre.
-    """
-
-    signs: dict
-    offsets: dict
-
-    def __post_init__(self):
-        for what, table in (("signs", self.signs), ("offsets", self.offsets)):
-            if set(table) != set(SIDES):
-                raise ValueError(f"ServoMap.{what} must have exactly the sides {SIDES}, "
-                                 f"got {sorted(table)}")
-            for side in SIDES:
-                vals = tuple(table[side])
-                if len(vals) != len(JOINTS):
-                    raise ValueError(f"ServoMap.{what}[{side!r}] needs {len(JOINTS)} "
-                                     f"entries ({', '.join(JOINTS)}), got {len(vals)}")
-                for j, v in zip(JOINTS, vals):
-                    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-                        raise ValueError(f"ServoMap.{what}[{side!r}] {j} must be an int, "
-                                         f"got {v!r}")
-                    if what == "signs" and v not in (1, -1):
-                        raise ValueError(f"ServoMap.signs[{side!r}] {j} must be +1 or -1, "
-                                         f"got {v}")
-                    if what == "offsets" and not -SERVO_CENTRE <= v < SERVO_CENTRE:
-                        raise ValueError(f"ServoMap.offsets[{side!r}] {j} must be in "
-                                         f"[{-SERVO_CENTRE}, {SERVO_CENTRE - 1}] ticks, "
-                                         f"got {v}")
-
-    def __hash__(self):
-        return hash(tuple((s, tuple(self.signs[s]), tuple(self.offsets[s])) for s in SIDES))
-
-    def sign(self, side: str) -> np.ndarray:
-        return np.array(self.signs[_check_side(side)], dtype=np.int64)
-
-    def offset(self, side: str) -> np.ndarray:
-        return np.array(self.offsets[_check_side(side)], dtype=np.int64)
-
-
-DEFAULT_SERVO_MAP = ServoMap(
-    signs={"L": (1, 1, 1, 1, 1, 1), "R": (-1, -1, 1, 1, 1, -1)},
-    offsets={"L": (0,) * 6, "R": (0,) * 6},
-)
 
 
 def _check_side(side) -> str:
@@ -362,29 +286,3 @@ def legs_from_gait(waist_xyz, left_ankle_xyz, right_ankle_xyz, yaw_left=0.0, yaw
                                     ("R", right_ankle_xyz, yaw_right))]
     return (np.stack([out[0][0], out[1][0]], axis=-2),
             np.stack([out[0][1], out[1][1]], axis=-1))
-
-
-def angle_to_goal(angles, side: str, servo_map: ServoMap = DEFAULT_SERVO_MAP) -> np.ndarray:
-    """Dynamixel goal positions (int64, 0..4095) from joint angles (rad), shape (..., 6)."""
-    a = _check_angles(angles)
-    ticks = (servo_map.sign(side) * a) * (SERVO_TICKS_PER_TURN / (2.0 * math.pi))
-    goal = np.floor(SERVO_CENTRE + servo_map.offset(side) + ticks + 0.5)
-    return np.clip(goal, 0, SERVO_TICKS_PER_TURN - 1).astype(np.int64)
-
-
-def goal_to_angle(goals, side: str, servo_map: ServoMap = DEFAULT_SERVO_MAP) -> np.ndarray:
-    """Joint angles (rad) commanded by goal positions, shape (..., 6); inverse of
-    :func:`angle_to_goal` up to its rounding and clipping."""
-    g = np.asarray(goals)
-    if g.ndim < 1 or g.shape[-1] != len(JOINTS):
-        raise ValueError(f"goals must have shape (..., {len(JOINTS)}), got {g.shape}")
-    if not np.issubdtype(g.dtype, np.integer):
-        gf = _finite("goals", g)
-        if np.any(gf != np.round(gf)):
-            raise ValueError("goals must be integer servo positions")
-        g = gf.astype(np.int64)
-    if np.any((g < 0) | (g > SERVO_TICKS_PER_TURN - 1)):
-        raise ValueError(f"goals must be in [0, {SERVO_TICKS_PER_TURN - 1}], got "
-                         f"min {int(g.min())}, max {int(g.max())}")
-    ticks = g.astype(np.int64) - SERVO_CENTRE - servo_map.offset(side)
-    return servo_map.sign(side) * ticks * (2.0 * math.pi / SERVO_TICKS_PER_TURN)

@@ -41,12 +41,14 @@ from functools import cached_property
 
 import numpy as np
 
-from .cordic import DEFAULT_CONFIG as DEFAULT_CORDIC
 from .cordic import CordicConfig, Mode, cordic_bittrue
+from .cordic import DEFAULT_CONFIG as DEFAULT_CORDIC
 from .fixedpoint import Fixed, ceil_log2, register, round_shift
-from .geometry import DEFAULT_LEG, SERVO_CENTRE, SERVO_TICKS_PER_TURN, LegGeometry
-from .ik import DEFAULT_SERVO_MAP, SIDES, ServoMap, angle_to_goal, leg_ik
+from .ik import leg_ik
 from .isqrt import IsqrtConfig, isqrt_bittrue
+from .shared.geometry import DEFAULT_LEG, SIDES, LegGeometry
+from .shared.servo import (DEFAULT_SERVO_MAP, SERVO_CENTRE, SERVO_TICKS_PER_TURN, ServoMap,
+                           angle_to_goal)
 
 __all__ = ["IKConfig", "DEFAULT_IK", "ik_bittrue", "ik_float", "quantize_inputs",
            "angle_codes_to_rad", "CORDIC_OPS_PER_LEG", "GOAL"]

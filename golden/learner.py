@@ -33,7 +33,7 @@ from gaitcore.golden.fixedpoint import Fixed, ceil_log2, register
 
 __all__ = [
     "Q_FMT", "REWARD_FMT", "PARAM_FMT", "TRACE_FMT", "TIMER_FMT", "TD_TARGET_FMT",
-    "TD_ERROR_FMT", "PARAM_ONE", "ACTION_PHI", "tie_order", "greedy_policy", "Algorithm",
+    "TD_ERROR_FMT", "PARAM_ONE", "tie_order", "greedy_policy", "Algorithm",
     "TraceMode", "Kind", "LearnerConfig", "LearnerParams", "Experience", "greedy_action", "target_reward_float",
     "LearnerFloat", "check_experience", "step_error_bound", "run_error_bound",
 ]
@@ -55,10 +55,6 @@ TD_ERROR_FMT = register(Fixed(True, 10, 16, name="learner_td_error", unit="rewar
 
 #: The code of 1.0 in :data:`PARAM_FMT`; parameter codes lie in ``[0, PARAM_ONE]``.
 PARAM_ONE = 1 << PARAM_FMT.frac_bits
-
-#: Turning direction phi of each action index, in the order of paper 000, Table 5 (and of
-#: the Gymnasium environment's ``PHI_ACTIONS``).
-ACTION_PHI = (-7, -4, -2, -1, 0, +1, +2, +4, +7)
 
 
 def tie_order(n_actions: int) -> tuple[int, ...]:

@@ -31,10 +31,10 @@ from amaranth.lib.wiring import In, Out
 
 from gaitcore.golden.controller import YAW_TO_ANGLE, YAW_TO_ANGLE_FMT
 from gaitcore.golden.gait_bittrue import PHI, POS, TICK_BITS, YAW
-from gaitcore.golden.geometry import DEFAULT_LEG
-from gaitcore.golden.ik import JOINTS
 from gaitcore.golden.ik_bittrue import DEFAULT_IK, GOAL, IKConfig
-from gaitcore.golden.learner import ACTION_PHI, Algorithm, Kind, LearnerConfig
+from gaitcore.golden.learner import Algorithm, Kind, LearnerConfig
+from gaitcore.golden.shared.actions import ACTION_PHI
+from gaitcore.golden.shared.geometry import DEFAULT_LEG, JOINTS
 
 from .fixed import saturate, shape
 from .ik import LegIK

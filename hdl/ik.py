@@ -34,8 +34,8 @@ from amaranth.lib import data, fifo, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from gaitcore.golden.cordic import Mode
-from gaitcore.golden.ik import JOINTS, SIDES
 from gaitcore.golden.ik_bittrue import CORDIC_OPS_PER_LEG, DEFAULT_IK, GOAL, IKConfig
+from gaitcore.golden.shared.geometry import JOINTS, SIDES
 
 from .cordic import Cordic
 from .fixed import round_shift, saturate, shape

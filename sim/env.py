@@ -7,8 +7,9 @@
   the start state 25).  On the step that ends an episode in the boundary ring, it is the
   state cell nearest to the reading (the one the robot left);
 * **action** ``Discrete(9)``: the turning direction phi in
-  ``PHI_ACTIONS = (-7, -4, -2, -1, 0, +1, +2, +4, +7)`` degrees of hip yaw (paper Table 5:
-  urgent, major, middle, minor right; straight; minor ... urgent left);
+  :data:`~gaitcore.golden.shared.actions.ACTION_PHI` ``= (-7, -4, -2, -1, 0, +1, +2, +4, +7)``
+  degrees of hip yaw (paper Table 5: urgent, major, middle, minor right; straight; minor ...
+  urgent left);
 * **one step = one stride** (one gait cycle) of the walker; the first also walks the gait's
   start mode;
 * **reward** eq. 21: ``60 / t`` on reaching the target region (t = seconds since the
@@ -34,15 +35,15 @@ import numpy as np
 from gymnasium import spaces
 
 from gaitcore.golden.gait import GaitParams
+from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.sim import ENV_ID
 from gaitcore.sim.field import DEFAULT_FIELD, FieldConfig, RangeSensorConfig
 from gaitcore.sim.platform import Platform, PlatformConfig, PlatformState
 from gaitcore.sim.scene import DEFAULT_GANTRY, GantryConfig, build_scene_mjcf
 from gaitcore.sim.tracking import CameraConfig
 
-__all__ = ["ENV_ID", "PHI_ACTIONS", "RESET_MODES", "StraightWalkEnv"]
+__all__ = ["ENV_ID", "RESET_MODES", "StraightWalkEnv"]
 
-PHI_ACTIONS = (-7, -4, -2, -1, 0, 1, 2, 4, 7)
 RESET_MODES = ("place", "platform")
 
 # Longest the platform may take to lift, carry back and lower the robot (s of sim time).
@@ -130,7 +131,7 @@ class StraightWalkEnv(gym.Env):
         self.handles = self.platform.handles
 
         self.observation_space = spaces.Discrete(field.n_states)
-        self.action_space = spaces.Discrete(len(PHI_ACTIONS))
+        self.action_space = spaces.Discrete(len(ACTION_PHI))
         self._renderer: mujoco.Renderer | None = None
         #: Called with no arguments after every control tick of step() and carry_back()
         #: (filming, logging); None for nothing.
@@ -211,9 +212,9 @@ class StraightWalkEnv(gym.Env):
         if self._done:
             raise RuntimeError("step() called on a finished episode: call reset() first")
         if not self.action_space.contains(action):
-            raise ValueError(f"action must be an integer in 0..{len(PHI_ACTIONS) - 1} "
-                             f"(index into PHI_ACTIONS), got {action!r}")
-        phi = float(PHI_ACTIONS[int(action)])
+            raise ValueError(f"action must be an integer in 0..{len(ACTION_PHI) - 1} "
+                             f"(index into ACTION_PHI), got {action!r}")
+        phi = float(ACTION_PHI[int(action)])
         w, p = self.walker, self.platform
         w.gait.set_phi(phi)
         fell = False

@@ -81,7 +81,8 @@ def film_episode(out: str | os.PathLike, *, still: str | os.PathLike | None = No
     import mujoco
     from tqdm import tqdm
 
-    from gaitcore.sim.env import PHI_ACTIONS, StraightWalkEnv
+    from gaitcore.golden.shared.actions import ACTION_PHI
+    from gaitcore.sim.env import StraightWalkEnv
     from gaitcore.sim.scene import ROPE_GROUP
 
     if policy not in POLICIES:
@@ -148,8 +149,8 @@ def film_episode(out: str | os.PathLike, *, still: str | os.PathLike | None = No
         shoot()
         strides = 0
         while True:
-            action = 4 if policy == "straight" else int(rng.integers(len(PHI_ACTIONS)))
-            state["phi"] = PHI_ACTIONS[action]
+            action = 4 if policy == "straight" else int(rng.integers(len(ACTION_PHI)))
+            state["phi"] = ACTION_PHI[action]
             obs, reward, terminated, truncated, info = env.step(action)
             strides += 1
             if terminated or truncated:

@@ -11,7 +11,7 @@ is exactly the chain the inverse kinematics solves (:mod:`gaitcore.golden.ik`). 
 axes are oriented so that a positive joint angle is a positive IK angle: the IK's angles go
 to the actuators unchanged.
 
-Leg lengths come from :data:`gaitcore.golden.geometry.DEFAULT_LEG`; the mechanism error
+Leg lengths come from :data:`gaitcore.golden.shared.geometry.DEFAULT_LEG`; the mechanism error
 (backlash play joints, gain and friction asymmetry) from a
 :class:`~gaitcore.sim.mechanism.RobotInstance`.  Calibration offsets are a servo error and are
 applied by :class:`~gaitcore.sim.servo.ServoBank`, except in the ``home`` keyframe, which
@@ -27,9 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitcore.golden.geometry import DEFAULT_LEG, LegGeometry
-from gaitcore.golden.ik import JOINT_AXES
-from gaitcore.golden.ik import JOINTS as IK_JOINTS
+from gaitcore.golden.shared.geometry import DEFAULT_LEG, JOINT_AXES, LegGeometry
+from gaitcore.golden.shared.geometry import JOINTS as IK_JOINTS
 from gaitcore.sim.servo import MX28, MX64, ServoModel
 
 __all__ = ["JOINTS", "LEG_JOINTS", "SIDES", "LEG_JOINT_KINDS", "SIM_DT", "STAND_HEIGHT",

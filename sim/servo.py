@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gaitcore.golden.geometry import SERVO_CENTRE, SERVO_RAD_PER_TICK, SERVO_TICKS_PER_TURN
-from gaitcore.golden.ik import angle_to_goal, goal_to_angle
+from gaitcore.golden.shared.servo import (SERVO_CENTRE, SERVO_RAD_PER_TICK, SERVO_TICKS_PER_TURN,
+                                          angle_to_goal, goal_to_angle)
 
 __all__ = ["ServoModel", "MX64", "MX28", "ServoBank"]
 

@@ -27,8 +27,8 @@ import mujoco
 import numpy as np
 
 from gaitcore.golden.gait import FloatGait, GaitParams
-from gaitcore.golden.geometry import SERVO_TICKS_PER_TURN
 from gaitcore.golden.ik import legs_from_gait
+from gaitcore.golden.shared.servo import SERVO_TICKS_PER_TURN
 from gaitcore.sim.robot import (DEFAULT_LEG, JOINTS, SIM_DT, RobotView, add_floor,
                                 build_robot_mjcf, home_joint_angles)
 from gaitcore.sim.servo import ServoBank

@@ -10,7 +10,8 @@ import pytest  # noqa: E402
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 import gaitcore.sim  # noqa: E402, F401  (registers the id)
-from gaitcore.sim.env import PHI_ACTIONS, StraightWalkEnv  # noqa: E402
+from gaitcore.golden.shared.actions import ACTION_PHI  # noqa: E402
+from gaitcore.sim.env import StraightWalkEnv  # noqa: E402
 from gaitcore.sim.field import DEFAULT_FIELD, FieldConfig, Region  # noqa: E402
 from gaitcore.sim.platform import PlatformState  # noqa: E402
 
@@ -40,7 +41,7 @@ def test_registered_with_the_paper_spaces():
         assert e.action_space == gym.spaces.Discrete(9)
     finally:
         e.close()
-    assert PHI_ACTIONS == (-7, -4, -2, -1, 0, 1, 2, 4, 7)
+    assert ACTION_PHI == (-7, -4, -2, -1, 0, 1, 2, 4, 7)
 
 
 def test_passes_gymnasium_check_env():
@@ -86,7 +87,7 @@ def test_actions_turn_the_robot_the_way_phi_says(env):
         env.reset(seed=5)
         for _ in range(6):
             info = env.step(action)[4]
-        yaw[PHI_ACTIONS[action]] = info["torso_yaw"]
+        yaw[ACTION_PHI[action]] = info["torso_yaw"]
     # Turning left (phi > 0) raises the heading, turning right lowers it, by several degrees.
     assert yaw[7] - yaw[0] > np.radians(10)
     assert yaw[0] - yaw[-7] > np.radians(10)

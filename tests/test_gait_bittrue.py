@@ -12,9 +12,9 @@ from hypothesis import given, settings, strategies as st
 
 from gaitcore.cosim.oscillator_tb import POS_TOL_MM, YAW_TOL_DEG
 from gaitcore.golden.fixedpoint import registered_formats
-from gaitcore.golden.gait import NINE_ACTIONS, FloatGait, GaitParams, trajectory
-from gaitcore.golden.gait_bittrue import (
-    PHI, POS, BitTrueGait, bittrue_trajectory, encode_params)
+from gaitcore.golden.gait import FloatGait, GaitParams, trajectory
+from gaitcore.golden.gait_bittrue import PHI, POS, BitTrueGait, bittrue_trajectory, encode_params
+from gaitcore.golden.shared.actions import ACTION_PHI
 
 
 @st.composite
@@ -29,7 +29,7 @@ def long_walks(draw):
     # Strides up to the leg's reach (and at most 20 cm).
     reach = min(0.2, 0.999 * p.max_stride)
     p = p.replace(stride=draw(st.floats(0.0, 1.0)) * reach)
-    phis = draw(st.lists(st.sampled_from(NINE_ACTIONS), min_size=1, max_size=3))
+    phis = draw(st.lists(st.sampled_from(ACTION_PHI), min_size=1, max_size=3))
     strides = draw(st.lists(st.tuples(st.floats(0.0, 1.0).map(lambda f: f * reach),
                                       st.floats(0.0, 0.05)),
                             min_size=len(phis), max_size=len(phis)))
@@ -74,7 +74,7 @@ def test_formats_registered_and_commands_quantised():
     for n in ("gait_pos", "gait_yaw", "gait_coef", "gait_shape", "gait_phase", "gait_phi",
               "gait_yaw_per_deg"):
         assert n in names
-    for phi in NINE_ACTIONS:
+    for phi in ACTION_PHI:
         assert PHI.to_float(PHI.to_int(phi)) == phi   # the nine actions are exact codes
     for rate, period in ((50.0, 2.0), (100.0, 0.44), (1000.0, 2.0), (1000.0, 0.004)):
         p = GaitParams(period=period, tick_rate=rate)

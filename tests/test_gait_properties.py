@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from gaitcore.golden.gait import (
-    DEFAULT_TOML, NINE_ACTIONS, PHASES, Coord, FloatGait, GaitParams, heading_from_yaw,
-    trajectory, yaw_split)
+from gaitcore.golden.gait import (DEFAULT_TOML, PHASES, Coord, FloatGait, GaitParams,
+                                  heading_from_yaw, trajectory, yaw_split)
+from gaitcore.golden.shared.actions import ACTION_PHI
 
 # Which side of the middle the CoM is on in each phase (SPEC table): +1 left, -1 right.
 COM_SIDE = {1: +1, 2: +1, 3: -1, 4: +1, 5: -1, 6: -1}
@@ -44,7 +44,7 @@ def gait_params(draw):
 @st.composite
 def walks(draw):
     p = draw(gait_params())
-    phis = draw(st.lists(st.sampled_from(NINE_ACTIONS), min_size=0, max_size=6))
+    phis = draw(st.lists(st.sampled_from(ACTION_PHI), min_size=0, max_size=6))
     strides = draw(st.lists(st.tuples(st.floats(0.0, 0.1), st.floats(0.0, 0.03)),
                             min_size=len(phis), max_size=len(phis)))
     return p, phis, strides
@@ -193,12 +193,12 @@ def test_three_to_seven_split_and_heading(walk):
 
 
 @settings(max_examples=25, deadline=None)
-@given(gait_params(), st.permutations(NINE_ACTIONS), st.integers(0, 8))
+@given(gait_params(), st.permutations(ACTION_PHI), st.integers(0, 8))
 def test_new_phi_only_at_stride_boundary(p, phis, k):
     """Changing the phi of cycle k leaves the walk untouched up to cycle k's boundary."""
     a = trajectory(p, list(phis))
     changed = list(phis)
-    changed[k] = NINE_ACTIONS[(NINE_ACTIONS.index(phis[k]) + 4) % 9]
+    changed[k] = ACTION_PHI[(ACTION_PHI.index(phis[k]) + 4) % 9]
     b = trajectory(p, changed)
     first_tick = int(np.flatnonzero(a["boundary"] & (a["stride"] == k + 1))[0])
     for key in ("waist", "left", "right"):
@@ -210,9 +210,9 @@ def test_new_phi_only_at_stride_boundary(p, phis, k):
 
 def test_heading_grows_monotonically_with_phi():
     p = GaitParams()
-    headings = [heading_from_yaw(trajectory(p, [phi] * 3))[-1] for phi in NINE_ACTIONS]
+    headings = [heading_from_yaw(trajectory(p, [phi] * 3))[-1] for phi in ACTION_PHI]
     assert np.all(np.diff(headings) > 0)
-    np.testing.assert_allclose(np.degrees(headings), 3 * np.array(NINE_ACTIONS), atol=1e-9)
+    np.testing.assert_allclose(np.degrees(headings), 3 * np.array(ACTION_PHI), atol=1e-9)
 
 
 def test_straight_walk_advances_stride_per_cycle():
@@ -248,7 +248,7 @@ def test_defaults_within_spec_walking_ranges():
     assert 0.015 <= p.sway_y <= 0.025 and p.sway_x == 0 and p.bob_z == 0
     assert all(0.015 <= h <= 0.02 for h in (p.lift_start, p.lift_gait, p.lift_end))
     assert p.height == 0.19 and p.tick_rate == 100
-    from gaitcore.golden.geometry import DEFAULT_LEG
+    from gaitcore.golden.shared.geometry import DEFAULT_LEG
     assert p.hip_y == DEFAULT_LEG.hip_spacing / 2
 
 

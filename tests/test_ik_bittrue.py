@@ -8,10 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gaitcore.golden.cordic import CordicConfig, angle_error
-from gaitcore.golden.geometry import LegGeometry
 from gaitcore.golden.ik import GAIT_WORKSPACE
 from gaitcore.golden.ik_bittrue import (DEFAULT_IK, IKConfig, angle_codes_to_rad, ik_bittrue,
                                         ik_float, quantize_inputs)
+from gaitcore.golden.shared.geometry import LegGeometry
 
 MAX_ERR_DEG = 0.01
 

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from gaitcore.cli import main
-from gaitcore.golden.ik import JOINTS, angle_to_goal, leg_ik
+from gaitcore.golden.ik import leg_ik
+from gaitcore.golden.shared.geometry import JOINTS
+from gaitcore.golden.shared.servo import angle_to_goal
 
 
 def test_solution_matches_the_model(tmp_path, capsys):

@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gaitcore.golden.geometry import DEFAULT_LEG, LegGeometry
-from gaitcore.golden.ik import (DEFAULT_SERVO_MAP, GAIT_WORKSPACE, JOINTS, ServoMap,
-                                angle_to_goal, ankle_to_leg, foot_rotation,
-                                forward_kinematics, goal_to_angle, leg_ik, legs_from_gait)
+from gaitcore.golden.ik import (GAIT_WORKSPACE, ankle_to_leg, foot_rotation, forward_kinematics,
+                                leg_ik, legs_from_gait)
+from gaitcore.golden.shared.geometry import DEFAULT_LEG, JOINTS, LegGeometry
+from gaitcore.golden.shared.servo import DEFAULT_SERVO_MAP, ServoMap, angle_to_goal, goal_to_angle
 
 TOL_M = 1e-4   # the round-trip bound, 0.1 mm
 

@@ -9,8 +9,8 @@ import pytest
 from gaitcore.cosim.bench_ik import stimulus, stream_case
 from gaitcore.cosim.harness import run_amaranth, run_cocotb
 from gaitcore.golden.cordic import angle_error
-from gaitcore.golden.ik import JOINTS
 from gaitcore.golden.ik_bittrue import DEFAULT_IK, angle_codes_to_rad, ik_float, quantize_inputs
+from gaitcore.golden.shared.geometry import JOINTS
 from gaitcore.hdl.ik import LegIK
 
 

@@ -12,11 +12,12 @@ from hypothesis import strategies as st
 from gaitcore.golden import lfsr
 from gaitcore.golden.gridfield import (CELL_CM, START_CM, GridField, cell_of_state,
                                        record_learning_run, state_of_cell)
-from gaitcore.golden.learner import (
-    ACTION_PHI, Q_FMT, REWARD_FMT, TRACE_FMT, Algorithm, Experience, Kind, LearnerConfig,
-    LearnerFloat, LearnerParams, TraceMode, greedy_action, greedy_policy, run_error_bound,
-    step_error_bound, target_reward_float, tie_order)
+from gaitcore.golden.learner import (Q_FMT, REWARD_FMT, TRACE_FMT, Algorithm, Experience, Kind,
+                                     LearnerConfig, LearnerFloat, LearnerParams, TraceMode,
+                                     greedy_action, greedy_policy, run_error_bound,
+                                     step_error_bound, target_reward_float, tie_order)
 from gaitcore.golden.learner_bittrue import LearnerBitTrue, target_reward_code
+from gaitcore.golden.shared.actions import ACTION_PHI
 
 CFG = LearnerConfig()
 
@@ -135,7 +136,7 @@ def test_tie_order_of_table_5():
 
 def test_action_table_is_the_environments():
     env = pytest.importorskip("gaitcore.sim.env")
-    assert tuple(env.PHI_ACTIONS) == ACTION_PHI
+    assert env.ACTION_PHI is ACTION_PHI
 
 
 def test_epsilon_one_always_explores_zero_never():

@@ -23,7 +23,8 @@ from gaitcore.cosim.hil import run_backend
 from gaitcore.cosim.hw_port import run_in_amaranth
 from gaitcore.cosim.train import read_qtable, write_qtable
 from gaitcore.golden.controller import BitTrueController, ControllerConfig, FloatController
-from gaitcore.golden.learner import ACTION_PHI, Algorithm, Kind, LearnerParams, Q_FMT
+from gaitcore.golden.learner import Q_FMT, Algorithm, Kind, LearnerParams
+from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.sim.walker import WALK_GAIT
 
 # One episode long enough for the start mode and one learner decision (tick 44) with

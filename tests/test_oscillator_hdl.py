@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 
 from gaitcore.cosim.oscillator_tb import WalkScenario, check_walk, random_walk, run_amaranth
-from gaitcore.golden.gait import NINE_ACTIONS, GaitParams
-from gaitcore.golden.gait_bittrue import (
-    POS, OscConfig, ParamCodes, encode_params, shape_code, PHASE_BITS)
+from gaitcore.golden.gait import GaitParams
+from gaitcore.golden.gait_bittrue import (PHASE_BITS, POS, OscConfig, ParamCodes, encode_params,
+                                          shape_code)
+from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.hdl.oscillator import Oscillator, cfg_payload
 
 N_RANDOM = 20
@@ -27,7 +28,7 @@ GROUPS = 4
 def test_random_walks_bit_true_and_within_float_bounds(group):
     scs = [random_walk(seed, max_ticks_half=4) for seed in range(group, N_RANDOM, GROUPS)]
     for sc, r in zip(scs, run_amaranth(scs)):
-        assert sorted(sc.phis) == sorted(NINE_ACTIONS)
+        assert sorted(sc.phis) == sorted(ACTION_PHI)
         check_walk(sc, r)
 
 

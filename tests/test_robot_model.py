@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gaitcore.golden.geometry import DEFAULT_LEG, LegGeometry
 from gaitcore.golden.ik import GAIT_WORKSPACE, foot_rotation, leg_ik
+from gaitcore.golden.shared.geometry import DEFAULT_LEG, LegGeometry
 from gaitcore.sim.mechanism import MechanismConfig, default_instance, perfect_instance
 from gaitcore.sim.robot import (ASSET_PATH, JOINTS, LEG_JOINTS, RobotView, add_floor,
                                 build_robot_mjcf, home_joint_angles, joint_range, servo_of)

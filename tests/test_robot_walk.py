@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 from gaitcore.golden.gait import FloatGait
-from gaitcore.golden.ik import angle_to_goal, legs_from_gait
+from gaitcore.golden.ik import legs_from_gait
+from gaitcore.golden.shared.servo import angle_to_goal
 from gaitcore.sim.field import DEFAULT_FIELD
 from gaitcore.sim.mechanism import default_instance, perfect_instance
 from gaitcore.sim.robot import JOINTS, LEG_JOINTS
-from gaitcore.sim.walker import (WALK_GAIT, Walker, WalkerConfig, robot_alone, straight_walk,
-                                 walk)
+from gaitcore.sim.walker import WALK_GAIT, Walker, WalkerConfig, robot_alone, straight_walk, walk
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,8 @@
-"""Robot geometry shared by the inverse kinematics and the MuJoCo model.
+"""Leg geometry and joint conventions shared by the inverse kinematics and the MuJoCo model.
 
-One set of numbers: the MJCF in :mod:`gaitcore.sim` is generated from these, and the IK
-models and cores are parametrised by the same objects.  SI units (metres, radians).
+One set of numbers: the humanoid's MJCF (:mod:`gaitcore.sim.humanoid.robot`) is generated
+from these, and the IK models and cores are parametrised by the same objects.  SI units
+(metres, radians).  Robot frame: +x forward, +y left, +z up.
 """
 
 from __future__ import annotations
@@ -9,13 +10,23 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["LegGeometry", "DEFAULT_LEG", "SERVO_TICKS_PER_TURN", "SERVO_CENTRE",
-           "SERVO_RAD_PER_TICK"]
+__all__ = ["LegGeometry", "DEFAULT_LEG", "JOINTS", "JOINT_AXES", "SIDES"]
 
-#: Dynamixel MX-64 / MX-28 goal positions: 4096 per turn, centre 2048 (0.088 deg a tick).
-SERVO_TICKS_PER_TURN = 4096
-SERVO_CENTRE = 2048
-SERVO_RAD_PER_TICK = 2.0 * math.pi / SERVO_TICKS_PER_TURN
+#: The six joints of one leg, in the order of the kinematic chain from the pelvis to the foot.
+JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+
+#: Joint axis in the robot frame at the zero pose (positive angle right-handed about it).
+JOINT_AXES = {
+    "hip_yaw": (0.0, 0.0, 1.0),
+    "hip_roll": (1.0, 0.0, 0.0),
+    "hip_pitch": (0.0, -1.0, 0.0),
+    "knee": (0.0, 1.0, 0.0),
+    "ankle_pitch": (0.0, -1.0, 0.0),
+    "ankle_roll": (-1.0, 0.0, 0.0),
+}
+
+#: The two legs: left, right.
+SIDES = ("L", "R")
 
 
 @dataclass(frozen=True)
