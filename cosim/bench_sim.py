@@ -33,12 +33,12 @@ def _measure(step) -> tuple[float, float]:
 
 
 def run(args) -> dict:
-    from gaitcore.sim.field import DEFAULT_FIELD
-    from gaitcore.sim.mechanism import load_instance
-    from gaitcore.sim.platform import Platform
-    from gaitcore.sim.robot import build_robot_mjcf
-    from gaitcore.sim.scene import build_scene_mjcf
-    from gaitcore.sim.walker import WALK_GAIT, Walker, robot_alone
+    from gaitcore.sim.humanoid.instances import load_instance
+    from gaitcore.sim.humanoid.robot import build_robot_mjcf
+    from gaitcore.sim.humanoid.walker import WALK_GAIT, Walker, robot_alone
+    from gaitcore.sim.platform.field import DEFAULT_FIELD
+    from gaitcore.sim.platform.gantry import Platform
+    from gaitcore.sim.platform.scene import build_scene_mjcf
 
     strides = 4 if args.quick else args.strides
     if isinstance(strides, bool) or not 1 <= strides <= 1000:

@@ -25,7 +25,7 @@ SHIPPED_QTABLE = Path(__file__).resolve().parents[1] / "sim" / "policies" / "def
 
 def shipped_qtable() -> Path:
     from importlib import resources
-    path = Path(str(resources.files("gaitcore.sim") / "policies" / "default.csv"))
+    path = Path(str(resources.files("gaitcore.sim.humanoid") / "policies" / "default.csv"))
     return path if path.is_file() else SHIPPED_QTABLE
 
 

@@ -33,7 +33,7 @@ async def walk_job(port, job: dict) -> dict:
     from gaitcore.cosim.loop import run_episode
     from gaitcore.cosim.plant import Plant
     from gaitcore.cosim.train import episode_seed, field_of, robot_instance
-    from gaitcore.sim.walker import WALK_GAIT
+    from gaitcore.sim.humanoid.walker import WALK_GAIT
 
     t0 = time.perf_counter()
     await port.configure()

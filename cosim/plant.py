@@ -12,10 +12,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
 
 from gaitcore.golden.learner import Kind
+from gaitcore.sim.humanoid.env import StraightWalkEnv
+from gaitcore.sim.platform.field import DEFAULT_FIELD
 
 __all__ = ["Plant", "Observation", "EpisodeTrace"]
 
@@ -55,20 +56,16 @@ class Plant:
     """
 
     def __init__(self, instance, gait, tracking: str = "ideal", render_size=None, field=None):
-        from gaitcore.sim.env import StraightWalkEnv
-        from gaitcore.sim.field import DEFAULT_FIELD
-
         self.env = StraightWalkEnv(instance=instance, gait=gait, tracking=tracking,
                                    field=DEFAULT_FIELD if field is None else field,
                                    reset_mode="place",
                                    render_mode="rgb_array" if render_size else None,
                                    render_size=render_size or (480, 640))
-        self.walker = self.env.walker
-        self.platform = self.env.platform
-        self.field = self.env.field
-        self.model, self.data = self.env.model, self.env.data
-        servos = self.walker.servos
-        self._leg = np.concatenate([servos.left, servos.right])
+        self.world = self.env.world
+        self.walker = self.world.driver
+        self.platform = self.world.platform
+        self.field = self.world.field
+        self.model, self.data = self.world.model, self.world.data
         self._rng = np.random.default_rng(0)
         self.trace = EpisodeTrace()
         self.on_tick = None
@@ -77,8 +74,8 @@ class Plant:
     def start_episode(self, seed: int, carry_back: bool = True) -> Observation:
         """Bring the robot to the start cell (by the platform, after the first episode) and
         set it down; ``seed`` fixes the set-down error, sensor noise and servo dither."""
-        if carry_back and self.env._placed_once:
-            self.env.carry_back()
+        if carry_back and self.world.placed:
+            self.world.carry_back()
         self.env.reset(seed=int(seed))
         self._rng = np.random.default_rng(int(seed) + 1)
         self.trace = EpisodeTrace()
@@ -87,30 +84,17 @@ class Plant:
 
     def step(self, leg_goals) -> Observation:
         """Apply 12 leg goal positions for one control tick and observe."""
-        w = self.walker
-        goals = w.home_goals.copy()
-        goals[self._leg] = np.asarray(leg_goals, dtype=np.int64)
-        n = w.config.goal_noise_ticks
-        if n:
-            goals[self._leg] = np.clip(goals[self._leg]
-                                       + self._rng.integers(-n, n + 1, 12), 0, 4095)
-        w.view.set_ctrl(self.data, w.servos.ctrl(goals))
-        mujoco.mj_step(self.model, self.data, nstep=w.config.n_substeps)
-        w.ticks += 1
-        self.platform.update(fallen=w.fallen())
+        self.world.tick(leg_goals, self._rng)
         self._record()
         if self.on_tick is not None:
             self.on_tick()
         return self.observe()
 
     def observe(self) -> Observation:
-        from gaitcore.sim.platform import PlatformState
-
-        p = self.platform
-        state = self.field.nearest_state(*p.reading) - 1
-        if p.state is PlatformState.OPERATION:
+        state = self.world.state() - 1
+        if self.world.operating:
             return Observation(state, Kind.NORMAL, "")
-        reason = p.end_reason or "danger"
+        reason = self.platform.end_reason or "danger"
         return Observation(state, Kind.TARGET if reason == "target" else Kind.DANGER, reason)
 
     def _record(self) -> None:

@@ -77,7 +77,7 @@ def plot_paths(rows, paths, path: Path, field=None) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from gaitcore.sim.field import DEFAULT_FIELD
+    from gaitcore.sim.platform.field import DEFAULT_FIELD
 
     colours = {"target": "tab:green", "danger": "tab:red", "fall": "tab:purple",
                "timeout": "tab:orange"}

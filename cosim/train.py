@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitcore.files import atomic_write_bytes, atomic_write_json, atomic_write_text
-from gaitcore.sim.field import TARGET_Y_MAX, TARGET_Y_MIN
+from gaitcore.sim.platform.field import TARGET_Y_MAX, TARGET_Y_MIN
 
 __all__ = ["TrainSettings", "train", "configure", "run", "BACKENDS"]
 
@@ -35,7 +35,7 @@ SETTINGS_FILE = "settings.json"
 def robot_instance(name: str):
     """A robot instance from a shipped config name (``default``, ``seed1``, ...) or a TOML
     path; the error names --robot."""
-    from gaitcore.sim.mechanism import load_instance
+    from gaitcore.sim.humanoid.instances import load_instance
 
     try:
         return load_instance(name)
@@ -73,7 +73,7 @@ LEGACY_TARGET_BAND_CM = [round(TARGET_Y_MIN * 100, 6), round(TARGET_Y_MAX * 100,
 
 def field_of(settings: dict):
     """The training field of a run: the paper's, with the run's target band."""
-    from gaitcore.sim.field import DEFAULT_FIELD
+    from gaitcore.sim.platform.field import DEFAULT_FIELD
 
     lo, hi = settings.get("target_band_cm", LEGACY_TARGET_BAND_CM)
     width = DEFAULT_FIELD.width * 100
@@ -86,7 +86,7 @@ def field_of(settings: dict):
 def controller_config(settings: dict, epsilon: float):
     from gaitcore.golden.controller import ControllerConfig
     from gaitcore.golden.learner import LearnerParams
-    from gaitcore.sim.walker import WALK_GAIT
+    from gaitcore.sim.humanoid.walker import WALK_GAIT
 
     lp = LearnerParams(alpha=settings["alpha"], gamma=settings["gamma"], lam=settings["lam"],
                        epsilon=epsilon, algorithm=ALGORITHMS[settings["algorithm"]])
@@ -164,7 +164,7 @@ def train(settings: dict, episodes: int, out: Path, resume: bool = False,
           progress: bool = True, log=print) -> list[dict]:
     from gaitcore.cosim.loop import ModelPort, run_episode, run_sync
     from gaitcore.cosim.plant import Plant
-    from gaitcore.sim.walker import WALK_GAIT
+    from gaitcore.sim.humanoid.walker import WALK_GAIT
 
     if settings["backend"] not in TRAIN_BACKENDS:
         raise ValueError(f"--backend: training runs on {', '.join(TRAIN_BACKENDS)} (the "
@@ -276,7 +276,7 @@ def configure(parser):
     parser.add_argument("--backend", default="fixed", choices=BACKENDS,
                         help="controller model: fixed (bit-true, default) or float")
     parser.add_argument("--robot", default="default",
-                        help="robot instance: a name in sim/robots or a TOML path")
+                        help="robot instance: a name in sim/humanoid/robots or a TOML path")
     parser.add_argument("--seed", type=int, default=1, help="run seed (default 1)")
     parser.add_argument("--out", required=True, help="run folder, e.g. runs/NAME")
     parser.add_argument("--resume", action="store_true", help="go on with an interrupted run")

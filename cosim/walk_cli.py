@@ -88,7 +88,7 @@ def plot_walks(rows, paths, path: Path, backend: str, field=None) -> None:
     import matplotlib.pyplot as plt
 
     from gaitcore.cosim.report import _field, _save
-    from gaitcore.sim.field import DEFAULT_FIELD
+    from gaitcore.sim.platform.field import DEFAULT_FIELD
 
     fig, ax = plt.subplots(figsize=(8, 4.4))
     _field(ax, DEFAULT_FIELD if field is None else field)

@@ -18,7 +18,10 @@ core (:mod:`gaitcore.hdl.controller`) performs:
 
 :class:`BitTrueController` uses the bit-true models (integer codes end to end) and is what
 the hardware must equal bit for bit; :class:`FloatController` uses the float models and is
-compared within bounds.  Both expose the same :meth:`tick`.
+compared within bounds.  Both expose the same :meth:`tick`.  The float half without the
+learner, gait to IK to goal positions with phi given from outside, is
+:class:`FloatGoalSource`: the open-loop walker of :mod:`gaitcore.sim.humanoid.walker` drives the
+robot from it.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .fixedpoint import Fixed, register, round_shift
-from .gait import GaitParams
+from .gait import FloatGait, GaitParams, GaitSample
 from .gait_bittrue import POS, YAW, BitTrueGait
 from .ik import legs_from_gait
 from .ik_bittrue import DEFAULT_IK, IKConfig, ik_bittrue
@@ -41,7 +44,8 @@ from .shared.geometry import DEFAULT_LEG
 from .shared.servo import angle_to_goal
 
 __all__ = ["ControllerConfig", "TickOut", "BitTrueController", "FloatController",
-           "gait_to_ik_codes", "YAW_TO_ANGLE", "YAW_TO_ANGLE_FMT", "ticks_in_stride"]
+           "GoalBlock", "FloatGoalSource", "float_leg_goals", "gait_to_ik_codes",
+           "YAW_TO_ANGLE", "YAW_TO_ANGLE_FMT", "ticks_in_stride"]
 
 #: rad (gait_yaw code) -> binary angle code of the IK: 2**(angle_width-1) / pi per rad.
 YAW_TO_ANGLE_FMT = register(Fixed(False, 2, 16, name="ctl_yaw_to_angle", unit="code/code",
@@ -130,6 +134,73 @@ def gait_to_ik_codes(codes, ik: IKConfig = DEFAULT_IK, yaw_k: int = YAW_TO_ANGLE
     return tuple(np.array(v, dtype=np.int64) for v in out)
 
 
+def float_leg_goals(samples) -> tuple[np.ndarray, np.ndarray]:
+    """Float glue: gait samples to the twelve leg goal positions of each (left leg, then
+    right, :data:`~gaitcore.golden.shared.geometry.JOINTS` order) and its unreachable flag."""
+    waist = np.array([smp.waist for smp in samples])
+    left = np.array([smp.left for smp in samples])
+    right = np.array([smp.right for smp in samples])
+    angles, unreachable = legs_from_gait(waist, left[:, :3], right[:, :3], left[:, 3],
+                                         right[:, 3])
+    goals = np.concatenate([angle_to_goal(angles[:, 0], "L"),
+                            angle_to_goal(angles[:, 1], "R")], axis=1)
+    return goals, np.any(unreachable, axis=1)
+
+
+class GoalBlock(NamedTuple):
+    """The control ticks up to the end of a stride, planned in one go."""
+
+    samples: tuple[GaitSample, ...]   # the gait's sample of each tick
+    goals: np.ndarray                 # (n, 12) leg goal positions
+    unreachable: np.ndarray           # (n,) an IK target was out of reach (saturated)
+
+
+class FloatGoalSource:
+    """Float gait, float IK and the servo map: leg goal positions for a turning command.
+
+    Phi and a stop take effect only at a stride boundary, so the ticks up to the end of the
+    running stride are fixed once it starts: :meth:`next_block` hands them out in one go
+    (one vectorised IK call instead of one per tick).
+
+    Parameters
+    ----------
+    params : GaitParams
+    """
+
+    def __init__(self, params: GaitParams):
+        self.params = params
+        self.gait = FloatGait(params)
+
+    def set_phi(self, phi: float) -> None:
+        """Turning direction (deg of hip yaw) from the next stride boundary."""
+        self.gait.set_phi(phi)
+
+    def request_stop(self) -> None:
+        """Finish the running stride, then walk the end mode."""
+        self.gait.request_stop()
+
+    @property
+    def done(self) -> bool:
+        """The end mode has been planned to its last tick."""
+        return self.gait.done
+
+    @property
+    def at_gait_cycle(self) -> bool:
+        """The next block starts a gait cycle (where a controller decides its next phi)."""
+        return _stride_ends(self.gait._seq)
+
+    def next_block(self) -> GoalBlock:
+        """The ticks from here to the end of the running stride (or of the walk)."""
+        samples = []
+        while True:
+            samples.append(self.gait.tick())
+            seq = self.gait._seq
+            # The last tick of phase 2 or 4: a new stride (gait cycle or end mode) follows.
+            if self.gait.done or (seq.phase in (2, 4) and seq.index == seq.ticks(seq.phase) - 1):
+                break
+        return GoalBlock(tuple(samples), *float_leg_goals(samples))
+
+
 def ticks_in_stride(params: GaitParams) -> int:
     """Control ticks of one gait cycle (phases 3 and 4)."""
     return 2 * params.ticks_gait
@@ -148,7 +219,7 @@ class _ControllerBase:
         """A fresh walk from the rest pose; the Q-table (and LFSR) carry over, the episode
         timer restarts (the core's ``start`` strobe restarts the learner's)."""
         self.learner.restart_timer()
-        self.gait = self._make_gait()
+        self._begin_walk()
         self._prev: tuple[int, int] | None = None
         self._goals = np.empty((0, 12), dtype=np.int64)
         self._unreachable = np.empty(0, dtype=bool)
@@ -188,13 +259,7 @@ class _ControllerBase:
                        explored, bool(self._unreachable[k]))
 
     def _plan_block(self) -> None:
-        samples = []
-        while True:
-            samples.append(self._gait_tick())
-            if _stride_ends(self.gait._seq) or self.gait.done:
-                break
-        self._at_boundary = _stride_ends(self.gait._seq)
-        self._goals, self._unreachable = self._ik_block(samples)
+        self._goals, self._unreachable, self._at_boundary = self._next_block()
         self._k = 0
 
     def _decide(self, state: int) -> tuple[int, bool]:
@@ -224,15 +289,20 @@ class BitTrueController(_ControllerBase):
         return LearnerBitTrue(self.config.learner_config, self.config.learner,
                               seed=self.config.lfsr_seed)
 
-    def _make_gait(self):
+    def _begin_walk(self) -> None:
         self._last_goals = self._ik_block([BitTrueGait(self.config.gait).tick_codes()])[0][0]
-        return BitTrueGait(self.config.gait)
+        self.gait = BitTrueGait(self.config.gait)
 
     def _set_phi(self, phi: float) -> None:
         self.gait.set_phi(phi)
 
-    def _gait_tick(self):
-        return self.gait.tick_codes()
+    def _next_block(self):
+        samples = []
+        while True:
+            samples.append(self.gait.tick_codes())
+            if _stride_ends(self.gait._seq) or self.gait.done:
+                break
+        return (*self._ik_block(samples), _stride_ends(self.gait._seq))
 
     def _ik_block(self, samples):
         n = len(samples)
@@ -250,26 +320,16 @@ class FloatController(_ControllerBase):
         return LearnerFloat(self.config.learner_config, self.config.learner,
                             seed=self.config.lfsr_seed)
 
-    def _make_gait(self):
-        from .gait import FloatGait
-        self._last_goals = self._ik_block([FloatGait(self.config.gait).tick()])[0][0]
-        return FloatGait(self.config.gait)
+    def _begin_walk(self) -> None:
+        self._last_goals = float_leg_goals([FloatGait(self.config.gait).tick()])[0][0]
+        self.source = FloatGoalSource(self.config.gait)
 
     def _set_phi(self, phi: float) -> None:
-        self.gait.set_phi(phi)
+        self.source.set_phi(phi)
 
-    def _gait_tick(self):
-        return self.gait.tick()
-
-    def _ik_block(self, samples):
-        waist = np.array([smp.waist for smp in samples])
-        left = np.array([smp.left for smp in samples])
-        right = np.array([smp.right for smp in samples])
-        angles, unreachable = legs_from_gait(waist, left[:, :3], right[:, :3], left[:, 3],
-                                             right[:, 3])
-        goals = np.concatenate([angle_to_goal(angles[:, 0], "L"),
-                                angle_to_goal(angles[:, 1], "R")], axis=1)
-        return goals, np.any(unreachable, axis=1)
+    def _next_block(self):
+        block = self.source.next_block()
+        return block.goals, block.unreachable, self.source.at_gait_cycle
 
 
 def _stride_ends(seq) -> bool:

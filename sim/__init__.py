@@ -1,7 +1,10 @@
-"""MuJoCo humanoid, training field and automatic training platform.
+"""MuJoCo robots, their servos and mechanism error, and paper 000's training platform.
 
-Importing this package registers the Gymnasium environment ``gaitcore/StraightWalk-v0``
-(:class:`gaitcore.sim.env.StraightWalkEnv`); MuJoCo and the robot load only when it is made.
+Robot-generic parts sit here (:mod:`.servo`, :mod:`.mechanism`) and in :mod:`.platform`;
+each robot has its own folder (:mod:`.humanoid`).  Importing this package registers the
+Gymnasium environment ``gaitcore/StraightWalk-v0``
+(:class:`gaitcore.sim.humanoid.env.StraightWalkEnv`); MuJoCo and the robot load only when it
+is made.
 """
 
 import os
@@ -16,4 +19,4 @@ import gymnasium  # noqa: E402
 ENV_ID = "gaitcore/StraightWalk-v0"
 
 if ENV_ID not in gymnasium.registry:
-    gymnasium.register(id=ENV_ID, entry_point="gaitcore.sim.env:StraightWalkEnv")
+    gymnasium.register(id=ENV_ID, entry_point="gaitcore.sim.humanoid.env:StraightWalkEnv")

@@ -48,9 +48,10 @@ def run(args) -> int:
     import matplotlib.pyplot as plt
     from tqdm import tqdm
 
-    from gaitcore.sim.field import DEFAULT_FIELD as F
-    from gaitcore.sim.mechanism import load_instance
-    from gaitcore.sim.walker import WALK_GAIT, robot_alone, straight_walk
+    from gaitcore.sim.humanoid.drift import straight_walk
+    from gaitcore.sim.humanoid.instances import load_instance
+    from gaitcore.sim.humanoid.walker import WALK_GAIT, robot_alone
+    from gaitcore.sim.platform.field import DEFAULT_FIELD as F
 
     runs = _check_int("--runs", args.runs, 1, 200)
     max_strides = _check_int("--max-strides", args.max_strides, 1, 200)

@@ -13,9 +13,12 @@ holds the concrete error of one robot:
 * **left/right asymmetry**: a gain factor on the servo position gain (kp) and a factor on
   the dry friction of every joint of one side (``left_*`` / ``right_*`` joints).
 
-A :class:`MechanismConfig` states the error as distributions and fixed terms; the seed draws
-the random part, so the same config and seed always give the same robot.  Configs live in
-TOML files (``sim/robots/*.toml``); an unknown key is refused with an error naming it.
+A :class:`MechanismConfig` states the error as distributions and fixed terms over the joints
+the robot names (its leg joints drawn with the leg spread; a joint whose name starts with
+``left_`` or ``right_`` is on that side); the seed draws the random part, so the same config
+and seed always give the same robot.  Configs are TOML files (the humanoid's are
+``sim/humanoid/robots/*.toml``, :mod:`gaitcore.sim.humanoid.instances`), read by
+:func:`read_config`; an unknown key is refused with an error naming it.
 """
 
 from __future__ import annotations
@@ -28,13 +31,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from gaitcore.sim.robot import JOINTS, LEG_JOINTS
-
-__all__ = ["MechanismConfig", "RobotInstance", "load_config", "load_instance",
-           "default_instance", "perfect_instance", "ROBOTS_DIR"]
-
-#: Folder of the shipped robot instance configs.
-ROBOTS_DIR = Path(__file__).resolve().parent / "robots"
+__all__ = ["MechanismConfig", "RobotInstance", "read_config"]
 
 
 def _nonneg(section: str, key: str, v) -> float:
@@ -75,6 +72,10 @@ class MechanismConfig:
         Factor on the servo position gain of every joint of that side; in [0.5, 1.5].
     friction_left, friction_right : float
         Factor on the dry friction of every joint of that side; in [0, 5].
+    joints : tuple of str
+        The robot's servo joints (it passes them in; the draw follows this order).
+    leg_joints : tuple of str
+        Those of them that are legs.
     """
 
     name: str = "unnamed"
@@ -89,8 +90,19 @@ class MechanismConfig:
     gain_right: float = 1.0
     friction_left: float = 1.0
     friction_right: float = 1.0
+    joints: tuple = ()
+    leg_joints: tuple = ()
 
     def __post_init__(self):
+        object.__setattr__(self, "joints", tuple(self.joints))
+        object.__setattr__(self, "leg_joints", tuple(self.leg_joints))
+        if not self.joints or not all(isinstance(j, str) and j for j in self.joints):
+            raise ValueError(f"robot config joints must be the robot's joint names, "
+                             f"got {self.joints!r}")
+        stray = sorted(set(self.leg_joints) - set(self.joints))
+        if stray:
+            raise ValueError(f"robot config leg_joints must be among its joints; "
+                             f"unknown {stray}")
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"robot config name must be a non-empty string, got {self.name!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
@@ -108,7 +120,7 @@ class MechanismConfig:
         _positive("asymmetry", "gain_right", self.gain_right, 0.5, 1.5)
         _positive("asymmetry", "friction_left", self.friction_left, 0.0, 5.0)
         _positive("asymmetry", "friction_right", self.friction_right, 0.0, 5.0)
-        joints = JOINTS
+        joints = self.joints
         for j, v in self.offsets.items():
             if j not in joints:
                 raise ValueError(f"robot config [calibration.offsets]: unknown joint {j!r}; "
@@ -117,8 +129,10 @@ class MechanismConfig:
         object.__setattr__(self, "offsets", MappingProxyType(dict(self.offsets)))
 
     @classmethod
-    def from_dict(cls, d: dict, *, source: str = "robot config") -> "MechanismConfig":
-        """Build from the TOML layout (see ``sim/robots/default.toml``); unknown keys refused."""
+    def from_dict(cls, d: dict, *, joints, leg_joints,
+                  source: str = "robot config") -> "MechanismConfig":
+        """Build from the TOML layout (see ``sim/humanoid/robots/default.toml``) for a robot's
+        ``joints`` and ``leg_joints``; unknown keys refused."""
         layout = {
             None: {"name", "seed", "calibration", "backlash", "asymmetry"},
             "calibration": {"leg_std", "arm_std", "offsets"},
@@ -152,6 +166,7 @@ class MechanismConfig:
             gain_left=asym.get("gain_left", 1.0), gain_right=asym.get("gain_right", 1.0),
             friction_left=asym.get("friction_left", 1.0),
             friction_right=asym.get("friction_right", 1.0),
+            joints=joints, leg_joints=leg_joints,
         )
 
     def instance(self, seed: int | None = None) -> "RobotInstance":
@@ -160,14 +175,14 @@ class MechanismConfig:
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
         rng = np.random.default_rng(seed)
-        joints = JOINTS
+        joints = self.joints
         # Draw every quantity for every joint in a fixed order, so that a zero spread in
         # one term never shifts the draws of another.
         z = np.clip(rng.standard_normal(len(joints)), -3.0, 3.0)
         u = rng.uniform(-1.0, 1.0, len(joints))
         offsets, backlash, kp, fric = {}, {}, {}, {}
         for i, j in enumerate(joints):
-            leg = j in LEG_JOINTS
+            leg = j in self.leg_joints
             std = self.leg_offset_std if leg else self.arm_offset_std
             offsets[j] = float(std * z[i] + self.offsets.get(j, 0.0))
             play = self.leg_backlash if leg else self.arm_backlash
@@ -206,7 +221,7 @@ class RobotInstance:
     friction_scale: dict
 
     def __post_init__(self):
-        joints = set(JOINTS)
+        joints = set(self.offsets)
         for pname in ("offsets", "backlash", "kp_scale", "friction_scale"):
             d = getattr(self, pname)
             if set(d) != joints:
@@ -223,34 +238,13 @@ class RobotInstance:
                 "friction_scale": dict(self.friction_scale)}
 
 
-def load_config(path_or_name: str | Path) -> MechanismConfig:
-    """Read a config from a TOML file, or a shipped one by name (``"default"``, ``"seed1"``)."""
-    p = Path(path_or_name)
-    if p.suffix != ".toml":
-        shipped = ROBOTS_DIR / f"{path_or_name}.toml"
-        if not shipped.is_file():
-            names = sorted(f.stem for f in ROBOTS_DIR.glob("*.toml"))
-            raise ValueError(f"robot config {path_or_name!r}: no such file or shipped config "
-                             f"(shipped: {', '.join(names)})")
-        p = shipped
+def read_config(path: str | Path, joints, leg_joints) -> MechanismConfig:
+    """Read a robot's mechanism config from a TOML file."""
+    p = Path(path)
     with open(p, "rb") as f:
         try:
             d = tomllib.load(f)
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"robot config {p}: not valid TOML: {exc}") from None
-    return MechanismConfig.from_dict(d, source=f"robot config {p}")
-
-
-def load_instance(path_or_name: str | Path, seed: int | None = None) -> RobotInstance:
-    """Config file (or shipped name) and seed to a robot instance."""
-    return load_config(path_or_name).instance(seed)
-
-
-def default_instance() -> RobotInstance:
-    """The default robot: ``sim/robots/default.toml`` with its own seed."""
-    return load_instance("default")
-
-
-def perfect_instance() -> RobotInstance:
-    """A robot with no mechanism error at all."""
-    return MechanismConfig(name="perfect").instance(0)
+    return MechanismConfig.from_dict(d, joints=joints, leg_joints=leg_joints,
+                                     source=f"robot config {p}")

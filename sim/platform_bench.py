@@ -44,12 +44,12 @@ def follow_walk(instance, tracking: str, seconds: float, compare_ideal: bool = F
     """Walk ``seconds`` under the platform; per camera frame: time, errors, area."""
     import mujoco
 
-    from gaitcore.sim.field import DEFAULT_FIELD
-    from gaitcore.sim.platform import Platform, PlatformState
-    from gaitcore.sim.robot import build_robot_mjcf
-    from gaitcore.sim.scene import build_scene_mjcf
-    from gaitcore.sim.tracking import IdealTracker
-    from gaitcore.sim.walker import WALK_GAIT, Walker
+    from gaitcore.sim.humanoid.robot import build_robot_mjcf
+    from gaitcore.sim.humanoid.walker import WALK_GAIT, Walker
+    from gaitcore.sim.platform.field import DEFAULT_FIELD
+    from gaitcore.sim.platform.gantry import Platform, PlatformState
+    from gaitcore.sim.platform.scene import build_scene_mjcf
+    from gaitcore.sim.platform.tracking import IdealTracker
 
     gait = WALK_GAIT
     model = mujoco.MjModel.from_xml_string(build_scene_mjcf(
@@ -135,7 +135,7 @@ def _plot(path, runs: dict) -> None:
 
 
 def run(args) -> dict:
-    from gaitcore.sim.mechanism import load_instance
+    from gaitcore.sim.humanoid.instances import load_instance
 
     seconds = 3.0 if args.quick else args.seconds
     cam_seconds = 2.0 if args.quick else args.camera_seconds

@@ -82,8 +82,8 @@ def film_episode(out: str | os.PathLike, *, still: str | os.PathLike | None = No
     from tqdm import tqdm
 
     from gaitcore.golden.shared.actions import ACTION_PHI
-    from gaitcore.sim.env import StraightWalkEnv
-    from gaitcore.sim.scene import ROPE_GROUP
+    from gaitcore.sim.humanoid.env import StraightWalkEnv
+    from gaitcore.sim.platform.scene import ROPE_GROUP
 
     if policy not in POLICIES:
         raise ValueError(f"policy must be one of {POLICIES}, got {policy!r}")
@@ -187,7 +187,7 @@ def film_episode(out: str | os.PathLike, *, still: str | os.PathLike | None = No
 
 
 def run(args) -> int:
-    from gaitcore.sim.mechanism import load_instance
+    from gaitcore.sim.humanoid.instances import load_instance
 
     instance = load_instance(args.robot)
     summary = film_episode(args.out, still=args.still, still_time=args.still_time,

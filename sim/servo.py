@@ -5,19 +5,23 @@ torque limit is the actuator's force range; the speed limit comes from the joint
 chosen as stall torque / no-load speed, so that a joint driven at full torque with no load
 settles at the no-load speed (the linear torque-speed line of a DC motor behind a gearbox).
 
-Goal positions are integers, 4096 a turn, centre 2048.  They are mapped to joint angles by
-:func:`gaitcore.golden.ik.goal_to_angle` and back by :func:`~gaitcore.golden.ik.angle_to_goal`,
-exactly as the inverse kinematics maps its angles, so an IK solution sent as goals reaches
-the joints it was computed for (up to one tick of quantisation and the mechanism error).
+Goal positions are integers, 4096 a turn, centre 2048.  Leg goals are mapped to joint angles
+by :func:`gaitcore.golden.shared.servo.goal_to_angle` and back by
+:func:`~gaitcore.golden.shared.servo.angle_to_goal`, exactly as the inverse kinematics maps its
+angles, so an IK solution sent as goals reaches the joints it was computed for (up to one
+tick of quantisation and the mechanism error).  The robot names its joints, their ranges and
+which of them are legs; nothing here knows a particular robot.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from gaitcore.golden.shared.geometry import JOINTS, SIDES
 from gaitcore.golden.shared.servo import (SERVO_CENTRE, SERVO_RAD_PER_TICK, SERVO_TICKS_PER_TURN,
                                           angle_to_goal, goal_to_angle)
 
@@ -83,11 +87,11 @@ MX28 = ServoModel("MX-28", stall_torque=2.5, no_load_speed_rpm=55.0, kp=12.0,
 
 
 class ServoBank:
-    """Goal positions of the robot's 23 servos to actuator controls, and angles to goals.
+    """Goal positions of a robot's servos to actuator controls, and angles to goals.
 
-    Leg goals are mapped by :func:`gaitcore.golden.ik.angle_to_goal` and
-    :func:`~gaitcore.golden.ik.goal_to_angle` (with their per-side mirror of yaw and roll);
-    the arm, head and waist servos are mounted unmirrored: ``goal = centre + angle / tick``.
+    Leg goals are mapped by :func:`gaitcore.golden.shared.servo.angle_to_goal` and
+    :func:`~gaitcore.golden.shared.servo.goal_to_angle` (with their per-side mirror of yaw and
+    roll); every other servo is mounted unmirrored: ``goal = centre + angle / tick``.
 
     A calibration offset is where the horn sits when the servo believes it is at the angle
     it was sent: the link settles at ``goal_to_angle(goal) + offset``.  The offset is the
@@ -97,18 +101,35 @@ class ServoBank:
     ----------
     instance : RobotInstance
         Gives the calibration offset of every joint.
+    joints : sequence of str
+        The robot's servo joints, in the order of its goal and control vectors.
+    ranges : sequence of (float, float)
+        Range (rad) of each joint, in ``joints`` order; commanded angles are clipped to it.
+    legs : mapping of str to sequence of str
+        For each side of :data:`~gaitcore.golden.shared.geometry.SIDES`, the six joints of
+        that leg in :data:`~gaitcore.golden.shared.geometry.JOINTS` order.
     """
 
-    def __init__(self, instance):
-        from gaitcore.sim.robot import JOINTS, LEG_JOINTS, joint_range
-
-        self.joints = JOINTS
-        self.offsets = np.array([instance.offsets[j] for j in JOINTS], dtype=np.float64)
-        rng = np.array([joint_range(j) for j in JOINTS])
+    def __init__(self, instance, joints: Sequence[str], ranges,
+                 legs: Mapping[str, Sequence[str]]):
+        self.joints = tuple(joints)
+        rng = np.asarray(ranges, dtype=np.float64)
+        if rng.shape != (len(self.joints), 2):
+            raise ValueError(f"ranges: need one (low, high) per joint ({len(self.joints)}), "
+                             f"got shape {rng.shape}")
+        if set(legs) != set(SIDES):
+            raise ValueError(f"legs must name the sides {SIDES}, got {sorted(legs)}")
+        for side in SIDES:
+            unknown = [j for j in legs[side] if j not in self.joints]
+            if len(legs[side]) != len(JOINTS) or unknown:
+                raise ValueError(f"legs[{side!r}] must be {len(JOINTS)} of the joints "
+                                 f"({', '.join(JOINTS)} order), got {tuple(legs[side])}")
+        self.offsets = np.array([instance.offsets[j] for j in self.joints], dtype=np.float64)
         self.lo, self.hi = rng[:, 0], rng[:, 1]
-        self.left = np.array([JOINTS.index(j) for j in LEG_JOINTS[:6]])
-        self.right = np.array([JOINTS.index(j) for j in LEG_JOINTS[6:]])
-        self.other = np.array([i for i, j in enumerate(JOINTS) if j not in LEG_JOINTS])
+        self.left = np.array([self.joints.index(j) for j in legs["L"]])
+        self.right = np.array([self.joints.index(j) for j in legs["R"]])
+        leg = set(legs["L"]) | set(legs["R"])
+        self.other = np.array([i for i, j in enumerate(self.joints) if j not in leg], dtype=int)
 
     def _check_goals(self, goals) -> np.ndarray:
         g = np.asarray(goals)
@@ -122,8 +143,8 @@ class ServoBank:
         return g
 
     def goals(self, angles) -> np.ndarray:
-        """Goal positions (int64) for joint angles (rad), shape (..., 23) in
-        :data:`~gaitcore.sim.robot.JOINTS` order."""
+        """Goal positions (int64) for joint angles (rad), shape (..., n) in :attr:`joints`
+        order."""
         a = np.asarray(angles, dtype=np.float64)
         if a.ndim < 1 or a.shape[-1] != len(self.joints):
             raise ValueError(f"angles: need {len(self.joints)} joint angles per row, "

@@ -11,9 +11,9 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 import gaitcore.sim  # noqa: E402, F401  (registers the id)
 from gaitcore.golden.shared.actions import ACTION_PHI  # noqa: E402
-from gaitcore.sim.env import StraightWalkEnv  # noqa: E402
-from gaitcore.sim.field import DEFAULT_FIELD, FieldConfig, Region  # noqa: E402
-from gaitcore.sim.platform import PlatformState  # noqa: E402
+from gaitcore.sim.humanoid.env import StraightWalkEnv  # noqa: E402
+from gaitcore.sim.platform.field import DEFAULT_FIELD, FieldConfig, Region  # noqa: E402
+from gaitcore.sim.platform.gantry import PlatformState  # noqa: E402
 
 
 @pytest.fixture(scope="module")

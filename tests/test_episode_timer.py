@@ -10,7 +10,7 @@ from gaitcore.golden.controller import BitTrueController, ControllerConfig, Floa
 from gaitcore.golden.fixedpoint import round_shift
 from gaitcore.golden.learner import PARAM_FMT, Algorithm, Kind, LearnerParams
 from gaitcore.golden.learner_bittrue import target_reward_code
-from gaitcore.sim.walker import WALK_GAIT
+from gaitcore.sim.humanoid.walker import WALK_GAIT
 
 #: Greedy (epsilon 0) Q-learning on an all-zero table: the r = 0 updates change nothing and
 #: every decision is the tie-order action, so the only nonzero entry the episodes leave is

@@ -6,10 +6,8 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from gaitcore.sim.field import (
-    CELL, DEFAULT_FIELD, FIELD_LENGTH, FIELD_WIDTH, FieldConfig, RangeSensorConfig,
-    RangeSensors, Region,
-)
+from gaitcore.sim.platform.field import (CELL, DEFAULT_FIELD, FIELD_LENGTH, FIELD_WIDTH,
+                                         FieldConfig, RangeSensorConfig, RangeSensors, Region)
 
 F = DEFAULT_FIELD
 on_field_x = st.floats(min_value=0.0, max_value=FIELD_LENGTH, allow_nan=False)

@@ -135,7 +135,7 @@ def test_tie_order_of_table_5():
 
 
 def test_action_table_is_the_environments():
-    env = pytest.importorskip("gaitcore.sim.env")
+    env = pytest.importorskip("gaitcore.sim.humanoid.env")
     assert env.ACTION_PHI is ACTION_PHI
 
 

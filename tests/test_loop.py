@@ -25,7 +25,7 @@ from gaitcore.cosim.train import read_qtable, write_qtable
 from gaitcore.golden.controller import BitTrueController, ControllerConfig, FloatController
 from gaitcore.golden.learner import Q_FMT, Algorithm, Kind, LearnerParams
 from gaitcore.golden.shared.actions import ACTION_PHI
-from gaitcore.sim.walker import WALK_GAIT
+from gaitcore.sim.humanoid.walker import WALK_GAIT
 
 # One episode long enough for the start mode and one learner decision (tick 44) with
 # exploration on, and a random Q-table so the greedy choice is not a tie.

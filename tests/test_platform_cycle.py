@@ -13,13 +13,13 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from gaitcore.sim.field import DEFAULT_FIELD  # noqa: E402
-from gaitcore.sim.mechanism import default_instance  # noqa: E402
-from gaitcore.sim.platform import Platform, PlatformConfig, PlatformState  # noqa: E402
-from gaitcore.sim.robot import build_robot_mjcf  # noqa: E402
-from gaitcore.sim.scene import build_scene_mjcf, standin_robot_mjcf  # noqa: E402
-from gaitcore.sim.tracking import IdealTracker  # noqa: E402
-from gaitcore.sim.walker import WALK_GAIT, Walker  # noqa: E402
+from gaitcore.sim.humanoid.instances import default_instance  # noqa: E402
+from gaitcore.sim.humanoid.robot import build_robot_mjcf  # noqa: E402
+from gaitcore.sim.humanoid.walker import WALK_GAIT, Walker  # noqa: E402
+from gaitcore.sim.platform.field import DEFAULT_FIELD  # noqa: E402
+from gaitcore.sim.platform.gantry import Platform, PlatformConfig, PlatformState  # noqa: E402
+from gaitcore.sim.platform.scene import build_scene_mjcf, standin_robot_mjcf  # noqa: E402
+from gaitcore.sim.platform.tracking import IdealTracker  # noqa: E402
 
 CTRL_DT, N_SUB = 0.01, 5
 S = PlatformState
@@ -110,7 +110,7 @@ def test_eq13_keeps_the_marker_area_in_its_band():
 
 @pytest.mark.parametrize("tracking", ["ideal", pytest.param("camera", marks=pytest.mark.slow)])
 def test_full_cycle_operation_end_return_start(caplog, tracking):
-    caplog.set_level(logging.INFO, logger="gaitcore.sim.platform")
+    caplog.set_level(logging.INFO, logger="gaitcore.sim.platform.gantry")
     model, data, p = _standin(tracking=tracking)
     _start_operation(model, data, p)
     _scripted_walk(model, data, p, _walk_path, 30.0)    # drifts into the danger ring

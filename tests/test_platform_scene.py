@@ -7,12 +7,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from gaitcore.sim.field import DEFAULT_FIELD, FieldConfig
-from gaitcore.sim.mechanism import default_instance
-from gaitcore.sim.robot import build_robot_mjcf
-from gaitcore.sim.scene import (
-    GantryConfig, SceneHandles, build_scene_mjcf, standin_robot_mjcf,
-)
+from gaitcore.sim.humanoid.instances import default_instance
+from gaitcore.sim.humanoid.robot import build_robot_mjcf
+from gaitcore.sim.platform.field import DEFAULT_FIELD, FieldConfig
+from gaitcore.sim.platform.scene import (GantryConfig, SceneHandles, build_scene_mjcf,
+                                         standin_robot_mjcf)
 
 
 def _model(xml):

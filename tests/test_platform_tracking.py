@@ -12,8 +12,9 @@ import pytest  # noqa: E402
 from hypothesis import given, settings, strategies as st  # noqa: E402
 from hypothesis.extra import numpy as hnp  # noqa: E402
 
-from gaitcore.sim.scene import SceneHandles, build_scene_mjcf, standin_robot_mjcf  # noqa: E402
-from gaitcore.sim.tracking import (  # noqa: E402
+from gaitcore.sim.platform.scene import (  # noqa: E402
+    SceneHandles, build_scene_mjcf, standin_robot_mjcf)
+from gaitcore.sim.platform.tracking import (  # noqa: E402
     CameraConfig, CameraTracker, HsvThreshold, IdealTracker, blob, clean_mask, dilate, erode,
     make_tracker, rgb_to_hsv,
 )

@@ -7,10 +7,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from gaitcore.sim.mechanism import (ROBOTS_DIR, MechanismConfig, default_instance,
-                                    load_config, load_instance, perfect_instance)
-from gaitcore.sim.robot import JOINTS, LEG_JOINTS, RobotView, build_robot_mjcf
-from gaitcore.sim.servo import MX64, ServoBank
+from gaitcore.sim.humanoid.instances import (ROBOTS_DIR, default_instance, load_config,
+                                             load_instance, mechanism, perfect_instance)
+from gaitcore.sim.humanoid.joints import JOINTS, LEG_JOINTS, servo_bank
+from gaitcore.sim.humanoid.robot import RobotView, build_robot_mjcf
+from gaitcore.sim.servo import MX64
 
 
 def _fixed(instance):
@@ -28,7 +29,7 @@ def _hold(instance, joint, angle, torque=0.0, seconds=1.0):
     about the joint axis, and return the link angle once it has settled."""
     m, d = _fixed(instance)
     v = RobotView(m)
-    bank = ServoBank(instance)
+    bank = servo_bank(instance)
     target = np.zeros(len(JOINTS))
     target[JOINTS.index(joint)] = angle
     goals = bank.goals(target)
@@ -61,9 +62,9 @@ def test_same_config_and_seed_same_robot_other_seed_other_robot():
 
 
 def test_draws_follow_the_config():
-    cfg = MechanismConfig(name="t", leg_offset_std=0.01, arm_offset_std=0.0,
-                          offsets={"left_knee": 0.2}, leg_backlash=0.02, backlash_spread=0.5,
-                          gain_left=0.8, gain_right=1.1, friction_left=2.0, friction_right=0.5)
+    cfg = mechanism(name="t", leg_offset_std=0.01, arm_offset_std=0.0,
+                    offsets={"left_knee": 0.2}, leg_backlash=0.02, backlash_spread=0.5,
+                    gain_left=0.8, gain_right=1.1, friction_left=2.0, friction_right=0.5)
     offs, plays = [], []
     for seed in range(40):
         inst = cfg.instance(seed)
@@ -90,7 +91,7 @@ def test_perfect_instance_has_no_error():
     assert all(v == 0.0 for v in inst.backlash.values())
     assert all(v == 1.0 for v in inst.kp_scale.values())
     assert all(v == 1.0 for v in inst.friction_scale.values())
-    assert load_instance("perfect") == MechanismConfig(name="perfect").instance(0)
+    assert load_instance("perfect") == mechanism(name="perfect").instance(0)
 
 
 @pytest.mark.parametrize("text, match", [
@@ -119,7 +120,7 @@ def test_unknown_shipped_name_is_refused():
 
 def test_calibration_offset_moves_the_link():
     """The servo believes it is at the goal; the link sits ``offset`` away."""
-    inst = MechanismConfig(name="t", offsets={"left_knee": 0.05}).instance(0)
+    inst = mechanism(name="t", offsets={"left_knee": 0.05}).instance(0)
     link, commanded = _hold(inst, "left_knee", 0.8)
     assert link - commanded == pytest.approx(0.05, abs=0.004)
     link0, commanded0 = _hold(perfect_instance(), "left_knee", 0.8)
@@ -130,7 +131,7 @@ def test_backlash_lets_the_link_give_by_half_the_play():
     """Pushed both ways, a joint with play b gives b more than one without (b/2 each way),
     on top of the servo's own compliance."""
     play = 0.03
-    inst = MechanismConfig(name="t", leg_backlash=play).instance(0)
+    inst = mechanism(name="t", leg_backlash=play).instance(0)
     tau = 0.3
     with_play = [_hold(inst, "left_hip_roll", 0.1, torque=s * tau)[0] for s in (1, -1)]
     without = [_hold(perfect_instance(), "left_hip_roll", 0.1, torque=s * tau)[0]
@@ -141,7 +142,7 @@ def test_backlash_lets_the_link_give_by_half_the_play():
 
 
 def test_gain_and_friction_asymmetry_reach_the_model():
-    inst = MechanismConfig(name="t", gain_right=0.9, friction_right=1.3).instance(0)
+    inst = mechanism(name="t", gain_right=0.9, friction_right=1.3).instance(0)
     m = mujoco.MjModel.from_xml_string(build_robot_mjcf(inst))
     for side, g, f in (("left", 1.0, 1.0), ("right", 0.9, 1.3)):
         a = m.actuator(f"{side}_knee")
@@ -151,7 +152,7 @@ def test_gain_and_friction_asymmetry_reach_the_model():
 
 
 def test_weaker_gain_sags_more_under_load():
-    inst = MechanismConfig(name="t", gain_right=0.7).instance(0)
+    inst = mechanism(name="t", gain_right=0.7).instance(0)
     tau = 1.0
     right, rc = _hold(inst, "right_hip_pitch", 0.2, torque=tau)
     left, lc = _hold(inst, "left_hip_pitch", 0.2, torque=tau)

@@ -12,10 +12,11 @@ from hypothesis import strategies as st
 
 from gaitcore.golden.ik import GAIT_WORKSPACE, foot_rotation, leg_ik
 from gaitcore.golden.shared.geometry import DEFAULT_LEG, LegGeometry
-from gaitcore.sim.mechanism import MechanismConfig, default_instance, perfect_instance
-from gaitcore.sim.robot import (ASSET_PATH, JOINTS, LEG_JOINTS, RobotView, add_floor,
-                                build_robot_mjcf, home_joint_angles, joint_range, servo_of)
-from gaitcore.sim.servo import MX28, MX64, ServoBank
+from gaitcore.sim.humanoid.instances import default_instance, mechanism, perfect_instance
+from gaitcore.sim.humanoid.joints import JOINTS, LEG_JOINTS, joint_range, servo_bank, servo_of
+from gaitcore.sim.humanoid.robot import (ASSET_PATH, RobotView, add_floor, build_robot_mjcf,
+                                         home_joint_angles)
+from gaitcore.sim.servo import MX28, MX64
 
 
 def _model(instance=None, geometry=DEFAULT_LEG, xml_edit=None):
@@ -155,7 +156,7 @@ def test_servo_speed_saturates_at_no_load_speed(joint):
 
 def test_servo_bank_maps_goals_as_the_ik_does():
     inst = default_instance()
-    bank = ServoBank(inst)
+    bank = servo_bank(inst)
     rng = np.random.default_rng(3)
     rng_lo = np.maximum([joint_range(j)[0] for j in JOINTS], -0.5)
     rng_hi = np.minimum([joint_range(j)[1] for j in JOINTS], 0.5)
@@ -209,7 +210,7 @@ def test_robot_geoms_do_not_collide_with_each_other(perfect):
 
 def test_committed_assets_match_the_generator():
     assert ASSET_PATH.read_text() == build_robot_mjcf(), \
-        "sim/assets/robot.xml is stale: run python -m gaitcore.sim.robot"
+        "sim/humanoid/assets/robot.xml is stale: run python -m gaitcore.sim.humanoid.robot"
     scene = mujoco.MjModel.from_xml_path(str(ASSET_PATH.with_name("scene.xml")))
     alone = mujoco.MjModel.from_xml_string(add_floor(build_robot_mjcf()))
     assert (scene.nq, scene.nv, scene.nu, scene.ngeom) == (alone.nq, alone.nv, alone.nu,
@@ -232,7 +233,7 @@ def test_view_works_with_a_prefix():
 
 
 def test_backlash_adds_play_joints_with_their_range():
-    inst = MechanismConfig(name="t", leg_backlash=0.02).instance(0)
+    inst = mechanism(name="t", leg_backlash=0.02).instance(0)
     m, _ = _model(inst)
     for j in LEG_JOINTS:
         play = m.joint(f"{j}_play")

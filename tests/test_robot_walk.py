@@ -13,10 +13,11 @@ import pytest
 from gaitcore.golden.gait import FloatGait
 from gaitcore.golden.ik import legs_from_gait
 from gaitcore.golden.shared.servo import angle_to_goal
-from gaitcore.sim.field import DEFAULT_FIELD
-from gaitcore.sim.mechanism import default_instance, perfect_instance
-from gaitcore.sim.robot import JOINTS, LEG_JOINTS
-from gaitcore.sim.walker import WALK_GAIT, Walker, WalkerConfig, robot_alone, straight_walk, walk
+from gaitcore.sim.humanoid.drift import straight_walk
+from gaitcore.sim.humanoid.instances import default_instance, perfect_instance
+from gaitcore.sim.humanoid.joints import JOINTS, LEG_JOINTS
+from gaitcore.sim.humanoid.walker import WALK_GAIT, Walker, WalkerConfig, robot_alone, walk
+from gaitcore.sim.platform.field import DEFAULT_FIELD
 
 
 @pytest.fixture(scope="module")
@@ -177,7 +178,7 @@ def test_finish_brings_the_feet_together(perfect_md):
     w.stride(0.0)
     w.stride(0.0)
     w.finish()
-    assert w.gait.done and not w.fallen()
+    assert w.done and not w.fallen()
     left = data.site_xpos[model.site("left_sole").id]
     right = data.site_xpos[model.site("right_sole").id]
     assert abs(left[0] - right[0]) < 0.02            # side by side again

@@ -6,7 +6,7 @@ import pytest
 
 from gaitcore.cli import main
 from gaitcore.cosim.train import LEGACY_TARGET_BAND_CM, field_of
-from gaitcore.sim.field import DEFAULT_FIELD, Region
+from gaitcore.sim.platform.field import DEFAULT_FIELD, Region
 
 TRAIN = ["--no-progress", "--max-seconds", "2", "--no-carry-back", "--seed", "5"]
 

@@ -18,7 +18,9 @@
 * the episode **terminates** at the target, in danger or on a fall (the platform's end
   state), and is **truncated** after ``max_strides`` strides.
 
-The robot walks in the training scene under the platform (ideal tracking by default).  Reset
+The robot walks in the training scene under the platform (ideal tracking by default), a
+:class:`~gaitcore.sim.platform.world.TrainingWorld` (:attr:`StraightWalkEnv.world`, which the
+closed-loop plant drives too).  Reset
 ``"place"`` (default) stands the robot on the start cell directly with the gantry over it;
 reset ``"platform"`` has the platform lift the robot where the last episode ended, carry it
 back and lower it onto the start cell, the paper's cycle, and the walk restarts from where
@@ -37,17 +39,18 @@ from gymnasium import spaces
 from gaitcore.golden.gait import GaitParams
 from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.sim import ENV_ID
-from gaitcore.sim.field import DEFAULT_FIELD, FieldConfig, RangeSensorConfig
-from gaitcore.sim.platform import Platform, PlatformConfig, PlatformState
-from gaitcore.sim.scene import DEFAULT_GANTRY, GantryConfig, build_scene_mjcf
-from gaitcore.sim.tracking import CameraConfig
+from gaitcore.sim.humanoid.instances import default_instance
+from gaitcore.sim.humanoid.robot import build_robot_mjcf
+from gaitcore.sim.humanoid.walker import WALK_GAIT, Walker, WalkerConfig
+from gaitcore.sim.platform.field import DEFAULT_FIELD, FieldConfig, RangeSensorConfig
+from gaitcore.sim.platform.gantry import PlatformConfig
+from gaitcore.sim.platform.scene import DEFAULT_GANTRY, GantryConfig
+from gaitcore.sim.platform.tracking import CameraConfig
+from gaitcore.sim.platform.world import TrainingWorld
 
 __all__ = ["ENV_ID", "RESET_MODES", "StraightWalkEnv"]
 
 RESET_MODES = ("place", "platform")
-
-# Longest the platform may take to lift, carry back and lower the robot (s of sim time).
-_CYCLE_TIMEOUT = 60.0
 
 
 class StraightWalkEnv(gym.Env):
@@ -93,10 +96,6 @@ class StraightWalkEnv(gym.Env):
                  camera: CameraConfig = CameraConfig(), reset_mode: str = "place",
                  max_strides: int = 60, fall_reward: float = 0.0,
                  render_mode: str | None = None, render_size: tuple[int, int] = (480, 640)):
-        from gaitcore.sim.mechanism import default_instance
-        from gaitcore.sim.robot import build_robot_mjcf
-        from gaitcore.sim.walker import WALK_GAIT, Walker, WalkerConfig
-
         if reset_mode not in RESET_MODES:
             raise ValueError(f"reset_mode must be one of {RESET_MODES}, got {reset_mode!r}")
         if isinstance(max_strides, bool) or not isinstance(max_strides, int) \
@@ -120,58 +119,42 @@ class StraightWalkEnv(gym.Env):
         self.render_mode = render_mode
         self.render_size = render_size
 
-        xml = build_scene_mjcf(build_robot_mjcf(self.instance, stand_height=self.gait.height),
-                               field=field, gantry=gantry)
-        self.model = mujoco.MjModel.from_xml_string(xml)
-        self.data = mujoco.MjData(self.model)
-        self.walker = Walker(self.model, self.data, self.instance, self.gait,
-                             WalkerConfig(ctrl_dt=self.gait.dt), seed=0)
-        self.platform = Platform(self.model, self.data, platform, tracking=tracking,
-                                 camera=camera, field=field, sensors=sensors)
-        self.handles = self.platform.handles
+        instance, gait = self.instance, self.gait
+
+        def make_walker(model, data):
+            return Walker(model, data, instance, gait, WalkerConfig(ctrl_dt=gait.dt), seed=0)
+
+        self.world = TrainingWorld(build_robot_mjcf(instance, stand_height=gait.height),
+                                   make_walker, field=field, sensors=sensors,
+                                   platform=platform, gantry=gantry, tracking=tracking,
+                                   camera=camera)
+        self.model, self.data = self.world.model, self.world.data
+        self.walker, self.platform = self.world.driver, self.world.platform
+        self.handles = self.world.handles
 
         self.observation_space = spaces.Discrete(field.n_states)
         self.action_space = spaces.Discrete(len(ACTION_PHI))
         self._renderer: mujoco.Renderer | None = None
-        #: Called with no arguments after every control tick of step() and carry_back()
-        #: (filming, logging); None for nothing.
-        self.on_tick = None
         self._strides = 0
         self._done = True
-        self._placed_once = False
 
-    # -- helpers -------------------------------------------------------------------------
-    def _gantry_over_robot(self) -> None:
-        """Put the camera over the marker, in the middle of the follow band."""
-        near, far = self.platform.config.follow_depth
-        mk = self.handles.marker_pos(self.data)
-        self.handles.set_gantry(self.data, mk[0], mk[1], mk[2] + 0.5 * (near + far))
-        mujoco.mj_forward(self.model, self.data)
+    @property
+    def on_tick(self):
+        """Called with no arguments after every control tick of step() and carry_back()
+        (filming, logging); None for nothing."""
+        return self.world.on_tick
 
-    def _hold_home(self) -> None:
-        """Servos hold the home pose for one control tick (the robot hangs or stands)."""
-        w = self.walker
-        w.view.set_ctrl(self.data, w.servos.ctrl(w.home_goals))
-        mujoco.mj_step(self.model, self.data, nstep=w.config.n_substeps)
+    @on_tick.setter
+    def on_tick(self, fn) -> None:
+        self.world.on_tick = fn
 
     def carry_back(self) -> None:
         """Run the platform until it has lifted the robot, carried it to the start cell and
         set it down (state ``OPERATION`` again)."""
-        p = self.platform
-        if p.state is PlatformState.OPERATION:
-            p.end("reset")
-        deadline = self.data.time + _CYCLE_TIMEOUT
-        while p.state is not PlatformState.OPERATION:
-            if self.data.time > deadline:
-                raise RuntimeError(f"the platform did not bring the robot back within "
-                                   f"{_CYCLE_TIMEOUT} s (stuck in state {p.state.value})")
-            self._hold_home()
-            p.update()
-            if self.on_tick is not None:
-                self.on_tick()
+        self.world.carry_back()
 
     def _observation(self) -> np.int64:
-        return np.int64(self.field.nearest_state(*self.platform.reading) - 1)
+        return np.int64(self.world.state() - 1)
 
     def _info(self) -> dict:
         p = self.platform
@@ -190,20 +173,7 @@ class StraightWalkEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         walker_seed, sensor_seed = (int(v) for v in self.np_random.integers(0, 2**31 - 1, 2))
-        self.platform.sensors.reseed(sensor_seed)
-        w, p = self.walker, self.platform
-        if self.reset_mode == "platform" and self._placed_once:
-            self.carry_back()
-            x, y = (float(v) for v in w.torso_xy())
-            yaw = float(w.torso_yaw())
-        else:
-            (x, y), yaw = self.field.start, self.field.start_yaw
-        w.seed = walker_seed
-        w.reset(x, y, yaw)
-        self._gantry_over_robot()
-        p.begin_operation("robot set down on the start cell" if self._placed_once else
-                          "robot placed on the start cell")
-        self._placed_once = True
+        self.world.set_down(walker_seed, sensor_seed, by_platform=self.reset_mode == "platform")
         self._strides = 0
         self._done = False
         return self._observation(), self._info()
@@ -216,17 +186,13 @@ class StraightWalkEnv(gym.Env):
                              f"(index into ACTION_PHI), got {action!r}")
         phi = float(ACTION_PHI[int(action)])
         w, p = self.walker, self.platform
-        w.gait.set_phi(phi)
+        w.set_phi(phi)
         fell = False
         # One stride: up to and including the boundary tick that latches phi, then the
         # rest of the cycle (the next tick is the next stride's boundary), as Walker.stride.
         latched, left = False, 2 * self.gait.ticks_gait - 1
-        while p.state is PlatformState.OPERATION:
-            w.tick()
-            fell = w.fallen()
-            p.update(fallen=fell)
-            if self.on_tick is not None:
-                self.on_tick()
+        while self.world.operating:
+            fell = self.world.tick()
             if not latched:
                 latched = bool(w.sample.stride_boundary and w.sample.mode == "gait")
                 continue
@@ -234,7 +200,7 @@ class StraightWalkEnv(gym.Env):
             if left == 0:
                 break
         self._strides += 1
-        terminated = p.state is not PlatformState.OPERATION
+        terminated = not self.world.operating
         if not terminated:
             reward = 0.0
         elif p.end_reason == "target":
@@ -261,4 +227,4 @@ class StraightWalkEnv(gym.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-        self.platform.close()
+        self.world.close()

@@ -25,7 +25,7 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from gaitcore.sim.scene import ROPE_GROUP, SceneHandles
+from gaitcore.sim.platform.scene import ROPE_GROUP, SceneHandles
 
 __all__ = ["CameraConfig", "HsvThreshold", "Measurement", "IdealTracker", "CameraTracker",
            "TRACKING_MODES", "make_tracker", "rgb_to_hsv", "erode", "dilate", "clean_mask",

@@ -40,9 +40,10 @@ from enum import Enum
 import mujoco
 import numpy as np
 
-from gaitcore.sim.field import DEFAULT_FIELD, FieldConfig, RangeSensorConfig, RangeSensors, Region
-from gaitcore.sim.scene import SceneHandles
-from gaitcore.sim.tracking import CameraConfig, IdealTracker, Measurement, make_tracker
+from gaitcore.sim.platform.field import (DEFAULT_FIELD, FieldConfig, RangeSensorConfig,
+                                         RangeSensors, Region)
+from gaitcore.sim.platform.scene import SceneHandles
+from gaitcore.sim.platform.tracking import CameraConfig, IdealTracker, Measurement, make_tracker
 
 __all__ = ["PlatformState", "PlatformConfig", "PlatformEvent", "Platform"]
 
@@ -137,7 +138,7 @@ class Platform:
     Parameters
     ----------
     model, data : mujoco.MjModel, mujoco.MjData
-        A scene from :func:`gaitcore.sim.scene.build_scene_mjcf`.
+        A scene from :func:`gaitcore.sim.platform.scene.build_scene_mjcf`.
     config : PlatformConfig
         Gains and set points.
     tracking : str

@@ -1,8 +1,8 @@
 """The training scene: field floor, grid and regions, the gantry with its camera and rope, a robot.
 
-:func:`build_scene_mjcf` takes a robot's MJCF (part A's
-:func:`gaitcore.sim.robot.build_robot_mjcf`, or :func:`standin_robot_mjcf` for tests that
-need no walking) and adds the world around it:
+:func:`build_scene_mjcf` takes a robot's MJCF (the humanoid's
+:func:`gaitcore.sim.humanoid.robot.build_robot_mjcf`, or :func:`standin_robot_mjcf` for
+tests that need no walking) and adds the world around it:
 
 * the floor, with the 17 cm grid, the boundary ring (red: danger), the target region
   (yellow), the target line (blue) and the start cell (green) drawn as thin visual-only
@@ -31,9 +31,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from gaitcore.sim.field import DEFAULT_FIELD, FieldConfig
+from gaitcore.sim.platform.field import DEFAULT_FIELD, FieldConfig
 
-__all__ = ["GantryConfig", "DEFAULT_GANTRY", "build_scene_mjcf", "build_scene",
+__all__ = ["GantryConfig", "DEFAULT_GANTRY", "build_scene_mjcf",
            "standin_robot_mjcf", "SceneHandles", "ROPE_GROUP"]
 
 
@@ -329,17 +329,6 @@ def build_scene_mjcf(robot_xml: str, field: FieldConfig = DEFAULT_FIELD,
     _extend_keyframes(root, (field.start[0], field.start[1], z0))
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="unicode") + "\n"
-
-
-def build_scene(instance=None, field: FieldConfig = DEFAULT_FIELD,
-                gantry: GantryConfig = DEFAULT_GANTRY) -> str:
-    """The training scene with part A's robot ``instance`` (default: the default instance)."""
-    from gaitcore.sim.mechanism import default_instance
-    from gaitcore.sim.robot import build_robot_mjcf
-
-    if instance is None:
-        instance = default_instance()
-    return build_scene_mjcf(build_robot_mjcf(instance), field=field, gantry=gantry)
 
 
 class SceneHandles:

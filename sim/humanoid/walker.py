@@ -1,11 +1,15 @@
-"""Open-loop walking: the float gait and the float IK driving the robot's servos.
+"""The humanoid's driver: goal positions from a controller into the robot's servos.
 
-Each control tick (``ctrl_dt``, the gait's tick) the :class:`~gaitcore.golden.gait.FloatGait`
-gives the waist and ankle positions, :func:`~gaitcore.golden.ik.legs_from_gait` turns them
-into the twelve leg angles, :func:`~gaitcore.golden.ik.angle_to_goal` into goal positions,
-and the robot instance's servos (:class:`~gaitcore.sim.servo.ServoBank`) take them; then the
-physics runs ``n_substeps = round(ctrl_dt / sim_dt)`` steps.  Arms, head and waist hold their
-home goals.
+The :class:`Walker` is the plant side of a walk: it sets the robot down (with its seeded
+error), lets it settle, sends each control tick's goal positions through the robot
+instance's servos (:class:`~gaitcore.sim.servo.ServoBank`), runs the physics for
+``n_substeps = round(ctrl_dt / sim_dt)`` steps and tells when the robot has fallen.  Arms,
+head and waist hold their home goals.  The twelve leg goals come from one controller:
+
+* open loop (:meth:`Walker.tick`), from golden's
+  :class:`~gaitcore.golden.controller.FloatGoalSource` (the float gait, the float IK and the
+  servo map of :class:`~gaitcore.golden.controller.FloatController`, phi given from outside);
+* closed loop (:meth:`Walker.step_goals`), from any controller (a model or the hardware).
 
 A *stride* is one gait cycle (phases p3 and p4, 2 T): the body advances S^G and turns by
 about phi degrees.  The first stride also walks the start mode (p1, p2).
@@ -13,12 +17,12 @@ about phi degrees.  The first stride also walks the start mode (p1, p2).
 Run-to-run variation (``seed``): the robot is set down with a small random error in
 position and heading, and each servo's goal is dithered by up to ``goal_noise_ticks``
 positions every tick (the readout noise and deadband of a real servo).  ``seed=None`` turns
-both off: the walk is then a pure function of instance, gait and phis.
+both off: the walk is then a pure function of instance, gait and phis.  (A closed-loop
+controller's goals are dithered with the caller's generator, :meth:`Walker.step_goals`.)
 """
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,12 +30,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from gaitcore.golden.gait import FloatGait, GaitParams
-from gaitcore.golden.ik import legs_from_gait
+from gaitcore.golden.controller import FloatGoalSource
+from gaitcore.golden.gait import GaitParams
+from gaitcore.golden.shared.geometry import DEFAULT_LEG
 from gaitcore.golden.shared.servo import SERVO_TICKS_PER_TURN
-from gaitcore.sim.robot import (DEFAULT_LEG, JOINTS, SIM_DT, RobotView, add_floor,
-                                build_robot_mjcf, home_joint_angles)
-from gaitcore.sim.servo import ServoBank
+from gaitcore.sim.humanoid.joints import JOINTS, servo_bank
+from gaitcore.sim.humanoid.robot import (SIM_DT, RobotView, add_floor, build_robot_mjcf,
+                                         home_joint_angles)
 
 __all__ = ["WalkerConfig", "Walker", "WalkResult", "walk", "robot_alone", "WALK_GAIT",
            "WALK_GAIT_TOML"]
@@ -105,7 +110,7 @@ class WalkerConfig:
 
 
 class Walker:
-    """Walks the robot open loop, one control tick at a time.
+    """Drives the robot one control tick at a time: open loop, or with a controller's goals.
 
     Parameters
     ----------
@@ -140,7 +145,7 @@ class Walker:
         self.model, self.data, self.instance = model, data, instance
         self.params, self.config, self.seed = gait_params, config, seed
         self.view = RobotView(model, prefix)
-        self.servos = ServoBank(instance)
+        self.servos = servo_bank(instance)
         home = home_joint_angles(gait_params.height)
         self._home_angles = np.array([home[j] for j in JOINTS])
         self.home_goals = self.servos.goals(self._home_angles)
@@ -150,8 +155,8 @@ class Walker:
     # --- state ---------------------------------------------------------------------------
     def reset(self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> None:
         """Set the robot down at ``(x, y)`` facing ``yaw`` in its home pose, let it settle
-        for ``config.settle`` s, and get a fresh gait ready (the walk starts at the next
-        tick).  The seeded set-down error is added to the pose."""
+        for ``config.settle`` s, and get a fresh goal source ready (the walk starts at the
+        next tick).  The seeded set-down error is added to the pose."""
         cfg = self.config
         self._rng = np.random.default_rng(self.seed) if self.seed is not None else None
         if self._rng is not None:
@@ -167,7 +172,7 @@ class Walker:
         n = round(cfg.settle / cfg.sim_dt)
         if n:
             mujoco.mj_step(self.model, self.data, nstep=n)
-        self.gait = FloatGait(self.params)
+        self.source = FloatGoalSource(self.params)
         self._block_ctrl, self._k = (), 0
         self.goals = self.home_goals.copy()
         self.unreachable = False
@@ -181,53 +186,71 @@ class Walker:
         """Walking time since the last reset (s)."""
         return self.ticks * self.config.ctrl_dt
 
+    @property
+    def done(self) -> bool:
+        """The open-loop walk has sent the last tick of its end mode."""
+        return self.source.done and self._k >= len(self._block_ctrl)
+
+    def set_phi(self, phi: float) -> None:
+        """Turning direction (deg) that the next stride boundary latches."""
+        self.source.set_phi(phi)
+
+    def request_stop(self) -> None:
+        """Finish the running stride, then walk the end mode."""
+        self.source.request_stop()
+
     # --- stepping ------------------------------------------------------------------------
     def tick(self, phi: float | None = None) -> None:
-        """One control tick.  ``phi`` (deg), if given, is the turning direction the next
-        stride boundary latches (the gait never changes it mid-stride)."""
+        """One control tick open loop.  ``phi`` (deg), if given, is the turning direction the
+        next stride boundary latches (the gait never changes it mid-stride)."""
         if phi is not None:
-            self.gait.set_phi(phi)
+            self.source.set_phi(phi)
         if self._k >= len(self._block_ctrl):
-            self._plan_block()
-        self.sample = self.gait.tick()
+            self._next_block()
         k = self._k
         self._k += 1
+        self.sample = self._block_samples[k]
         self.goals = self._block_goals[k]
         self.unreachable = bool(self._block_unreachable[k])
-        self.view.set_ctrl(self.data, self._block_ctrl[k])
+        self._step(self._block_ctrl[k])
+
+    def step_goals(self, leg_goals, rng: np.random.Generator | None = None) -> None:
+        """One control tick with twelve leg goal positions from a controller (left leg then
+        right, :data:`~gaitcore.golden.shared.geometry.JOINTS` order); ``rng``, if given,
+        dithers them by up to ``config.goal_noise_ticks``."""
+        goals = self.home_goals.copy()
+        goals[self._leg] = np.asarray(leg_goals, dtype=np.int64)
+        n = self.config.goal_noise_ticks
+        if rng is not None and n:
+            goals[self._leg] = np.clip(goals[self._leg]
+                                       + rng.integers(-n, n + 1, len(self._leg)), 0,
+                                       SERVO_TICKS_PER_TURN - 1)
+        self.goals = goals
+        self._step(self.servos.ctrl(goals))
+
+    def hold_home(self) -> None:
+        """The servos hold the home pose for one control tick (the robot hangs or stands)."""
+        self.view.set_ctrl(self.data, self.servos.ctrl(self.home_goals))
+        mujoco.mj_step(self.model, self.data, nstep=self.config.n_substeps)
+
+    def _step(self, ctrl) -> None:
+        self.view.set_ctrl(self.data, ctrl)
         mujoco.mj_step(self.model, self.data, nstep=self.config.n_substeps)
         self.ticks += 1
 
-    def _plan_block(self) -> None:
-        """Servo controls for every tick up to the next stride boundary, in one go.
-
-        Commands only take effect at a stride boundary, so the ticks before the next one
-        are fixed: a copy of the gait runs ahead and the IK, goal and servo maps run
-        vectorised over the block (per-tick calls would cost more than the physics).
-        """
-        ahead = copy.deepcopy(self.gait)
-        samples = []
-        while True:
-            s = ahead.tick()
-            if samples and (s.stride_boundary or s.phase == 0):
-                break
-            samples.append(s)
-            if s.phase == 0:
-                break
-        waist = np.array([s.waist for s in samples])
-        left = np.array([s.left for s in samples])
-        right = np.array([s.right for s in samples])
-        angles, unreachable = legs_from_gait(waist, left[:, :3], right[:, :3],
-                                             left[:, 3], right[:, 3])
-        all_angles = np.broadcast_to(self._home_angles, (len(samples), len(JOINTS))).copy()
-        all_angles[:, self._leg] = angles.reshape(len(samples), -1)
-        goals = self.servos.goals(all_angles)
+    def _next_block(self) -> None:
+        """Servo controls for the source's next block of ticks (up to a stride boundary),
+        dithered and mapped in one go (per-tick calls would cost more than the physics)."""
+        block = self.source.next_block()
+        goals = np.tile(self.home_goals, (len(block.samples), 1))
+        goals[:, self._leg] = block.goals
         if self._rng is not None and self.config.goal_noise_ticks:
             n = self.config.goal_noise_ticks
             goals = np.clip(goals + self._rng.integers(-n, n + 1, goals.shape), 0,
                             SERVO_TICKS_PER_TURN - 1)
+        self._block_samples = block.samples
         self._block_goals = goals
-        self._block_unreachable = np.any(unreachable, axis=-1)
+        self._block_unreachable = block.unreachable
         self._block_ctrl = self.servos.ctrl(goals)
         self._k = 0
 
@@ -236,7 +259,7 @@ class Walker:
 
         The first call also walks the start mode.  Stops early if the robot falls.
         """
-        self.gait.set_phi(phi)
+        self.source.set_phi(phi)
         # Tick up to and including the boundary tick that latches phi ...
         while True:
             self.tick()
@@ -253,8 +276,8 @@ class Walker:
 
     def finish(self) -> None:
         """Walk the end mode (the feet come together) and stop."""
-        self.gait.request_stop()
-        while not self.gait.done and not self.fallen():
+        self.source.request_stop()
+        while not self.done and not self.fallen():
             self.tick()
 
     # --- observation ---------------------------------------------------------------------
@@ -348,8 +371,8 @@ def walk(instance, gait_params: GaitParams, phis, *, seed: int | None = None,
     record()
     n, seen, completed, fell = len(phis), 0, 0, False
     if n == 0:
-        w.gait.request_stop()
-    while not w.gait.done:
+        w.request_stop()
+    while not w.done:
         w.tick(phis[seen] if seen < n else None)
         record()
         s = w.sample
@@ -360,7 +383,7 @@ def walk(instance, gait_params: GaitParams, phis, *, seed: int | None = None,
             if s.mode == "gait":
                 seen += 1
                 if seen == n or (stop_x is not None and torso[-1][0] >= stop_x):
-                    w.gait.request_stop()
+                    w.request_stop()
         if w.fallen():
             fell = True
             break
@@ -369,58 +392,3 @@ def walk(instance, gait_params: GaitParams, phis, *, seed: int | None = None,
     w.strides_done = completed
     return WalkResult(t=np.array(t), torso=np.array(torso), yaw=np.array(yaws),
                       stride_xy=np.array(stride_xy), fell=fell, strides=completed)
-
-
-@dataclass(frozen=True)
-class StraightWalk:
-    """Figures of one untrained (phi = 0) walk from the start cell towards the target line.
-
-    Attributes
-    ----------
-    fell : bool
-    distance : float
-        Path walked (m), stride by stride (:attr:`WalkResult.distance`).
-    x_distance : float
-        Progress along +x from the start (m), as paper 000 measures walking distance.
-    max_lateral : float
-        Largest ``|y - y_start|`` of the torso before it crossed the target line, on its
-        path averaged over one gait cycle (m).
-    lateral_at : float
-        ``|y - y_start|`` on that path where it first reached ``distance_mark`` of length
-        (m); NaN if it never did.
-    reached_line : bool
-        The torso crossed ``x = target_line_x``.
-    """
-
-    fell: bool
-    distance: float
-    x_distance: float
-    max_lateral: float
-    lateral_at: float
-    reached_line: bool
-    result: WalkResult
-
-
-def straight_walk(instance, *, seed: int | None = None, gait_params: GaitParams = WALK_GAIT,
-                  field=None, max_strides: int = 40, distance_mark: float = 1.5,
-                  model_data=None) -> StraightWalk:
-    """Walk with phi = 0 from the field's start cell until the target line, a fall, or
-    ``max_strides`` gait cycles (the robot alone on a flat floor: no boundary stops it)."""
-    from gaitcore.sim.field import DEFAULT_FIELD
-
-    field = DEFAULT_FIELD if field is None else field
-    x0, y0 = field.start
-    r = walk(instance, gait_params, [0.0] * max_strides, seed=seed, x=x0, y=y0,
-             yaw=field.start_yaw, stop_x=field.target_line_x, model_data=model_data)
-    # The torso sways about 3 cm to each side within a stride: offsets are read on its
-    # path averaged over one gait cycle, so that only the drift counts.
-    xy = r.smoothed_xy(2 * gait_params.ticks_gait)
-    before = r.torso[:, 0] < field.target_line_x
-    lateral = np.abs(xy[:, 1] - y0)
-    path = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
-    hit = np.nonzero(path >= distance_mark)[0]
-    return StraightWalk(
-        fell=r.fell, distance=r.distance, x_distance=float(r.stride_xy[-1, 0] - x0),
-        max_lateral=float(lateral[before].max()),
-        lateral_at=float(lateral[hit[0]]) if len(hit) else float("nan"),
-        reached_line=bool(r.torso[:, 0].max() >= field.target_line_x), result=r)

@@ -1,8 +1,7 @@
 """The kid-size humanoid as MJCF, generated from the shared geometry and a robot instance.
 
-23 servo joints: head 2 (yaw, pitch), arms 4 x 2 (shoulder pitch, shoulder roll, upper-arm
-yaw, elbow), waist 1 (yaw), legs 6 x 2 (hip yaw, roll, pitch, knee, ankle pitch, roll).
-About 56 cm tall with straight legs and 5 kg.  Primitive geoms only.
+23 servo joints (:mod:`gaitcore.sim.humanoid.joints`).  About 56 cm tall with straight legs
+and 5 kg.  Primitive geoms only.
 
 Frames: +x forward, +y left, +z up.  The root body ``torso`` has its origin midway between
 the two hip joints; every leg's hip yaw, roll and pitch axes meet at the hip joint centre
@@ -13,8 +12,8 @@ to the actuators unchanged.
 
 Leg lengths come from :data:`gaitcore.golden.shared.geometry.DEFAULT_LEG`; the mechanism error
 (backlash play joints, gain and friction asymmetry) from a
-:class:`~gaitcore.sim.mechanism.RobotInstance`.  Calibration offsets are a servo error and are
-applied by :class:`~gaitcore.sim.servo.ServoBank`, except in the ``home`` keyframe, which
+:class:`~gaitcore.sim.mechanism.RobotInstance`.  Calibration offsets are a servo error and
+are applied by :class:`~gaitcore.sim.servo.ServoBank`, except in the ``home`` keyframe, which
 shows where the instance's servos hold the links.
 """
 
@@ -25,29 +24,26 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
+from gaitcore.files import atomic_write_text
+from gaitcore.golden.ik import leg_ik
 from gaitcore.golden.shared.geometry import DEFAULT_LEG, JOINT_AXES, LegGeometry
-from gaitcore.golden.shared.geometry import JOINTS as IK_JOINTS
-from gaitcore.sim.servo import MX28, MX64, ServoModel
+from gaitcore.sim.humanoid.instances import default_instance
+from gaitcore.sim.humanoid.joints import (ARM_JOINT_KINDS, JOINTS, LEG_JOINT_KINDS, SIDES,
+                                          joint_kind, joint_range, servo_of)
+from gaitcore.sim.servo import MX28, MX64
 
-__all__ = ["JOINTS", "LEG_JOINTS", "SIDES", "LEG_JOINT_KINDS", "SIM_DT", "STAND_HEIGHT",
-           "ASSET_PATH", "build_robot_mjcf", "add_floor", "home_joint_angles", "RobotView", "servo_of",
-           "joint_range"]
-
-SIDES = ("left", "right")
-#: Leg joints of one side, hip to ankle, in the order the IK returns its angles.
-LEG_JOINT_KINDS = IK_JOINTS
-ARM_JOINT_KINDS = ("shoulder_pitch", "shoulder_roll", "upper_arm_yaw", "elbow")
-LEG_JOINTS = tuple(f"{s}_{k}" for s in SIDES for k in LEG_JOINT_KINDS)
-ARM_JOINTS = tuple(f"{s}_{k}" for s in SIDES for k in ARM_JOINT_KINDS)
-JOINTS = ("head_yaw", "head_pitch") + ARM_JOINTS + ("waist_yaw",) + LEG_JOINTS
+__all__ = ["SIM_DT", "STAND_HEIGHT", "ASSET_PATH", "build_robot_mjcf", "add_floor",
+           "home_joint_angles", "RobotView"]
 
 #: Physics time step (s).
 SIM_DT = 0.002
 #: Hip-to-ankle height of the home pose (m): the gait's d^z, knees bent.
 STAND_HEIGHT = 0.19
-#: The committed MJCF of the default instance (``python -m gaitcore.sim.robot`` writes it).
+#: The committed MJCF of the default instance (``python -m gaitcore.sim.humanoid.robot``
+#: writes it).
 ASSET_PATH = Path(__file__).resolve().parent / "assets" / "robot.xml"
 
 # Axis of each joint kind: the legs take the IK's axes, so its angles drive them unchanged.
@@ -56,17 +52,6 @@ _AXES = {
     "shoulder_pitch": (0, 1, 0), "shoulder_roll": (1, 0, 0), "upper_arm_yaw": (0, 0, 1),
     "elbow": (0, 1, 0), "head_yaw": (0, 0, 1), "head_pitch": (0, 1, 0), "waist_yaw": (0, 0, 1),
 }
-# Joint ranges (rad), for the left side; right-side roll and yaw ranges are mirrored.
-_RANGES = {
-    "hip_yaw": (-0.8, 0.8), "hip_roll": (-0.6, 0.6), "hip_pitch": (-1.2, 1.8),
-    "knee": (-0.05, 2.6), "ankle_pitch": (-1.2, 1.2), "ankle_roll": (-0.6, 0.6),
-    "shoulder_pitch": (-3.0, 3.0), "shoulder_roll": (-0.3, 2.8),
-    "upper_arm_yaw": (-1.6, 1.6), "elbow": (-2.4, 0.1),
-    "head_yaw": (-1.6, 1.6), "head_pitch": (-0.8, 1.2), "waist_yaw": (-1.2, 1.2),
-}
-# Both legs use the same axes (the IK's convention) and symmetric ranges; the arms mirror.
-_MIRRORED = {"shoulder_roll", "upper_arm_yaw"}
-
 # Masses (kg); they add up to 5.0.
 _MASS = {
     "pelvis": 0.9, "chest": 1.0, "neck": 0.05, "head": 0.25,
@@ -90,39 +75,12 @@ _COLOURS = {"body": "0.25 0.27 0.30 1", "servo": "0.1 0.1 0.1 1", "limb": "0.85 
             "sole": "0.2 0.2 0.2 1", "marker": "0.05 0.2 0.95 1"}
 
 
-def servo_of(joint: str) -> ServoModel:
-    """The servo type of a joint: MX-64 in the legs, MX-28 elsewhere."""
-    if joint not in JOINTS:
-        raise ValueError(f"unknown joint {joint!r}; joints are {', '.join(JOINTS)}")
-    return MX64 if joint in LEG_JOINTS else MX28
-
-
-def _kind(joint: str) -> str:
-    for s in SIDES:
-        if joint.startswith(s + "_"):
-            return joint[len(s) + 1:]
-    return joint
-
-
-def joint_range(joint: str) -> tuple[float, float]:
-    """Range (rad) of a joint."""
-    if joint not in JOINTS:
-        raise ValueError(f"unknown joint {joint!r}; joints are {', '.join(JOINTS)}")
-    kind = _kind(joint)
-    lo, hi = _RANGES[kind]
-    if joint.startswith("right_") and kind in _MIRRORED:
-        lo, hi = -hi, -lo
-    return lo, hi
-
-
 def home_joint_angles(stand_height: float = STAND_HEIGHT,
                       geometry: LegGeometry = DEFAULT_LEG) -> dict[str, float]:
     """Nominal joint angles of the home pose: feet under the hips, ``stand_height`` below them.
 
     The leg angles come from the float inverse kinematics; arms hang down, head level.
     """
-    from gaitcore.golden.ik import leg_ik
-
     if not (geometry.min_reach < stand_height < geometry.reach):
         raise ValueError(f"stand_height must lie in ({geometry.min_reach}, {geometry.reach}) "
                          f"m, got {stand_height!r}")
@@ -144,7 +102,7 @@ def _sub(parent, tag, **attrs):
 
 def _servo_joint(body, joint: str, instance, pos=(0.0, 0.0, 0.0)):
     servo = servo_of(joint)
-    kind = _kind(joint)
+    kind = joint_kind(joint)
     lo, hi = joint_range(joint)
     _sub(body, "joint", name=joint, class_="mx64" if servo is MX64 else "mx28",
          pos=_fmt(*pos), axis=_fmt(*_AXES[kind]), range=_fmt(lo, hi),
@@ -244,7 +202,7 @@ def build_robot_mjcf(instance=None, *, geometry: LegGeometry = DEFAULT_LEG,
     Parameters
     ----------
     instance : RobotInstance, optional
-        Mechanism error (default: :func:`gaitcore.sim.mechanism.default_instance`).
+        Mechanism error (default: :func:`gaitcore.sim.humanoid.instances.default_instance`).
     geometry : LegGeometry
         Leg dimensions, shared with the IK.
     stand_height : float
@@ -257,8 +215,6 @@ def build_robot_mjcf(instance=None, *, geometry: LegGeometry = DEFAULT_LEG,
         default classes, actuators (one per joint, same name), sensors and keyframe
         ``home``; angles in radians.
     """
-    from gaitcore.sim.mechanism import default_instance
-
     if instance is None:
         instance = default_instance()
     home = home_joint_angles(stand_height, geometry)
@@ -340,8 +296,6 @@ class RobotView:
     """
 
     def __init__(self, model, prefix: str = ""):
-        import mujoco
-
         self.model, self.prefix = model, prefix
 
         def jid(name):
@@ -456,8 +410,8 @@ class RobotView:
 def add_floor(robot_xml: str) -> str:
     """The robot MJCF with a flat floor and a light: the robot alone, ready to walk.
 
-    The same world as ``sim/assets/scene.xml`` (which includes ``robot.xml``); the training
-    field, gantry and rope are :mod:`gaitcore.sim.scene`'s.
+    The same world as ``sim/humanoid/assets/scene.xml`` (which includes ``robot.xml``); the
+    training field, gantry and rope are :mod:`gaitcore.sim.platform.scene`'s.
     """
     root = ET.fromstring(robot_xml)
     world = root.find("worldbody")
@@ -471,9 +425,7 @@ def add_floor(robot_xml: str) -> str:
 
 
 def write_asset(path: Path = ASSET_PATH) -> Path:
-    """Write the default instance's MJCF to ``sim/assets/robot.xml``."""
-    from gaitcore.files import atomic_write_text
-
+    """Write the default instance's MJCF to ``sim/humanoid/assets/robot.xml``."""
     return atomic_write_text(path, build_robot_mjcf())
 
 
