@@ -23,8 +23,9 @@ from gaitcore.cosim.experiments.straight_walk.jobs import walk_on
 from gaitcore.cosim.loop.hardware import run_in_amaranth
 from gaitcore.cosim.experiments.straight_walk.settings import read_qtable, write_qtable
 from gaitcore.golden.controller import BitTrueController, ControllerConfig, FloatController
-from gaitcore.golden.learner import ACTION_PHI, Algorithm, Kind, LearnerParams, Q_FMT
-from gaitcore.sim.walker import WALK_GAIT
+from gaitcore.golden.learner import Q_FMT, Algorithm, Kind, LearnerParams
+from gaitcore.golden.shared.actions import ACTION_PHI
+from gaitcore.sim.humanoid.walker import WALK_GAIT
 
 # One episode long enough for the start mode and one learner decision (tick 44) with
 # exploration on, and a random Q-table so the greedy choice is not a tie.

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import datetime
 import os
-import platform
+# By name: the submodule gaitcore.cosim.bench.platform takes the name `platform` here.
+from platform import machine, processor, python_version
 
 __all__ = ["BENCHES", "machine_info"]
 
@@ -38,8 +39,8 @@ BENCHES: dict[str, tuple[str, str]] = {
 def machine_info() -> dict:
     return {
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "python": platform.python_version(),
-        "machine": platform.machine(),
-        "processor": platform.processor() or platform.machine(),
+        "python": python_version(),
+        "machine": machine(),
+        "processor": processor() or machine(),
         "cpus": os.cpu_count(),
     }

@@ -29,7 +29,7 @@ from tqdm import tqdm
 from gaitcore.cosim.rtl.verilog import convert
 from gaitcore.cosim.verify.harness import StreamCase, run_amaranth
 from gaitcore.golden.cordic import angle_error
-from gaitcore.golden.ik import GAIT_WORKSPACE, JOINTS, forward_kinematics, leg_ik
+from gaitcore.golden.ik import GAIT_WORKSPACE, forward_kinematics, leg_ik
 from gaitcore.golden.ik_bittrue import (
     DEFAULT_IK,
     IKConfig,
@@ -38,6 +38,7 @@ from gaitcore.golden.ik_bittrue import (
     ik_float,
     quantize_inputs,
 )
+from gaitcore.golden.shared.geometry import JOINTS
 from gaitcore.hdl.ik import ARCHS, LegIK, default_lanes
 from gaitcore.plots import pyplot, save_png
 

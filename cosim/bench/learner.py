@@ -37,7 +37,6 @@ from gaitcore.golden.gridfield import (
     record_learning_run,
 )
 from gaitcore.golden.learner import (
-    ACTION_PHI,
     Q_FMT,
     Algorithm,
     Experience,
@@ -50,6 +49,7 @@ from gaitcore.golden.learner import (
     step_error_bound,
 )
 from gaitcore.golden.learner_bittrue import LearnerBitTrue
+from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.hdl.learner import cycles_per_update
 from gaitcore.plots import pyplot, save_png
 

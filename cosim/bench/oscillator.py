@@ -38,8 +38,9 @@ from gaitcore.cosim.verify.oscillator import (
     run_amaranth,
 )
 from gaitcore.golden.cordic import CordicConfig, Mode
-from gaitcore.golden.gait import NINE_ACTIONS, GaitParams
+from gaitcore.golden.gait import GaitParams
 from gaitcore.golden.gait_bittrue import DEFAULT_OSC, OscConfig
+from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.hdl.cordic import Cordic
 from gaitcore.hdl.oscillator import Oscillator
 
@@ -116,7 +117,7 @@ def run(args) -> dict:
     samples = sum(len(res.samples) for res in results)
 
     # Long walks of the default gait, bit-true model only, per table size.
-    long_phis = list(NINE_ACTIONS) * (1 if args.quick else 2)
+    long_phis = list(ACTION_PHI) * (1 if args.quick else 2)
     rates = (100.0,) if args.quick else (100.0, 1000.0)
     sweep = {}
     for tb in tqdm(TABLE_SIZES, desc="table sizes", unit="size"):

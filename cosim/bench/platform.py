@@ -26,13 +26,13 @@ import mujoco
 import numpy as np
 
 from gaitcore.plots import pyplot, save_png
-from gaitcore.sim.field import DEFAULT_FIELD
-from gaitcore.sim.mechanism import load_instance
-from gaitcore.sim.platform import Platform, PlatformState
-from gaitcore.sim.robot import build_robot_mjcf
-from gaitcore.sim.scene import build_scene_mjcf
-from gaitcore.sim.tracking import IdealTracker
-from gaitcore.sim.walker import WALK_GAIT, Walker
+from gaitcore.sim.humanoid.instances import load_instance
+from gaitcore.sim.humanoid.robot import build_robot_mjcf
+from gaitcore.sim.humanoid.walker import WALK_GAIT, Walker
+from gaitcore.sim.platform.field import DEFAULT_FIELD
+from gaitcore.sim.platform.gantry import Platform, PlatformState
+from gaitcore.sim.platform.scene import build_scene_mjcf
+from gaitcore.sim.platform.tracking import IdealTracker
 
 __all__ = ["configure", "run", "follow_walk"]
 

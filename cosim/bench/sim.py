@@ -13,12 +13,12 @@ import time
 
 import mujoco
 
-from gaitcore.sim.field import DEFAULT_FIELD
-from gaitcore.sim.mechanism import load_instance
-from gaitcore.sim.platform import Platform
-from gaitcore.sim.robot import build_robot_mjcf
-from gaitcore.sim.scene import build_scene_mjcf
-from gaitcore.sim.walker import WALK_GAIT, Walker, robot_alone
+from gaitcore.sim.humanoid.instances import load_instance
+from gaitcore.sim.humanoid.robot import build_robot_mjcf
+from gaitcore.sim.humanoid.walker import WALK_GAIT, Walker, robot_alone
+from gaitcore.sim.platform.field import DEFAULT_FIELD
+from gaitcore.sim.platform.gantry import Platform
+from gaitcore.sim.platform.scene import build_scene_mjcf
 
 __all__ = ["configure", "run"]
 

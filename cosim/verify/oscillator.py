@@ -26,7 +26,7 @@ import numpy as np
 
 from gaitcore.cosim.verify import simulators
 from gaitcore.cosim.verify.payload import PayloadCodec
-from gaitcore.golden.gait import NINE_ACTIONS, PHASES, Coord, GaitParams, trajectory
+from gaitcore.golden.gait import PHASES, Coord, GaitParams, trajectory
 from gaitcore.golden.gait_bittrue import (
     DEFAULT_OSC,
     PHI,
@@ -38,6 +38,7 @@ from gaitcore.golden.gait_bittrue import (
     ParamCodes,
     encode_params,
 )
+from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.hdl.oscillator import (
     MODE_CODES,
     PARAM_LAYOUT,
@@ -179,9 +180,9 @@ def random_walk(seed: int, *, max_ticks_half: int = 8, cycles: int = 9,
         bob_z=rng.uniform(0.0, 0.01), lift_start=rng.uniform(0.0, 0.03),
         lift_gait=rng.uniform(0.0, 0.03), lift_end=rng.uniform(0.0, 0.03),
         height=rng.uniform(0.16, 0.2), tick_rate=rate)
-    phis = list(NINE_ACTIONS)
+    phis = list(ACTION_PHI)
     rng.shuffle(phis)
-    phis = (phis + [rng.choice(NINE_ACTIONS) for _ in range(cycles)])[:cycles]
+    phis = (phis + [rng.choice(ACTION_PHI) for _ in range(cycles)])[:cycles]
     strides = [(rng.uniform(0.0, 0.1), rng.uniform(0.0, 0.03)) for _ in phis]
     return WalkScenario(params, phis, strides, seed=seed, out_stall=rng.uniform(0.0, 0.6),
                         max_gap=rng.randint(0, 6), name=name or f"random{seed}")

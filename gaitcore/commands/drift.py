@@ -8,7 +8,7 @@ cycles (:mod:`gaitcore.cosim.experiments.straight_walk.drift`).
 from __future__ import annotations
 
 from gaitcore.cosim.experiments.straight_walk.drift import drift
-from gaitcore.sim.field import DEFAULT_FIELD as F
+from gaitcore.sim.platform.field import DEFAULT_FIELD as F
 
 __all__ = ["configure", "run"]
 

@@ -1,5 +1,5 @@
 """``gaitcore render``: film one episode of the training platform offscreen
-(:func:`gaitcore.sim.render.film_episode`).
+(:func:`gaitcore.sim.humanoid.render.film_episode`).
 
 Beside ``FILE.mp4`` it writes ``FILE.json``: the episode's outcome and every platform event.
 """
@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import argparse
 
-from gaitcore.sim.mechanism import load_instance
-from gaitcore.sim.render import POLICIES, film_episode
+from gaitcore.sim.humanoid.instances import load_instance
+from gaitcore.sim.humanoid.render import POLICIES, film_episode
 
 __all__ = ["configure", "run"]
 

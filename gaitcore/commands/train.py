@@ -24,7 +24,7 @@ def configure(parser):
     parser.add_argument("--backend", default="fixed", choices=BACKENDS,
                         help="controller model: fixed (bit-true, default) or float")
     parser.add_argument("--robot", default="default",
-                        help="robot instance: a name in sim/robots or a TOML path")
+                        help="robot instance: a name in sim/humanoid/robots or a TOML path")
     parser.add_argument("--seed", type=int, default=1, help="run seed (default 1)")
     parser.add_argument("--out", required=True, help="run folder, e.g. runs/NAME")
     parser.add_argument("--resume", action="store_true", help="go on with an interrupted run")

@@ -30,8 +30,8 @@ __all__ = ["run_demo", "demo_report", "shipped_qtable", "shipped_settings"]
 
 
 def shipped_qtable() -> Path:
-    """The Q-table that ships with gaitcore (``gaitcore.sim``'s ``policies/default.csv``)."""
-    return Path(str(resources.files("gaitcore.sim") / "policies" / "default.csv"))
+    """The Q-table that ships with gaitcore (``gaitcore.sim.humanoid``: ``policies/default.csv``)."""
+    return Path(str(resources.files("gaitcore.sim.humanoid") / "policies" / "default.csv"))
 
 
 def shipped_settings(qtable: Path) -> dict:

@@ -16,9 +16,10 @@ from tqdm import tqdm
 from gaitcore.cosim.experiments.runfolder import write_csv
 from gaitcore.files import atomic_write_json, ensure_out_dir
 from gaitcore.plots import pyplot, save_png
-from gaitcore.sim.field import DEFAULT_FIELD as F
-from gaitcore.sim.mechanism import load_instance
-from gaitcore.sim.walker import WALK_GAIT, robot_alone, straight_walk
+from gaitcore.sim.humanoid.drift import straight_walk
+from gaitcore.sim.humanoid.instances import load_instance
+from gaitcore.sim.humanoid.walker import WALK_GAIT, robot_alone
+from gaitcore.sim.platform.field import DEFAULT_FIELD as F
 
 __all__ = ["drift"]
 

@@ -20,9 +20,10 @@ import numpy as np
 from tqdm import tqdm
 
 from gaitcore.files import atomic_write_json, atomic_write_text, ensure_out_dir
-from gaitcore.golden.gait import DEFAULT_TOML, PHI_UNIT, GaitParams, trajectory, world_frame
+from gaitcore.golden.gait import DEFAULT_TOML, GaitParams, trajectory, world_frame
 from gaitcore.golden.gait_bittrue import bittrue_trajectory
-from gaitcore.golden.geometry import DEFAULT_LEG
+from gaitcore.golden.shared.actions import PHI_UNIT
+from gaitcore.golden.shared.geometry import DEFAULT_LEG
 from gaitcore.plots import pyplot, save_png
 
 MODELS = ("float", "bittrue")

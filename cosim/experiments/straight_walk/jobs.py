@@ -21,8 +21,8 @@ from gaitcore.cosim.experiments.straight_walk import settings as run_settings
 from gaitcore.cosim.experiments.straight_walk.episode import run_episode
 from gaitcore.cosim.experiments.straight_walk.plant import Plant
 from gaitcore.cosim.loop.backends import run_backend
-from gaitcore.sim.render import caption
-from gaitcore.sim.walker import WALK_GAIT
+from gaitcore.sim.humanoid.render import caption
+from gaitcore.sim.humanoid.walker import WALK_GAIT
 
 __all__ = ["walk_on", "run", "controller_config", "VideoRecorder"]
 

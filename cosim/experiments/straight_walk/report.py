@@ -8,9 +8,10 @@ import numpy as np
 
 from gaitcore.cosim.experiments.straight_walk.settings import field_of
 from gaitcore.files import atomic_write_json, atomic_write_text
-from gaitcore.golden.learner import ACTION_PHI, Q_FMT
+from gaitcore.golden.learner import Q_FMT
+from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.plots import pyplot, save_png
-from gaitcore.sim.field import DEFAULT_FIELD
+from gaitcore.sim.platform.field import DEFAULT_FIELD
 
 __all__ = ["stages", "stage_table", "write_report", "plot_paths", "plot_curves", "plot_qtable",
            "draw_field"]

@@ -18,10 +18,11 @@ import numpy as np
 
 from gaitcore.files import atomic_write_text
 from gaitcore.golden.controller import ControllerConfig
-from gaitcore.golden.learner import ACTION_PHI, Q_FMT, Algorithm, LearnerConfig, LearnerParams
-from gaitcore.sim.field import DEFAULT_FIELD, TARGET_Y_MAX, TARGET_Y_MIN
-from gaitcore.sim.mechanism import load_instance
-from gaitcore.sim.walker import WALK_GAIT
+from gaitcore.golden.learner import Q_FMT, Algorithm, LearnerConfig, LearnerParams
+from gaitcore.golden.shared.actions import ACTION_PHI
+from gaitcore.sim.humanoid.instances import load_instance
+from gaitcore.sim.humanoid.walker import WALK_GAIT
+from gaitcore.sim.platform.field import DEFAULT_FIELD, TARGET_Y_MAX, TARGET_Y_MIN
 
 __all__ = ["ALGORITHMS", "TRAIN_BACKENDS", "LEGACY_TARGET_BAND_CM", "settings_from_args",
            "robot_instance", "field_of", "controller_config", "epsilon_at", "episode_seed",

@@ -32,7 +32,7 @@ from gaitcore.cosim.experiments.straight_walk.settings import (
     write_qtable,
 )
 from gaitcore.cosim.loop.ports import ModelPort, run_sync
-from gaitcore.sim.walker import WALK_GAIT
+from gaitcore.sim.humanoid.walker import WALK_GAIT
 
 __all__ = ["train", "METRIC_KEYS", "save_checkpoint", "load_checkpoint"]
 

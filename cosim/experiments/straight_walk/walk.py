@@ -24,7 +24,7 @@ from gaitcore.cosim.experiments.straight_walk.settings import (
 )
 from gaitcore.files import atomic_write_json, ensure_out_dir
 from gaitcore.plots import pyplot, save_png
-from gaitcore.sim.field import DEFAULT_FIELD
+from gaitcore.sim.platform.field import DEFAULT_FIELD
 
 __all__ = ["walk", "plot_walks"]
 

@@ -16,9 +16,14 @@ import os
 import tempfile
 from pathlib import Path
 
+import mujoco
 import numpy as np
+from tqdm import tqdm
 
 from gaitcore.files import atomic_write_json, ensure_out_dir
+from gaitcore.golden.shared.actions import ACTION_PHI
+from gaitcore.sim.humanoid.env import StraightWalkEnv
+from gaitcore.sim.platform.scene import ROPE_GROUP
 
 __all__ = ["film_episode", "caption", "POLICIES"]
 
@@ -26,7 +31,8 @@ POLICIES = ("straight", "random")
 
 
 def caption(frame: np.ndarray, text: str) -> np.ndarray:
-    from PIL import Image, ImageDraw
+    """``frame`` with a dark band across its top holding ``text``."""
+    from PIL import Image, ImageDraw  # Pillow comes with the optional plots extra (imageio)
 
     img = Image.fromarray(frame)
     draw = ImageDraw.Draw(img)
@@ -45,12 +51,8 @@ def film_episode(out: str | os.PathLike, *, still: str | os.PathLike | None = No
     Parameters are those of the ``gaitcore render`` options; ``instance`` is a
     :class:`~gaitcore.sim.mechanism.RobotInstance` (default: part A's default robot).
     """
-    import imageio.v2 as imageio
-    import mujoco
-    from tqdm import tqdm
+    import imageio.v2 as imageio  # the optional plots extra, needed only to film
 
-    from gaitcore.sim.env import PHI_ACTIONS, StraightWalkEnv
-    from gaitcore.sim.scene import ROPE_GROUP
 
     if policy not in POLICIES:
         raise ValueError(f"policy must be one of {POLICIES}, got {policy!r}")
@@ -116,8 +118,8 @@ def film_episode(out: str | os.PathLike, *, still: str | os.PathLike | None = No
         shoot()
         strides = 0
         while True:
-            action = 4 if policy == "straight" else int(rng.integers(len(PHI_ACTIONS)))
-            state["phi"] = PHI_ACTIONS[action]
+            action = 4 if policy == "straight" else int(rng.integers(len(ACTION_PHI)))
+            state["phi"] = ACTION_PHI[action]
             obs, reward, terminated, truncated, info = env.step(action)
             strides += 1
             if terminated or truncated:
