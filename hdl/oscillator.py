@@ -29,7 +29,7 @@ from amaranth.lib import data, stream, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from gaitcore.golden.gait import PHASES, Basis, Coord, Kind
+from gaitcore.golden.gait import Basis, Coord, Kind
 from gaitcore.golden.gait_bittrue import (
     COEF, DEFAULT_OSC, DIV_BITS, K3_CODE, K7_CODE, PHASE, PHASE_BITS, PHI, POS,
     QUARTER_TURN, SHAPE, STRIDE_BITS, TICK_BITS, YAW, YAW_SHIFT, OscConfig, ParamCodes)
@@ -38,6 +38,7 @@ from .fixed import round_shift, shape
 
 __all__ = ["Oscillator", "PARAM_LAYOUT", "SAMPLE_LAYOUT", "MODE_CODES", "SWING_CODES",
            "ROUND", "PLAN_SOURCES", "PHI_SIGN_CODES", "PlanEntry", "PHASE_PLAN", "REST_POSE",
+           "PHASE_FIELDS",
            "default_core", "cfg_payload"]
 
 #: ``mode`` field of a sample.
@@ -140,6 +141,11 @@ assert all(c // ROUND == 2 for c in _C_E)
 
 
 # --- the phase plan (the hardware's reading of Table 3) ---------------------------------------
+#: Each phase's ``mode`` and swinging foot (``swing``) as a sample reports them: p1-p2 start,
+#: p3-p4 gait (left, then right foot swings), p5-p6 end; the right foot steps in p2, the
+#: left in p5.
+PHASE_FIELDS = {1: ("start", None), 2: ("start", "R"), 3: ("gait", "L"), 4: ("gait", "R"),
+                5: ("end", "L"), 6: ("end", None)}
 #: Operand registers of the plan, in source-code order (code 0 is the zero operand): S/4 of
 #: the latched stride, the three lifts (start p2, latched gait, end p5), the waist's sway
 #: and bob, and 0.3 and 0.7 of the latched |phi| as hip yaw.
@@ -604,7 +610,7 @@ class Oscillator(wiring.Component):
         v0_neg = Signal(name="plan_v0_neg")
         with m.If(sch.at(_C_PLAN)):
             with m.Switch(phase):
-                for ph in PHASES:
+                for ph in PHASE_FIELDS:
                     with m.Case(ph):
                         with m.Switch(phi_sign):
                             for code in PHI_SIGN_CODES:
@@ -842,10 +848,10 @@ class Oscillator(wiring.Component):
         mode = Signal(2, name="mode")
         swing = Signal(2, name="swing")
         with m.Switch(walk.phase):
-            for ph, info in PHASES.items():
+            for ph, (mode_name, swing_side) in PHASE_FIELDS.items():
                 with m.Case(ph):
-                    m.d.comb += [mode.eq(MODE_CODES[info.mode]),
-                                 swing.eq(SWING_CODES[info.swing])]
+                    m.d.comb += [mode.eq(MODE_CODES[mode_name]),
+                                 swing.eq(SWING_CODES[swing_side])]
         last = Signal(name="last")
         m.d.comb += last.eq((walk.phase == 6) & (walk.index == prm.ticks_half - 1))
         m.d.comb += [self.o.payload.phase.eq(walk.phase), self.o.payload.mode.eq(mode),

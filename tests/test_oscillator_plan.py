@@ -18,7 +18,7 @@ import pytest
 from gaitcore.golden.gait import PHASES, Basis, Coord, Kind, StrideValues, phase_plan
 from gaitcore.golden.gait_bittrue import ParamCodes, rest_codes
 from gaitcore.hdl.oscillator import (
-    PHASE_PLAN, PHI_SIGN_CODES, PLAN_SOURCES, REST_POSE, PlanEntry)
+    PHASE_FIELDS, PHASE_PLAN, PHI_SIGN_CODES, PLAN_SOURCES, REST_POSE, PlanEntry)
 
 
 @dataclass(frozen=True)
@@ -100,3 +100,10 @@ def test_symbolic_operands_refuse_other_arithmetic():
         Operand("quarter") * 2
     with pytest.raises(TypeError):
         symbolic(3)
+
+
+def test_hardware_phase_fields_equal_the_models_phases():
+    """The sample's mode and swing per phase, read by the hardware on its own."""
+    assert set(PHASE_FIELDS) == set(PHASES)
+    for ph, info in PHASES.items():
+        assert PHASE_FIELDS[ph] == (info.mode, info.swing), ph
