@@ -30,14 +30,8 @@ from gaitcore.cosim.rtl.verilog import convert
 from gaitcore.cosim.verify.harness import StreamCase, run_amaranth
 from gaitcore.golden.cordic import angle_error
 from gaitcore.golden.ik import GAIT_WORKSPACE, forward_kinematics, leg_ik
-from gaitcore.golden.ik_bittrue import (
-    DEFAULT_IK,
-    IKConfig,
-    angle_codes_to_rad,
-    ik_bittrue,
-    ik_float,
-    quantize_inputs,
-)
+from gaitcore.golden.ik_bittrue import (DEFAULT_IK, IKConfig, angle_codes_to_rad, ik_bittrue,
+                                        ik_float, quantize_inputs)
 from gaitcore.golden.shared.geometry import JOINTS
 from gaitcore.hdl.ik import ARCHS, LegIK, default_lanes
 from gaitcore.plots import pyplot, save_png

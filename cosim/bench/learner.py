@@ -27,27 +27,11 @@ import numpy as np
 
 from gaitcore.cosim.verify.learner import param_ops, run_amaranth
 from gaitcore.files import ensure_out_dir
-from gaitcore.golden.gridfield import (
-    CELL_CM,
-    FIELD_CELLS,
-    START_CM,
-    TARGET_Y_CM,
-    GridField,
-    cell_of_state,
-    record_learning_run,
-)
-from gaitcore.golden.learner import (
-    Q_FMT,
-    Algorithm,
-    Experience,
-    Kind,
-    LearnerConfig,
-    LearnerFloat,
-    LearnerParams,
-    greedy_action,
-    run_error_bound,
-    step_error_bound,
-)
+from gaitcore.golden.gridfield import (CELL_CM, FIELD_CELLS, START_CM, TARGET_Y_CM, GridField,
+                                       cell_of_state, record_learning_run)
+from gaitcore.golden.learner import (Q_FMT, Algorithm, Experience, Kind, LearnerConfig,
+                                     LearnerFloat, LearnerParams, greedy_action,
+                                     run_error_bound, step_error_bound)
 from gaitcore.golden.learner_bittrue import LearnerBitTrue
 from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.hdl.learner import cycles_per_update

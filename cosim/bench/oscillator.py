@@ -30,13 +30,8 @@ import numpy as np
 from amaranth.back import verilog
 from tqdm import tqdm
 
-from gaitcore.cosim.verify.oscillator import (
-    WalkScenario,
-    check_walk,
-    float_errors,
-    random_walk,
-    run_amaranth,
-)
+from gaitcore.cosim.verify.oscillator import (WalkScenario, check_walk, float_errors,
+                                              random_walk, run_amaranth)
 from gaitcore.golden.cordic import CordicConfig, Mode
 from gaitcore.golden.gait import GaitParams
 from gaitcore.golden.gait_bittrue import DEFAULT_OSC, OscConfig

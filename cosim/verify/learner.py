@@ -31,16 +31,8 @@ from amaranth.hdl import Module, Signal
 from gaitcore.cosim.verify import simulators
 from gaitcore.cosim.verify.learner_cocotb import CASE_ENV
 from gaitcore.cosim.verify.payload import PayloadCodec
-from gaitcore.golden.learner import (
-    PARAM_FMT,
-    PARAM_ONE,
-    Q_FMT,
-    REWARD_FMT,
-    Experience,
-    Kind,
-    LearnerConfig,
-    LearnerParams,
-)
+from gaitcore.golden.learner import (PARAM_FMT, PARAM_ONE, Q_FMT, REWARD_FMT, Experience, Kind,
+                                     LearnerConfig, LearnerParams)
 from gaitcore.golden.learner_bittrue import LearnerBitTrue
 from gaitcore.hdl.learner import ERR_ACTION, ERR_CONFIG, ERR_STATE, Learner, Reg
 

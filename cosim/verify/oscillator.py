@@ -27,26 +27,11 @@ import numpy as np
 from gaitcore.cosim.verify import simulators
 from gaitcore.cosim.verify.payload import PayloadCodec
 from gaitcore.golden.gait import PHASES, Coord, GaitParams, trajectory
-from gaitcore.golden.gait_bittrue import (
-    DEFAULT_OSC,
-    PHI,
-    POS,
-    YAW,
-    BitTrueGait,
-    CodeSample,
-    OscConfig,
-    ParamCodes,
-    encode_params,
-)
+from gaitcore.golden.gait_bittrue import (DEFAULT_OSC, PHI, POS, YAW, BitTrueGait, CodeSample,
+                                          OscConfig, ParamCodes, encode_params)
 from gaitcore.golden.shared.actions import ACTION_PHI
-from gaitcore.hdl.oscillator import (
-    MODE_CODES,
-    PARAM_LAYOUT,
-    SAMPLE_LAYOUT,
-    SWING_CODES,
-    Oscillator,
-    cfg_payload,
-)
+from gaitcore.hdl.oscillator import (MODE_CODES, PARAM_LAYOUT, SAMPLE_LAYOUT, SWING_CODES,
+                                     Oscillator, cfg_payload)
 
 __all__ = ["random_walk", "float_errors", "phase_runs", "check_walk", "WalkScenario",
            "WalkBench", "expected_payload", "run_amaranth", "run_cocotb", "WalkResult",

@@ -17,12 +17,7 @@ import cocotb
 from cocotb.clock import Clock
 from cocotb.triggers import FallingEdge, RisingEdge
 
-from gaitcore.cosim.verify.oscillator import (
-    WALK_ENV,
-    WalkBench,
-    WalkScenario,
-    cfg_codec,
-)
+from gaitcore.cosim.verify.oscillator import WALK_ENV, WalkBench, WalkScenario, cfg_codec
 from gaitcore.cosim.verify.simulators import CLOCK_NS, RESET_CYCLES
 
 

@@ -9,10 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from gaitcore.cosim.experiments.straight_walk.settings import (
-    ALGORITHMS,
-    LEGACY_TARGET_BAND_CM,
-    settings_from_args,
-)
+    ALGORITHMS, LEGACY_TARGET_BAND_CM, settings_from_args)
 from gaitcore.cosim.experiments.straight_walk.train import train
 from gaitcore.cosim.loop.ports import BACKENDS
 

@@ -18,13 +18,12 @@ from amaranth.hdl import unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from gaitcore.golden.learner import (
-    Q_FMT, REWARD_FMT, TIMER_FMT, Algorithm, LearnerConfig)
+from gaitcore.golden.learner import Q_FMT, REWARD_FMT, TIMER_FMT, Algorithm, LearnerConfig
 
 from ..fixed import shape
 from . import pipelined, sequential
-from .common import (
-    ARCHS, DIVIDER_CYCLES, ERR_ACTION, ERR_CONFIG, ERR_STATE, Reg, check_arch, row_layout)
+from .common import (ARCHS, DIVIDER_CYCLES, ERR_ACTION, ERR_CONFIG, ERR_STATE, Reg, check_arch,
+                     row_layout)
 
 __all__ = ["Learner", "Reg", "ERR_STATE", "ERR_ACTION", "ERR_CONFIG", "ARCHS",
            "default_core", "sequential_core", "cycles_per_update"]

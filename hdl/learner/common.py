@@ -13,9 +13,9 @@ from amaranth.lib.wiring import In, Out
 
 from gaitcore.golden import lfsr as golden_lfsr
 from gaitcore.golden.fixedpoint import ceil_log2
-from gaitcore.golden.learner import (
-    PARAM_FMT, PARAM_ONE, Q_FMT, REWARD_FMT, TIMER_FMT, TRACE_FMT, Algorithm, Kind,
-    LearnerConfig, LearnerParams, TraceMode, tie_order)
+from gaitcore.golden.learner import (PARAM_FMT, PARAM_ONE, Q_FMT, REWARD_FMT, TIMER_FMT,
+                                     TRACE_FMT, Algorithm, Kind, LearnerConfig, LearnerParams,
+                                     TraceMode, tie_order)
 
 from ..fixed import shape
 
@@ -56,6 +56,20 @@ def check_arch(arch) -> str:
 
 
 # --- registers ---------------------------------------------------------------------------
+
+class ArchBuild:
+    """What the builders of both architectures share: they hold the learner's ports as
+    ``io``, its configuration as ``cfg`` and the register set as ``regs``."""
+
+    def higher(self):
+        """A transaction that goes before an experience is offered."""
+        io = self.io
+        return self.regs.clear_pending | io.cfg.valid | io.load.valid | io.dump_req.valid
+
+    def s_ok(self, s):
+        """``s`` is a state of the table."""
+        return s < self.cfg.n_states
+
 
 class Registers:
     """The registers both architectures keep: the parameters (at their defaults), the LFSR,

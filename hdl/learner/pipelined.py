@@ -22,14 +22,13 @@ from amaranth.hdl import Array, Module, Mux, Signal, signed
 from amaranth.lib import memory
 
 from gaitcore.golden import lfsr as golden_lfsr
-from gaitcore.golden.learner import (
-    PARAM_FMT, Q_FMT, REWARD_FMT, TD_ERROR_FMT, TIMER_FMT, TRACE_FMT, Algorithm, Kind)
+from gaitcore.golden.learner import (PARAM_FMT, Q_FMT, REWARD_FMT, TD_ERROR_FMT, TIMER_FMT,
+                                     TRACE_FMT, Algorithm, Kind)
 
 from ..fixed import round_shift, shape
-from .common import (
-    ERR_STATE, FRAC, EpisodeTimer, Registers, RewardDivider, csa_sum, epsilon_draw,
-    index_check, is_terminal, lfsr_step, load_reward, row_layout, saturate_fast, split17,
-    tie_flags, tie_pick, trace_visit)
+from .common import (ERR_STATE, FRAC, ArchBuild, EpisodeTimer, Registers, RewardDivider,
+                     csa_sum, epsilon_draw, index_check, is_terminal, lfsr_step, load_reward,
+                     row_layout, saturate_fast, split17, tie_flags, tie_pick, trace_visit)
 
 
 def cycles_per_update(algorithm: Algorithm, n_traces: int = 0) -> int:
@@ -43,7 +42,7 @@ def build(learner) -> Module:
     return _Build(learner).m
 
 
-class _Build:
+class _Build(ArchBuild):
     """One elaboration: the stages, each a method, over shared signals (``self``)."""
 
     def __init__(self, learner):
@@ -318,14 +317,6 @@ class _Build:
         ]
 
     # --- control ---------------------------------------------------------------------
-
-    def higher(self):
-        """A transaction that goes before an experience is offered."""
-        io = self.io
-        return self.regs.clear_pending | io.cfg.valid | io.load.valid | io.dump_req.valid
-
-    def s_ok(self, s):
-        return s < self.cfg.n_states
 
     def control(self):
         """The state machine, one method per state or run of states."""

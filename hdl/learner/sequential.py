@@ -19,14 +19,13 @@ from amaranth.lib.wiring import In, Out
 
 from gaitcore.golden import lfsr as golden_lfsr
 from gaitcore.golden.fixedpoint import ceil_log2
-from gaitcore.golden.learner import (
-    PARAM_FMT, Q_FMT, REWARD_FMT, TD_ERROR_FMT, TIMER_FMT, TRACE_FMT, Algorithm, Kind,
-    tie_order)
+from gaitcore.golden.learner import (PARAM_FMT, Q_FMT, REWARD_FMT, TD_ERROR_FMT, TIMER_FMT,
+                                     TRACE_FMT, Algorithm, Kind, tie_order)
 
 from ..fixed import shape
-from .common import (
-    ERR_STATE, FRAC, EpisodeTimer, Registers, RewardDivider, epsilon_draw, index_check,
-    is_terminal, lfsr_step, load_reward, saturate_fast, trace_visit)
+from .common import (ERR_STATE, FRAC, ArchBuild, EpisodeTimer, Registers, RewardDivider,
+                     epsilon_draw, index_check, is_terminal, lfsr_step, load_reward,
+                     saturate_fast, trace_visit)
 
 #: Clocks of one product on the multiplier (one step per multiplier bit, then the result
 #: is read).
@@ -112,7 +111,7 @@ def build(learner) -> Module:
     return _Build(learner).m
 
 
-class _Build:
+class _Build(ArchBuild):
     """One elaboration: the stages, each a method, over shared signals (``self``)."""
 
     def __init__(self, learner):
@@ -309,14 +308,6 @@ class _Build:
                                         last_nz))
 
     # --- control ---------------------------------------------------------------------
-
-    def higher(self):
-        """A transaction that goes before an experience is offered."""
-        io = self.io
-        return self.regs.clear_pending | io.cfg.valid | io.load.valid | io.dump_req.valid
-
-    def s_ok(self, s):
-        return s < self.cfg.n_states
 
     def control(self):
         """The state machine, one method per run of states."""

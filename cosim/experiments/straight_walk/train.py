@@ -22,15 +22,8 @@ from gaitcore.cosim.experiments.straight_walk.episode import run_episode
 from gaitcore.cosim.experiments.straight_walk.plant import Plant
 from gaitcore.cosim.experiments.straight_walk.report import write_report
 from gaitcore.cosim.experiments.straight_walk.settings import (
-    LEGACY_TARGET_BAND_CM,
-    TRAIN_BACKENDS,
-    controller_config,
-    episode_seed,
-    epsilon_at,
-    field_of,
-    robot_instance,
-    write_qtable,
-)
+    LEGACY_TARGET_BAND_CM, TRAIN_BACKENDS, controller_config, episode_seed, epsilon_at,
+    field_of, robot_instance, write_qtable)
 from gaitcore.cosim.loop.ports import ModelPort, run_sync
 from gaitcore.sim.humanoid.walker import WALK_GAIT
 

@@ -17,11 +17,7 @@ from gaitcore.cosim.experiments import runfolder
 from gaitcore.cosim.experiments.straight_walk.jobs import walk_on
 from gaitcore.cosim.experiments.straight_walk.report import draw_field
 from gaitcore.cosim.experiments.straight_walk.settings import (
-    LEGACY_TARGET_BAND_CM,
-    field_of,
-    read_qtable,
-    robot_instance,
-)
+    LEGACY_TARGET_BAND_CM, field_of, read_qtable, robot_instance)
 from gaitcore.files import atomic_write_json, ensure_out_dir
 from gaitcore.plots import pyplot, save_png
 from gaitcore.sim.platform.field import DEFAULT_FIELD

@@ -1,6 +1,6 @@
 <mujoco model="gaitcore_humanoid scene">
-  <!-- The robot alone on a flat floor (the same world as gaitcore.sim.robot.add_floor).
-       The training field, gantry and rope are built by gaitcore.sim.scene. -->
+  <!-- The robot alone on a flat floor (the same world as gaitcore.sim.humanoid.robot.add_floor).
+       The training field, gantry and rope are built by gaitcore.sim.platform.scene. -->
   <include file="robot.xml"/>
   <worldbody>
     <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true"/>
