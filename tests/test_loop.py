@@ -7,6 +7,7 @@ MuJoCo loop inside the cocotb test) give bit-identical servo commands, actions a
 ``float`` stays within one servo position of ``fixed``.
 """
 
+import io
 import json
 import os
 import signal
@@ -19,6 +20,7 @@ import numpy as np
 import pytest
 
 from gaitcore.cli import main
+from gaitcore.cosim.experiments import runfolder
 from gaitcore.cosim.experiments.straight_walk.jobs import walk_on
 from gaitcore.cosim.loop.hardware import run_in_amaranth
 from gaitcore.cosim.experiments.straight_walk.settings import read_qtable, write_qtable
@@ -139,8 +141,14 @@ def reference_run(tmp_path_factory):
 def test_run_folder_contents(reference_run):
     for name in ("episodes.json", "episodes.csv", "qtable.csv", "report.md",
                  "paths_by_stage.png", "learning_curves.png", "qtable_heatmap.png",
-                 "checkpoint.json", "checkpoint.npz", "settings.json", "stages.json"):
+                 "checkpoint.npz", "settings.json", "stages.json"):
         assert (reference_run / name).is_file(), name
+    # One checkpoint file: its meta travels inside it, so a kill cannot split the two.
+    assert not (reference_run / "checkpoint.json").exists()
+    meta, arrays = runfolder.load_checkpoint(reference_run)
+    assert meta["episodes_done"] == 3 and len(meta["rows"]) == 3
+    np.testing.assert_array_equal(Q_FMT.to_int(arrays["q"]) if arrays["q"].dtype.kind == "f"
+                                  else arrays["q"], read_qtable(reference_run / "qtable.csv"))
     rows = json.loads((reference_run / "episodes.json").read_text())
     assert [r["episode"] for r in rows] == [0, 1, 2]
     assert all(r["outcome"] == "timeout" and r["ticks"] == 200 for r in rows)
@@ -161,26 +169,51 @@ def test_resume_equals_uninterrupted(reference_run, tmp_path):
                                   read_qtable(reference_run / "qtable.csv"))
 
 
-def test_kill_minus_nine_loses_at_most_the_episode_in_flight(reference_run, tmp_path):
+def _strip_wall(rows):
+    return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+
+
+def test_kill_minus_nine_mid_run_resumes_to_the_uninterrupted_run(reference_run, tmp_path):
+    """Killed strictly mid-run (after an episode, before the last), the resumed run equals
+    the uninterrupted one bit for bit: every episode's figures and the final Q-table."""
     out = tmp_path / "killed"
     cmd = [sys.executable, "-m", "gaitcore", "train", "--episodes", "3", "--out", str(out),
            *TRAIN]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    ckpt = out / "checkpoint.json"
     deadline = time.time() + 300
-    while time.time() < deadline and proc.poll() is None:
-        if ckpt.exists() and json.loads(ckpt.read_text())["episodes_done"] >= 1:
-            break
-        time.sleep(0.05)
+    done = 0
+    while time.time() < deadline and proc.poll() is None and done < 1:
+        if runfolder.has_checkpoint(out):
+            done = runfolder.load_checkpoint(out)[0]["episodes_done"]
+        time.sleep(0.02)
+    assert proc.poll() is None, "the run ended before it could be killed mid-run"
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    done = json.loads(ckpt.read_text())["episodes_done"]
-    assert 1 <= done <= 3
+    done = runfolder.load_checkpoint(out)[0]["episodes_done"]
+    assert 1 <= done < 3
     assert train_cli(out, 3, "--resume") == 0
     ref = json.loads((reference_run / "episodes.json").read_text())
     got = json.loads((out / "episodes.json").read_text())
-    assert [r["outcome"] for r in got] == [r["outcome"] for r in ref]
-    assert [r["end_x_m"] for r in got] == [r["end_x_m"] for r in ref]
+    assert _strip_wall(got) == _strip_wall(ref)
+    np.testing.assert_array_equal(read_qtable(out / "qtable.csv"),
+                                  read_qtable(reference_run / "qtable.csv"))
+
+
+def test_a_two_file_checkpoint_of_an_older_run_resumes(reference_run, tmp_path):
+    """Run folders from before the one-file checkpoint (meta in checkpoint.json) resume."""
+    out = tmp_path / "legacy"
+    assert train_cli(out, 2) == 0
+    meta, arrays = runfolder.load_checkpoint(out)
+    buf = io.BytesIO()
+    np.savez(buf, allow_pickle=True, **arrays)
+    (out / "checkpoint.npz").write_bytes(buf.getvalue())
+    (out / "checkpoint.json").write_text(json.dumps(meta))
+    assert train_cli(out, 3, "--resume") == 0
+    assert not (out / "checkpoint.json").exists()
+    ref = json.loads((reference_run / "episodes.json").read_text())
+    assert _strip_wall(json.loads((out / "episodes.json").read_text())) == _strip_wall(ref)
+    np.testing.assert_array_equal(read_qtable(out / "qtable.csv"),
+                                  read_qtable(reference_run / "qtable.csv"))
 
 
 def test_resume_with_other_settings_refused(reference_run, capsys):

@@ -1,11 +1,13 @@
 """The run folder every experiment writes: settings, checkpoints, per-episode figures.
 
 A run folder holds everything a run is: ``settings.json`` (what was asked for; a resume
-with other settings is refused), a checkpoint (``checkpoint.npz`` with the arrays, then
-``checkpoint.json`` with the rest, each written atomically after every episode), the
-per-episode figures (``episodes.json`` and ``episodes.csv``) and whatever the experiment
-adds (plots, tables, ``report.md``).  Every file is written atomically
-(:mod:`gaitcore.files`), so a killed run leaves complete files only.
+with other settings is refused), the checkpoint ``checkpoint.npz`` (one file: the arrays and,
+as JSON in its ``meta`` entry, the rest; written atomically after every episode, so a kill
+leaves the last checkpoint or the one before, never a mix), the per-episode figures
+(``episodes.json`` and ``episodes.csv``) and whatever the experiment adds (plots, tables,
+``report.md``).  Every file is written atomically (:mod:`gaitcore.files`), so a killed run
+leaves complete files only.  A folder from before the one-file checkpoint (its meta in
+``checkpoint.json`` beside the arrays) still resumes; its next checkpoint is one file.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import numpy as np
 from gaitcore.files import atomic_write_bytes, atomic_write_json, atomic_write_text, ensure_out_dir
 
 __all__ = ["SETTINGS_FILE", "prepare", "save_checkpoint", "load_checkpoint",
-           "has_checkpoint", "write_rows", "write_csv"]
+           "has_checkpoint", "write_rows", "write_csv", "CHECKPOINT_FILE"]
 
 SETTINGS_FILE = "settings.json"
 
@@ -52,25 +54,36 @@ def prepare(out: Path, settings: dict, resume: bool, defaults: dict | None = Non
     return False
 
 
+CHECKPOINT_FILE = "checkpoint.npz"
+#: The meta of a checkpoint written before the one-file form (read, never written).
+LEGACY_META_FILE = "checkpoint.json"
+
+
 def has_checkpoint(out: Path) -> bool:
-    return (Path(out) / "checkpoint.json").exists()
+    return (Path(out) / CHECKPOINT_FILE).exists()
 
 
 def save_checkpoint(out: Path, meta: dict, arrays: dict) -> None:
-    """Write the checkpoint: ``arrays`` (NumPy, object arrays allowed) and ``meta`` (JSON)."""
+    """Write the checkpoint, one file replaced atomically: ``arrays`` (NumPy, object arrays
+    allowed) and ``meta`` (JSON-able)."""
+    if "meta" in arrays:
+        raise ValueError("save_checkpoint: 'meta' is the checkpoint's own entry")
     out = Path(out)
     buf = io.BytesIO()
-    np.savez(buf, allow_pickle=True, **arrays)
-    atomic_write_bytes(out / "checkpoint.npz", buf.getvalue())
-    atomic_write_json(out / "checkpoint.json", meta)
+    np.savez(buf, allow_pickle=True, meta=np.array(json.dumps(meta)), **arrays)
+    atomic_write_bytes(out / CHECKPOINT_FILE, buf.getvalue())
+    (out / LEGACY_META_FILE).unlink(missing_ok=True)
 
 
 def load_checkpoint(out: Path) -> tuple[dict, dict]:
     """The checkpoint's ``(meta, arrays)``."""
     out = Path(out)
-    meta = json.loads((out / "checkpoint.json").read_text())
-    with np.load(out / "checkpoint.npz", allow_pickle=True) as z:
-        arrays = {k: z[k] for k in z.files}
+    with np.load(out / CHECKPOINT_FILE, allow_pickle=True) as z:
+        arrays = {k: z[k] for k in z.files if k != "meta"}
+        if "meta" in z.files:
+            meta = json.loads(str(z["meta"]))
+        else:
+            meta = json.loads((out / LEGACY_META_FILE).read_text())
     return meta, arrays
 
 

@@ -1,8 +1,8 @@
 """Learning to walk straight (paper 000): Q-learning in closed loop with the MuJoCo humanoid.
 
 A run lives in its run folder (:mod:`gaitcore.cosim.experiments.runfolder`): the settings,
-a checkpoint after every episode (the learner's table, traces, timer and LFSR, and the
-episodes done), ``episodes.csv`` / ``episodes.json`` (per-episode metrics), the final
+a one-file checkpoint after every episode (the learner's table, traces, timer and LFSR, and
+the episodes done), ``episodes.csv`` / ``episodes.json`` (per-episode metrics), the final
 ``qtable.csv``, the plots and ``report.md`` (:mod:`.report`).  An interrupted run (Ctrl-C
 or ``kill -9``) resumes and loses at most the episode in flight: every episode is a function
 of the checkpoint and the episode's own seed, so a resumed run equals an uninterrupted one.
