@@ -6,6 +6,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 JOBS   ?= 2
+TESTS  ?= tests
 
 .PHONY: demo test test-slow synth bench docs tools venv clean
 
@@ -27,9 +28,11 @@ demo: venv tools
 	$(BIN)/gaitcore demo --out runs/demo
 
 # The default test run (under ~20 minutes on 2 cores).
+# Under CI=true every simulator is required and "no tests collected" (pytest's exit 5) fails.
 test: venv tools
-	. scripts/env.sh && $(BIN)/python -m pytest -n $(JOBS) -m "not slow and not synth" tests; \
-	  rc=$$?; if [ $$rc -eq 5 ]; then echo "pytest: no tests collected"; rc=0; fi; exit $$rc
+	. scripts/env.sh && $(BIN)/python -m pytest -n $(JOBS) -m "not slow and not synth" $(TESTS); \
+	  rc=$$?; if [ $$rc -eq 5 ]; then echo "pytest: no tests collected"; \
+	  case "$$CI" in true|1|yes) ;; *) rc=0 ;; esac; fi; exit $$rc
 
 # Long checks: long episodes, full sweeps.
 test-slow: venv tools

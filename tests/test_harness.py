@@ -2,11 +2,13 @@
 really stalls both sides, it catches protocol violations, and its payload packing agrees
 with Amaranth's own layouts."""
 
+import os
 import shutil
+import subprocess
 from pathlib import Path
 
 import pytest
-from amaranth.hdl import Module, Signal, signed, unsigned
+from amaranth.hdl import Module, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 from hypothesis import given, settings
@@ -278,8 +280,34 @@ def test_core_without_streams_is_refused():
 
 
 def test_missing_simulator_skips_with_reason(monkeypatch):
+    monkeypatch.delenv("CI", raising=False)
     real = shutil.which
     monkeypatch.setattr(simulators.shutil, "which",
                         lambda exe: None if exe == "verilator" else real(exe))
-    with pytest.raises(pytest.skip.Exception, match="verilator is not on PATH"):
+    with pytest.raises(pytest.skip.Exception, match="Verilator .verilator. is not on PATH"):
         run_cocotb(isqrt_case("harness_skip", good_expected()), "verilator")
+
+
+def test_missing_simulator_fails_in_ci_naming_it(monkeypatch):
+    monkeypatch.setenv("CI", "true")
+    real = shutil.which
+    monkeypatch.setattr(simulators.shutil, "which",
+                        lambda exe: None if exe == "iverilog" else real(exe))
+    with pytest.raises(ValueError, match="Icarus Verilog .iverilog. is not on PATH.*CI"):
+        run_cocotb(isqrt_case("harness_ci_missing", good_expected()), "icarus")
+
+
+@pytest.mark.parametrize("ci, want_ok", [("", True), ("true", False)])
+def test_make_test_with_no_tests_fails_only_in_ci(tmp_path, ci, want_ok):
+    """``make test`` maps pytest's "no tests collected" to success locally, not in CI."""
+    root = Path(__file__).resolve().parents[1]
+    empty = tmp_path / "none"
+    empty.mkdir()
+    (empty / "test_nothing.py").write_text("")
+    env = {k: v for k, v in os.environ.items() if k not in ("CI", "MAKEFLAGS", "MAKELEVEL")}
+    if ci:
+        env["CI"] = ci
+    res = subprocess.run(["make", "-s", "test", f"TESTS={empty}", "JOBS=1"], cwd=root, env=env,
+                         capture_output=True, text=True, timeout=600)
+    assert "no tests collected" in res.stdout, res.stdout + res.stderr
+    assert (res.returncode == 0) is want_ok, res.stdout + res.stderr

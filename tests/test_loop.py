@@ -9,12 +9,10 @@ MuJoCo loop inside the cocotb test) give bit-identical servo commands, actions a
 
 import io
 import json
-import os
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,8 +20,8 @@ import pytest
 from gaitcore.cli import main
 from gaitcore.cosim.experiments import runfolder
 from gaitcore.cosim.experiments.straight_walk.jobs import walk_on
-from gaitcore.cosim.loop.hardware import run_in_amaranth
 from gaitcore.cosim.experiments.straight_walk.settings import read_qtable, write_qtable
+from gaitcore.cosim.loop.hardware import run_in_amaranth
 from gaitcore.golden.controller import BitTrueController, ControllerConfig, FloatController
 from gaitcore.golden.learner import Q_FMT, Algorithm, Kind, LearnerParams
 from gaitcore.golden.shared.actions import ACTION_PHI
@@ -276,9 +274,14 @@ def test_walk_refuses_a_bad_qtable(tmp_path, capsys, content, message):
     assert message in capsys.readouterr().err
 
 
-def test_walk_unknown_backend_refused(tmp_path):
-    with pytest.raises(SystemExit):
+def test_walk_unknown_backend_refused(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
         main(["walk", "--backend", "fpga", "--qtable", "x.csv", "--out", str(tmp_path)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "--backend" in err and "invalid choice: 'fpga'" in err
+    assert all(b in err for b in ("float", "fixed", "amaranth", "icarus", "verilator"))
+    assert not any(tmp_path.iterdir())   # refused before anything was written
 
 
 def test_walk_films(tmp_path, reference_run):

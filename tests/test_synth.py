@@ -1,5 +1,6 @@
 """Synthesis flow: one small-core smoke run in the default suite, every core behind `synth`."""
 
+import matplotlib.image as plt_image
 import pytest
 
 from gaitcore.cosim.rtl import synth
@@ -95,6 +96,13 @@ def test_plot_draws_every_core(tmp_path):
     path = tmp_path / "synth.png"
     synth.plot(rows, synth.Target(), path)
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    img = plt_image.imread(path)[..., :3]
+    assert img.shape[0] > 300 and img.shape[1] > 800
+    # The fmax bars: green for the core that meets the clock, red for the one that does not.
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    green = (g > 0.4) & (r < 0.3) & (b < 0.3)      # tab:green (0.17, 0.63, 0.17)
+    red = (r > 0.7) & (g < 0.25) & (b < 0.25)       # tab:red (0.84, 0.15, 0.16)
+    assert green.sum() > 500 and red.sum() > 500
 
 
 def test_missing_tool_says_how_to_install(monkeypatch):

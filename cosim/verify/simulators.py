@@ -35,7 +35,7 @@ from cocotb_tools.runner import Icarus, Runner, get_runner
 from gaitcore.cosim.rtl.verilog import VERILATOR_WAIVERS, write_core
 from gaitcore.files import atomic_write_text
 
-__all__ = ["simulate", "SIMULATORS", "TOPLEVEL", "TIMESCALE", "CLOCK_NS", "RESET_CYCLES", "Build", "require", "build", "run_test",
+__all__ = ["simulate", "in_ci", "SIMULATORS", "TOPLEVEL", "TIMESCALE", "CLOCK_NS", "RESET_CYCLES", "Build", "require", "build", "run_test",
            "build_root", "case_dir", "folder_lock", "waves_requested", "icarus_time_zero",
            "verilator_make_env"]
 
@@ -51,6 +51,15 @@ CLOCK_NS = 10
 RESET_CYCLES = 3
 
 _EXECUTABLE = {"icarus": "iverilog", "verilator": "verilator"}
+_NAME = {"icarus": "Icarus Verilog", "verilator": "Verilator"}
+#: Marks the skip of a cocotb test for a missing simulator (the test summary counts them).
+MISSING = "is not on PATH"
+
+
+def in_ci() -> bool:
+    """True under continuous integration (``CI`` set to ``true`` or ``1``, as CI services
+    and ``.ci/run`` do): there every simulator is required."""
+    return os.environ.get("CI", "").lower() in ("true", "1", "yes")
 
 
 def simulate(design, *testbenches, vcd=None) -> None:
@@ -70,8 +79,9 @@ def simulate(design, *testbenches, vcd=None) -> None:
 def require(simulator: str) -> None:
     """Check that ``simulator`` is one we run and that its tool is on PATH.
 
-    A missing tool is a printed skip under pytest and a ``ValueError`` elsewhere (the CLI
-    reports it as one line, exit 2).
+    A missing tool is an error naming it (``ValueError``; the CLI reports it as one line,
+    exit 2), also under pytest when :func:`in_ci`; a developer's local pytest run skips the
+    test instead, with the reason, and the run's summary line counts those skips.
     """
     if simulator not in SIMULATORS:
         raise ValueError(f"simulator must be one of {', '.join(SIMULATORS)}, got "
@@ -79,8 +89,10 @@ def require(simulator: str) -> None:
     exe = _EXECUTABLE[simulator]
     if shutil.which(exe) is not None:
         return
-    reason = (f"{exe} is not on PATH (Icarus: apt-get install iverilog; Verilator: "
-              f". scripts/env.sh after installing gaitcore[verilator])")
+    reason = (f"{_NAME[simulator]} ({exe}) {MISSING} (Icarus: apt-get install iverilog; "
+              f"Verilator: . scripts/env.sh after installing gaitcore[verilator])")
+    if in_ci():
+        raise ValueError(f"{reason}; CI requires every simulator")
     if "pytest" in sys.modules:
         import pytest  # only under pytest, which is then already loaded
 
