@@ -5,7 +5,8 @@ exploration rate.  This module is the job module of :mod:`gaitcore.cosim.loop.ba
 :func:`run` runs a job on any port — a model, the Amaranth simulator of the top-level core,
 or its Verilog under cocotb, where it runs inside the cocotb test with MuJoCo in the same
 process — and returns per-episode metrics, the actions, optionally every servo command, and
-the final Q-table, so that backends can be compared bit for bit.  :func:`walk_on` runs a
+the final Q-table (with ``record_tables``, the table after every episode too), so that
+backends can be compared bit for bit.  :func:`walk_on` runs a
 job on a backend by name.
 """
 
@@ -50,7 +51,7 @@ async def run(port, job: dict) -> dict:
                   render_size=(480, 640) if video else None,
                   field=run_settings.field_of(job["settings"]))
     recorder = VideoRecorder(plant, video, label=job.get("label", "")) if video else None
-    rows, actions, goals, paths = [], [], [], []
+    rows, actions, goals, paths, tables = [], [], [], [], []
     progress = job.get("progress")
     if progress:
         # The simulator process writes how far it is, for the launching process's bar.
@@ -77,13 +78,16 @@ async def run(port, job: dict) -> dict:
             paths.append(res.path)
             if res.goals is not None:
                 goals.append(res.goals)
+            if job.get("record_tables"):
+                tables.append(np.asarray(await port.dump_table(), dtype=np.int64))
     finally:
         if recorder is not None:
             recorder.close()
         plant.close()
     q = await port.dump_table()
     return {"rows": rows, "actions": actions, "goals": goals, "paths": paths,
-            "q": np.asarray(q, dtype=np.int64), "wall_s": time.perf_counter() - t0}
+            "tables": tables, "q": np.asarray(q, dtype=np.int64),
+            "wall_s": time.perf_counter() - t0}
 
 
 class VideoRecorder:
