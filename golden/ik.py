@@ -116,7 +116,8 @@ def leg_ik(L, yaw=0.0, geom: LegGeometry = DEFAULT_LEG, *, roll: str = "exact"):
         ``(Lx, Ly, Lz)`` in metres, ``Lz > 0`` the vertical hip-to-ankle distance (see the
         module docstring).
     yaw : array_like, broadcastable to ``L[..., 0]``
-        Hip yaw in radians (the gait's turning oscillator for this leg).
+        Hip yaw in radians (the gait's turning oscillator for this leg); the hip-yaw joint
+        angle is this wrapped to ``[-pi, pi)``, as the core's binary angle wraps.
     geom : LegGeometry
         Leg dimensions (thigh ``l_t``, calf ``l_c``).
     roll : {"exact", "paper"}
@@ -190,7 +191,9 @@ def leg_ik(L, yaw=0.0, geom: LegGeometry = DEFAULT_LEG, *, roll: str = "exact"):
     # eq. 3 / 6
     theta_a = np.arctan2(knee_x - lxs, lzs - knee_z)
 
-    angles = np.stack([yaw.astype(np.float64), theta_roll, theta_h, theta_k, theta_a,
+    # A joint angle is an angle: the hip yaw wraps to [-pi, pi), as the core's binary angle.
+    yaw_joint = np.mod(yaw.astype(np.float64) + np.pi, 2 * np.pi) - np.pi
+    angles = np.stack([yaw_joint, theta_roll, theta_h, theta_k, theta_a,
                        theta_roll], axis=-1)
     return angles, unreachable
 

@@ -205,3 +205,22 @@ def test_bad_geometry_and_side():
         goal_to_angle(np.full(6, 4096), "L")
     with pytest.raises(ValueError, match="must be \\+1 or -1"):
         ServoMap(signs={"L": (2,) * 6, "R": (1,) * 6}, offsets=DEFAULT_SERVO_MAP.offsets)
+
+
+@pytest.mark.parametrize("yaw", [3.5, -3.5, math.pi, 7.0, -2 * math.pi + 0.1])
+def test_yaw_wraps_like_the_cores_binary_angle(yaw):
+    """The hip-yaw joint angle wraps to [-pi, pi): the float model, the bit-true model and
+    the core agree on a yaw past half a turn (it was 4095, the clipped goal, against 234)."""
+    from gaitcore.golden.ik_bittrue import (DEFAULT_IK, angle_codes_to_rad, ik_bittrue,
+                                            quantize_inputs)
+    L = np.array([0.01, -0.005, 0.19])
+    angles, _ = leg_ik(L, yaw)
+    want = math.remainder(yaw, 2 * math.pi)
+    want = -math.pi if want == math.pi else want
+    assert angles[0] == pytest.approx(want, abs=1e-12)
+    assert -math.pi <= angles[0] < math.pi
+    np.testing.assert_allclose(forward_kinematics(angles), L, atol=1e-9)
+    codes = ik_bittrue(DEFAULT_IK, *quantize_inputs(DEFAULT_IK, L[None], yaw))
+    bt = angle_codes_to_rad(DEFAULT_IK, codes["angles"])[0]
+    assert abs(math.remainder(bt[0] - angles[0], 2 * math.pi)) < 1e-5
+    assert abs(int(angle_to_goal(angles, "L")[0]) - int(codes["goals"][0][0])) <= 1
