@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from gaitcore.cosim.bench.cordic import measure_timing
-from gaitcore.cosim.verify.harness import StreamCase, run_amaranth, run_cocotb
+from gaitcore.cosim.verify.harness import StreamCase, run_amaranth, run_backends
 from gaitcore.golden.cordic import (DEFAULT_CONFIG, CordicConfig, Mode, angle_error,
                                     cordic_bittrue)
 from gaitcore.golden.cordic_accuracy import DIV_MIN_DIVISOR, atan2_bound_deg
@@ -107,13 +107,15 @@ def test_latency_and_throughput(arch):
 
 
 @pytest.mark.parametrize("arch", ["pipelined", "iterative"])
-def test_icarus(arch):
-    run_cocotb(make_case(DEFAULT_CONFIG, arch, 200, seed=8), simulator="icarus", seed=9)
+def test_icarus_cycle_by_cycle_as_amaranth(arch):
+    outs = run_backends(make_case(DEFAULT_CONFIG, arch, 200, seed=8), ("amaranth", "icarus"),
+                        seed=9)
+    assert len(outs["icarus"].stats["out_cycles"]) > 200   # the cases' edges too
 
 
-def test_verilator():
-    run_cocotb(make_case(DEFAULT_CONFIG, "pipelined", 300, seed=10), simulator="verilator",
-               seed=11)
+def test_verilator_cycle_by_cycle_as_amaranth():
+    run_backends(make_case(DEFAULT_CONFIG, "pipelined", 300, seed=10),
+                 ("amaranth", "verilator"), seed=11)
 
 
 @pytest.mark.parametrize("kw, match", [

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from gaitcore.cosim.bench.ik import stimulus, stream_case
-from gaitcore.cosim.verify.harness import run_amaranth, run_cocotb
+from gaitcore.cosim.verify.harness import run_amaranth, run_backends, run_cocotb
 from gaitcore.golden.cordic import angle_error
 from gaitcore.golden.ik_bittrue import DEFAULT_IK, angle_codes_to_rad, ik_float, quantize_inputs
 from gaitcore.golden.shared.geometry import JOINTS
@@ -85,8 +85,8 @@ def test_amaranth_one_lane_pipelined_and_three_lanes():
 
 def test_cocotb_icarus():
     codes, side = mixed_codes(150, seed=31)
-    outs = run_cocotb(stream_case(DEFAULT_IK, "pipelined", codes, side, "ik_icarus"),
-                      simulator="icarus", seed=6)
+    outs = run_backends(stream_case(DEFAULT_IK, "pipelined", codes, side, "ik_icarus"),
+                        ("amaranth", "icarus"), seed=6)["icarus"]
     check_against_float(codes, side, outs)
 
 
@@ -96,16 +96,16 @@ def test_cocotb_verilator():
     raw, raw_side = raw_codes(100, seed=42)
     codes = np.concatenate([codes, raw], axis=1)
     side = np.concatenate([side, raw_side])
-    run_cocotb(stream_case(DEFAULT_IK, "pipelined", codes, side, "ik_verilator"),
-               simulator="verilator", seed=7)
+    run_backends(stream_case(DEFAULT_IK, "pipelined", codes, side, "ik_verilator"),
+                 ("amaranth", "verilator"), seed=7)
 
 
 def test_cocotb_icarus_iterative():
     """Also the regression test of the Icarus time-zero fix (cosim.verilog.icarus_time_zero):
     without it the iterative CORDIC's first operation iterates on X."""
     codes, side = mixed_codes(10, seed=33)
-    run_cocotb(stream_case(DEFAULT_IK, "iterative", codes, side, "ik_icarus_iterative"),
-               simulator="icarus", seed=8)
+    run_backends(stream_case(DEFAULT_IK, "iterative", codes, side, "ik_icarus_iterative"),
+                 ("amaranth", "icarus"), seed=8)
 
 
 @pytest.mark.slow

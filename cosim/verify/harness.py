@@ -44,8 +44,8 @@ from amaranth.sim import Simulator
 from gaitcore.cosim.verify import simulators
 from gaitcore.cosim.verify.payload import PayloadCodec
 
-__all__ = ["StreamCase", "run_amaranth", "run_cocotb", "HarnessError", "Outputs",
-           "StreamBench", "CASE_ENV"]
+__all__ = ["StreamCase", "run_amaranth", "run_cocotb", "run_backends", "HarnessError",
+           "Outputs", "StreamBench", "CASE_ENV"]
 
 #: Environment variable through which the cocotb test finds its case file.
 CASE_ENV = "GAITCORE_STREAM_CASE"
@@ -467,3 +467,33 @@ def _run_cocotb_in(case: StreamCase, simulator: str, prep: _Prepared, folder: Pa
 
     return _finish(case, simulator, prep, res["outputs"], res["stats"], res["sim_seconds"],
                    res["errors"], rerun, vcd_path if waves else None)
+
+
+def run_backends(case: StreamCase, backends=("amaranth", "icarus", "verilator"),
+                 seed: int = 0, in_stall: float = 0.3, out_stall: float = 0.3, *,
+                 idle_limit: int = 1000) -> dict[str, Outputs]:
+    """Run ``case`` on each backend with the same seed; return the outputs by backend.
+
+    Each run is checked as :func:`run_amaranth` / :func:`run_cocotb` check it; then the
+    backends are held to one another cycle by cycle: every input must be taken, and every
+    output offered and taken, at the same clock on each (the bench makes the same
+    valid/ready pattern on all of them), so a core whose timing differs between the
+    Amaranth simulator and its Verilog fails here even when its values agree.
+    """
+    outs = {}
+    kw = {"seed": seed, "in_stall": in_stall, "out_stall": out_stall,
+          "idle_limit": idle_limit}
+    for b in backends:
+        outs[b] = (run_amaranth(case, **kw) if b == "amaranth"
+                   else run_cocotb(case, simulator=b, **kw))
+    first, *rest = backends
+    for b in rest:
+        for key in ("in_cycles", "out_cycles", "cycles"):
+            got, want = outs[b].stats[key], outs[first].stats[key]
+            if got != want:
+                k = next((i for i, (g, w) in enumerate(zip(got, want)) if g != w),
+                         min(len(got), len(want)))
+                raise HarnessError(
+                    f"case {case.name}: {key} differ between {first} and {b} (first at "
+                    f"transaction {k}: {want[k:k + 1]} against {got[k:k + 1]})", [key], None)
+    return outs
