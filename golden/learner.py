@@ -291,8 +291,11 @@ class LearnerFloat:
         self.timer += operator.index(n)
 
     def restart_timer(self) -> None:
-        """An episode begins: the timer to 0 (a timed-out episode's ticks do not carry)."""
+        """An episode begins: the timer to 0 and no traces (a timed-out episode's ticks
+        and pairs do not carry into the next)."""
         self.timer = 0
+        self.trace_list = []
+        self.e = np.zeros_like(self.e)
 
     def act(self, s: int) -> tuple[int, bool]:
         """Epsilon-greedy action for state ``s``: ``(a, explored)``."""

@@ -19,6 +19,10 @@ Step by step what :mod:`gaitcore.hdl.learner` computes (codes in the formats of
 * episode timer: counts ticks, saturates at its rail, restarts at each terminal (after
   its reward is taken), at a clear and when an episode begins (:meth:`restart_timer`,
   so an episode that ended by timeout leaves nothing in the next one's 60/t).
+* an episode's beginning also empties the trace list: a timed-out episode ends with no
+  terminal to cut its traces, and the robot is carried back, so the next episode's TD
+  errors say nothing about its pairs.  At every episode boundary the learner's state is
+  then the table and the LFSR alone, which is what a run resumes from.
 """
 
 from __future__ import annotations
@@ -91,8 +95,11 @@ class LearnerBitTrue:
         self.timer = min(self.timer + operator.index(n), TIMER_FMT.max_int)
 
     def restart_timer(self) -> None:
-        """An episode begins (the core's ``restart`` strobe): the timer to 0."""
+        """An episode begins (the core's ``restart`` strobe): the timer to 0 and the trace
+        list emptied (a timed-out episode's pairs earn nothing from the next one's TD
+        errors)."""
         self.timer = 0
+        self.trace_list = []
 
     def reseed(self, seed: int) -> None:
         self.lfsr = lfsr.check_seed(seed)

@@ -235,6 +235,25 @@ def test_restart_forgets_a_timed_out_episode(arch):
 
 
 @arch_param
+def test_restart_empties_the_traces(arch):
+    """Watkins Q(lambda): a rewarded pair leaves a trace (the next action is greedy, no cut);
+    after the restart strobe the next episode's update moves only its own pair, where
+    without the restart the old pair would share its TD error.  The strobe comes right
+    behind the first experience, while its update is still in flight."""
+    p = LearnerParams(alpha=0.5, gamma=0.5, lam=1.0, algorithm=Algorithm.WATKINS)
+    one = Q_FMT.to_int(1.0)
+    first = ("exp", Experience(1, 2, Kind.GIVEN, 3, 0, r=one))
+    second = ("exp", Experience(5, 5, Kind.GIVEN, 6, 0, r=one))
+    out = check(SMALL, param_ops(p) + [first, ("restart",), second], "restart", arch=arch)
+    _, carried, _ = expected(SMALL, param_ops(p) + [first, second])
+    _, alone, _ = expected(SMALL, param_ops(p) + [first])
+    assert out.table[1, 2] == alone[1, 2] == Q_FMT.to_int(0.5)
+    assert out.table[5, 5] == carried[5, 5] == Q_FMT.to_int(0.5)
+    assert carried[1, 2] > alone[1, 2]        # the trace would have carried over
+    assert np.count_nonzero(out.table) == 2
+
+
+@arch_param
 def test_recorded_learning_run_replays_bit_exact(arch):
     """A short learning run on the grid field: every action the core picks is the one the
     bit-true learner picked, and the tables end equal."""

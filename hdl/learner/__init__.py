@@ -80,8 +80,9 @@ class Learner(wiring.Component):
     clear : In(1)
         Strobe: empty the table and the traces, restart the timer, clear the error flags.
     restart : In(1)
-        Strobe: an episode begins; the timer restarts at 0 (nothing else changes, and a tick
-        in the same clock is not counted).
+        Strobe: an episode begins; the timer restarts at 0 (a tick in the same clock is not
+        counted) and the trace list empties once the updates in flight are done (until then
+        ``busy`` stays high and experiences wait); the table and the LFSR carry over.
     tick : In(1)
         Episode-timer tick (``config.tick_hz`` per second).
     busy : Out(1)
@@ -183,7 +184,7 @@ class Learner(wiring.Component):
             "clear": {"format": None, "unit": "strobe",
                       "meaning": "empty table and traces, restart timer, clear errors"},
             "restart": {"format": None, "unit": "strobe",
-                        "meaning": "an episode begins: the timer to 0"},
+                        "meaning": "an episode begins: the timer to 0, the traces emptied"},
             "tick": {"format": None, "unit": "strobe",
                      "meaning": f"episode timer tick, {self._cfg.tick_hz} per second"},
             "busy": {"format": None, "unit": "flag", "meaning": "a transaction is running"},

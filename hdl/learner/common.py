@@ -64,7 +64,21 @@ class ArchBuild:
     def higher(self):
         """A transaction that goes before an experience is offered."""
         io = self.io
-        return self.regs.clear_pending | io.cfg.valid | io.load.valid | io.dump_req.valid
+        return (self.regs.clear_pending | self.regs.flush_pending | io.cfg.valid
+                | io.load.valid | io.dump_req.valid)
+
+    def flush_on_restart(self) -> None:
+        """The restart strobe empties the trace list once no update is in flight: it sets
+        ``flush_pending``, which holds experiences back (:meth:`higher`) until the idle
+        state empties the list (:meth:`flush`).  Call after the state machine,
+        so that a strobe in the clock of a flush keeps the flag up."""
+        with self.m.If(self.io.restart):
+            self.m.d.sync += self.regs.flush_pending.eq(1)
+
+    def flush(self, n_tr) -> None:
+        """The idle state's branch for a pending restart, in its chain of transactions
+        after those of :meth:`higher` and before the experience: the trace list empties."""
+        self.m.d.sync += [n_tr.eq(0), self.regs.flush_pending.eq(0)]
 
     def s_ok(self, s):
         """``s`` is a state of the table."""
@@ -73,7 +87,7 @@ class ArchBuild:
 
 class Registers:
     """The registers both architectures keep: the parameters (at their defaults), the LFSR,
-    the error flags and a pending clear."""
+    the error flags, a pending clear and a pending trace flush (an episode began)."""
 
     def __init__(self):
         defaults = LearnerParams()
@@ -88,6 +102,7 @@ class Registers:
                            name="lfsr")
         self.error = Signal(3, name="error")
         self.clear_pending = Signal(name="clear_pending")
+        self.flush_pending = Signal(name="flush_pending")
 
     def _is(self, which) -> Value:
         """The algorithm register holds one of the algorithms for which ``which`` holds."""

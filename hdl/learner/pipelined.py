@@ -359,8 +359,9 @@ class _Build(ArchBuild):
                              self.regs.error.eq(0)]
                 with m.If(self.clr_i == self.cfg.n_states - 1):
                     m.next = "IDLE"
+        self.flush_on_restart()
 
-        m.d.comb += io.busy.eq(~idle | self.regs.clear_pending)
+        m.d.comb += io.busy.eq(~idle | self.regs.clear_pending | self.regs.flush_pending)
 
     def accept_experience(self, name, chained):
         """F0: take an experience if offered; returns (taken, taken and valid).
@@ -428,6 +429,8 @@ class _Build(ArchBuild):
             m.d.sync += [self.f_sn.eq(io.dump_req.payload.s),
                          self.act_s.eq(io.dump_req.payload.s)]
             m.next = "DUMP1"
+        with m.Elif(regs.flush_pending):
+            self.flush(self.n_tr)
         with m.Elif(take_exp):
             pass
         with m.Elif(io.action_req.valid):

@@ -330,7 +330,8 @@ class _Build(ArchBuild):
             self.update_states()
             self.trace_walk_states()
             self.entry_states()
-        m.d.comb += io.busy.eq(~idle | self.regs.clear_pending)
+        self.flush_on_restart()
+        m.d.comb += io.busy.eq(~idle | self.regs.clear_pending | self.regs.flush_pending)
 
     def state_idle(self):
         m, io, regs = self.m, self.io, self.regs
@@ -361,6 +362,8 @@ class _Build(ArchBuild):
             m.d.sync += [self.act_s.eq(s), self.bad_s.eq(~self.s_ok(s))]
             self.start_scan(Mux(self.s_ok(s), s, 0))
             m.next = "DUMP_SCAN"
+        with m.Elif(regs.flush_pending):
+            self.flush(self.n_tr)
         with m.Elif(io.exp.valid):
             self.accept_experience()
         with m.Elif(io.action_req.valid):
