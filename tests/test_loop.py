@@ -83,49 +83,8 @@ def test_verilator_equals_fixed(fixed_run):
 
 
 # --- the hardware learns in the loop, bit for bit -----------------------------------------
-# Watkins Q(lambda) with traces, exploring, from a random table: every decision after the
-# first of an episode updates the table (its reward is 0, its bootstrap not), so the table
-# changes in every episode; after each one it is dumped and compared.
-
-def learning_job(episodes, ticks, seed=11):
-    job = walk_job(seed=seed, epsilon=0.5, ticks=ticks)
-    job["settings"].update(algorithm="watkins", lam=0.8, gamma=0.95)
-    return dict(job, episodes=episodes, record_tables=True)
-
-
-def assert_same_learning(ref, got, name):
-    assert len(got["tables"]) == len(ref["tables"]) == len(ref["goals"]), name
-    for k in range(len(ref["goals"])):
-        np.testing.assert_array_equal(got["goals"][k], ref["goals"][k], err_msg=f"{name} ep {k}")
-        np.testing.assert_array_equal(got["actions"][k], ref["actions"][k],
-                                      err_msg=f"{name} ep {k}")
-        np.testing.assert_array_equal(got["tables"][k], ref["tables"][k],
-                                      err_msg=f"{name} table after ep {k}")
-
-
-def assert_learnt(run, job):
-    before = np.array(job["qtable"])
-    for k, table in enumerate(run["tables"]):
-        assert np.count_nonzero(table != before) > 0, f"episode {k} changed no entry"
-        before = table
-    assert all(len(a) >= 2 for a in run["actions"])   # at least one update an episode
-
-
-@pytest.mark.parametrize("simulator", ["icarus", "verilator"])
-def test_hardware_learns_in_the_loop_as_the_model(simulator):
-    """Three episodes (start mode and three decisions each) on the Verilog: every servo
-    command, every action and the Q-table after each episode equal the bit-true model's."""
-    job = learning_job(episodes=3, ticks=300)
-    ref = walk_on("fixed", job)
-    assert_learnt(ref, job)
-    assert_same_learning(ref, walk_on(simulator, job), simulator)
-
-
-def test_amaranth_learns_in_the_loop_as_the_model():
-    job = learning_job(episodes=2, ticks=140)
-    ref = walk_on("fixed", job)
-    assert_learnt(ref, job)
-    assert_same_learning(ref, walk_on("amaranth", job), "amaranth")
+# Learning in the loop on every backend, a training run with target and danger endings:
+# tests/test_train_hardware.py.
 
 
 @pytest.mark.parametrize("algorithm", [Algorithm.Q, Algorithm.SARSA_LAMBDA])

@@ -28,12 +28,15 @@ JOB_ENV = "GAITCORE_HIL_JOB"
 
 
 def _with_progress(fn, progress: Path, job: dict) -> None:
-    """Run ``fn`` (the simulator, in this process's thread) with a bar over the ticks the
-    cocotb side reports (its own output goes to the simulator log)."""
-    total = int(job.get("max_ticks", 6000)) * int(job.get("episodes", 1))
+    """Run ``fn`` (the simulator, in this process's thread) with a bar over what the cocotb
+    side reports (its own output goes to the simulator log): ticks, or the job's own
+    ``progress_unit`` out of ``progress_total`` (from ``progress_initial``)."""
+    total = int(job.get("progress_total",
+                        int(job.get("max_ticks", 6000)) * int(job.get("episodes", 1))))
     worker = threading.Thread(target=fn)
     worker.start()
-    with tqdm(total=total, unit="tick", desc=f"{job.get('simulator')} in the loop",
+    with tqdm(total=total, initial=int(job.get("progress_initial", 0)),
+              unit=job.get("progress_unit", "tick"), desc=f"{job.get('simulator')} in the loop",
               disable=not job.get("show_progress", True), mininterval=1.0) as bar:
         while worker.is_alive():
             worker.join(timeout=1.0)
@@ -59,7 +62,7 @@ def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
         if result.exists():
             result.unlink()
         progress = folder / "progress.txt"
-        progress.write_text("0")
+        progress.write_text(str(job.get("progress_initial", 0)))
         job = dict(job, result=str(result), simulator=simulator, progress=str(progress))
         job_file = folder / "job.json"
         job_file.write_text(json.dumps(job))
@@ -73,4 +76,8 @@ def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
         if not result.exists():
             raise RuntimeError(f"the {simulator} closed-loop run left no result; see "
                                f"{folder / 'sim.log'}")
-        return load_result(result)
+        out = load_result(result)
+        if "error" in out:
+            raise RuntimeError(f"{simulator} closed-loop job failed: {out['error']} (log: "
+                               f"{folder / 'sim.log'})")
+        return out

@@ -9,6 +9,9 @@ from __future__ import annotations
 
 import json
 import os
+import threading
+import time
+import traceback
 
 import cocotb
 from cocotb.clock import Clock
@@ -24,8 +27,22 @@ from gaitcore.cosim.verify.simulators import CLOCK_NS, RESET_CYCLES
 from gaitcore.hdl.controller import Controller
 
 
+def exit_when_orphaned(poll_s: float = 0.5) -> None:
+    """End this simulator process when the process that launched it is gone (killed): a
+    job left running would go on writing the run folder beside the resumed run."""
+    parent = os.getppid()
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(poll_s)
+        os._exit(3)
+
+    threading.Thread(target=watch, daemon=True, name="orphan-watch").start()
+
+
 @cocotb.test()
 async def closed_loop(dut):
+    exit_when_orphaned()
     job = json.loads(open(os.environ[JOB_ENV]).read())
     module = job_module(job)
     cocotb.start_soon(Clock(dut.clk, CLOCK_NS, unit="ns").start())
@@ -40,5 +57,11 @@ async def closed_loop(dut):
     dut.rst.value = 0
     await RisingEdge(dut.clk)
     port = HardwarePort(CocotbBus(dut, component), module.controller_config(job))
-    result = await module.run(port, job)
+    try:
+        result = await module.run(port, job)
+    except Exception as exc:
+        # The launcher reports it (the simulator's own log holds the traceback too).
+        save_result(job["result"], {"error": f"{type(exc).__name__}: {exc}",
+                                    "traceback": traceback.format_exc()})
+        raise
     save_result(job["result"], result)

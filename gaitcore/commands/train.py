@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from gaitcore.cosim.experiments.straight_walk.settings import (
-    ALGORITHMS, LEGACY_TARGET_BAND_CM, settings_from_args)
+    ALGORITHMS, LEGACY_TARGET_BAND_CM, START_CM, TARGET_LINE_CM, settings_from_args)
 from gaitcore.cosim.experiments.straight_walk.train import train
 from gaitcore.cosim.loop.ports import BACKENDS
 
@@ -19,7 +19,10 @@ __all__ = ["configure", "run"]
 def configure(parser):
     parser.add_argument("--episodes", type=int, required=True, help="episodes to run in all")
     parser.add_argument("--backend", default="fixed", choices=BACKENDS,
-                        help="controller model: fixed (bit-true, default) or float")
+                        help="controller: fixed (bit-true model, default), float, or the "
+                             "core itself, learning in the loop: amaranth (its simulator), "
+                             "icarus or verilator (its Verilog), checked at every tick "
+                             "against the bit-true model")
     parser.add_argument("--robot", default="default",
                         help="robot instance: a name in sim/humanoid/robots or a TOML path")
     parser.add_argument("--seed", type=int, default=1, help="run seed (default 1)")
@@ -45,6 +48,12 @@ def configure(parser):
                         help="target region across the field past the target line, "
                              "LO <= y < HI in cm (default 34 85: three cells; 51 68 is "
                              "the one cell centred on the start row)")
+    parser.add_argument("--target-line", type=float, default=TARGET_LINE_CM, metavar="CM",
+                        help=f"target line x in cm (default {TARGET_LINE_CM:g}, the paper's; "
+                             f"nearer the start, episodes are shorter)")
+    parser.add_argument("--start", type=float, nargs=2, default=START_CM, metavar=("X", "Y"),
+                        help=f"start position in cm (default {START_CM[0]:g} {START_CM[1]:g}, "
+                             f"the paper's start cell)")
     parser.add_argument("--no-progress", action="store_true")
 
 

@@ -22,20 +22,25 @@ from gaitcore.golden.learner import Q_FMT, Algorithm, LearnerConfig, LearnerPara
 from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.sim.humanoid.instances import load_instance
 from gaitcore.sim.humanoid.walker import WALK_GAIT
-from gaitcore.sim.platform.field import DEFAULT_FIELD, TARGET_Y_MAX, TARGET_Y_MIN
+from gaitcore.sim.platform.field import (DEFAULT_FIELD, START_X, START_Y, TARGET_LINE_X,
+                                         TARGET_Y_MAX, TARGET_Y_MIN)
 
-__all__ = ["ALGORITHMS", "TRAIN_BACKENDS", "LEGACY_TARGET_BAND_CM", "settings_from_args",
+__all__ = ["ALGORITHMS", "LEGACY_TARGET_BAND_CM", "LEGACY_SETTINGS", "TARGET_LINE_CM",
+           "START_CM", "settings_from_args",
            "robot_instance", "field_of", "controller_config", "epsilon_at", "episode_seed",
            "algorithm_of", "write_qtable", "read_qtable"]
 
 #: ``--algorithm`` names: the learner's update rules (:class:`Algorithm`), in lower case.
 ALGORITHMS = tuple(a.name.lower() for a in Algorithm)
-#: Backends a training run learns on (the hardware ones are bit-identical to ``fixed``).
-TRAIN_BACKENDS = ("fixed", "float")
-
 #: The field's own target band in cm (the three boundary cells centred on the start row):
 #: ``--target-band``'s default, and the band of runs whose settings predate the option.
 LEGACY_TARGET_BAND_CM = [round(TARGET_Y_MIN * 100, 6), round(TARGET_Y_MAX * 100, 6)]
+#: The field's own target line and start position in cm (``--target-line``, ``--start``).
+TARGET_LINE_CM = round(TARGET_LINE_X * 100, 6)
+START_CM = [round(START_X * 100, 6), round(START_Y * 100, 6)]
+#: What the settings of a run folder mean where they predate an option.
+LEGACY_SETTINGS = {"target_band_cm": LEGACY_TARGET_BAND_CM,
+                   "target_line_cm": TARGET_LINE_CM, "start_cm": START_CM}
 
 
 def settings_from_args(args) -> dict:
@@ -49,6 +54,8 @@ def settings_from_args(args) -> dict:
         "max_seconds": float(args.max_seconds), "carry_back": not args.no_carry_back,
         "tracking": args.tracking,
         "target_band_cm": [float(v) for v in args.target_band],
+        "target_line_cm": float(args.target_line),
+        "start_cm": [float(v) for v in args.start],
     }
     for k, lo, hi in (("alpha", 0, 1), ("gamma", 0, 1), ("epsilon", 0, 1),
                       ("epsilon_final", 0, 1), ("lam", 0, 1), ("max_seconds", 1, 600)):
@@ -59,7 +66,7 @@ def settings_from_args(args) -> dict:
     if s["seed"] < 0:
         raise ValueError(f"--seed must be >= 0, got {s['seed']}")
     algorithm_of(s)
-    field_of(s)  # checks --target-band
+    field_of(s)  # checks --target-band, --target-line and --start
     return s
 
 
@@ -80,20 +87,36 @@ def robot_instance(name: str):
 
 
 def field_of(settings: dict):
-    """The training field of a run: the paper's, with the run's target band."""
+    """The training field of a run: the paper's, with the run's target band, target line
+    and start position (a target line near the start makes short episodes)."""
     lo, hi = settings.get("target_band_cm", LEGACY_TARGET_BAND_CM)
-    width = DEFAULT_FIELD.width * 100
+    width, length, cell = (DEFAULT_FIELD.width * 100, DEFAULT_FIELD.length * 100,
+                           DEFAULT_FIELD.cell * 100)
     if not (0 <= lo < hi <= width):
         raise ValueError(f"--target-band must be LO HI in cm with 0 <= LO < HI <= "
                          f"{width:.0f}, got {lo} {hi}")
-    return replace(DEFAULT_FIELD, target_y=(lo / 100, hi / 100))
+    sx, sy = settings.get("start_cm", START_CM)
+    if not (cell <= sx < length - cell and cell <= sy < width - cell):
+        raise ValueError(f"--start must be X Y in cm inside the state cells, {cell:.0f} <= X "
+                         f"< {length - cell:.0f} and {cell:.0f} <= Y < {width - cell:.0f}, "
+                         f"got {sx} {sy}")
+    line = settings.get("target_line_cm", TARGET_LINE_CM)
+    if not (sx < line <= length):
+        raise ValueError(f"--target-line must be in ({sx}, {length:.0f}] cm (past the start, "
+                         f"on the field), got {line}")
+    return replace(DEFAULT_FIELD, target_y=(lo / 100, hi / 100), target_line_x=line / 100,
+                   start=(sx / 100, sy / 100))
 
 
-def controller_config(settings: dict, epsilon: float) -> ControllerConfig:
+def controller_config(settings: dict, epsilon: float,
+                      lfsr: int | None = None) -> ControllerConfig:
+    """The run's controller at exploration rate ``epsilon``; its LFSR seeded from the run
+    seed, or at ``lfsr`` (a checkpoint's LFSR state, to resume)."""
     lp = LearnerParams(alpha=settings["alpha"], gamma=settings["gamma"], lam=settings["lam"],
                        epsilon=epsilon, algorithm=algorithm_of(settings))
-    return ControllerConfig(gait=WALK_GAIT, learner=lp,
-                            lfsr_seed=(settings["seed"] * 2654435761 + 1) % (2**32 - 1) + 1)
+    if lfsr is None:
+        lfsr = (settings["seed"] * 2654435761 + 1) % (2**32 - 1) + 1
+    return ControllerConfig(gait=WALK_GAIT, learner=lp, lfsr_seed=int(lfsr))
 
 
 def epsilon_at(settings: dict, episode: int) -> float:
