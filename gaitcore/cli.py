@@ -64,8 +64,10 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "gaitcore.commands.ik",
         "joint angles and servo goals of one leg for an ankle target",
         "Solve the leg inverse kinematics (docs/ik.md) for the ankle position LX LY LZ "
-        "relative to the hip (LZ downwards, > 0) and print the six joint angles, the servo "
-        "goal positions, the reach flag and the forward-kinematics check as JSON.",
+        "relative to the hip (LZ downwards) and print the six joint angles, the servo "
+        "goal positions, the reach flag and the forward-kinematics check as JSON. A target "
+        "out of reach or with LZ below 2**-6 m is saturated as the models do (flagged, with "
+        "a note).",
     ),
     "render": (
         "gaitcore.commands.render",

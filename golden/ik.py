@@ -49,7 +49,12 @@ Reading of the equations
 * Out of reach (the acos argument of eq. 1 beyond +-1, i.e. the hip-to-ankle distance
   ``r = sqrt(Lx^2 + Ly^2 + Lz^2)`` outside ``[|l_t - l_c|, l_t + l_c]``; in ``roll="paper"``
   also ``|Ly| > Lz``): the target is saturated along its direction to the reach limit (leg
-  straight, pointing at the target) and the ``unreachable`` flag is raised.
+  straight, pointing at the target) and the ``unreachable`` flag is raised.  This holds for
+  any finite target, however far (a huge one is first shrunk by an exact power of two).
+* Foot at, above or just below the hip (``Lz < MIN_LZ``): ``Lz`` saturates at
+  :data:`MIN_LZ` (the nearest point of the solved half-space, ``Lx`` and ``Ly`` kept) and
+  the ``unreachable`` flag is raised.  This also keeps every target at least ``MIN_LZ``
+  from the hip, where the roll and pitch planes are undefined.
 """
 
 from __future__ import annotations
@@ -60,10 +65,21 @@ from gaitcore.golden.shared.geometry import DEFAULT_LEG, JOINTS, JOINT_AXES, SID
 
 __all__ = [
     "leg_ik", "forward_kinematics", "foot_rotation", "ankle_to_leg", "legs_from_gait",
-    "reach_squared_limits", "GAIT_WORKSPACE",
+    "reach_squared_limits", "GAIT_WORKSPACE", "MIN_LZ",
 ]
 
 _ROLL_MODES = ("exact", "paper")
+
+#: Smallest ``Lz`` (m) the IK solves, 2**-6 m = 15.6 mm: a target with a smaller ``Lz`` (a
+#: foot at or above the hip, or less than this below it) is solved with ``Lz = MIN_LZ`` and
+#: flagged ``unreachable``.  Nearer the hip's horizontal plane the roll vector ``(Lz, Ly')``
+#: gets too short for the core's CORDIC to resolve the roll to 0.01 degrees (docs/ik.md);
+#: a power of two, so that the core's input format holds it exactly and tests it with bits.
+MIN_LZ = 2.0 ** -6
+
+# Targets with a coordinate beyond 2**_HUGE_EXP m are shrunk by a power of two to below it
+# (exact, direction kept) before any square: far beyond reach, only the direction counts.
+_HUGE_EXP = 500
 
 #: The gait's workspace per leg, ``name: (low, high)``: the SPEC section 6 gaits (d^z = 0.19
 #: m, strides up to 0.08 m, sway up to 0.025 m, lifts up to 0.03 m, hip yaw up to 0.7 * 7
@@ -113,8 +129,8 @@ def leg_ik(L, yaw=0.0, geom: LegGeometry = DEFAULT_LEG, *, roll: str = "exact"):
     Parameters
     ----------
     L : array_like, shape (..., 3)
-        ``(Lx, Ly, Lz)`` in metres, ``Lz > 0`` the vertical hip-to-ankle distance (see the
-        module docstring).
+        ``(Lx, Ly, Lz)`` in metres, any finite values; ``Lz`` is the downward vertical
+        hip-to-ankle distance (see the module docstring), solved as ``max(Lz, MIN_LZ)``.
     yaw : array_like, broadcastable to ``L[..., 0]``
         Hip yaw in radians (the gait's turning oscillator for this leg); the hip-yaw joint
         angle is this wrapped to ``[-pi, pi)``, as the core's binary angle wraps.
@@ -128,7 +144,8 @@ def leg_ik(L, yaw=0.0, geom: LegGeometry = DEFAULT_LEG, *, roll: str = "exact"):
     angles : ndarray, shape (..., 6)
         Joint angles in radians, :data:`JOINTS` order.
     unreachable : ndarray of bool, shape (...)
-        True where the target was out of reach and was saturated to the reach limit.
+        True where the target was saturated: ``Lz < MIN_LZ`` (raised to ``MIN_LZ``), or out
+        of reach (moved along its direction onto the reach limit).
     """
     geom = _check_geom(geom)
     if roll not in _ROLL_MODES:
@@ -138,10 +155,12 @@ def leg_ik(L, yaw=0.0, geom: LegGeometry = DEFAULT_LEG, *, roll: str = "exact"):
         raise ValueError(f"L must have shape (..., 3) = (Lx, Ly, Lz), got {L.shape}")
     yaw = _finite("yaw", yaw)
     lx, ly, lz = L[..., 0], L[..., 1], L[..., 2]
-    if np.any(lz <= 0):
-        idx = tuple(int(i) for i in np.argwhere(lz <= 0)[0])
-        raise ValueError(f"Lz must be > 0 m (the ankle below the hip; Lz is the downward "
-                         f"hip-to-ankle distance), got {float(lz[idx])}{_where(idx)}")
+    lz_low = lz < MIN_LZ
+    lz = np.where(lz_low, MIN_LZ, lz)
+    peak = np.maximum(np.maximum(np.abs(lx), np.abs(ly)), lz)
+    exp = np.frexp(peak)[1]
+    shrink = np.where(exp > _HUGE_EXP, _HUGE_EXP - exp, 0)
+    lx, ly, lz = np.ldexp(lx, shrink), np.ldexp(ly, shrink), np.ldexp(lz, shrink)
     try:
         yaw = np.broadcast_to(yaw, lx.shape)
     except ValueError:
@@ -170,7 +189,7 @@ def leg_ik(L, yaw=0.0, geom: LegGeometry = DEFAULT_LEG, *, roll: str = "exact"):
     min2, max2 = reach_squared_limits(geom)
     too_far = r2 > max2
     too_near = r2 < min2
-    unreachable = too_far | too_near | roll_out
+    unreachable = too_far | too_near | roll_out | lz_low
 
     # Saturate to the reach limit along the target's direction in the leg plane.
     r = np.sqrt(lxp * lxp + lzs * lzs)

@@ -14,14 +14,24 @@ share one square root, ``S = 4 * area = sqrt(A * B)`` with ``A = (l_t + l_c)^2 -
   ``ankle_pitch = beta - gamma`` (eq. 3), ``hip_roll = ankle_roll = roll`` (eq. 7-10).
 
 Five CORDIC operations (one ROTATE, four VECTOR) and one rounded integer square root per leg.
-``A < 0`` (too far) or ``B < 0`` (too near) or ``Lz <= 0`` (foot at or above the hip) raise
-the ``unreachable`` flag; ``A`` and ``B`` are clamped at zero, so ``S = 0`` and the leg is
-straight (or folded) and aimed at the target: the reach limit, as in the float model.
+Every input word has a defined result, the float model's on the same codes:
+
+* ``Lz`` below ``lz_min`` (the code of :data:`~gaitcore.golden.ik.MIN_LZ`, 15.6 mm; a foot
+  at, above or just below the hip) is raised to ``lz_min`` before anything else and raises
+  the ``unreachable`` flag.
+* ``A < 0`` (too far) or ``B < 0`` (too near) raise the flag; ``A`` and ``B`` are clamped at
+  zero, so ``S = 0`` and the leg is straight (or folded) and aimed at the target: the reach
+  limit, as in the float model.
+* The CORDIC sees the target halved (``>> 1``) when a coordinate lies beyond a quarter of the
+  length format (``cfg.quarter``, 0.25 m, beyond reach): then no CORDIC vector leaves
+  ``data_in``, so the direction, which is all that sets the roll and ``gamma``, is kept to an
+  LSB (clipping ``Lz'`` at 0.5 m turned the hip pitch of (0.5, -0.5, 0.5) m from 35.26 to
+  45 degrees).  ``r^2`` and so ``alpha``, ``beta`` and the flag use the unhalved codes.
 
 Number formats (all from :class:`IKConfig`)
 -------------------------------------------
 * lengths ``Lx, Ly, Lz``: ``length`` = signed ``width`` bits, ``width`` fraction bits
-  (+-0.5 m); the code is used unchanged as a CORDIC ``data_in`` code.
+  (+-0.5 m); the code is used unchanged (or halved, above) as a CORDIC ``data_in`` code.
 * ``r^2``: exact, ``2 * width`` fraction bits (sum of three squares of input codes).  The
   reach comparison is done here, exactly, so it agrees with the float model on every input.
 * ``A``, ``B``: ``sq_frac`` fraction bits (rounded half up); ``S`` from the square root of
@@ -44,7 +54,7 @@ import numpy as np
 from .cordic import CordicConfig, Mode, cordic_bittrue
 from .cordic import DEFAULT_CONFIG as DEFAULT_CORDIC
 from .fixedpoint import Fixed, ceil_log2, register, round_shift
-from .ik import leg_ik
+from .ik import MIN_LZ, leg_ik
 from .isqrt import IsqrtConfig, isqrt_bittrue
 from .shared.geometry import DEFAULT_LEG, SIDES, LegGeometry
 from .shared.servo import (DEFAULT_SERVO_MAP, SERVO_CENTRE, SERVO_TICKS_PER_TURN, ServoMap,
@@ -104,6 +114,9 @@ class IKConfig:
         if self.nq > self.sq_frac:
             raise ValueError(f"IKConfig.sq_frac must be >= {self.nq} for this geometry "
                              f"and CORDIC width, got {self.sq_frac}")
+        if not 1 <= self.lz_min < self.quarter:
+            raise ValueError(f"IKConfig: the length format ({self.length.describe()}) must "
+                             f"hold MIN_LZ = {MIN_LZ} m exactly, below a quarter of its range")
         if self.a_bits + self.b_bits > 62:
             raise ValueError(f"IKConfig.sq_frac = {self.sq_frac} makes A * B "
                              f"{self.a_bits + self.b_bits} bits wide (> 62); lower it")
@@ -124,6 +137,18 @@ class IKConfig:
         return GOAL
 
     # --- derived widths and constants ----------------------------------------------------
+    @property
+    def lz_min(self) -> int:
+        """Code of :data:`~gaitcore.golden.ik.MIN_LZ`, a power of two (``Lz`` saturates at
+        it from below)."""
+        return int(np.ldexp(MIN_LZ, self.length.frac_bits))
+
+    @property
+    def quarter(self) -> int:
+        """A quarter of the length format's range: the CORDIC sees the target halved when a
+        coordinate lies outside ``[-quarter, quarter)`` (its top two bits differ)."""
+        return 1 << (self.length.width - 2)
+
     @property
     def r2_frac(self) -> int:
         return 2 * self.length.frac_bits
@@ -206,13 +231,20 @@ register(DEFAULT_IK.length)
 def quantize_inputs(cfg: IKConfig, L, yaw):
     """Float ``L`` (m, shape (..., 3)) and yaw (rad) to the core's input codes.
 
-    Lengths round half up and saturate to ``cfg.length``; the yaw wraps to the binary angle.
-    Returns ``(lx, ly, lz, yaw)`` int64 arrays.
+    Lengths saturate radially: a target with a coordinate beyond ``cfg.length`` is scaled
+    toward the hip, its direction kept, until its largest coordinate is on the rail (then it
+    is beyond reach and flagged); then they round half up.  The yaw wraps to the binary
+    angle.  Returns ``(lx, ly, lz, yaw)`` int64 arrays.
     """
     L = np.asarray(L, dtype=np.float64)
     if L.shape[-1:] != (3,):
         raise ValueError(f"L must have shape (..., 3), got {L.shape}")
-    codes = cfg.length.to_int(L)
+    if not np.all(np.isfinite(L)):
+        raise ValueError("L must be finite")
+    peak = np.max(np.abs(L), axis=-1, keepdims=True)
+    rail = cfg.length.max_value
+    over = peak > rail
+    codes = cfg.length.to_int(np.where(over, L / np.where(over, peak, 1.0) * rail, L))
     yaw = np.asarray(yaw, dtype=np.float64)
     if not np.all(np.isfinite(yaw)):
         raise ValueError("yaw must be finite")
@@ -259,9 +291,12 @@ def ik_bittrue(cfg: IKConfig, lx, ly, lz, yaw, side=0) -> dict:
     din = cc.data_in
     ang = cfg.angle
 
+    # Lz saturates at lz_min from below.
+    lz_low = lz < cfg.lz_min
+    lz = np.where(lz_low, cfg.lz_min, lz)
     # Triangle: exact r^2, then A, B, S and the two (N, S) vectors.
     r2 = lx * lx + ly * ly + lz * lz
-    unreachable = (r2 > cfg.r2_max) | (r2 < cfg.r2_min) | (lz <= 0)
+    unreachable = (r2 > cfg.r2_max) | (r2 < cfg.r2_min) | lz_low
     a = np.minimum(np.maximum(round_shift(cfg.r2_max - r2, cfg.ab_shift), 0),
                    (1 << cfg.a_bits) - 1)
     b = np.minimum(np.maximum(round_shift(r2 - cfg.r2_min, cfg.ab_shift), 0),
@@ -274,10 +309,17 @@ def ik_bittrue(cfg: IKConfig, lx, ly, lz, yaw, side=0) -> dict:
     modes = cfg.cordic_modes
     _, _, alpha = cordic_bittrue(cc, Mode.VECTOR, n1, s_n, 0, modes)
     _, _, beta = cordic_bittrue(cc, Mode.VECTOR, n2, s_n, 0, modes)
-    # Leg frame after the hip yaw, then the roll plane, then the pitch plane.
-    lxp, lyp, _ = cordic_bittrue(cc, Mode.ROTATE, lx, ly, ang.wrap(-yaw), modes)
+    # Leg frame after the hip yaw, then the roll plane, then the pitch plane, on the target
+    # halved where a coordinate is beyond a quarter of the format (no vector then leaves
+    # data_in, so the saturations below never act).
+    q = cfg.quarter
+    big = np.zeros(n, dtype=bool)
+    for v in (lx, ly, lz):
+        big |= (v >= q) | (v < -q)
+    cx, cy, cz = (np.where(big, v >> 1, v) for v in (lx, ly, lz))
+    lxp, lyp, _ = cordic_bittrue(cc, Mode.ROTATE, cx, cy, ang.wrap(-yaw), modes)
     lxp, lyp = din.saturate(lxp), din.saturate(lyp)
-    lzp, _, roll = cordic_bittrue(cc, Mode.VECTOR, lz, lyp, 0, modes)
+    lzp, _, roll = cordic_bittrue(cc, Mode.VECTOR, cz, lyp, 0, modes)
     _, _, gamma = cordic_bittrue(cc, Mode.VECTOR, din.saturate(lzp), lxp, 0, modes)
 
     angles = np.stack([yaw, roll, ang.wrap(alpha + gamma), ang.wrap(alpha + beta),
@@ -295,8 +337,8 @@ def ik_bittrue(cfg: IKConfig, lx, ly, lz, yaw, side=0) -> dict:
 def ik_float(cfg: IKConfig, lx, ly, lz, yaw, side=0) -> dict:
     """The float golden model on the same input codes (dequantised exactly).
 
-    Returns ``angles`` (rad), ``goals`` and ``unreachable`` as :func:`ik_bittrue` does.
-    ``Lz`` must be positive (the float model refuses a foot at or above the hip).
+    Returns ``angles`` (rad), ``goals`` and ``unreachable`` as :func:`ik_bittrue` does; any
+    codes (the float model saturates ``Lz`` at ``MIN_LZ`` as the bit-true model does).
     """
     lx, ly, lz, yaw = (np.atleast_1d(np.asarray(v, dtype=np.int64)) for v in (lx, ly, lz, yaw))
     n = np.broadcast_shapes(lx.shape, ly.shape, lz.shape, yaw.shape)[0]

@@ -14,10 +14,12 @@ Structure
   clocks: the squares of ``|Lx|``, ``|Ly|``, ``|Lz|`` go in on three successive clocks and
   are summed into ``r^2`` as they come out; then ``A``, ``B`` and the triangle vectors are
   formed (a clock for the offset sums, a clock for the clamps), then ``A * B`` goes through
-  the same multiplier.  Meanwhile the lane requests its CORDIC operations as their operands
+  the same multiplier.  ``Lz`` saturates at ``lz_min`` from below on the first clock.
+  Meanwhile the lane requests its CORDIC operations as their operands
   become ready, and its square root once ``A * B`` is out.  ROTATE needs only the input;
   the roll VECTOR waits for ROTATE, the gamma VECTOR for the roll VECTOR; the alpha and beta
-  VECTORs wait for the square root.
+  VECTORs wait for the square root.  The CORDIC operands are the target halved when a
+  coordinate lies beyond a quarter of the length format (a flag set as the leg is taken).
 * The last two clocks of a leg: the joint angles (sums of CORDIC angles) into a register,
   then the goal positions from it.
 * Arbiters give the CORDIC and the square root to the lowest-numbered requesting lane and
@@ -166,6 +168,14 @@ def _clamp_unsigned(value, bits: int):
     return Mux(value[-1], 0, Mux(above, top, value[:bits]))
 
 
+def _beyond_quarter(leg):
+    """A coordinate outside ``[-quarter, quarter)`` of the length format (its top two bits
+    differ); ``lz`` only upwards, as its clamp at ``lz_min`` makes it positive (so the test
+    gives the same on ``lz`` before and after the clamp)."""
+    lx, ly, lz = leg.lx, leg.ly, leg.lz
+    return (lx[-1] ^ lx[-2]) | (ly[-1] ^ ly[-2]) | (~lz[-1] & lz[-2])
+
+
 def _any(conds):
     out = conds[0]
     for c in conds[1:]:
@@ -211,7 +221,9 @@ class _Lane:
         self.prod = Signal(unsigned(2 * mw), name=f"{n}_prod")
         self.r2 = Signal(unsigned(cfg.r2_bits), name=f"{n}_r2")
         self.flag = Signal(name=f"{n}_flag")
-        self.lz_le0 = Signal(name=f"{n}_lz_le0")
+        self.lz_low = Signal(name=f"{n}_lz_low")
+        # The CORDIC sees the target halved (a coordinate beyond a quarter of the format).
+        self.half = Signal(name=f"{n}_half")
         # Offset sums before the clamps: r2_max + 1/2 - r^2 and the like, two bits of
         # headroom for the sign and the carry.
         self.a_raw = Signal(signed(cfg.r2_bits + 2), name=f"{n}_a_raw")
@@ -269,8 +281,9 @@ class LegIK(wiring.Component):
         in ``config.angle``.
     o : Out(stream.Signature(StructLayout{side, unreachable, angles, goals}))
         ``angles.<joint>`` in ``config.angle`` (binary angle), ``goals.<joint>`` 12-bit goal
-        positions, ``unreachable`` set when the target was out of reach (or ``lz <= 0``)
-        and the leg was saturated to the reach limit.  In input order.
+        positions, ``unreachable`` set when the target was saturated: ``lz`` below
+        ``config.lz_min`` (raised to it) or out of reach (moved along its direction to the
+        reach limit).  Every input word has a defined result.  In input order.
 
     Attributes
     ----------
@@ -329,13 +342,14 @@ class LegIK(wiring.Component):
             "i.payload.ly": {"format": cfg.length, "unit": "m",
                              "meaning": "ankle y relative to the hip (left)"},
             "i.payload.lz": {"format": cfg.length, "unit": "m",
-                             "meaning": "hip-to-ankle vertical distance, downwards, > 0"},
+                             "meaning": "hip-to-ankle vertical distance, downwards "
+                                        "(saturates at lz_min from below)"},
             "i.payload.yaw": {"format": cfg.angle, "unit": "pi rad",
                               "meaning": "hip yaw from the gait's turning oscillator"},
             "o.payload.side": {"format": None, "unit": "", "meaning": "the input's side"},
             "o.payload.unreachable": {"format": None, "unit": "",
-                                      "meaning": "target out of reach or lz <= 0: saturated "
-                                                 "to the reach limit"},
+                                      "meaning": "target saturated: lz below lz_min, or "
+                                                 "out of reach (to the reach limit)"},
         }
         for j in JOINTS:
             docs[f"o.payload.angles.{j}"] = {"format": cfg.angle, "unit": "pi rad",
@@ -407,8 +421,11 @@ class LegIK(wiring.Component):
         mag = Mux(v[-1], -v, v)[:len(v)]
         with m.If(_any(squares)):
             m.d.sync += [lane.op_a.eq(mag), lane.op_b.eq(mag)]
+        # Lz saturates at lz_min from below (a power of two: a bit test), before its square
+        # (clock 2) and its CORDIC operation (after ROTATE) read it.
+        lz_low = _below_half(leg.lz, cfg.lz_min.bit_length())
         with m.If(at[0]):
-            m.d.sync += lane.lz_le0.eq(leg.lz[-1] | (leg.lz == 0))
+            m.d.sync += [lane.lz_low.eq(lz_low), leg.lz.eq(Mux(lz_low, cfg.lz_min, leg.lz))]
         # Cleared, then accumulated (a clear is the flip-flops' own reset, no Mux).
         with m.If(at[0]):
             m.d.sync += lane.r2.eq(0)
@@ -436,7 +453,7 @@ class LegIK(wiring.Component):
             m.d.sync += [
                 lane.op_a.eq(_clamp_unsigned(a, cfg.a_bits)),
                 lane.op_b.eq(_clamp_unsigned(b, cfg.b_bits)),
-                lane.flag.eq(too_far | too_near | lane.lz_le0),
+                lane.flag.eq(too_far | too_near | lane.lz_low),
                 lane.n1.eq(saturate(_shift_right(lane.n1_raw, shift), din)),
                 lane.n2.eq(saturate(_shift_right(lane.n2_raw, shift), din)),
             ]
@@ -444,7 +461,8 @@ class LegIK(wiring.Component):
     def _request(self, m, lane):
         """The lane's next CORDIC operation whose operands are ready (combinational)."""
         # Each operand bound once, so that operations sharing it share a Mux input.
-        lx, ly, lz = lane.leg.lx, lane.leg.ly, lane.leg.lz
+        lx, ly, lz = (Mux(lane.half, v >> 1, v) for v in (lane.leg.lx, lane.leg.ly,
+                                                          lane.leg.lz))
         yaw = lane.leg.yaw
         ready = [
             lane.busy,
@@ -548,6 +566,7 @@ class LegIK(wiring.Component):
             for k, lane in enumerate(lanes):
                 with m.If(in_ptr == k):
                     m.d.sync += [lane.leg.eq(self.i.payload), lane.busy.eq(1),
+                                 lane.half.eq(_beyond_quarter(self.i.payload)),
                                  lane.setup.eq(0), lane.issued.eq(0), lane.done.eq(0),
                                  lane.angled.eq(0),
                                  lane.sq_issued.eq(0), lane.sq_done.eq(0)]

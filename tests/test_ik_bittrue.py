@@ -83,12 +83,11 @@ def test_beyond_reach_flags_and_saturates_like_the_float_model():
 
 
 @settings(max_examples=200, deadline=None)
-@given(lx=st.integers(-3_000_000, 3_000_000), ly=st.integers(-3_000_000, 3_000_000),
-       lz=st.integers(1 << 16, 4_000_000), yaw=st.integers(-(1 << 23), (1 << 23) - 1),
+@given(lx=st.integers(-(1 << 23), (1 << 23) - 1), ly=st.integers(-(1 << 23), (1 << 23) - 1),
+       lz=st.integers(-(1 << 23), (1 << 23) - 1), yaw=st.integers(-(1 << 23), (1 << 23) - 1),
        side=st.integers(0, 1))
 def test_codes_property(lx, ly, lz, yaw, side):
-    """Any input codes with Lz >= 3.9 mm (below that the knee folds past 179 degrees and the
-    CORDIC vectors get too short for 0.01 degrees; docs/ik.md)."""
+    """Any input codes (Lz saturating at MIN_LZ, far targets halved for the CORDIC)."""
     cfg = DEFAULT_IK
     bt = ik_bittrue(cfg, lx, ly, lz, yaw, side)
     fl = ik_float(cfg, lx, ly, lz, yaw, side)
@@ -99,7 +98,8 @@ def test_codes_property(lx, ly, lz, yaw, side):
 
 
 def test_random_raw_words_stay_in_range():
-    """Any input bit pattern: angles and goals within their formats, flags where due."""
+    """Any input bit pattern: angles and goals within their formats, flags where due, and
+    the float model's result on the same codes."""
     cfg = DEFAULT_IK
     rng = np.random.default_rng(9)
     n = 50_000
@@ -108,11 +108,17 @@ def test_random_raw_words_stay_in_range():
     lz[:8] = [0, -1, f.min_int, f.max_int, 1, 0, f.min_int, f.max_int]
     lx[:8] = [0, 0, f.min_int, f.max_int, 0, f.max_int, f.min_int, f.min_int]
     yaw = rng.integers(cfg.angle.min_int, cfg.angle.max_int + 1, n)
-    bt = ik_bittrue(cfg, lx, ly, lz, yaw, rng.integers(0, 2, n))
+    side = rng.integers(0, 2, n)
+    bt = ik_bittrue(cfg, lx, ly, lz, yaw, side)
     assert not cfg.angle.saturates(bt["angles"]).any()
     assert ((bt["goals"] >= 0) & (bt["goals"] <= 4095)).all()
-    assert bt["unreachable"][lz <= 0].all()
+    assert bt["unreachable"][lz < cfg.lz_min].all()
     assert bt["unreachable"].mean() > 0.9      # most random words are far out of reach
+    fl = ik_float(cfg, lx, ly, lz, yaw, side)
+    err = np.degrees(np.abs(angle_error(angle_codes_to_rad(cfg, bt["angles"]), fl["angles"])))
+    assert err.max() <= MAX_ERR_DEG
+    assert np.abs(bt["goals"] - fl["goals"]).max() <= 1
+    assert np.array_equal(bt["unreachable"], fl["unreachable"])
 
 
 def test_unequal_legs():

@@ -35,8 +35,6 @@ def test_out_of_reach_is_flagged(capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["0", "0", "-0.1"], "Lz must be > 0"),
-    (["0", "0", "0"], "Lz must be > 0"),
     (["nan", "0", "0.19"], "L must be finite"),
     (["0", "inf", "0.19"], "L must be finite"),
     (["0", "0", "0.19", "--yaw", "nan"], "yaw must be finite"),

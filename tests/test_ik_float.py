@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gaitcore.golden.ik import (GAIT_WORKSPACE, ankle_to_leg, foot_rotation, forward_kinematics,
-                                leg_ik, legs_from_gait)
+from gaitcore.golden.ik import (GAIT_WORKSPACE, MIN_LZ, ankle_to_leg, foot_rotation,
+                                forward_kinematics, leg_ik, legs_from_gait)
 from gaitcore.golden.shared.geometry import DEFAULT_LEG, JOINTS, LegGeometry
 from gaitcore.golden.shared.servo import DEFAULT_SERVO_MAP, ServoMap, angle_to_goal, goal_to_angle
 
@@ -47,8 +47,11 @@ def test_round_trip_random_points_of_full_reach():
     L = v * rng.uniform(0.02, DEFAULT_LEG.reach, (n, 1))
     yaw = rng.uniform(-math.pi, math.pi, n)
     angles, unreachable = leg_ik(L, yaw)
-    assert not unreachable.any()
-    assert np.abs(forward_kinematics(angles) - L).max() < TOL_M
+    # Lz below MIN_LZ is saturated (tests/test_ik_words.py); every other point is solved.
+    solved = L[:, 2] >= MIN_LZ
+    assert solved.mean() > 0.9
+    assert np.array_equal(unreachable, ~solved)
+    assert np.abs(forward_kinematics(angles[solved]) - L[solved]).max() < TOL_M
 
 
 @settings(max_examples=300, deadline=None)
@@ -180,8 +183,6 @@ def test_servo_map_offsets():
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    (dict(L=[0.0, 0.0, -0.1]), "Lz must be > 0"),
-    (dict(L=[0.0, 0.0, 0.0]), "Lz must be > 0"),
     (dict(L=[math.nan, 0.0, 0.1]), "L must be finite"),
     (dict(L=[0.0, math.inf, 0.1]), "L must be finite"),
     (dict(L=[0.0, 0.0, 0.1], yaw=math.nan), "yaw must be finite"),

@@ -39,18 +39,17 @@ def raw_codes(n, seed):
 
 
 def check_against_float(codes, side, outs):
-    """The core's outputs against the float golden model where it is defined (lz > 0)."""
+    """The core's outputs against the float golden model on every input word."""
     lx, ly, lz, yaw = codes
-    fl = ik_float(DEFAULT_IK, lx, ly, np.maximum(lz, 1), yaw, side)
+    fl = ik_float(DEFAULT_IK, lx, ly, lz, yaw, side)
     got = np.array([[o["angles"][j] for j in JOINTS] for o in outs])
     goals = np.array([[o["goals"][j] for j in JOINTS] for o in outs])
     flags = np.array([o["unreachable"] for o in outs], dtype=bool)
-    ok = lz > 0
     err = np.degrees(np.abs(angle_error(angle_codes_to_rad(DEFAULT_IK, got), fl["angles"])))
-    assert err[ok].max() <= 0.01
-    assert np.abs(goals - fl["goals"])[ok].max() <= 1
-    assert np.array_equal(flags[ok], fl["unreachable"][ok])
-    assert flags[~ok].all()
+    assert err.max() <= 0.01
+    assert np.abs(goals - fl["goals"]).max() <= 1
+    assert np.array_equal(flags, fl["unreachable"])
+    assert flags[lz < DEFAULT_IK.lz_min].all()
 
 
 @pytest.mark.parametrize("arch", ["pipelined", "iterative"])
@@ -68,12 +67,11 @@ def test_amaranth_raw_words_never_garbage():
     codes, side = raw_codes(60, seed=8)
     outs = run_amaranth(stream_case(DEFAULT_IK, "pipelined", codes, side, "ik_raw_words"),
                         seed=4, in_stall=0.1, out_stall=0.5)
-    for o, lz in zip(outs, codes[2]):
+    for o in outs:
         assert all(0 <= o["goals"][j] <= 4095 for j in JOINTS)
         a = DEFAULT_IK.angle
         assert all(a.min_int <= o["angles"][j] <= a.max_int for j in JOINTS)
-        if lz <= 0:
-            assert o["unreachable"] == 1
+    check_against_float(codes, side, outs)
 
 
 def test_amaranth_one_lane_pipelined_and_three_lanes():
@@ -96,8 +94,9 @@ def test_cocotb_verilator():
     raw, raw_side = raw_codes(100, seed=42)
     codes = np.concatenate([codes, raw], axis=1)
     side = np.concatenate([side, raw_side])
-    run_backends(stream_case(DEFAULT_IK, "pipelined", codes, side, "ik_verilator"),
-                 ("amaranth", "verilator"), seed=7)
+    outs = run_backends(stream_case(DEFAULT_IK, "pipelined", codes, side, "ik_verilator"),
+                        ("amaranth", "verilator"), seed=7)["verilator"]
+    check_against_float(codes, side, outs)
 
 
 def test_cocotb_icarus_iterative():

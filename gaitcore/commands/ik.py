@@ -1,14 +1,20 @@
-"""``gaitcore ik``: joint angles and servo goal positions of one leg for one ankle target."""
+"""``gaitcore ik``: joint angles and servo goal positions of one leg for one ankle target.
+
+Any finite target is solved as the models solve it: ``Lz`` below ``MIN_LZ`` is raised to it and
+a target out of reach (however far) moves along its direction onto the reach limit; either
+sets ``unreachable`` and prints a note on stderr saying where the ankle goes instead.
+"""
 
 from __future__ import annotations
 
 import json
 import math
+import sys
 
 import numpy as np
 
 from gaitcore.files import atomic_write_json
-from gaitcore.golden.ik import forward_kinematics, leg_ik
+from gaitcore.golden.ik import MIN_LZ, forward_kinematics, leg_ik
 from gaitcore.golden.ik_bittrue import DEFAULT_IK, angle_codes_to_rad, ik_bittrue, quantize_inputs
 from gaitcore.golden.shared.geometry import DEFAULT_LEG, JOINTS, SIDES, LegGeometry
 from gaitcore.golden.shared.servo import angle_to_goal
@@ -18,7 +24,8 @@ def configure(parser):
     parser.add_argument("lx", type=float, help="ankle x relative to the hip, forward (m)")
     parser.add_argument("ly", type=float, help="ankle y relative to the hip, left (m)")
     parser.add_argument("lz", type=float,
-                        help="hip-to-ankle vertical distance, downwards, > 0 (m)")
+                        help=f"hip-to-ankle vertical distance, downwards (m); below "
+                             f"{MIN_LZ} it saturates there")
     parser.add_argument("--yaw", type=float, default=0.0, help="hip yaw (rad, default 0)")
     parser.add_argument("--side", choices=SIDES, default="L", help="leg (default L)")
     parser.add_argument("--thigh", type=float, default=DEFAULT_LEG.thigh,
@@ -52,6 +59,9 @@ def solve(args) -> dict:
         codes = quantize_inputs(DEFAULT_IK, L, args.yaw)
         bt = ik_bittrue(DEFAULT_IK, *codes, SIDES.index(args.side))
         result["bittrue"] = {
+            "input_codes": dict(zip(("lx", "ly", "lz", "yaw"), (int(c) for c in codes))),
+            # The target the core solves: beyond its +-0.5 m input, L saturated radially.
+            "L_m": DEFAULT_IK.length.to_float(np.array(codes[:3])).tolist(),
             "unreachable": bool(bt["unreachable"][0]),
             "angle_codes": dict(zip(JOINTS, map(int, bt["angles"][0]))),
             "angles_deg": dict(zip(JOINTS, map(float, np.degrees(
@@ -66,4 +76,9 @@ def run(args) -> int:
     if args.json:
         atomic_write_json(args.json, result)
     print(json.dumps(result, indent=2))
+    if result["unreachable"]:
+        fk = ", ".join(f"{v:.6g}" for v in result["fk_L_m"])
+        print(f"gaitcore ik: note: target saturated (unreachable): Lz below {MIN_LZ} m is "
+              f"raised to it, a target out of reach moves along its direction onto the reach "
+              f"limit; the ankle goes to ({fk}) m", file=sys.stderr)
     return 0
