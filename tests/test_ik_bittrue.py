@@ -55,7 +55,8 @@ def test_100k_random_points_of_reachable_workspace():
     L = random_directions(rng, n) * r[:, None]
     yaw = rng.uniform(-math.pi, math.pi, n)
     bt, _ = check(DEFAULT_IK, L, yaw, rng.integers(0, 2, n))
-    assert bt["unreachable"].mean() < 0.01   # only points rounded just past the limit
+    # Lz below MIN_LZ (0.9%: flagged in both models) and points rounded just past the limit.
+    assert bt["unreachable"].mean() < 0.02
 
 
 @pytest.mark.parametrize("dr", [-1e-7, -1e-8, 0.0, 1e-8, 1e-7])
