@@ -16,6 +16,16 @@ core (:mod:`gaitcore.hdl.controller`) performs:
 4. The oscillator steps; its waist and ankle samples become the leg-frame targets of the
    IK; the IK gives six goal positions per leg.
 
+Every input word is defined, as in the core.  :meth:`~BitTrueController.tick` takes the
+raw ``obs`` fields (state 0..63, event 0..3): an observation out of range (state beyond
+the table, event 3) is consumed and changes nothing (no timer tick, no update, no
+oscillator step); it sets :attr:`ControllerError.OBS` in ``error`` and answers the last
+goals with ``walking`` unchanged and nothing decided.  :meth:`~BitTrueController.
+write_learner_cfg` and :meth:`~BitTrueController.write_osc_cfg` take raw register writes;
+a value out of range is refused (nothing changes) and sets ``CONFIG`` or ``OSC_CONFIG``.
+A value that does not fit its field at all, or a ``Kind.GIVEN`` passed as an event, is
+an error of the calling program, not a word the core can receive: ``ValueError``.
+
 :class:`BitTrueController` uses the bit-true models (integer codes end to end) and is what
 the hardware must equal bit for bit; :class:`FloatController` uses the float models and is
 compared within bounds.  Both expose the same :meth:`tick`.  The float half without the
@@ -27,17 +37,21 @@ robot from it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+import operator
+from dataclasses import dataclass, field, replace
+from enum import IntFlag
 from typing import NamedTuple
 
 import numpy as np
 
 from .fixedpoint import Fixed, register, round_shift
 from .gait import FloatGait, GaitParams, GaitSample
-from .gait_bittrue import POS, YAW, BitTrueGait
+from .gait_bittrue import DIV_BITS, PHASE, POS, TICK_BITS, YAW, BitTrueGait, encode_params
 from .ik import legs_from_gait
 from .ik_bittrue import DEFAULT_IK, IKConfig, ik_bittrue
-from .learner import Algorithm, Experience, Kind, LearnerConfig, LearnerFloat, LearnerParams
+from .learner import (PARAM_FMT, PARAM_ONE, Algorithm, Experience, Kind, LearnerConfig,
+                      LearnerFloat, LearnerParams, TraceMode)
+from .lfsr import check_seed
 from .learner_bittrue import LearnerBitTrue
 from .shared.actions import ACTION_PHI
 from .shared.geometry import DEFAULT_LEG
@@ -45,7 +59,76 @@ from .shared.servo import angle_to_goal
 
 __all__ = ["ControllerConfig", "TickOut", "BitTrueController", "FloatController",
            "GoalBlock", "FloatGoalSource", "float_leg_goals", "gait_to_ik_codes",
-           "YAW_TO_ANGLE", "YAW_TO_ANGLE_FMT", "ticks_in_stride"]
+           "YAW_TO_ANGLE", "YAW_TO_ANGLE_FMT", "ticks_in_stride", "ControllerError",
+           "OBS_STATE_BITS", "OBS_EVENT_BITS", "LEARNER_REGISTERS", "OSC_IMAGE_FIELDS",
+           "OSC_MIN_TICKS_HALF", "osc_image", "osc_image_taken"]
+
+#: Width of the ``obs`` fields: a state 0..63 (the table has ``n_states`` of them) and an
+#: event 0..3 (``Kind.NORMAL``, ``TARGET``, ``DANGER``; 3 is out of range).
+OBS_STATE_BITS = 6
+OBS_EVENT_BITS = 2
+
+#: The learner's register names by address (``learner_cfg.payload.addr``; the core's
+#: :class:`gaitcore.hdl.learner.Reg`, which tests/test_controller_words.py holds to this).
+LEARNER_REGISTERS = ("alpha", "gamma", "lam", "epsilon", "algorithm", "trace_mode", "seed",
+                     "error_clear")
+_PARAM_REGISTERS = ("alpha", "gamma", "lam", "epsilon")
+
+#: Fields of the oscillator's register image (``osc_cfg``) and their widths: unsigned
+#: ticks, phase steps and clock divider, signed ``gait_pos`` codes.
+OSC_IMAGE_FIELDS = {"ticks_half": (False, TICK_BITS - 1), "inc_half": (False, PHASE.width),
+                    "inc_gait": (False, PHASE.width), "tick_div": (False, DIV_BITS),
+                    **{name: (True, POS.width) for name in (
+                        "sway_x", "sway_y", "bob_z", "lift_start", "lift_end", "hip_y",
+                        "height")}}
+#: The shortest start/end phase the core's counters take (as ``encode_params`` requires).
+OSC_MIN_TICKS_HALF = 2
+
+
+class ControllerError(IntFlag):
+    """Sticky error flags of the controller (its ``error`` output, the models' ``error``).
+
+    The low three are the learner's (``gaitcore.hdl.learner`` ``ERR_STATE``,
+    ``ERR_ACTION``, ``ERR_CONFIG``); ``OBS`` and ``OSC_CONFIG`` are the controller's own.
+    A learner register write to ``error_clear`` and the ``clear`` strobe clear them all.
+    """
+
+    STATE = 1          # the learner got a state out of range (load or dump request)
+    ACTION = 2         # the learner got an action out of range
+    CONFIG = 4         # a learner register write was refused
+    OBS = 8            # an obs out of range was consumed and ignored
+    OSC_CONFIG = 16    # an oscillator register image was refused
+
+
+def _field(value, signed: bool, bits: int, what: str) -> int:
+    """``value`` as an int that fits a raw field, else ``ValueError`` (a host-side error:
+    such a word cannot be put on the port)."""
+    try:
+        v = operator.index(value)
+    except TypeError:
+        raise ValueError(f"{what} must be an integer, got {value!r}") from None
+    lo, hi = (-(1 << (bits - 1)), (1 << (bits - 1)) - 1) if signed else (0, (1 << bits) - 1)
+    if not lo <= v <= hi:
+        raise ValueError(f"{what} must fit its {bits}-bit field, [{lo}, {hi}], got {value!r}")
+    return v
+
+
+def osc_image(params: GaitParams) -> dict:
+    """The oscillator register image (``osc_cfg`` payload) of ``params`` on the external
+    tick (``tick_div = 0``), as the controller needs it."""
+    return {**encode_params(params)._asdict(), "tick_div": 0}
+
+
+def osc_image_taken(image: dict) -> bool:
+    """Whether the controller takes the register image ``image`` (raw field codes): its
+    start/end phase at least :data:`OSC_MIN_TICKS_HALF` ticks and the external tick
+    (``tick_div = 0``: the controller ticks the oscillator).  Every other field code is a
+    valid value.  A missing field or a code beyond its field is ``ValueError``."""
+    if set(image) != set(OSC_IMAGE_FIELDS):
+        raise ValueError(f"an oscillator image has the fields {sorted(OSC_IMAGE_FIELDS)}, "
+                         f"got {sorted(image)}")
+    codes = {k: _field(image[k], *OSC_IMAGE_FIELDS[k], f"osc_cfg {k}") for k in image}
+    return codes["ticks_half"] >= OSC_MIN_TICKS_HALF and codes["tick_div"] == 0
 
 #: rad (gait_yaw code) -> binary angle code of the IK: 2**(angle_width-1) / pi per rad.
 YAW_TO_ANGLE_FMT = register(Fixed(False, 2, 16, name="ctl_yaw_to_angle", unit="code/code",
@@ -212,6 +295,11 @@ class _ControllerBase:
     def __init__(self, config: ControllerConfig):
         self.config = config
         self.learner = self._make_learner()
+        #: Sticky :class:`ControllerError` flags.
+        self.error = 0
+        # The goals of the last cmd (the core's response register: 0 after reset), held
+        # across episodes as the core holds them.
+        self._last_goals = np.zeros(12, dtype=np.int64)
         self.begin_episode()
 
     # --- episode -------------------------------------------------------------------------
@@ -228,12 +316,20 @@ class _ControllerBase:
         self.walking = True
         self.decisions = 0
 
-    def tick(self, state: int, event: Kind = Kind.NORMAL) -> TickOut:
-        cfg = self.config.learner_config
-        cfg.check_state(state, "state")
+    def tick(self, state: int, event: int = Kind.NORMAL) -> TickOut:
+        """One control tick with the raw ``obs`` fields: ``state`` 0..63, ``event`` 0..3
+        (or a :class:`Kind` other than ``GIVEN``).  An observation out of range (state
+        beyond the table, event 3) changes nothing, sets :attr:`ControllerError.OBS` and
+        answers the last goals, ``walking`` as it was, nothing decided."""
+        if isinstance(event, Kind) and event == Kind.GIVEN:
+            raise ValueError("event must be NORMAL, TARGET or DANGER, got Kind.GIVEN (the "
+                             "learner's kind for a given reward, never an observation)")
+        state = _field(state, False, OBS_STATE_BITS, "state")
+        event = _field(event, False, OBS_EVENT_BITS, "event")
+        if state >= self.config.learner_config.n_states or event > Kind.DANGER:
+            self.error |= ControllerError.OBS
+            return TickOut(self._last_goals, self.walking, False, -1, -1, False, False)
         event = Kind(event)
-        if event == Kind.GIVEN:
-            raise ValueError("event must be NORMAL, TARGET or DANGER, got GIVEN")
         if not self.walking:
             return TickOut(self._last_goals, False, False, -1, -1, False, False)
         self.learner.tick(1)
@@ -263,7 +359,7 @@ class _ControllerBase:
         self._k = 0
 
     def _decide(self, state: int) -> tuple[int, bool]:
-        alg = self.config.learner.algorithm
+        alg = self.learner.params.algorithm
         act_first = alg != Algorithm.Q
         if act_first:
             a, explored = self.learner.act(state)
@@ -276,6 +372,52 @@ class _ControllerBase:
         self._prev = (state, a)
         self._set_phi(ACTION_PHI[a])
         return a, explored
+
+    def clear(self) -> None:
+        """The core's ``clear`` strobe: empty the table and the traces, restart the
+        learner's timer, clear every error flag (the episode goes on)."""
+        self.learner.clear()
+        self.error = 0
+
+    # --- raw configuration words ------------------------------------------------------
+    def write_learner_cfg(self, addr: int, data: int) -> bool:
+        """A raw learner register write (``learner_cfg``: ``addr`` 0..7, ``data`` 32 bits,
+        :data:`LEARNER_REGISTERS`).  A value out of range is refused: nothing changes and
+        :attr:`ControllerError.CONFIG` is set.  Returns whether the value was taken."""
+        name = LEARNER_REGISTERS[_field(addr, False, 3, "learner_cfg addr")]
+        data = _field(data, False, 32, "learner_cfg data")
+        params = self.learner.params
+        if name == "error_clear":
+            self.error = 0
+            return True
+        if name in _PARAM_REGISTERS and data <= PARAM_ONE:
+            self.learner.set_params(replace(params, **{name: PARAM_FMT.to_float(data)}))
+        elif name == "algorithm" and data < len(Algorithm):
+            self.learner.set_params(replace(params, algorithm=Algorithm(data)))
+        elif name == "trace_mode" and data < len(TraceMode):
+            self.learner.set_params(replace(params, trace_mode=TraceMode(data)))
+        elif name == "seed" and data != 0:
+            self.learner.lfsr = check_seed(data)
+        else:
+            self.error |= ControllerError.CONFIG
+            return False
+        return True
+
+    def write_osc_cfg(self, image: dict) -> bool:
+        """A raw oscillator register image (``osc_cfg``, :data:`OSC_IMAGE_FIELDS`).  One
+        the core refuses (:func:`osc_image_taken`) changes nothing and sets
+        :attr:`ControllerError.OSC_CONFIG`; returns whether it was taken.
+
+        The model's gait is its :class:`ControllerConfig`'s, so the only image it takes is
+        that one (:func:`osc_image`); another is a ``ValueError``.  (The core takes a new
+        image only while its oscillator is idle, before the first ``start``.)"""
+        if not osc_image_taken(image):
+            self.error |= ControllerError.OSC_CONFIG
+            return False
+        if {k: int(v) for k, v in image.items()} != osc_image(self.config.gait):
+            raise ValueError("the model's gait is its ControllerConfig's: it takes only "
+                             "that register image")
+        return True
 
     @property
     def q_table(self) -> np.ndarray:
@@ -290,7 +432,6 @@ class BitTrueController(_ControllerBase):
                               seed=self.config.lfsr_seed)
 
     def _begin_walk(self) -> None:
-        self._last_goals = self._ik_block([BitTrueGait(self.config.gait).tick_codes()])[0][0]
         self.gait = BitTrueGait(self.config.gait)
 
     def _set_phi(self, phi: float) -> None:
@@ -321,7 +462,6 @@ class FloatController(_ControllerBase):
                             seed=self.config.lfsr_seed)
 
     def _begin_walk(self) -> None:
-        self._last_goals = float_leg_goals([FloatGait(self.config.gait).tick()])[0][0]
         self.source = FloatGoalSource(self.config.gait)
 
     def _set_phi(self, phi: float) -> None:

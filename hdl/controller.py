@@ -21,6 +21,20 @@ image, which must use the external tick, ``tick_div = 0``), ``learner_cfg`` (alp
 lambda, epsilon, algorithm, seed), ``load``/``dump_req``/``dump`` (the Q-table), ``clear``.
 ``start`` starts an episode and restarts the learner's episode timer (so an episode that
 ended by timeout leaves nothing in the next one's 60/t).
+
+Every input word is defined (the models do the same, :mod:`gaitcore.golden.controller`):
+
+* an ``obs`` out of range (state >= ``n_states``, event 3) is consumed and changes no
+  state: no timer tick, no experience, no decision, no oscillator step.  Its ``cmd`` holds
+  the last goals (0 after reset), ``walking`` as it is, ``decided``, ``explored`` and
+  ``unreachable`` 0; ``error`` gets ``ControllerError.OBS``;
+* an ``osc_cfg`` image the controller cannot run (``ticks_half`` < 2, or ``tick_div``
+  not 0) is consumed at once and not passed on: ``ControllerError.OSC_CONFIG``.  A good
+  image waits until the oscillator is idle (before the first ``start``);
+* a ``learner_cfg`` value out of range is refused by the learner (``ERR_CONFIG``).
+
+The sticky flags clear on the ``clear`` strobe and on a ``learner_cfg`` write to
+``Reg.ERROR_CLEAR``, the controller's own bits together with the learner's.
 """
 
 from __future__ import annotations
@@ -31,7 +45,8 @@ from amaranth.hdl import Array, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from gaitcore.golden.controller import YAW_TO_ANGLE, YAW_TO_ANGLE_FMT
+from gaitcore.golden.controller import (OBS_EVENT_BITS, OBS_STATE_BITS, OSC_MIN_TICKS_HALF,
+                                        YAW_TO_ANGLE, YAW_TO_ANGLE_FMT, ControllerError)
 from gaitcore.golden.gait_bittrue import PHI, POS, TICK_BITS, YAW
 from gaitcore.golden.ik_bittrue import DEFAULT_IK, GOAL, IKConfig
 from gaitcore.golden.learner import Algorithm, Kind, LearnerConfig
@@ -43,9 +58,12 @@ from .ik import LegIK
 from .learner import Learner, Reg
 from .oscillator import Oscillator
 
-__all__ = ["Controller", "OBS_LAYOUT", "cmd_layout", "default_core"]
+__all__ = ["Controller", "OBS_LAYOUT", "cmd_layout", "default_core", "ERROR_BITS"]
 
-OBS_LAYOUT = data.StructLayout({"state": unsigned(6), "event": unsigned(2)})
+OBS_LAYOUT = data.StructLayout({"state": unsigned(OBS_STATE_BITS),
+                                "event": unsigned(OBS_EVENT_BITS)})
+#: Width of the ``error`` output (every :class:`ControllerError` flag).
+ERROR_BITS = max(ControllerError).bit_length()
 
 
 def cmd_layout(config: LearnerConfig) -> data.StructLayout:
@@ -75,7 +93,8 @@ class _Episode:
         return cls(walking=Signal(name="walking"), have_prev=Signal(name="have_prev"),
                    s_prev=Signal(lc.state_bits, name="s_prev"),
                    a_prev=Signal(lc.action_bits, name="a_prev"),
-                   until=Signal(TICK_BITS + 2, name="until"), obs_s=Signal(6, name="obs_s"))
+                   until=Signal(TICK_BITS + 2, name="until"),
+                   obs_s=Signal(OBS_STATE_BITS, name="obs_s"))
 
 
 class Controller(wiring.Component):
@@ -93,7 +112,8 @@ class Controller(wiring.Component):
     -------
     obs : In(stream.Signature(StructLayout{state, event}))
         One per control tick: the robot's state (0..59) and ``Kind`` (0 normal, 1 target,
-        2 danger or fall).
+        2 danger or fall).  Out of range (state 60..63, event 3): consumed, nothing
+        changes, ``ControllerError.OBS`` (module docstring).
     cmd : Out(stream.Signature(cmd_layout))
         One per ``obs``: twelve goal positions (left hip yaw .. ankle roll, then right),
         ``walking`` (0 once the episode ended), ``decided`` with ``state``, ``action``,
@@ -104,10 +124,14 @@ class Controller(wiring.Component):
         Stride length S^G and gait lift H^G, held by the host; the oscillator latches them
         at each stride boundary (a balance learner may modulate them later).
     osc_cfg, learner_cfg, load, dump_req, dump, clear
-        The oscillator's and the learner's configuration and table ports.
+        The oscillator's and the learner's configuration and table ports.  ``osc_cfg``
+        consumes an image the controller cannot run without passing it on.
     walking : Out(1)
-    error : Out(3)
-        The learner's sticky error flags.
+    error : Out(ERROR_BITS)
+        Sticky :class:`~gaitcore.golden.controller.ControllerError` flags: the learner's
+        three (1 state, 2 action, 4 config value) and the controller's own (8 bad ``obs``,
+        16 bad ``osc_cfg`` image).  Cleared by ``clear`` and by a ``learner_cfg`` write to
+        ``Reg.ERROR_CLEAR``.
     """
 
     def __init__(self, ik_arch: str = "pipelined",
@@ -137,7 +161,7 @@ class Controller(wiring.Component):
             "dump": Out(self.learner.dump.signature),
             "clear": In(1),
             "walking": Out(1),
-            "error": Out(3),
+            "error": Out(ERROR_BITS),
         })
 
     @property
@@ -155,8 +179,10 @@ class Controller(wiring.Component):
             "clear": {"format": None, "unit": "",
                       "meaning": "strobe: empty the Q-table and traces, restart the timer"},
             "walking": {"format": None, "unit": "", "meaning": "the episode goes on"},
-            "error": {"format": None, "unit": "",
-                      "meaning": "the learner's sticky error flags (state, action, config)"},
+            "error": {"format": None, "unit": "flags",
+                      "meaning": "sticky: 1 bad state, 2 bad action, 4 bad learner_cfg "
+                                 "value (the learner's), 8 bad obs, 16 bad osc_cfg image; "
+                                 "clear or learner_cfg ERROR_CLEAR clears"},
         }
         # The forwarded configuration and table ports keep their cores' documentation.
         for ours, core, theirs in (("osc_cfg", self.osc, "cfg"),
@@ -169,9 +195,11 @@ class Controller(wiring.Component):
                     docs[ours + key[len(theirs):]] = doc
         return docs | {
             "obs.payload.state": {"format": None, "unit": "state",
-                                  "meaning": "cell of the robot, 12 * dy + dx (0..59)"},
+                                  "meaning": "cell of the robot, 12 * dy + dx (0..59); "
+                                             "60..63: ignored, error 8"},
             "obs.payload.event": {"format": None, "unit": "",
-                                  "meaning": "0 normal, 1 target, 2 danger (or fall)"},
+                                  "meaning": "0 normal, 1 target, 2 danger (or fall); "
+                                             "3: ignored, error 8"},
             **{f"cmd.payload.goals.{k}": {
                 "format": GOAL, "unit": "tick",
                 "meaning": f"servo goal position, {('left', 'right')[k // 6]} "
@@ -196,13 +224,13 @@ class Controller(wiring.Component):
         m.submodules.learner = learner = self.learner
         m.submodules.ik = ik = self.ik
 
-        wiring.connect(m, wiring.flipped(self.osc_cfg), osc.cfg)
+        osc_ok = self._osc_cfg_gate(m)
         wiring.connect(m, wiring.flipped(self.learner_cfg), learner.cfg)
         wiring.connect(m, wiring.flipped(self.load), learner.load)
         wiring.connect(m, wiring.flipped(self.dump_req), learner.dump_req)
         wiring.connect(m, wiring.flipped(self.dump), learner.dump)
-        m.d.comb += [learner.clear.eq(self.clear), learner.restart.eq(self.start),
-                     self.error.eq(learner.error)]
+        m.d.comb += [learner.clear.eq(self.clear), learner.restart.eq(self.start)]
+        bad_obs = self._error_flags(m, osc_ok)
 
         ticks_half, act_first = self._snoop_config(m)
         ep = _Episode.create(self._lc)
@@ -236,15 +264,48 @@ class Controller(wiring.Component):
         ]
 
         with m.FSM():
-            self._decide(m, ep, exp, resp, phi, ticks_half, act_first)
+            self._decide(m, ep, exp, resp, phi, ticks_half, act_first, bad_obs)
             self._sample_and_solve(m, resp, sample, side, prep, prep_done)
         return m
 
+    def _osc_cfg_gate(self, m):
+        """``osc_cfg`` to the oscillator, an image the controller cannot run (too short a
+        phase for the stride counter, or the oscillator's own tick divider) consumed at
+        once instead.  Returns the comb "image good" signal."""
+        osc, port = self.osc, self.osc_cfg
+        ok = Signal(name="osc_cfg_ok")
+        m.d.comb += [
+            ok.eq((port.payload.ticks_half >= OSC_MIN_TICKS_HALF)
+                  & (port.payload.tick_div == 0)),
+            osc.cfg.payload.eq(port.payload),
+            osc.cfg.valid.eq(port.valid & ok),
+            port.ready.eq(Mux(ok, osc.cfg.ready, 1)),
+        ]
+        return ok
+
+    def _error_flags(self, m, osc_ok):
+        """The controller's sticky flags beside the learner's: set by a bad image (here) or
+        a bad ``obs`` (the returned strobe, driven in IDLE), cleared with the learner's
+        (``clear``, a ``learner_cfg`` write to ``ERROR_CLEAR``)."""
+        own = Signal(ERROR_BITS, name="ctl_error")
+        bad_obs = Signal(name="bad_obs")
+        bad_osc = Signal(name="bad_osc_cfg")
+        cfg = self.learner_cfg
+        m.d.comb += [bad_osc.eq(self.osc_cfg.valid & ~osc_ok),
+                     self.error.eq(self.learner.error | own)]
+        with m.If(self.clear | (cfg.valid & cfg.ready & (cfg.payload.addr == Reg.ERROR_CLEAR))):
+            m.d.sync += own.eq(0)
+        with m.Else():
+            m.d.sync += own.eq(own | Mux(bad_obs, int(ControllerError.OBS), 0)
+                               | Mux(bad_osc, int(ControllerError.OSC_CONFIG), 0))
+        return bad_obs
+
     def _snoop_config(self, m):
         """The stride length in ticks and whether the algorithm acts first (the order of
-        action request and experience depends on it), snooped from the configuration."""
+        action request and experience depends on it), snooped from the configuration the
+        cores take."""
         ticks_half = Signal(TICK_BITS - 1)
-        with m.If(self.osc_cfg.valid & self.osc_cfg.ready):
+        with m.If(self.osc.cfg.valid & self.osc.cfg.ready):
             m.d.sync += ticks_half.eq(self.osc_cfg.payload.ticks_half)
         act_first = Signal()
         with m.If(self.learner_cfg.valid & self.learner_cfg.ready
@@ -323,15 +384,25 @@ class Controller(wiring.Component):
         return yaw, prep, prep_done
 
     # --- the control tick ------------------------------------------------------------------
-    def _decide(self, m, ep, exp, resp, phi, ticks_half, act_first):
+    def _decide(self, m, ep, exp, resp, phi, ticks_half, act_first, bad_obs):
         """FSM states from taking ``obs`` to the oscillator's phi: the terminal experience,
         or at a stride boundary the learner's experience and action (in the algorithm's
-        order); every other tick goes straight to TICK."""
+        order); every other tick goes straight to TICK.  An ``obs`` out of range raises
+        ``bad_obs`` and goes straight to RESPOND with the held goals."""
         learner = self.learner
         phi_rom = Array(Const(PHI.to_int(float(p)), shape(PHI)) for p in ACTION_PHI)
+        obs_ok = Signal(name="obs_ok")
+        m.d.comb += obs_ok.eq((self.obs.payload.state < self._lc.n_states)
+                              & (self.obs.payload.event <= Kind.DANGER))
         with m.State("IDLE"):
             m.d.comb += self.obs.ready.eq(1)
-            with m.If(self.obs.valid):
+            with m.If(self.obs.valid & ~obs_ok):
+                m.d.comb += bad_obs.eq(1)
+                m.d.sync += [resp.walking.eq(ep.walking), resp.decided.eq(0),
+                             resp.explored.eq(0), resp.state.eq(0), resp.action.eq(0),
+                             resp.unreachable.eq(0)]
+                m.next = "RESPOND"
+            with m.Elif(self.obs.valid):
                 m.d.sync += [ep.obs_s.eq(self.obs.payload.state),
                              exp.s.eq(ep.s_prev), exp.a.eq(ep.a_prev),
                              exp.s_next.eq(self.obs.payload.state),

@@ -73,6 +73,13 @@ class CocotbBus:
         sig = getattr(self.dut, name)
         sig.value = int(value) & ((1 << len(sig)) - 1)
 
+    async def read(self, name: str) -> int:
+        """A level output as it stands (settled), then one clock."""
+        await ReadOnly()
+        value = int(getattr(self.dut, name).value)
+        await RisingEdge(self.dut.clk)
+        return value
+
     async def pulse(self, name: str) -> None:
         getattr(self.dut, name).value = 1
         await RisingEdge(self.dut.clk)

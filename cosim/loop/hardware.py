@@ -1,9 +1,10 @@
 """The top-level controller core behind the closed loop's port interface.
 
 :class:`HardwarePort` speaks to the core's ports through a small *bus* with three
-coroutines (``put`` a stream transaction, ``get`` one, ``pulse`` a strobe), so the same port
-drives the Amaranth simulator (:class:`AmaranthBus`) and the generated Verilog under cocotb
-(:class:`gaitcore.cosim.loop.cocotb_bus.CocotbBus`); ``set`` holds a level input.  Either
+coroutines (``put`` a stream transaction, ``get`` one, ``pulse`` a strobe, ``read`` a level
+output), so the same port drives the Amaranth simulator (:class:`AmaranthBus`) and the
+generated Verilog under cocotb (:class:`gaitcore.cosim.loop.cocotb_bus.CocotbBus`); ``set``
+holds a level input.  Either
 way Python wakes once per transaction, never once per clock.
 """
 
@@ -15,14 +16,17 @@ from amaranth.lib import data
 
 from gaitcore.cosim.verify.learner import register_writes
 from gaitcore.cosim.verify.simulators import simulate
-from gaitcore.golden.controller import ControllerConfig, TickOut
-from gaitcore.golden.gait_bittrue import POS, encode_params
+from gaitcore.golden.controller import ControllerConfig, TickOut, osc_image
+from gaitcore.golden.gait_bittrue import POS
 from gaitcore.golden.learner import PARAM_FMT, Q_FMT, Kind
 from gaitcore.hdl.controller import Controller
 from gaitcore.hdl.learner import Reg
-from gaitcore.hdl.oscillator import cfg_payload
 
 __all__ = ["HardwarePort", "AmaranthBus", "run_in_amaranth"]
+
+# Clocks the learner's clear may take: one table word each (the sequential learner has one
+# value per word), with room to spare.
+_CLEAR_CLOCKS = 4096
 
 
 class HardwarePort:
@@ -38,7 +42,7 @@ class HardwarePort:
     def __init__(self, bus, config: ControllerConfig):
         self.bus = bus
         self.config = config
-        self._osc_cfg = cfg_payload(encode_params(config.gait), tick_div=0)
+        self._osc_cfg = osc_image(config.gait)
         self._last = None
 
     async def configure(self, seed: bool = True) -> None:
@@ -71,6 +75,29 @@ class HardwarePort:
 
     async def begin_episode(self) -> None:
         await self.bus.pulse("start")
+
+    async def clear(self) -> None:
+        """The ``clear`` strobe: empty table and traces, the timer restarts, flags clear.
+        Returns once the learner has run it (its flags clear last, after the table)."""
+        await self.bus.pulse("clear")
+        for _ in range(_CLEAR_CLOCKS):
+            if not await self.read_error():
+                return
+        raise RuntimeError(f"the error flags did not clear within {_CLEAR_CLOCKS} clocks "
+                           "of the clear strobe")
+
+    async def write_learner_cfg(self, addr: int, data: int) -> None:
+        """A raw learner register write."""
+        await self.bus.put("learner_cfg", {"addr": int(addr), "data": int(data)})
+
+    async def write_osc_cfg(self, image: dict) -> None:
+        """A raw oscillator register image (the core waits for an idle oscillator to take
+        a good one; it takes a bad one at once)."""
+        await self.bus.put("osc_cfg", {k: int(v) for k, v in image.items()})
+
+    async def read_error(self) -> int:
+        """The sticky error flags (one clock)."""
+        return await self.bus.read("error")
 
     async def tick(self, state: int, event: Kind) -> TickOut:
         await self.bus.put("obs", {"state": int(state), "event": int(event)})
@@ -105,6 +132,12 @@ class AmaranthBus:
 
     def set(self, name: str, value: int) -> None:
         self.ctx.set(getattr(self.dut, name), value)
+
+    async def read(self, name: str) -> int:
+        """A level output as it stands, then one clock (as :class:`CocotbBus` does)."""
+        value = self.ctx.get(getattr(self.dut, name))
+        await self.ctx.tick()
+        return int(value)
 
     async def pulse(self, name: str) -> None:
         ctx, sig = self.ctx, getattr(self.dut, name)

@@ -1,7 +1,9 @@
 """Controller ports: every backend of the paper 000 controller behind one interface.
 
 A port has the coroutines ``configure()``, ``set_epsilon(e)``, ``load_table(q)``,
-``dump_table()``, ``begin_episode()`` and ``tick(state, event) -> TickOut``.  The models
+``dump_table()``, ``begin_episode()`` and ``tick(state, event) -> TickOut``, and for raw
+configuration words ``write_learner_cfg(addr, data)``, ``write_osc_cfg(image)`` and
+``clear()`` and ``read_error()`` (the sticky :class:`~gaitcore.golden.controller.ControllerError` flags).  The models
 (:class:`ModelPort`) answer at once, so a job that uses only them runs through
 :func:`run_sync`; the hardware ports (:mod:`.hardware`) await the core's transactions in
 the Amaranth simulator or under cocotb.
@@ -62,6 +64,18 @@ class ModelPort:
 
     async def tick(self, state: int, event: Kind):
         return self.controller.tick(state, event)
+
+    async def clear(self) -> None:
+        self.controller.clear()
+
+    async def write_learner_cfg(self, addr: int, data: int) -> None:
+        self.controller.write_learner_cfg(addr, data)
+
+    async def write_osc_cfg(self, image: dict) -> None:
+        self.controller.write_osc_cfg(image)
+
+    async def read_error(self) -> int:
+        return int(self.controller.error)
 
     def q_codes(self) -> np.ndarray:
         """The Q-table as integer codes (the float model's values are quantised)."""

@@ -1,0 +1,180 @@
+"""Every input word of the controller is defined (issue 13, point 5): an out-of-range ``obs``
+or configuration write raises a sticky error flag and changes no state, on the bit-true
+model, the float model and the core on every backend, and the backends agree bit for bit.
+
+A scenario with bad words interleaved among good ones (:func:`scenario`) runs against the
+same scenario without them: every good word's ``cmd`` and the final Q-table must be the
+same, and the flags must rise and clear where the scenario says.
+"""
+
+import numpy as np
+import pytest
+
+from gaitcore.cosim.loop.words import controller_config, words_on
+from gaitcore.golden.controller import (LEARNER_REGISTERS, BitTrueController, ControllerConfig,
+                                        ControllerError, FloatController, osc_image)
+from gaitcore.golden.gait import GaitParams
+from gaitcore.golden.learner import PARAM_ONE, Q_FMT, Kind
+from gaitcore.hdl.controller import ERROR_BITS, Controller
+from gaitcore.hdl.learner import ERR_ACTION, ERR_CONFIG, ERR_STATE, Reg
+
+SETTINGS = {"alpha": 0.5, "gamma": 0.9, "lam": 0.8, "epsilon": 0.3,
+            "algorithm": "SARSA_LAMBDA", "seed": 0x2468_ACE1}
+TH = GaitParams().ticks_half
+GOOD_IMAGE = osc_image(GaitParams())
+BAD_IMAGES = [dict(GOOD_IMAGE, ticks_half=1), dict(GOOD_IMAGE, ticks_half=0),
+              dict(GOOD_IMAGE, tick_div=5)]
+BAD_LEARNER = [(Reg.ALPHA, PARAM_ONE + 1), (Reg.ALGORITHM, 4), (Reg.TRACE_MODE, 2),
+               (Reg.SEED, 0), (Reg.EPSILON, 1 << 31)]
+BAD_OBS = [(60, 0), (63, 1), (5, 3), (61, 3), (0, 3), (62, 2)]
+
+
+def scenario(seed=7):
+    """``(ops, bad, flags)``: the operations, which of them are bad words, and the flags
+    each one must leave.  Two episodes: the first with two decisions and a target, a few
+    ticks after its end, then a short second one; bad words at the first tick of each
+    episode, at a decision's tick, after the end, and at random."""
+    rng = np.random.default_rng(seed)
+    n = 6 * TH + 4
+    events = [0] * n
+    events[-3] = Kind.TARGET
+    good = [["start"]] + [["tick", int(s), int(e)]
+                          for s, e in zip(rng.integers(0, 60, n), events)]
+    good += [["start"]] + [["tick", int(s), 0] for s in rng.integers(0, 60, 12)]
+    # Before: the first tick, the first decision's tick and the one after, the second
+    # decision's, the target, the ticks after the end, the second start, its first tick.
+    slots = {1, 1 + 2 * TH, 2 + 2 * TH, 1 + 6 * TH, n - 2, n - 1, n, n + 1, n + 2}
+    slots |= {int(k) for k in rng.integers(2, len(good), 6)}
+    ops, bad, flags, err = [], [], [], 0
+    bad_words = ([["tick", s, e] for s, e in BAD_OBS]
+                 + [["learner_cfg", a, d] for a, d in BAD_LEARNER]
+                 + [["osc_cfg", im] for im in BAD_IMAGES])
+    for k, op in enumerate(good):
+        if k in slots or k == len(good) // 2:
+            word = bad_words[len([b for b in bad if b]) % len(bad_words)]
+            ops.append(word)
+            bad.append(True)
+            err |= {"tick": ControllerError.OBS, "learner_cfg": ControllerError.CONFIG,
+                    "osc_cfg": ControllerError.OSC_CONFIG}[word[0]]
+            flags.append(int(err))
+        if k == len(good) // 2:
+            ops.append(["learner_cfg", Reg.ERROR_CLEAR, 0])
+            bad.append(False)
+            err = 0
+            flags.append(0)
+        ops.append(op)
+        bad.append(False)
+        flags.append(int(err))
+    return ops, bad, flags
+
+
+def job(ops, seed=3):
+    rng = np.random.default_rng(seed)
+    q = Q_FMT.to_int(rng.uniform(-0.5, 0.5, (60, 9)))
+    return {"settings": SETTINGS, "qtable": q.tolist(), "ops": ops, "show_progress": False,
+            "max_ticks": len(ops)}
+
+
+def good_ticks(ops, bad):
+    """Indices, among the ticks, of the good ticks."""
+    ticks = [b for op, b in zip(ops, bad) if op[0] == "tick"]
+    return [k for k, b in enumerate(ticks) if not b]
+
+
+@pytest.fixture(scope="module")
+def case():
+    ops, bad, flags = scenario()
+    clean = [op for op, b in zip(ops, bad) if not b]
+    return ops, bad, flags, words_on("fixed", job(ops)), words_on("fixed", job(clean))
+
+
+def test_the_maps_agree_with_the_core():
+    names = [{"lam": "LAMBDA"}.get(n, n.upper()) for n in LEARNER_REGISTERS]
+    assert [getattr(Reg, n) for n in names] == list(range(8))
+    assert (ControllerError.STATE, ControllerError.ACTION, ControllerError.CONFIG) == (
+        ERR_STATE, ERR_ACTION, ERR_CONFIG)
+    assert len(Controller().error) == ERROR_BITS == 5
+
+
+def test_bad_words_change_nothing_on_the_bit_true_model(case):
+    ops, bad, flags, got, clean = case
+    keep = good_ticks(ops, bad)
+    assert len(keep) == len(clean["goals"]) < len(got["goals"])
+    np.testing.assert_array_equal(got["goals"][keep], clean["goals"])
+    np.testing.assert_array_equal(got["fields"][keep], clean["fields"])
+    np.testing.assert_array_equal(got["q"], clean["q"])
+    np.testing.assert_array_equal(got["errors"], flags)
+    # The run decides, learns and ends: the comparison has something to see.
+    assert clean["fields"][:, 1].sum() >= 2 and (clean["q"] != job([])["qtable"]).any()
+    assert not clean["fields"][:, 0].all() and clean["fields"][-1, 0]
+
+
+def test_a_bad_obs_answers_the_held_goals(case):
+    ops, bad, _, got, _ = case
+    ticks = [b for op, b in zip(ops, bad) if op[0] == "tick"]
+    held = np.zeros(12, dtype=np.int64)
+    walking = 1
+    for k, b in enumerate(ticks):
+        if b:
+            np.testing.assert_array_equal(got["goals"][k], held, err_msg=str(k))
+            assert list(got["fields"][k]) == [walking, 0, -1, -1, 0, 0], k
+        held, walking = got["goals"][k], got["fields"][k][0]
+    assert ticks[0]   # the first tick is bad: the goals are 0, as after reset
+
+
+def test_float_model_ignores_bad_words_too(case):
+    ops, bad, flags, _, _ = case
+    got = words_on("float", job(ops))
+    clean = words_on("float", job([op for op, b in zip(ops, bad) if not b]))
+    keep = good_ticks(ops, bad)
+    np.testing.assert_array_equal(got["goals"][keep], clean["goals"])
+    np.testing.assert_array_equal(got["fields"][keep], clean["fields"])
+    np.testing.assert_array_equal(got["q"], clean["q"])
+    np.testing.assert_array_equal(got["errors"], flags)
+
+
+@pytest.mark.parametrize("backend", ["amaranth", "icarus", "verilator"])
+def test_core_equals_the_model_on_bad_words(case, backend):
+    ops, bad, flags, ref, _ = case
+    got = words_on(backend, job(ops))
+    for key in ("goals", "fields", "errors", "q"):
+        np.testing.assert_array_equal(got[key], ref[key], err_msg=f"{backend} {key}")
+
+
+def test_the_clear_strobe_clears_every_flag_and_the_table():
+    ops = [["start"], ["tick", 60, 0], ["osc_cfg", BAD_IMAGES[0]],
+           ["learner_cfg", Reg.GAMMA, 1 << 20], ["clear"], ["tick", 5, 3]]
+    want = [0, 8, 24, 28, 0, 8]
+    for backend in ("fixed", "amaranth"):
+        got = words_on(backend, job(ops))
+        assert list(got["errors"]) == want, backend
+        assert not got["q"].any(), backend
+
+
+@pytest.mark.parametrize("args, message", [
+    ((64, 0), "6-bit field"), ((5, 4), "2-bit field"), ((5, Kind.GIVEN), "GIVEN"),
+    ((-1, 0), "6-bit field"), ((2.0, 0), "integer"),
+])
+def test_words_that_cannot_be_sent_are_host_errors(args, message):
+    model = BitTrueController(ControllerConfig())
+    with pytest.raises(ValueError, match=message):
+        model.tick(*args)
+    assert model.error == 0
+
+
+def test_host_errors_on_configuration_words():
+    model = BitTrueController(controller_config({"settings": SETTINGS}))
+    for call, message in ((lambda: model.write_learner_cfg(8, 0), "3-bit"),
+                          (lambda: model.write_learner_cfg(0, 1 << 32), "32-bit"),
+                          (lambda: model.write_osc_cfg({"ticks_half": 5}), "fields"),
+                          (lambda: model.write_osc_cfg(dict(GOOD_IMAGE, sway_x=1 << 40)),
+                           "sway_x"),
+                          (lambda: model.write_osc_cfg(dict(GOOD_IMAGE, inc_half=5)),
+                           "ControllerConfig")):
+        with pytest.raises(ValueError, match=message):
+            call()
+    assert model.error == 0
+    assert model.write_osc_cfg(GOOD_IMAGE) and model.error == 0
+    float_model = FloatController(ControllerConfig())
+    assert not float_model.write_learner_cfg(Reg.ALGORITHM, 7)
+    assert float_model.error == ControllerError.CONFIG
