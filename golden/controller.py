@@ -49,8 +49,9 @@ from .gait import FloatGait, GaitParams, GaitSample
 from .gait_bittrue import DIV_BITS, PHASE, POS, TICK_BITS, YAW, BitTrueGait, encode_params
 from .ik import legs_from_gait
 from .ik_bittrue import DEFAULT_IK, IKConfig, ik_bittrue
-from .learner import (PARAM_FMT, PARAM_ONE, Algorithm, Experience, Kind, LearnerConfig,
-                      LearnerFloat, LearnerParams, TraceMode)
+from .learner import (ERR_ACTION, ERR_CONFIG, ERR_STATE, PARAM_FMT, PARAM_ONE, Algorithm,
+                      Experience, Kind, LearnerConfig, LearnerFloat, LearnerParams, Reg,
+                      TraceMode)
 from .lfsr import check_seed
 from .learner_bittrue import LearnerBitTrue
 from .shared.actions import ACTION_PHI
@@ -68,10 +69,9 @@ __all__ = ["ControllerConfig", "TickOut", "BitTrueController", "FloatController"
 OBS_STATE_BITS = 6
 OBS_EVENT_BITS = 2
 
-#: The learner's register names by address (``learner_cfg.payload.addr``; the core's
-#: :class:`gaitcore.hdl.learner.Reg`, which tests/test_controller_words.py holds to this).
-LEARNER_REGISTERS = ("alpha", "gamma", "lam", "epsilon", "algorithm", "trace_mode", "seed",
-                     "error_clear")
+#: The learner's register names by address (``learner_cfg.payload.addr``, :class:`Reg`),
+#: as the parameters name them.
+LEARNER_REGISTERS = tuple({"LAMBDA": "lam"}.get(r.name, r.name.lower()) for r in Reg)
 _PARAM_REGISTERS = ("alpha", "gamma", "lam", "epsilon")
 
 #: Fields of the oscillator's register image (``osc_cfg``) and their widths: unsigned
@@ -88,14 +88,14 @@ OSC_MIN_TICKS_HALF = 2
 class ControllerError(IntFlag):
     """Sticky error flags of the controller (its ``error`` output, the models' ``error``).
 
-    The low three are the learner's (``gaitcore.hdl.learner`` ``ERR_STATE``,
+    The low three are the learner's (:mod:`gaitcore.golden.learner` ``ERR_STATE``,
     ``ERR_ACTION``, ``ERR_CONFIG``); ``OBS`` and ``OSC_CONFIG`` are the controller's own.
     A learner register write to ``error_clear`` and the ``clear`` strobe clear them all.
     """
 
-    STATE = 1          # the learner got a state out of range (load or dump request)
-    ACTION = 2         # the learner got an action out of range
-    CONFIG = 4         # a learner register write was refused
+    STATE = ERR_STATE      # the learner got a state out of range (load or dump request)
+    ACTION = ERR_ACTION    # the learner got an action out of range
+    CONFIG = ERR_CONFIG    # a learner register write was refused
     OBS = 8            # an obs out of range was consumed and ignored
     OSC_CONFIG = 16    # an oscillator register image was refused
 

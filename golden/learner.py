@@ -32,11 +32,29 @@ from gaitcore.golden import lfsr
 from gaitcore.golden.fixedpoint import Fixed, ceil_log2, register
 
 __all__ = [
-    "Q_FMT", "REWARD_FMT", "PARAM_FMT", "TRACE_FMT", "TIMER_FMT", "TD_TARGET_FMT",
+    "Reg", "ERR_STATE", "ERR_ACTION", "ERR_CONFIG", "Q_FMT", "REWARD_FMT", "PARAM_FMT", "TRACE_FMT", "TIMER_FMT", "TD_TARGET_FMT",
     "TD_ERROR_FMT", "PARAM_ONE", "tie_order", "greedy_policy", "Algorithm",
     "TraceMode", "Kind", "LearnerConfig", "LearnerParams", "Experience", "greedy_action", "target_reward_float",
     "LearnerFloat", "check_experience", "step_error_bound", "run_error_bound",
 ]
+
+class Reg(IntEnum):
+    """Register addresses of the learner core (``cfg.payload.addr``; the controller's
+    ``learner_cfg``): one map for the core, the controller models and the benches."""
+    ALPHA = 0
+    GAMMA = 1
+    LAMBDA = 2
+    EPSILON = 3
+    ALGORITHM = 4
+    TRACE_MODE = 5
+    SEED = 6
+    ERROR_CLEAR = 7
+
+
+#: Sticky error flag bits of the learner core (its ``error`` output).
+ERR_STATE = 1
+ERR_ACTION = 2
+ERR_CONFIG = 4
 
 Q_FMT = register(Fixed(True, 8, 16, name="learner_q", unit="reward",
                        meaning="action value Q(s, a), one entry of the Q-table"))

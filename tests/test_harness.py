@@ -288,6 +288,16 @@ def test_missing_simulator_skips_with_reason(monkeypatch):
         run_cocotb(isqrt_case("harness_skip", good_expected()), "verilator")
 
 
+def test_missing_simulator_outside_a_test_is_an_error_naming_it(monkeypatch):
+    """The CLI (no pytest test running, even with pytest imported) gets a ValueError, which
+    it prints as one line, not a pytest skip."""
+    monkeypatch.delenv("CI", raising=False)
+    monkeypatch.delenv("PYTEST_CURRENT_TEST", raising=False)
+    monkeypatch.setattr(simulators.shutil, "which", lambda exe: None)
+    with pytest.raises(ValueError, match="Icarus Verilog .iverilog. is not on PATH"):
+        simulators.require("icarus")
+
+
 def test_missing_simulator_fails_in_ci_naming_it(monkeypatch):
     monkeypatch.setenv("CI", "true")
     real = shutil.which

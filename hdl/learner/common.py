@@ -13,9 +13,9 @@ from amaranth.lib.wiring import In, Out
 
 from gaitcore.golden import lfsr as golden_lfsr
 from gaitcore.golden.fixedpoint import ceil_log2
-from gaitcore.golden.learner import (PARAM_FMT, PARAM_ONE, Q_FMT, REWARD_FMT, TIMER_FMT,
-                                     TRACE_FMT, Algorithm, Kind, LearnerConfig, LearnerParams,
-                                     TraceMode, tie_order)
+from gaitcore.golden.learner import (ERR_ACTION, ERR_CONFIG, ERR_STATE, PARAM_FMT, PARAM_ONE,
+                                     Q_FMT, REWARD_FMT, TIMER_FMT, TRACE_FMT, Algorithm, Kind,
+                                     LearnerConfig, LearnerParams, Reg, TraceMode, tie_order)
 
 from ..fixed import shape
 
@@ -25,23 +25,8 @@ FRAC = PARAM_FMT.frac_bits
 #: The learner's architectures (:class:`~gaitcore.hdl.learner.Learner` ``arch``).
 ARCHS = ("pipelined", "sequential")
 
-
-class Reg:
-    """Config register addresses (``cfg.payload.addr``)."""
-    ALPHA = 0
-    GAMMA = 1
-    LAMBDA = 2
-    EPSILON = 3
-    ALGORITHM = 4
-    TRACE_MODE = 5
-    SEED = 6
-    ERROR_CLEAR = 7
-
-
-#: Sticky error flag bits.
-ERR_STATE = 1
-ERR_ACTION = 2
-ERR_CONFIG = 4
+# The register map (Reg) and the error bits (ERR_*) are the models'
+# (gaitcore.golden.learner), imported above for the architectures and the package.
 
 
 def row_layout(config: LearnerConfig) -> data.ArrayLayout:
