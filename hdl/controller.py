@@ -141,8 +141,18 @@ class Controller(wiring.Component):
         })
 
     @property
-    def latency(self):
-        return None
+    def latency(self) -> str:
+        """Per control tick, ``obs`` to ``cmd``, in words over the sub-cores' own figures."""
+        return (f"per tick, obs to cmd: a few FSM clocks, the oscillator's sample "
+                f"({self.osc.max_cycles_per_sample} clocks), per leg the IK input's settling "
+                f"(the yaw product's bit-serial steps) and the IK's leg ({self.ik.latency}), "
+                f"the legs left then right; at a stride boundary also the learner's "
+                f"experience ({self.learner.latency}) and its action")
+
+    @property
+    def interval(self) -> str:
+        """One ``cmd`` per ``obs``; the next ``obs`` is taken once ``cmd`` is."""
+        return "one obs per tick: the next is taken the clock after cmd is taken"
 
     def port_docs(self) -> dict:
         docs = {

@@ -274,9 +274,17 @@ class LegIK(wiring.Component):
 
     Attributes
     ----------
-    latency : None
-        Variable (lanes share the engines); :mod:`gaitcore.cosim.bench.ik` measures it
-        (default configuration: 317 clocks per leg iterative, 81 pipelined).
+    latency : int or str
+        Clocks from taking a leg to its result becoming valid, ``Lc`` and ``Lq`` being the
+        CORDIC's and the square root's latencies: iterative, the five CORDIC operations back
+        to back, ``5 Lc + 7`` (317 by default); pipelined, the ROTATE-roll-gamma chain or
+        the square root's path, ``max(3 (Lc + 2) + 3, setup_cycles + Lq + Lc + 7)`` (81 by
+        default).  A number with one lane; with more, a formula in words: that figure for a
+        leg alone in the core, and a leg that overlaps another lane's can lose clocks to
+        the CORDIC arbiter (81 to 83 in the tests, default pipelined).
+    interval : int or str
+        Clocks between taken legs with the output always ready: a lane takes its next leg
+        the clock after its result is taken, so ``lanes`` legs per ``latency + 1`` clocks.
     setup_cycles : int
         Clocks from taking a leg to its ``A * B`` being ready for the square root (12 by
         default); the CORDIC's ROTATE chain runs beside it.
@@ -315,9 +323,29 @@ class LegIK(wiring.Component):
     def lanes(self) -> int:
         return self._lanes
 
+    def _alone(self) -> tuple[int, str]:
+        """Latency of a leg alone in the core, and its formula."""
+        lc = self._cfg.cordic.latency(self._arch)
+        if self._arch == "iterative":
+            return CORDIC_OPS_PER_LEG * lc + 7, "5 Lc + 7"
+        lq = self._cfg.isqrt.latency(self._arch)
+        return (max(3 * (lc + 2) + 3, self.setup_cycles + lq + lc + 7),
+                "max(3 (Lc + 2) + 3, setup + Lq + Lc + 7)")
+
     @property
-    def latency(self):
-        return None
+    def latency(self) -> int | str:
+        alone, formula = self._alone()
+        if self._lanes == 1:
+            return alone
+        return (f"{alone} clocks for a leg alone in the core ({formula}); more while "
+                f"another lane's leg shares the CORDIC")
+
+    @property
+    def interval(self) -> int | str:
+        alone, _ = self._alone()
+        if self._lanes == 1:
+            return alone + 1
+        return f"{self._lanes} legs per {alone + 1} clocks (one leg per lane)"
 
     def port_docs(self) -> dict:
         cfg = self._cfg

@@ -400,8 +400,11 @@ class Oscillator(wiring.Component):
 
     Attributes
     ----------
-    latency : None
-        Not a one-in, one-out stream core (see :attr:`max_cycles_per_sample`).
+    latency : str
+        The port map's words for :attr:`max_cycles_per_sample`: clocks from a tick to its
+        sample (the core is not a one-in, one-out stream core; a tick is a pulse).
+    interval : str
+        One sample per tick: every ``tick_div`` clocks, or per ``tick`` pulse.
     max_cycles_per_sample : int
         Clock cycles from taking a tick to the sample becoming valid (every sample takes
         exactly this many).
@@ -435,8 +438,14 @@ class Oscillator(wiring.Component):
         return self._cfg
 
     @property
-    def latency(self):
-        return None
+    def latency(self) -> str:
+        return (f"{self.max_cycles_per_sample} clocks from the clock a tick is taken (tick "
+                f"high, or the tick_div divider's) to o.valid, for every sample")
+
+    @property
+    def interval(self) -> str:
+        return ("one sample per tick: every tick_div clocks, or per tick pulse (tick_div "
+                "= 0); a tick while another is pending is lost and sets overrun")
 
     @property
     def max_cycles_per_sample(self) -> int:

@@ -92,6 +92,10 @@ def test_port_map_matches_signature(out_dir, core):
     assert ports["clk"]["direction"] == ports["rst"]["direction"] == "input"
     assert pmap["latency"] == component.latency
     assert pmap["interval"] == getattr(component, "interval", None)
+    # Every core states its timing: a number of clocks, or a formula in words.
+    for figure in (pmap["latency"], pmap["interval"]):
+        assert (isinstance(figure, int) and figure >= 1) or (
+            isinstance(figure, str) and "clock" in figure), (core, figure)
     streams = pmap["handshake"]["streams"]
     members = component.signature.members
     assert set(streams) == {n for n, m in members.items()

@@ -213,10 +213,12 @@ def port_map(component: wiring.Component, name: str, verilog_text: str,
                       "rules": HANDSHAKE_RULES, "streams": handshake_streams},
         "latency": latency,
         "latency_meaning": "clock edges from an accepted input to the first edge at which "
-                           "its result can be taken; null if it depends on the data",
+                           "its result can be taken; where it depends on the data or on "
+                           "other transactions, a formula in words",
         "interval": interval,
         "interval_meaning": "clock edges between accepted inputs with the output always "
-                            "ready (1: one result per clock)",
+                            "ready (1: one result per clock); a formula in words where it "
+                            "depends on the data",
     }
 
 

@@ -299,8 +299,11 @@ def _prepare(case: StreamCase, seed, in_stall, out_stall, idle_limit) -> _Prepar
     inputs = [in_codec.pack(d, f"case {case.name}: input {k}") for k, d in enumerate(case.inputs)]
     for k, d in enumerate(case.expected):
         out_codec.pack(d, f"case {case.name}: expected {k}")
-    latency = getattr(core, "latency", None) or 0
-    interval = getattr(core, "interval", None) or 1
+    # A core whose timing depends on the data states it in words: no figure to size by.
+    latency = getattr(core, "latency", None)
+    latency = latency if isinstance(latency, int) else 0
+    interval = getattr(core, "interval", None)
+    interval = interval if isinstance(interval, int) else 1
     drain = 2 * latency + 16
     idle_limit = max(int(idle_limit), 4 * (latency + interval) + 64)
     return _Prepared(core, in_codec, out_codec, inputs, drain, idle_limit,

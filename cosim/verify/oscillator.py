@@ -421,8 +421,9 @@ def check_walk(sc: WalkScenario, r: WalkResult) -> tuple[float, float]:
 def run_cocotb(scenario, simulator: str = "icarus"):
     """Run a :class:`~gaitcore.cosim.verify.oscillator.WalkScenario` on the generated Verilog.
 
-    Returns a :class:`~gaitcore.cosim.verify.oscillator.WalkResult`.  Under pytest a missing
-    simulator skips the test.
+    Returns a :class:`~gaitcore.cosim.verify.oscillator.WalkResult` with the clocks from
+    each tick to its sample (``cycles_to_valid``, as :func:`run_amaranth` counts them with
+    ``measure``).  Under pytest a missing simulator skips the test.
     """
     simulators.require(simulator)
     folder = simulators.case_dir(f"oscillator_{scenario.name}_tb{scenario.config.table_bits}",
@@ -445,5 +446,5 @@ def _run_built(built, scenario) -> WalkResult:
     if not result.exists():
         raise RuntimeError(f"oscillator walk on {built.simulator} left no result; see {log}")
     res = json.loads(result.read_text())
-    return WalkResult(res["samples"], res["errors"], overrun=res["overrun"],
-                      busy_after=res["busy"])
+    return WalkResult(res["samples"], res["errors"], res["cycles_to_valid"],
+                      overrun=res["overrun"], busy_after=res["busy"])

@@ -16,6 +16,7 @@ from pathlib import Path
 import cocotb
 from cocotb.clock import Clock
 from cocotb.triggers import FallingEdge, RisingEdge
+from cocotb.utils import get_sim_time
 
 from gaitcore.cosim.verify.oscillator import WALK_ENV, WalkBench, WalkScenario, cfg_codec
 from gaitcore.cosim.verify.simulators import CLOCK_NS, RESET_CYCLES
@@ -75,9 +76,13 @@ async def walk(dut):
             for _ in range(bench.gap() + 1):
                 await FallingEdge(dut.clk)
             await pulse(dut.tick)
+        # Clocks from the tick (or the last transfer, with the divider) to valid, counted
+        # as the Amaranth backend's ``measure`` counts them.
+        t0 = get_sim_time(unit="ns")
         if not _int(dut.o__valid):
             await RisingEdge(dut.o__valid)
             await FallingEdge(dut.clk)
+        bench.cycles_to_valid.append(round((get_sim_time(unit="ns") - t0) / CLOCK_NS))
         held = _int(dut.o__payload)
         for c in range(bench.stall()):
             await FallingEdge(dut.clk)
@@ -96,6 +101,7 @@ async def walk(dut):
     await FallingEdge(dut.clk)
     bench.check_complete()
     Path(spec["result"]).write_text(json.dumps({
-        "samples": bench.got, "errors": bench.errors, "overrun": _int(dut.overrun),
+        "samples": bench.got, "errors": bench.errors,
+        "cycles_to_valid": bench.cycles_to_valid, "overrun": _int(dut.overrun),
         "busy": _int(dut.busy)}))
     assert not bench.errors, bench.errors[:3]

@@ -65,6 +65,9 @@ class TB:
 
     async def reset(self):
         self.i_valid.value = 0
+        # Driven from the start: a payload register that loads while valid is low would
+        # otherwise carry an undriven input's X to the output.
+        self.i_payload.value = 0
         self.o_ready.value = 0
         self.dut.rst.value = 1
         edge = RisingEdge(self.dut.clk)
@@ -93,7 +96,8 @@ class TB:
             c = bench.cycle
             in_ready = self._read(self.i_ready, "i__ready", c)
             out_valid = self._read(self.o_valid, "o__valid", c)
-            out_bits = self._read(self.o_payload, "o__payload", c) if out_valid else 0
+            # Read every clock, valid or not: no output bit may be X or Z after reset.
+            out_bits = self._read(self.o_payload, "o__payload", c)
             bench.sample(in_ready, out_valid, out_bits)
         self.sim_seconds = time.perf_counter() - t0
 

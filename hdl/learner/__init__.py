@@ -132,9 +132,20 @@ class Learner(wiring.Component):
         return self._arch
 
     @property
-    def latency(self):
-        """None: the time per transaction depends on the algorithm and the trace list."""
-        return None
+    def latency(self) -> str:
+        """The port map's words for :meth:`cycles_per_update`: clocks an experience takes,
+        by algorithm and trace-list length (it has no result stream; the next experience is
+        taken that many clocks after it)."""
+        q = self.cycles_per_update(Algorithm.Q)
+        one = self.cycles_per_update(Algorithm.WATKINS, 1)
+        per = self.cycles_per_update(Algorithm.WATKINS, 2) - one
+        return (f"exp: {q} clocks per Q-learning or SARSA experience, {one - per} + {per} n "
+                f"clocks with traces, n = trace-list length after the visit")
+
+    @property
+    def interval(self) -> str:
+        """Experiences offered back to back are taken one per :attr:`latency` clocks."""
+        return "exp: one experience per latency clocks, offered back to back"
 
     @property
     def divider_cycles(self) -> int:
