@@ -39,6 +39,8 @@ SPEEDS = (6, 7, 8)
 #: Cells reported, in table order.
 CELLS = ("LUT4", "TRELLIS_FF", "CCU2C", "MULT18X18D", "DP16KD", "PFUMX", "L6MUX21",
          "TRELLIS_DPR16X4")
+#: Yosys cell types of a latch, after ``proc`` and after gate-level mapping.
+LATCH_CELLS = "t:$dlatch t:$adlatch t:$dlatchsr t:$sr t:$_DLATCH* t:$_SR_*"
 INSTALL_HINT = "install the synthesis extra: .venv/bin/pip install 'gaitcore[synth]'"
 #: What each die offers, as nextpnr-ecp5 reports it (``utilization`` -> ``available`` of its
 #: ``--report``).  nextpnr places the 12F on the 25F die, so its figures are the 25F's
@@ -123,6 +125,28 @@ def parse_stat(text: str) -> dict[str, int]:
     return counts
 
 
+def parse_check(text: str) -> int:
+    """Problems Yosys' ``check`` found ("Found and reported N problems.")."""
+    m = re.search(r"Found and reported (\d+) problems?\.", text)
+    if m is None:
+        raise ValueError("no 'Found and reported N problems' line in the check output")
+    return int(m.group(1))
+
+
+def parse_count(text: str) -> int:
+    """Objects Yosys' ``select -count`` counted ("N objects.")."""
+    m = re.search(r"^(\d+) objects?\.", text, re.M)
+    if m is None:
+        raise ValueError("no 'N objects' line in the select -count output")
+    return int(m.group(1))
+
+
+def netlist_ports(netlist: dict, module: str) -> dict[str, dict]:
+    """Ports of ``module`` in a Yosys JSON netlist: name -> {"direction", "width"}."""
+    ports = netlist["modules"][module]["ports"]
+    return {n: {"direction": p["direction"], "width": len(p["bits"])} for n, p in ports.items()}
+
+
 def parse_report(report: dict) -> dict:
     """fmax of ``clk``, placed cells, the part's capacity and the critical path from
     nextpnr's JSON report."""
@@ -164,13 +188,23 @@ def synth_core(name: str, out: Path, target: Target, log=print) -> dict:
     v_path, _ = write_core(load_core(name), module, folder, name, core=name)
     netlist = folder / f"{name}_netlist.json"
     stat = folder / f"{name}_stat.txt"
+    checks = {k: folder / f"{name}_{k}.txt" for k in ("check_rtl", "latches", "check_netlist")}
     t0 = time.perf_counter()
-    script = (f"read_verilog {v_path.name}; synth_ecp5 -top {module} -json {netlist.name}; "
-              f"tee -q -o {stat.name} stat")
+    # The design after proc is checked (undriven or multiply driven nets, combinational
+    # loops) and its latches counted before synthesis; the mapped netlist is checked again.
+    script = (f"read_verilog {v_path.name}; hierarchy -top {module}; proc; "
+              f"tee -q -o {checks['check_rtl'].name} check; "
+              f"tee -q -o {checks['latches'].name} select -count {LATCH_CELLS}; "
+              f"synth_ecp5 -top {module} -json {netlist.name}; "
+              f"tee -q -o {stat.name} stat; tee -q -o {checks['check_netlist'].name} check")
     _run([yosys, "-q", "-l", "yosys.log", "-p", script], folder, "yosys")
     t1 = time.perf_counter()
     figures = {"core": name, "module": module, "part": target.part,
-               **parse_stat(stat.read_text())}
+               **parse_stat(stat.read_text()),
+               "check_problems": {k: parse_check(checks[k].read_text())
+                                  for k in ("check_rtl", "check_netlist")},
+               "latches": parse_count(checks["latches"].read_text()),
+               "ports": netlist_ports(json.loads(netlist.read_text()), module)}
     # A CCU2C is two LUT4s with their carry logic: the LUT4 figure of the goals counts both.
     figures["lut4_total"] = figures["LUT4"] + 2 * figures["CCU2C"]
     figures["demand"] = demand(figures)
