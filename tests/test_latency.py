@@ -90,18 +90,12 @@ def test_isqrt_timing_and_raw_words(arch, n):
     check_fixed_timing(outs["verilator"].stats, latency, 1 if arch == "pipelined" else latency)
 
 
-#: The IK's coordinates are restricted to |L| <= this (m) until their saturation beyond the
-#: reach is specified; side and yaw take every code.
-IK_COORD_LIMIT_M = 0.35
-
-
 def ik_raw_case(arch: str, n: int, seed: int) -> StreamCase:
+    """Every field random over its whole word: coordinates beyond the input format and
+    below the hip included (the IK saturates them radially, docs/ik.md)."""
     words = raw_words(LegIK(DEFAULT_IK, arch), n, seed)
-    rng = np.random.default_rng(seed)
-    limit = int(IK_COORD_LIMIT_M / DEFAULT_IK.length.lsb)
-    lx, ly, lz = (rng.integers(-limit, limit + 1, n) for _ in range(3))
-    yaw = np.array([d["yaw"] for d in words])
-    side = np.array([d["side"] for d in words])
+    lx, ly, lz, yaw, side = (np.array([d[k] for d in words])
+                             for k in ("lx", "ly", "lz", "yaw", "side"))
     return ik_case(DEFAULT_IK, arch, (lx, ly, lz, yaw), side, f"latency_ik_{arch}")
 
 
