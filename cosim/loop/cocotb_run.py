@@ -57,7 +57,7 @@ def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
     folder.mkdir(parents=True, exist_ok=True)
     with simulators.folder_lock(folder):
         built = simulators.build(Controller(ik_arch=job.get("ik_arch", "pipelined")),
-                                 simulator, folder, verilator_args=("-O3",))
+                                 simulator, folder, verilator_args=("-O3",), ports_only=True)
         result = folder / "result.npz"
         if result.exists():
             result.unlink()

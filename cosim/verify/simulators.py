@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import hashlib
 import importlib.util
 import os
 import re
@@ -31,14 +32,14 @@ from pathlib import Path
 
 from amaranth.lib import wiring
 from amaranth.sim import Simulator
-from cocotb_tools.runner import Icarus, Runner, get_runner
+from cocotb_tools.runner import Icarus, Runner, Verilator, get_runner
 
 from gaitcore.cosim.rtl.verilog import VERILATOR_WAIVERS, write_core
 from gaitcore.files import atomic_write_text
 
 __all__ = ["simulate", "in_ci", "SIMULATORS", "TOPLEVEL", "TIMESCALE", "CLOCK_NS", "RESET_CYCLES", "Build", "require", "build", "run_test",
            "build_root", "case_dir", "folder_lock", "waves_requested", "icarus_time_zero",
-           "verilator_make_env"]
+           "verilator_make_env", "BUILD_STAMP"]
 
 #: The cocotb simulators the project runs on.
 SIMULATORS = ("icarus", "verilator")
@@ -53,6 +54,9 @@ RESET_CYCLES = 3
 
 _EXECUTABLE = {"icarus": "iverilog", "verilator": "verilator"}
 _NAME = {"icarus": "Icarus Verilog", "verilator": "Verilator"}
+#: File in a build folder naming the hash of what was built (:func:`build` skips the
+#: simulator's build when it matches).
+BUILD_STAMP = "build.stamp"
 #: Marks the skip of a cocotb test for a missing simulator (the test summary counts them).
 MISSING = "is not on PATH"
 
@@ -200,6 +204,36 @@ class _IcarusVcd(Icarus):
         return [["-vcd" if a == "-fst" else a for a in cmd] for cmd in super()._test_command()]
 
 
+class _VerilatorPorts(Verilator):
+    """Verilator with only the toplevel module's own signals visible to VPI.
+
+    The cocotb runner passes ``--public-flat-rw``, which keeps every signal of every
+    submodule public and stops Verilator from optimising through them (the controller's
+    model then runs about 3x slower).  Here a control file makes the toplevel's ports and
+    signals public instead; cocotb reaches nothing below them.
+    """
+
+    def _build_command(self):
+        cmds = super()._build_command()
+        vlt = self.build_dir / "ports.vlt"
+        atomic_write_text(vlt, f'`verilator_config\npublic_flat_rw -module "{TOPLEVEL}" '
+                               f'-var "*"\n')
+        cmds[0] = [a for a in cmds[0] if a != "--public-flat-rw"]
+        cmds[0].insert(-1, str(vlt))
+        return cmds
+
+
+def _build_key(simulator: str, sources, args, waves: bool, ports_only: bool) -> str:
+    """Hash of everything a build depends on: the sources' text, the arguments, the tools."""
+    h = hashlib.sha256()
+    tool = shutil.which(_EXECUTABLE[simulator]) or ""
+    h.update(repr((simulator, list(args), waves, ports_only, tool,
+                   os.environ.get("VERILATOR_ROOT", ""))).encode())
+    for src in sources:
+        h.update(Path(src).read_bytes())
+    return h.hexdigest()
+
+
 @dataclass(frozen=True)
 class Build:
     """A core built for one simulator: its runner, folder, Verilog and port map."""
@@ -212,28 +246,42 @@ class Build:
 
 
 def build(component: wiring.Component, simulator: str, folder, *, waves: bool = False,
-          verilator_args: tuple = (), what: str = "") -> Build:
+          verilator_args: tuple = (), what: str = "", ports_only: bool = False) -> Build:
     """Write ``component``'s Verilog into ``folder`` as module :data:`TOPLEVEL` and build it.
 
     ``waves`` compiles wave support in (dumping is switched on per run by
     :func:`run_test`); ``verilator_args`` are added to the waivers; ``what`` prefixes the
-    error of a failed build.  Checks the simulator first (:func:`require`).
+    error of a failed build.  ``ports_only`` (Verilator) keeps only the toplevel's own
+    signals visible to cocotb, so that Verilator optimises everything below.  Checks the
+    simulator first (:func:`require`).
+
+    The build is cached by the hash of the Verilog, the arguments and the tool
+    (:data:`BUILD_STAMP` in ``folder``): an unchanged design is not built again.
     """
     require(simulator)
     folder = Path(folder)
     v_path, j_path = write_core(component, TOPLEVEL, folder, TOPLEVEL)
     if simulator == "icarus":
         v_path = icarus_time_zero(v_path)
-    runner = _IcarusVcd() if simulator == "icarus" else get_runner(simulator)
+        runner = _IcarusVcd()
+    else:
+        runner = _VerilatorPorts() if ports_only else get_runner(simulator)
     args = [*VERILATOR_WAIVERS, *verilator_args] if simulator == "verilator" else []
+    key = _build_key(simulator, [v_path], args, waves, ports_only)
+    stamp = folder / BUILD_STAMP
+    product = folder / ("sim.vvp" if simulator == "icarus" else TOPLEVEL)
+    if product.is_file() and stamp.is_file() and stamp.read_text() == key:
+        return Build(simulator, runner, folder, v_path, j_path)
+    stamp.unlink(missing_ok=True)
     try:
         with verilator_make_env():
             runner.build(sources=[v_path], hdl_toplevel=TOPLEVEL, build_dir=folder,
                          timescale=TIMESCALE, waves=waves, log_file=folder / "build.log",
-                         build_args=args)
+                         build_args=args, always=True)
     except (subprocess.CalledProcessError, SystemExit, RuntimeError) as exc:
         raise RuntimeError(f"{what}{simulator} build of {v_path} failed ({exc}); see "
                            f"{folder / 'build.log'}") from None
+    atomic_write_text(stamp, key)
     return Build(simulator, runner, folder, v_path, j_path)
 
 
@@ -257,6 +305,7 @@ def run_test(built: Build, test_module: str, env: dict, *, log_name: str = "sim.
     log = built.folder / log_name
     try:
         built.runner.test(test_module=test_module, hdl_toplevel=TOPLEVEL,
+                          hdl_toplevel_lang="verilog",
                           test_dir=built.folder, build_dir=built.folder, extra_env=env,
                           waves=waves_to is not None, timescale=TIMESCALE, log_file=log,
                           **args)
