@@ -2,8 +2,10 @@
 
 :func:`run_job` converts the top-level controller to Verilog (``build/cosim/controller/
 <simulator>/``; an unchanged ``.v`` is not rebuilt), builds it through
-:mod:`gaitcore.cosim.verify.simulators` and runs the cocotb test
-:mod:`gaitcore.cosim.loop.controller_cocotb`, which starts the clock, resets the core and
+:mod:`gaitcore.cosim.verify.simulators` (by default with the clock inside the simulator,
+:func:`gaitcore.cosim.verify.simulators.clocked_top`, and on Verilator only the toplevel's
+signals public) and runs the cocotb test
+:mod:`gaitcore.cosim.loop.controller_cocotb`, which resets the core and
 runs the job's own coroutine (named by the job's ``module``, see
 :mod:`gaitcore.cosim.loop.backends`) with the plant inside the same process.  The job's
 description and its result travel as JSON/NPZ files named in an environment variable.
@@ -21,10 +23,12 @@ from gaitcore.cosim.loop.results import load_result
 from gaitcore.cosim.verify import simulators
 from gaitcore.hdl.controller import Controller
 
-__all__ = ["run_job", "JOB_ENV"]
+__all__ = ["run_job", "JOB_ENV", "VERILATOR_ARGS"]
 
 #: Environment variable through which the cocotb test finds its job file.
 JOB_ENV = "GAITCORE_HIL_JOB"
+#: Verilator options of the closed loop's build (beside the waivers).
+VERILATOR_ARGS = ("-O3",)
 
 
 def _with_progress(fn, progress: Path, job: dict) -> None:
@@ -56,14 +60,17 @@ def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
     folder = Path(folder or simulators.build_root() / "controller" / simulator)
     folder.mkdir(parents=True, exist_ok=True)
     with simulators.folder_lock(folder):
+        own_clock = bool(job.get("own_clock", True))
         built = simulators.build(Controller(ik_arch=job.get("ik_arch", "pipelined")),
-                                 simulator, folder, verilator_args=("-O3",), ports_only=True)
+                                 simulator, folder, verilator_args=VERILATOR_ARGS,
+                                 ports_only=True, own_clock=own_clock)
         result = folder / "result.npz"
         if result.exists():
             result.unlink()
         progress = folder / "progress.txt"
         progress.write_text(str(job.get("progress_initial", 0)))
-        job = dict(job, result=str(result), simulator=simulator, progress=str(progress))
+        job = dict(job, result=str(result), simulator=simulator, progress=str(progress),
+                   own_clock=own_clock)
         job_file = folder / "job.json"
         job_file.write_text(json.dumps(job))
         log = []

@@ -45,7 +45,9 @@ async def closed_loop(dut):
     exit_when_orphaned()
     job = json.loads(open(os.environ[JOB_ENV]).read())
     module = job_module(job)
-    cocotb.start_soon(Clock(dut.clk, CLOCK_NS, unit="ns").start())
+    if not job.get("own_clock"):
+        # Otherwise the toplevel runs its own clock (simulators.clocked_top).
+        Clock(dut.clk, CLOCK_NS, unit="ns", impl="gpi").start()
     component = Controller(ik_arch=job.get("ik_arch", "pipelined"))
     for name in ("start", "clear"):
         getattr(dut, name).value = 0
