@@ -38,6 +38,8 @@ class CocotbBus:
 
     def __init__(self, dut, component):
         self.dut = dut
+        #: Awaits of simulator triggers so far (each one a return into the simulator).
+        self.wakeups = 0
         self._codec = {}
         for name in stream_members(component):
             self._codec[name] = PayloadCodec.from_layout(
@@ -53,6 +55,7 @@ class CocotbBus:
             await ReadOnly()
             ready = int(self._h(name, "ready").value)
             await RisingEdge(self.dut.clk)
+            self.wakeups += 2
             if ready:
                 break
         self._h(name, "valid").value = 0
@@ -61,9 +64,11 @@ class CocotbBus:
         valid = self._h(name, "valid")
         self._h(name, "ready").value = 1
         await ReadOnly()
+        self.wakeups += 2
         while not int(valid.value):
             await RisingEdge(valid)
             await ReadOnly()
+            self.wakeups += 2
         bits = int(self._h(name, "payload").value)
         await RisingEdge(self.dut.clk)
         self._h(name, "ready").value = 0
@@ -78,9 +83,11 @@ class CocotbBus:
         await ReadOnly()
         value = int(getattr(self.dut, name).value)
         await RisingEdge(self.dut.clk)
+        self.wakeups += 2
         return value
 
     async def pulse(self, name: str) -> None:
         getattr(self.dut, name).value = 1
         await RisingEdge(self.dut.clk)
+        self.wakeups += 1
         getattr(self.dut, name).value = 0

@@ -23,7 +23,7 @@ from gaitcore.cosim.loop.results import load_result
 from gaitcore.cosim.verify import simulators
 from gaitcore.hdl.controller import Controller
 
-__all__ = ["run_job", "JOB_ENV", "VERILATOR_ARGS"]
+__all__ = ["run_job", "build_controller", "JOB_ENV", "VERILATOR_ARGS"]
 
 #: Environment variable through which the cocotb test finds its job file.
 JOB_ENV = "GAITCORE_HIL_JOB"
@@ -51,6 +51,16 @@ def _with_progress(fn, progress: Path, job: dict) -> None:
             bar.update(max(0, min(done, total) - bar.n))
 
 
+def build_controller(simulator: str, job: dict, folder: Path | None = None):
+    """Convert and build the controller a job runs (cached: an unchanged Verilog is not
+    built again); return the :class:`gaitcore.cosim.verify.simulators.Build`."""
+    folder = Path(folder or simulators.build_root() / "controller" / simulator)
+    folder.mkdir(parents=True, exist_ok=True)
+    return simulators.build(Controller(ik_arch=job.get("ik_arch", "pipelined")),
+                            simulator, folder, verilator_args=VERILATOR_ARGS,
+                            ports_only=True, own_clock=bool(job.get("own_clock", True)))
+
+
 def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
     """Run a closed-loop job on the controller's Verilog; return its result."""
     try:
@@ -61,9 +71,7 @@ def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
     folder.mkdir(parents=True, exist_ok=True)
     with simulators.folder_lock(folder):
         own_clock = bool(job.get("own_clock", True))
-        built = simulators.build(Controller(ik_arch=job.get("ik_arch", "pipelined")),
-                                 simulator, folder, verilator_args=VERILATOR_ARGS,
-                                 ports_only=True, own_clock=own_clock)
+        built = build_controller(simulator, job, folder)
         result = folder / "result.npz"
         if result.exists():
             result.unlink()

@@ -16,6 +16,7 @@ import traceback
 import cocotb
 from cocotb.clock import Clock
 from cocotb.triggers import RisingEdge
+from cocotb.utils import get_sim_time
 
 from gaitcore.cosim.loop.backends import job_module
 from gaitcore.cosim.loop.cocotb_bus import CocotbBus
@@ -58,9 +59,14 @@ async def closed_loop(dut):
         await RisingEdge(dut.clk)
     dut.rst.value = 0
     await RisingEdge(dut.clk)
-    port = HardwarePort(CocotbBus(dut, component), module.controller_config(job))
+    bus = CocotbBus(dut, component)
+    port = HardwarePort(bus, module.controller_config(job))
+    t0 = get_sim_time("ns")
     try:
         result = await module.run(port, job)
+        # What the job cost the simulator: clocks run and the bus's Python wake-ups.
+        result = dict(result, sim_clocks=int((get_sim_time("ns") - t0) // CLOCK_NS),
+                      wakeups=bus.wakeups)
     except Exception as exc:
         # The launcher reports it (the simulator's own log holds the traceback too).
         save_result(job["result"], {"error": f"{type(exc).__name__}: {exc}",
