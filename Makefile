@@ -25,7 +25,7 @@ tools:
 
 # The main job.
 demo: venv tools
-	$(BIN)/gaitcore demo --out runs/demo
+	$(BIN)/gaitcore demo --out runs/demo --video
 
 # The default test run (under ~20 minutes on 2 cores).
 # Under CI=true every simulator is required and "no tests collected" (pytest's exit 5) fails.

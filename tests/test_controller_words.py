@@ -178,3 +178,38 @@ def test_host_errors_on_configuration_words():
     float_model = FloatController(ControllerConfig())
     assert not float_model.write_learner_cfg(Reg.ALGORITHM, 7)
     assert float_model.error == ControllerError.CONFIG
+
+
+def random_words(n: int, seed: int) -> list:
+    """``n`` operations of random bits over whole fields: ``obs`` words (state 0..63, event
+    0..3), now and then a learner register write (any address, any 32-bit value) or a new
+    episode.  Oscillator images stay the scenario's (a valid image other than the
+    configured gait is outside what the models run)."""
+    rng = np.random.default_rng(seed)
+    ops = [["start"]]
+    for _ in range(n):
+        u = rng.random()
+        if u < 0.04:
+            ops.append(["learner_cfg", int(rng.integers(0, 8)), int(rng.integers(0, 1 << 32))])
+        elif u < 0.06:
+            ops.append(["start"])
+        elif u < 0.08:
+            ops.append(["osc_cfg", BAD_IMAGES[int(rng.integers(0, len(BAD_IMAGES)))]])
+        else:
+            # Mostly in-range states and normal events, so that episodes go on and decide.
+            state = int(rng.integers(0, 64)) if rng.random() < 0.3 else int(rng.integers(0, 60))
+            event = int(rng.integers(0, 4)) if rng.random() < 0.05 else 0
+            ops.append(["tick", state, event])
+    return ops
+
+
+@pytest.mark.parametrize("backend", ["icarus", "verilator"])
+def test_random_raw_words_core_equals_model(backend):
+    """Random raw words on the Verilog: every cmd, the flags after every word and the final
+    table equal the bit-true model's (on Icarus, four-state, an X would differ)."""
+    ops = random_words(400, seed=11)
+    ref = words_on("fixed", job(ops))
+    assert (ref["errors"] != 0).any() and (ref["fields"][:, 1] == 1).any()   # flags, decisions
+    got = words_on(backend, job(ops))
+    for key in ("goals", "fields", "errors", "q"):
+        np.testing.assert_array_equal(got[key], ref[key], err_msg=f"{backend}: {key}")
