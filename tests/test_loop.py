@@ -25,6 +25,7 @@ from gaitcore.cosim.loop.hardware import run_in_amaranth
 from gaitcore.golden.controller import BitTrueController, ControllerConfig, FloatController
 from gaitcore.golden.learner import Q_FMT, Algorithm, Kind, LearnerParams
 from gaitcore.golden.shared.actions import ACTION_PHI
+from gaitcore.hdl.controller import Controller
 from gaitcore.sim.humanoid.walker import WALK_GAIT
 
 # One episode long enough for the start mode and one learner decision (tick 44) with
@@ -80,6 +81,27 @@ def test_icarus_equals_fixed(fixed_run):
 
 def test_verilator_equals_fixed(fixed_run):
     assert_same_run(fixed_run, walk_on("verilator", walk_job()), "verilator")
+
+
+def test_tick_cycles_equal_on_every_hardware_backend():
+    """Cycle by cycle in the loop: the clocks from obs taken to cmd taken, tick by tick,
+    are the same in the Amaranth simulator, on Icarus and on Verilator (50 ticks: the
+    start mode and the first decision).  Every tick takes at least the oscillator's sample
+    and one leg's IK alone (the port map's figures); the decision's tick takes longer (the
+    learner's experience and action come first)."""
+    job = walk_job(ticks=50)
+    runs = {b: walk_on(b, job) for b in ("amaranth", "icarus", "verilator")}
+    ref = runs["amaranth"]["tick_cycles"]
+    assert len(ref) == 50
+    for b in ("icarus", "verilator"):
+        np.testing.assert_array_equal(runs[b]["tick_cycles"], ref, err_msg=b)
+    core = Controller()
+    floor = core.osc.max_cycles_per_sample + int(core.ik.latency.split()[0])
+    assert ref.min() >= floor, (ref.min(), floor)
+    decided = runs["amaranth"]["actions"][0][:, 0]
+    assert len(decided) == 1
+    others = np.delete(ref, decided)
+    assert ref[decided[0]] > others.max()
 
 
 # --- the hardware learns in the loop, bit for bit -----------------------------------------

@@ -8,9 +8,11 @@ handshake edges (``await RisingEdge(valid)`` while the core computes), not on ev
 from __future__ import annotations
 
 from cocotb.triggers import ReadOnly, RisingEdge
+from cocotb.utils import get_sim_time
 
 from gaitcore.cosim.rtl.verilog import stream_members
 from gaitcore.cosim.verify.payload import PayloadCodec
+from gaitcore.cosim.verify.simulators import CLOCK_NS
 
 __all__ = ["CocotbBus"]
 
@@ -44,6 +46,10 @@ class CocotbBus:
         for name in stream_members(component):
             self._codec[name] = PayloadCodec.from_layout(
                 getattr(component, name).payload.shape())
+
+    def now(self) -> int:
+        """Clock periods of simulated time so far (an edge's count, read at the edge)."""
+        return int(get_sim_time("ns") // CLOCK_NS)
 
     def _h(self, port: str, part: str):
         return getattr(self.dut, f"{port}__{part}")

@@ -11,7 +11,7 @@ way Python wakes once per transaction, never once per clock.
 from __future__ import annotations
 
 import numpy as np
-from amaranth.hdl import Const
+from amaranth.hdl import Const, Module, Signal
 from amaranth.lib import data
 
 from gaitcore.cosim.verify.learner import register_writes
@@ -44,6 +44,8 @@ class HardwarePort:
         self.config = config
         self._osc_cfg = osc_image(config.gait)
         self._last = None
+        #: Clocks from ``obs`` taken to ``cmd`` taken, one entry per :meth:`tick`.
+        self.tick_cycles: list[int] = []
 
     async def configure(self, seed: bool = True) -> None:
         self.bus.set("stride", POS.to_int(self.config.gait.stride))
@@ -101,7 +103,10 @@ class HardwarePort:
 
     async def tick(self, state: int, event: Kind) -> TickOut:
         await self.bus.put("obs", {"state": int(state), "event": int(event)})
+        taken = self.bus.now()
         p = await self.bus.get("cmd")
+        # Clocks from the edge that took obs to the edge that took cmd, per tick.
+        self.tick_cycles.append(self.bus.now() - taken)
         goals = np.array(list(p["goals"]), dtype=np.int64)
         decided = bool(p["decided"])
         return TickOut(goals, bool(p["walking"]), decided,
@@ -113,8 +118,12 @@ class HardwarePort:
 class AmaranthBus:
     """Bus over an Amaranth simulator testbench context."""
 
-    def __init__(self, ctx, dut):
-        self.ctx, self.dut = ctx, dut
+    def __init__(self, ctx, dut, cycle=None):
+        self.ctx, self.dut, self.cycle = ctx, dut, cycle
+
+    def now(self) -> int:
+        """Clock edges so far (the counter :func:`run_in_amaranth` runs beside the core)."""
+        return int(self.ctx.get(self.cycle)) if self.cycle is not None else 0
 
     async def put(self, name: str, payload: dict) -> None:
         ctx, s = self.ctx, getattr(self.dut, name)
@@ -164,13 +173,17 @@ def run_in_amaranth(config: ControllerConfig, body, *, ik_arch: str = "pipelined
     ``await body(port)`` in the Amaranth simulator; return its result."""
     dut = Controller(ik_arch=ik_arch, learner_config=config.learner_config,
                      ik_config=config.ik)
+    top = Module()
+    top.submodules.dut = dut
+    cycle = Signal(48, name="cycle")
+    top.d.sync += cycle.eq(cycle + 1)
     out = {}
 
     async def testbench(ctx):
-        port = HardwarePort(AmaranthBus(ctx, dut), config)
+        port = HardwarePort(AmaranthBus(ctx, dut, cycle), config)
         if configure:
             await port.configure()
         out["result"] = await body(port)
 
-    simulate(dut, testbench, vcd=vcd or None)
+    simulate(top, testbench, vcd=vcd or None)
     return out["result"]

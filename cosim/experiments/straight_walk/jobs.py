@@ -87,6 +87,7 @@ async def run(port, job: dict) -> dict:
     q = await port.dump_table()
     return {"rows": rows, "actions": actions, "goals": goals, "paths": paths,
             "tables": tables, "q": np.asarray(q, dtype=np.int64),
+            "tick_cycles": np.array(getattr(port, "tick_cycles", []), dtype=np.int64),
             "wall_s": time.perf_counter() - t0}
 
 
