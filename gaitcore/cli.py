@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from importlib import metadata
 
 # name -> (module, one-line help, longer description)
 COMMANDS: dict[str, tuple[str, str, str]] = {
@@ -23,8 +24,9 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "train": (
         "gaitcore.commands.train",
         "learn to walk straight: Q-learning in closed loop with the MuJoCo humanoid",
-        "Train the controller (bit-true or float model) on the simulated training "
-        "platform. Writes per-episode metrics (JSON, CSV), walking-path plots by stage, "
+        "Train the controller on the simulated training platform: the bit-true or float "
+        "model, or the core itself learning in the loop (Amaranth simulator, Icarus, "
+        "Verilator), held to the bit-true model at every tick. Writes per-episode metrics (JSON, CSV), walking-path plots by stage, "
         "learning curves, a Q-table heat map, the Q-table as CSV and report.md under "
         "--out; checkpoints after every episode, --resume continues an interrupted run.",
     ),
@@ -95,6 +97,14 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
 }
 
 
+def package_version() -> str:
+    """The installed package's version (its metadata), or ``unknown``."""
+    try:
+        return metadata.version("gaitcore")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
 class UsageError(Exception):
     """Bad input from the user: printed as one clear line, exit status 2."""
 
@@ -105,6 +115,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="gaitcore: a learning gait controller for a small humanoid robot, as "
                     "fixed-point hardware. Each subcommand has its own --help.",
     )
+    parser.add_argument("--version", action="version",
+                        version=f"gaitcore {package_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name, (module, help_, desc) in COMMANDS.items():

@@ -29,7 +29,7 @@ def run(args) -> int:
     if args.list or not args.name:
         for name, (_, help_) in sorted(BENCHES.items()):
             print(f"{name:12s} {help_}")
-        return 0 if args.list else 2
+        return 0
     module = importlib.import_module(BENCHES[args.name][0])
     # Common options may also follow the benchmark's name: `gaitcore bench sim --quick`.
     sub = argparse.ArgumentParser(prog=f"gaitcore bench {args.name}")

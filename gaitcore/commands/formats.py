@@ -49,8 +49,11 @@ def configure(parser):
 def run(args) -> int:
     table = markdown_table()
     if args.update_doc:
-        with open(args.update_doc, encoding="utf-8") as f:
-            text = f.read()
+        try:
+            with open(args.update_doc, encoding="utf-8") as f:
+                text = f.read()
+        except OSError as exc:
+            raise ValueError(f"--update-doc {args.update_doc}: {exc.strerror}") from None
         table_in_doc(text)
         head, rest = text.split(BEGIN, 1)
         tail = rest.split(END, 1)[1]

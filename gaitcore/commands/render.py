@@ -46,6 +46,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
+    if not 1 <= args.max_strides <= 1000:
+        raise ValueError(f"--max-strides must be in [1, 1000], got {args.max_strides}")
     instance = load_instance(args.robot)
     summary = film_episode(args.out, still=args.still, still_time=args.still_time,
                            seed=args.seed, policy=args.policy, instance=instance,

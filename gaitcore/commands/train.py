@@ -28,21 +28,28 @@ def configure(parser):
     parser.add_argument("--seed", type=int, default=1, help="run seed (default 1)")
     parser.add_argument("--out", required=True, help="run folder, e.g. runs/NAME")
     parser.add_argument("--resume", action="store_true", help="go on with an interrupted run")
-    parser.add_argument("--alpha", type=float, default=0.3)
-    parser.add_argument("--gamma", type=float, default=0.9)
+    parser.add_argument("--alpha", type=float, default=0.3,
+                        help="learning rate, in [0, 1] (default 0.3)")
+    parser.add_argument("--gamma", type=float, default=0.9,
+                        help="discount factor, in [0, 1] (default 0.9; the results' protocol "
+                             "uses 0.95, docs/results.md)")
     parser.add_argument("--epsilon", type=float, default=0.2,
                         help="initial exploration rate (decays to --epsilon-final)")
-    parser.add_argument("--epsilon-final", type=float, default=0.0)
+    parser.add_argument("--epsilon-final", type=float, default=0.0,
+                        help="exploration rate after --epsilon-decay episodes (default 0)")
     parser.add_argument("--epsilon-decay", type=int, default=200,
                         help="episodes over which epsilon falls to --epsilon-final (200)")
-    parser.add_argument("--algorithm", default="q", choices=ALGORITHMS)
-    parser.add_argument("--lam", type=float, default=0.0, help="lambda of the trace variants")
+    parser.add_argument("--algorithm", default="q", choices=ALGORITHMS,
+                        help="update rule (default q; the results' protocol uses watkins)")
+    parser.add_argument("--lam", type=float, default=0.0,
+                        help="lambda of the trace variants, in [0, 1] (default 0)")
     parser.add_argument("--max-seconds", type=float, default=60.0,
                         help="longest walk of an episode (s of simulated time)")
     parser.add_argument("--no-carry-back", action="store_true",
                         help="place the robot on the start cell instead of having the "
                              "platform carry it back")
-    parser.add_argument("--tracking", default="ideal", choices=("ideal", "camera"))
+    parser.add_argument("--tracking", default="ideal", choices=("ideal", "camera"),
+                        help="how the platform senses the robot (default ideal)")
     parser.add_argument("--target-band", type=float, nargs=2, metavar=("LO", "HI"),
                         default=LEGACY_TARGET_BAND_CM,
                         help="target region across the field past the target line, "
@@ -54,7 +61,7 @@ def configure(parser):
     parser.add_argument("--start", type=float, nargs=2, default=START_CM, metavar=("X", "Y"),
                         help=f"start position in cm (default {START_CM[0]:g} {START_CM[1]:g}, "
                              f"the paper's start cell)")
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def run(args) -> int:

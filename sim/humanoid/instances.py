@@ -27,13 +27,18 @@ def mechanism(**params) -> MechanismConfig:
 def load_config(path_or_name: str | Path) -> MechanismConfig:
     """Read a config from a TOML file, or a shipped one by name (``"default"``, ``"seed1"``)."""
     p = Path(path_or_name)
+    names = ", ".join(sorted(f.stem for f in ROBOTS_DIR.glob("*.toml")))
     if p.suffix != ".toml":
         shipped = ROBOTS_DIR / f"{path_or_name}.toml"
         if not shipped.is_file():
-            names = sorted(f.stem for f in ROBOTS_DIR.glob("*.toml"))
-            raise ValueError(f"robot config {path_or_name!r}: no such file or shipped config "
-                             f"(shipped: {', '.join(names)})")
+            what = ("is not a TOML robot config" if p.is_file()
+                    else "is no file and no shipped config")
+            raise ValueError(f"robot config {str(path_or_name)!r} {what} (a .toml file, or "
+                             f"a shipped name: {names})")
         p = shipped
+    elif not p.is_file():
+        raise ValueError(f"robot config {str(path_or_name)!r}: no such file (a .toml file, or "
+                         f"a shipped name: {names})")
     return read_config(p, JOINTS, LEG_JOINTS)
 
 
