@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from importlib import metadata
 
@@ -145,6 +146,10 @@ def main(argv: list[str] | None = None) -> int:
         except KeyboardInterrupt:
             print(f"gaitcore {name}: interrupted", file=sys.stderr)
             return 130
+        except BrokenPipeError:
+            # The reader went away (`gaitcore ik ... | head`): nothing more to say.
+            sys.stdout = open(os.devnull, "w")
+            return 141
     parser.parse_args(argv)
     return 0
 

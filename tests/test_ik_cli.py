@@ -35,9 +35,9 @@ def test_out_of_reach_is_flagged(capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["nan", "0", "0.19"], "L must be finite"),
-    (["0", "inf", "0.19"], "L must be finite"),
-    (["0", "0", "0.19", "--yaw", "nan"], "yaw must be finite"),
+    (["nan", "0", "0.19"], "lx must be a finite number, got nan"),
+    (["0", "inf", "0.19"], "ly must be a finite number, got inf"),
+    (["0", "0", "0.19", "--yaw", "nan"], "--yaw must be a finite number, got nan"),
     (["0", "0", "0.19", "--thigh", "0"], "thigh must be a finite length > 0"),
     (["0", "0", "0.19", "--calf", "-0.1"], "calf must be a finite length > 0"),
     (["0", "0", "0.19", "--thigh", "0.12", "--bittrue"], "--bittrue models the default leg"),
@@ -46,3 +46,12 @@ def test_bad_input(argv, message, capsys):
     assert main(["ik", *argv]) == 2
     err = capsys.readouterr().err
     assert err.startswith("gaitcore ik: error:") and message in err
+
+
+def test_negative_numbers_in_any_notation_are_coordinates(capsys):
+    """argparse alone reads ``-1e-3`` and ``-inf`` as options."""
+    assert main(["ik", "0.01", "-1e-3", "0.19"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["L_m"] == [0.01, -0.001, 0.19]
+    assert main(["ik", "0", "0", "-inf"]) == 2
+    assert "lz must be a finite number, got -inf" in capsys.readouterr().err

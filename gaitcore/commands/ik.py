@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import sys
 
 import numpy as np
@@ -21,6 +22,8 @@ from gaitcore.golden.shared.servo import angle_to_goal
 
 
 def configure(parser):
+    # argparse's own test for a negative number knows neither exponents nor inf.
+    parser._negative_number_matcher = NEGATIVE_NUMBER
     parser.add_argument("lx", type=float, help="ankle x relative to the hip, forward (m)")
     parser.add_argument("ly", type=float, help="ankle y relative to the hip, left (m)")
     parser.add_argument("lz", type=float,
@@ -39,7 +42,18 @@ def configure(parser):
     parser.add_argument("--json", metavar="FILE", help="also write the result to FILE")
 
 
+#: What argparse takes for a negative number (so ``gaitcore ik 0.01 -1e-3 -inf`` reads three
+#: coordinates, not options): decimals, exponents, inf and nan.
+NEGATIVE_NUMBER = re.compile(r"^-((\d+\.?\d*|\.\d+)([eE][-+]?\d+)?|inf|infinity|nan)$",
+                             re.IGNORECASE)
+
+
 def solve(args) -> dict:
+    for name in ("lx", "ly", "lz", "yaw", "thigh", "calf"):
+        value = getattr(args, name)
+        if not math.isfinite(value):
+            raise ValueError(f"{name if name in ('lx', 'ly', 'lz') else '--' + name} must be "
+                             f"a finite number, got {value}")
     geom = LegGeometry(thigh=args.thigh, calf=args.calf)
     L = np.array([args.lx, args.ly, args.lz])
     angles, unreachable = leg_ik(L, args.yaw, geom, roll=args.roll)
