@@ -34,11 +34,11 @@ def load_config(path_or_name: str | Path) -> MechanismConfig:
             what = ("is not a TOML robot config" if p.is_file()
                     else "is no file and no shipped config")
             raise ValueError(f"robot config {str(path_or_name)!r} {what} (a .toml file, or "
-                             f"a shipped name: {names})")
+                             f"a shipped config; shipped: {names})")
         p = shipped
     elif not p.is_file():
         raise ValueError(f"robot config {str(path_or_name)!r}: no such file (a .toml file, or "
-                         f"a shipped name: {names})")
+                         f"a shipped config; shipped: {names})")
     return read_config(p, JOINTS, LEG_JOINTS)
 
 
