@@ -9,13 +9,11 @@ MuJoCo loop inside the cocotb test) give bit-identical servo commands, actions a
 
 import io
 import json
-import signal
-import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
+from midrun import kill_after_first_episode
 
 from gaitcore.cli import main
 from gaitcore.cosim.experiments import runfolder
@@ -204,16 +202,7 @@ def test_kill_minus_nine_mid_run_resumes_to_the_uninterrupted_run(reference_run,
     out = tmp_path / "killed"
     cmd = [sys.executable, "-m", "gaitcore", "train", "--episodes", "3", "--out", str(out),
            *TRAIN]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 300
-    done = 0
-    while time.time() < deadline and proc.poll() is None and done < 1:
-        if runfolder.has_checkpoint(out):
-            done = runfolder.load_checkpoint(out)[0]["episodes_done"]
-        time.sleep(0.02)
-    assert proc.poll() is None, "the run ended before it could be killed mid-run"
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
+    kill_after_first_episode(cmd, out, timeout_s=300)
     done = runfolder.load_checkpoint(out)[0]["episodes_done"]
     assert 1 <= done < 3
     assert train_cli(out, 3, "--resume") == 0

@@ -11,13 +11,12 @@ run: every episode's figures and the table after every episode.
 """
 
 import json
-import signal
-import subprocess
 import sys
 import time
 
 import numpy as np
 import pytest
+from midrun import kill_after_first_episode
 
 from gaitcore.cli import main
 from gaitcore.cosim.experiments import runfolder
@@ -135,16 +134,7 @@ def test_kill_minus_nine_on_verilator_resumes_to_the_model_run(fixed_run, tmp_pa
     out = tmp_path / "killed"
     cmd = [sys.executable, "-m", "gaitcore", "train", "--backend", "verilator", "--episodes",
            str(EPISODES), "--out", str(out), *SHORT]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 600
-    done = 0
-    while time.time() < deadline and proc.poll() is None and done < 1:
-        if runfolder.has_checkpoint(out):
-            done = runfolder.load_checkpoint(out)[0]["episodes_done"]
-        time.sleep(0.02)
-    assert proc.poll() is None, "the run ended before it could be killed mid-run"
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
+    kill_after_first_episode(cmd, out, timeout_s=600)
     time.sleep(2.0)         # the orphaned simulator notices within half a second
     stamp = (out / "checkpoint.npz").stat().st_mtime_ns
     done = runfolder.load_checkpoint(out)[0]["episodes_done"]
