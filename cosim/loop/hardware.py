@@ -4,8 +4,7 @@
 coroutines (``put`` a stream transaction, ``get`` one, ``pulse`` a strobe, ``read`` a level
 output), so the same port drives the Amaranth simulator (:class:`AmaranthBus`) and the
 generated Verilog under cocotb (:class:`gaitcore.cosim.loop.cocotb_bus.CocotbBus`); ``set``
-holds a level input.  Either
-way Python wakes once per transaction, never once per clock.
+holds a level input.  Either way Python wakes once per transaction, never once per clock.
 """
 
 from __future__ import annotations
