@@ -29,7 +29,10 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "model, or the core itself learning in the loop (Amaranth simulator, Icarus, "
         "Verilator), held to the bit-true model at every tick. Writes per-episode metrics (JSON, CSV), walking-path plots by stage, "
         "learning curves, a Q-table heat map, the Q-table as CSV and report.md under "
-        "--out; checkpoints after every episode, --resume continues an interrupted run.",
+        "--out; checkpoints after every episode, --resume continues an interrupted run. "
+        "The settings: a preset (by default results, the protocol of docs/results.md), "
+        "then a TOML --config file, then the flags; run.toml in the run folder repeats "
+        "the run.",
     ),
     "verilog": (
         "gaitcore.commands.verilog",

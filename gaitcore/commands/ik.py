@@ -36,7 +36,7 @@ def configure(parser):
     parser.add_argument("--calf", type=float, default=DEFAULT_LEG.calf,
                         help=f"calf length l_c (m, default {DEFAULT_LEG.calf})")
     parser.add_argument("--roll", choices=("exact", "paper"), default="exact",
-                        help="roll equation: exact geometry or eq. 7 literally")
+                        help="roll equation: exact geometry or eq. 7 literally (default exact)")
     parser.add_argument("--bittrue", action="store_true",
                         help="also give the bit-true (hardware) result for the default leg")
     parser.add_argument("--json", metavar="FILE", help="also write the result to FILE")

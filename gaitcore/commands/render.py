@@ -31,7 +31,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
     parser.add_argument("--policy", choices=POLICIES, default="straight",
                         help="straight: phi = 0 every stride (the untrained gait); random: "
-                             "a random action every stride")
+                             "a random action every stride (default straight)")
     parser.add_argument("--robot", default="default", metavar="NAME|FILE.toml",
                         help="robot config (shipped name or TOML file; default: default)")
     parser.add_argument("--tracking", choices=("ideal", "camera"), default="ideal",

@@ -16,11 +16,11 @@ def configure(parser):
                         help=f"cores to synthesise (default: all of {', '.join(sorted(CORES))})")
     parser.add_argument("--json", metavar="FILE", help="write the figures to FILE")
     parser.add_argument("--plot", metavar="FILE.png", help="draw area and fmax per core")
-    parser.add_argument("--out", default="build/synth", help="work folder (build/synth)")
-    parser.add_argument("--part", default="LFE5U-25F", help="ECP5 part (LFE5U-25F)")
-    parser.add_argument("--package", default="CABGA256", help="package (CABGA256)")
-    parser.add_argument("--speed", type=int, default=6, help="speed grade (6)")
-    parser.add_argument("--freq", type=float, default=100.0, help="target clock, MHz (100)")
+    parser.add_argument("--out", default="build/synth", help="work folder (default build/synth)")
+    parser.add_argument("--part", default="LFE5U-25F", help="ECP5 part (default LFE5U-25F)")
+    parser.add_argument("--package", default="CABGA256", help="package (default CABGA256)")
+    parser.add_argument("--speed", type=int, default=6, help="speed grade (default 6)")
+    parser.add_argument("--freq", type=float, default=100.0, help="target clock, MHz (default 100)")
 
 
 def run(args) -> int:

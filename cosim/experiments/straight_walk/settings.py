@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitcore.cosim.loop.ports import BACKENDS
 from gaitcore.files import atomic_write_text
 from gaitcore.golden.controller import ControllerConfig
 from gaitcore.golden.learner import Q_FMT, Algorithm, LearnerConfig, LearnerParams
@@ -26,7 +27,8 @@ from gaitcore.sim.platform.field import (DEFAULT_FIELD, START_X, START_Y, TARGET
                                          TARGET_Y_MAX, TARGET_Y_MIN)
 
 __all__ = ["ALGORITHMS", "LEGACY_TARGET_BAND_CM", "LEGACY_SETTINGS", "TARGET_LINE_CM",
-           "START_CM", "settings_from_args",
+           "START_CM", "PRESETS", "DEFAULT_PRESET", "MAX_EPISODES", "TRACKINGS", "RANGES", "option_name",
+           "check_settings",
            "robot_instance", "field_of", "controller_config", "epsilon_at", "episode_seed",
            "algorithm_of", "write_qtable", "read_qtable"]
 
@@ -43,30 +45,64 @@ LEGACY_SETTINGS = {"target_band_cm": LEGACY_TARGET_BAND_CM,
                    "target_line_cm": TARGET_LINE_CM, "start_cm": START_CM}
 
 
-def settings_from_args(args) -> dict:
-    """A run's settings from parsed options (``gaitcore train``'s), checked."""
-    s = {
-        "backend": args.backend, "robot": args.robot, "seed": int(args.seed),
-        "alpha": float(args.alpha), "gamma": float(args.gamma),
-        "epsilon": float(args.epsilon), "epsilon_final": float(args.epsilon_final),
-        "epsilon_decay": int(args.epsilon_decay),
-        "algorithm": args.algorithm, "lam": float(args.lam),
-        "max_seconds": float(args.max_seconds), "carry_back": not args.no_carry_back,
-        "tracking": args.tracking,
-        "target_band_cm": [float(v) for v in args.target_band],
-        "target_line_cm": float(args.target_line),
-        "start_cm": [float(v) for v in args.start],
-    }
-    for k, lo, hi in (("alpha", 0, 1), ("gamma", 0, 1), ("epsilon", 0, 1),
-                      ("epsilon_final", 0, 1), ("lam", 0, 1), ("max_seconds", 1, 600)):
+#: The settings of each ``gaitcore train --preset``: the protocols of docs/results.md.
+PRESETS = {
+    # docs/results.md, "Protocol": the run whose final stage meets the goals.
+    "results": {
+        "backend": "fixed", "robot": "default", "seed": 1,
+        "alpha": 0.3, "gamma": 0.95, "epsilon": 0.2, "epsilon_final": 0.0,
+        "epsilon_decay": 200, "algorithm": "watkins", "lam": 0.8, "max_seconds": 60.0,
+        "carry_back": False, "tracking": "ideal", "target_band_cm": [51.0, 68.0],
+        "target_line_cm": TARGET_LINE_CM, "start_cm": START_CM,
+    },
+    # docs/results.md, "The first protocol": one-step Q, gamma 0.9, the three-cell band.
+    "first-protocol": {
+        "backend": "fixed", "robot": "default", "seed": 1,
+        "alpha": 0.3, "gamma": 0.9, "epsilon": 0.2, "epsilon_final": 0.0,
+        "epsilon_decay": 200, "algorithm": "q", "lam": 0.0, "max_seconds": 60.0,
+        "carry_back": False, "tracking": "ideal", "target_band_cm": LEGACY_TARGET_BAND_CM,
+        "target_line_cm": TARGET_LINE_CM, "start_cm": START_CM,
+    },
+}
+#: The most episodes of a run.
+MAX_EPISODES = 100_000
+#: ``gaitcore train``'s preset when none is named.
+DEFAULT_PRESET = "results"
+#: ``--tracking`` names.
+TRACKINGS = ("ideal", "camera")
+#: The settings' numeric ranges, inclusive.
+RANGES = {"alpha": (0, 1), "gamma": (0, 1), "epsilon": (0, 1), "epsilon_final": (0, 1),
+          "lam": (0, 1), "max_seconds": (1, 600), "epsilon_decay": (1, 100_000)}
+
+
+def option_name(key: str) -> str:
+    """The ``gaitcore train`` option of a settings key (``target_band_cm`` -> ``--target-band``)."""
+    return "--" + key.removesuffix("_cm").replace("_", "-")
+
+
+def check_settings(settings: dict, name=option_name) -> dict:
+    """Check a run's settings and return them; an error names the setting as ``name(key)``
+    does (by default its option, ``--alpha``)."""
+    s = settings
+    missing = [k for k in PRESETS[DEFAULT_PRESET] if k not in s]
+    if missing:
+        raise ValueError(f"settings lack {', '.join(missing)}")
+    for k, (lo, hi) in RANGES.items():
         if not lo <= s[k] <= hi:
-            raise ValueError(f"--{k.replace('_', '-')} must be in [{lo}, {hi}], got {s[k]}")
-    if not 1 <= s["epsilon_decay"] <= 100_000:
-        raise ValueError(f"--epsilon-decay must be in [1, 100000], got {s['epsilon_decay']}")
+            raise ValueError(f"{name(k)} must be in [{lo}, {hi}], got {s[k]}")
     if s["seed"] < 0:
-        raise ValueError(f"--seed must be >= 0, got {s['seed']}")
-    algorithm_of(s)
-    field_of(s)  # checks --target-band, --target-line and --start
+        raise ValueError(f"{name('seed')} must be >= 0, got {s['seed']}")
+    if s["backend"] not in BACKENDS:
+        raise ValueError(f"{name('backend')} must be one of {', '.join(BACKENDS)}, "
+                         f"got {s['backend']!r}")
+    if s["tracking"] not in TRACKINGS:
+        raise ValueError(f"{name('tracking')} must be one of {', '.join(TRACKINGS)}, "
+                         f"got {s['tracking']!r}")
+    if s["algorithm"] not in ALGORITHMS:
+        raise ValueError(f"{name('algorithm')} must be one of {', '.join(ALGORITHMS)}, "
+                         f"got {s['algorithm']!r}")
+    field_of(s, name)
+    robot_instance(s["robot"], name("robot"))
     return s
 
 
@@ -77,33 +113,34 @@ def algorithm_of(settings: dict) -> Algorithm:
     return Algorithm[name.upper()]
 
 
-def robot_instance(name: str):
+def robot_instance(robot: str, option: str = "--robot"):
     """A robot instance from a shipped config name (``default``, ``seed1``, ...) or a TOML
-    path; the error names --robot."""
+    path; the error names ``option``."""
     try:
-        return load_instance(name)
+        return load_instance(robot)
     except ValueError as exc:
-        raise ValueError(f"--robot: {exc}") from None
+        raise ValueError(f"{option}: {exc}") from None
 
 
-def field_of(settings: dict):
+def field_of(settings: dict, name=option_name):
     """The training field of a run: the paper's, with the run's target band, target line
-    and start position (a target line near the start makes short episodes)."""
+    and start position (a target line near the start makes short episodes); an error names
+    the setting as ``name(key)`` does."""
     lo, hi = settings.get("target_band_cm", LEGACY_TARGET_BAND_CM)
     width, length, cell = (DEFAULT_FIELD.width * 100, DEFAULT_FIELD.length * 100,
                            DEFAULT_FIELD.cell * 100)
     if not (0 <= lo < hi <= width):
-        raise ValueError(f"--target-band must be LO HI in cm with 0 <= LO < HI <= "
-                         f"{width:.0f}, got {lo} {hi}")
+        raise ValueError(f"{name('target_band_cm')} must be LO HI in cm with 0 <= LO < HI "
+                         f"<= {width:.0f}, got {lo} {hi}")
     sx, sy = settings.get("start_cm", START_CM)
     if not (cell <= sx < length - cell and cell <= sy < width - cell):
-        raise ValueError(f"--start must be X Y in cm inside the state cells, {cell:.0f} <= X "
-                         f"< {length - cell:.0f} and {cell:.0f} <= Y < {width - cell:.0f}, "
-                         f"got {sx} {sy}")
+        raise ValueError(f"{name('start_cm')} must be X Y in cm inside the state cells, "
+                         f"{cell:.0f} <= X < {length - cell:.0f} and {cell:.0f} <= Y < "
+                         f"{width - cell:.0f}, got {sx} {sy}")
     line = settings.get("target_line_cm", TARGET_LINE_CM)
     if not (sx < line <= length):
-        raise ValueError(f"--target-line must be in ({sx}, {length:.0f}] cm (past the start, "
-                         f"on the field), got {line}")
+        raise ValueError(f"{name('target_line_cm')} must be in ({sx}, {length:.0f}] cm (past "
+                         f"the start, on the field), got {line}")
     return replace(DEFAULT_FIELD, target_y=(lo / 100, hi / 100), target_line_x=line / 100,
                    start=(sx / 100, sy / 100))
 

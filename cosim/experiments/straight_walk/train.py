@@ -1,6 +1,7 @@
 """Learning to walk straight (paper 000): Q-learning in closed loop with the MuJoCo humanoid.
 
-A run lives in its run folder (:mod:`gaitcore.cosim.experiments.runfolder`): the settings,
+A run lives in its run folder (:mod:`gaitcore.cosim.experiments.runfolder`): the settings
+(``settings.json``, and ``run.toml`` to repeat the run: :mod:`.config`),
 a one-file checkpoint after every episode (the learner's table and LFSR, and the episodes
 done), ``episodes.csv`` / ``episodes.json`` (per-episode metrics), the final ``qtable.csv``,
 the plots and ``report.md`` (:mod:`.report`).  An interrupted run (Ctrl-C or ``kill -9``)
@@ -26,15 +27,17 @@ import numpy as np
 from tqdm import tqdm
 
 from gaitcore.cosim.experiments import runfolder
+from gaitcore.cosim.experiments.straight_walk.config import write_run_toml
 from gaitcore.cosim.experiments.straight_walk.episode import run_episode
 from gaitcore.cosim.experiments.straight_walk.plant import Plant
 from gaitcore.cosim.experiments.straight_walk.report import write_report
 from gaitcore.cosim.experiments.straight_walk.settings import (
-    LEGACY_SETTINGS, episode_seed, epsilon_at, field_of, robot_instance, write_qtable)
+    LEGACY_SETTINGS, MAX_EPISODES, check_settings, episode_seed, epsilon_at, field_of,
+    robot_instance, write_qtable)
 from gaitcore.cosim.experiments.straight_walk.settings import \
     controller_config as run_controller
 from gaitcore.cosim.loop.backends import run_backend
-from gaitcore.cosim.loop.ports import BACKENDS, ModelPort
+from gaitcore.cosim.loop.ports import ModelPort
 from gaitcore.cosim.loop.shadow import ShadowedPort
 from gaitcore.sim.humanoid.walker import WALK_GAIT
 
@@ -62,14 +65,12 @@ def train(settings: dict, episodes: int, out: Path, resume: bool = False,
           progress: bool = True, log=print) -> list[dict]:
     """Run (or resume) a training run of ``episodes`` episodes into the run folder ``out``
     on the run's backend; return the per-episode rows."""
-    if settings["backend"] not in BACKENDS:
-        raise ValueError(f"--backend must be one of {', '.join(BACKENDS)}, got "
-                         f"{settings['backend']!r}")
-    if not 1 <= episodes <= 100_000:
-        raise ValueError(f"--episodes must be in [1, 100000], got {episodes}")
+    check_settings(settings)
+    if not 1 <= episodes <= MAX_EPISODES:
+        raise ValueError(f"--episodes must be in [1, {MAX_EPISODES}], got {episodes}")
     out = Path(out)
-    robot_instance(settings["robot"])
     resuming = runfolder.prepare(out, settings, resume, defaults=LEGACY_SETTINGS)
+    write_run_toml(out, settings, episodes)
     job = {"module": __name__, "settings": settings, "episodes": int(episodes),
            "out": str(out.resolve()), "show_progress": bool(progress),
            "max_ticks": int(settings["max_seconds"] * WALK_GAIT.tick_rate),
