@@ -27,8 +27,9 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "learn to walk straight: Q-learning in closed loop with the MuJoCo humanoid",
         "Train the controller on the simulated training platform: the bit-true or float "
         "model, or the core itself learning in the loop (Amaranth simulator, Icarus, "
-        "Verilator), held to the bit-true model at every tick. Writes per-episode metrics (JSON, CSV), walking-path plots by stage, "
-        "learning curves, a Q-table heat map, the Q-table as CSV and report.md under "
+        "Verilator), held to the bit-true model at every tick. Writes per-episode metrics "
+        "(JSON, CSV), walking-path plots by stage, learning curves, a Q-table heat map, "
+        "the Q-table as CSV and report.md under "
         "--out; checkpoints after every episode, --resume continues an interrupted run. "
         "The settings: a preset (by default results, the protocol of docs/results.md), "
         "then a TOML --config file, then the flags; run.toml in the run folder repeats "

@@ -17,7 +17,7 @@ from gaitcore.cosim.experiments.straight_walk.settings import (
 from gaitcore.cosim.experiments.straight_walk.train import train
 from gaitcore.cosim.loop.ports import BACKENDS
 
-__all__ = ["configure", "run"]
+__all__ = ["configure", "run", "flags_of"]
 
 #: The option of each settings key.
 OPTIONS_BY_KEY = {o.key: o.name for o in OPTIONS.values() if o.key}
@@ -144,9 +144,14 @@ def configure(parser):
                         help="no progress bar (default: a bar)")
 
 
+def flags_of(args) -> dict:
+    """The options given on the command line, by name (those not given are absent)."""
+    return {name: getattr(args, name) for name in OPTIONS
+            if getattr(args, name, None) is not None}
+
+
 def run(args) -> int:
-    flags = {name: getattr(args, name) for name in OPTIONS
-             if getattr(args, name, None) is not None}
+    flags = flags_of(args)
     config = read_config(args.config) if args.config else {}
     settings, episodes, out = resolve(flags, config, args.config, resume=args.resume)
     rows = train(settings, episodes, out, resume=args.resume, progress=not args.no_progress)

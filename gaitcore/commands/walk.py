@@ -23,21 +23,21 @@ def configure(parser) -> None:
                              "fixed or float (models); default icarus")
     parser.add_argument("--qtable", required=True, help="Q-table CSV (from gaitcore train)")
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    parser.add_argument("--robot", default="default", help="robot instance: a shipped name or a TOML path "
-                             "(default default)")
+    parser.add_argument("--robot", default="default",
+                        help="robot instance: a shipped name or a TOML path (default default)")
     parser.add_argument("--episodes", type=int, default=1, help="walks, 1..100 (default 1)")
-    parser.add_argument("--seed", type=int, default=1, help="seed of the set-down and noise (default 1)")
+    parser.add_argument("--seed", type=int, default=1,
+                        help="seed of the set-down and noise (default 1)")
     parser.add_argument("--epsilon", type=float, default=0.0,
                         help="exploration rate while walking (default 0: greedy)")
     parser.add_argument("--max-seconds", type=float, default=60.0,
-                        help="longest walk, s of simulated time, 1..600 "
-                             "(default 60)")
+                        help="longest walk, s of simulated time, 1..600 (default 60)")
     parser.add_argument("--video", metavar="FILE.mp4", help="film the walk")
     parser.add_argument("--target-band", type=float, nargs=2, metavar=("LO", "HI"),
-                        default=None, help="target region LO <= y < HI in cm past the "
-                                           "target line (default 34 85, the field's three cells; the shipped "
-                                           "policy was learnt on 51 68, as gaitcore train's "
-                                           "default preset)")
+                        default=None,
+                        help="target region LO <= y < HI in cm past the target line (default "
+                             "34 85, the field's three cells; the shipped policy was learnt "
+                             "on 51 68, gaitcore train's default)")
 
 
 def run(args) -> int:

@@ -27,8 +27,8 @@ from gaitcore.sim.platform.field import (DEFAULT_FIELD, START_X, START_Y, TARGET
                                          TARGET_Y_MAX, TARGET_Y_MIN)
 
 __all__ = ["ALGORITHMS", "LEGACY_TARGET_BAND_CM", "LEGACY_SETTINGS", "TARGET_LINE_CM",
-           "START_CM", "PRESETS", "DEFAULT_PRESET", "MAX_EPISODES", "TRACKINGS", "RANGES", "option_name",
-           "check_settings",
+           "START_CM", "PRESETS", "DEFAULT_PRESET", "MAX_EPISODES", "TRACKINGS", "RANGES",
+           "option_name", "check_settings",
            "robot_instance", "field_of", "controller_config", "epsilon_at", "episode_seed",
            "algorithm_of", "write_qtable", "read_qtable"]
 
