@@ -36,21 +36,27 @@ def test_bad_band_refused(tmp_path, capsys, band):
 def test_band_is_a_setting(tmp_path, capsys):
     out = tmp_path / "run"
     assert main(["train", "--episodes", "1", "--out", str(out), *TRAIN,
-                 "--target-band", "51", "68"]) == 0
+                 "--target-band", "40", "79"]) == 0
     settings = json.loads((out / "settings.json").read_text())
-    assert settings["target_band_cm"] == [51.0, 68.0]
-    assert "51 <= y < 68 cm" in (out / "report.md").read_text()
-    # Another band on resume is refused, not mixed.
-    assert main(["train", "--episodes", "2", "--out", str(out), *TRAIN, "--resume"]) == 2
-    assert "target_band_cm" in capsys.readouterr().err
+    assert settings["target_band_cm"] == [40.0, 79.0]
+    assert "40 <= y < 79 cm" in (out / "report.md").read_text()
+    # Another band on resume is refused, not mixed; the run's own band goes on.
+    assert main(["train", "--episodes", "2", "--out", str(out), *TRAIN, "--resume",
+                 "--target-band", "51", "68"]) == 2
+    assert "target_band is [40.0, 79.0] there, [51.0, 68.0] from --target-band" in \
+        capsys.readouterr().err
+    assert main(["train", "--episodes", "2", "--out", str(out), *TRAIN, "--resume"]) == 0
+    assert json.loads((out / "settings.json").read_text()) == settings
 
 
 def test_runs_from_before_the_option_resume(tmp_path):
-    """A settings.json written before --target-band existed is the default band."""
+    """A settings.json written before --target-band existed is the field's band, 34 85."""
     out = tmp_path / "old"
-    assert main(["train", "--episodes", "1", "--out", str(out), *TRAIN]) == 0
+    assert main(["train", "--episodes", "1", "--out", str(out), *TRAIN,
+                 "--target-band", *map(str, LEGACY_TARGET_BAND_CM)]) == 0
     settings = json.loads((out / "settings.json").read_text())
     del settings["target_band_cm"]
     (out / "settings.json").write_text(json.dumps(settings))
     assert main(["train", "--episodes", "2", "--out", str(out), *TRAIN, "--resume"]) == 0
     assert len(json.loads((out / "episodes.json").read_text())) == 2
+    assert "34 <= y < 85 cm" in (out / "report.md").read_text()

@@ -30,7 +30,7 @@ from gaitcore.golden.learner import Kind
 SHORT = ["--robot", "default", "--seed", "1", "--algorithm", "watkins", "--lam", "0.8",
          "--gamma", "0.95", "--epsilon", "0.6", "--epsilon-final", "0.6",
          "--max-seconds", "8", "--target-line", "60", "--start", "25.5", "21.5",
-         "--target-band", "0", "119", "--no-progress"]
+         "--target-band", "0", "119", "--carry-back", "--no-progress"]
 EPISODES = 3
 
 
