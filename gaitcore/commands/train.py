@@ -43,7 +43,7 @@ class _Formatter(argparse.HelpFormatter):
 
 def _shown(value) -> str:
     if isinstance(value, bool):
-        return "on" if value else "off"
+        return "true" if value else "false"
     if isinstance(value, list):
         return " ".join(f"{v:g}" for v in value)
     return f"{value:g}" if isinstance(value, float) else str(value)
@@ -66,8 +66,8 @@ def _epilog() -> str:
                          f"{OPTIONS_BY_KEY[k]} {_shown(v)}" for k, v in preset.items()))
     lines.append("--config FILE.toml: the options as TOML keys (long names, underscores: "
                  "episodes = 300, algorithm = \"watkins\", target_band = [51, 68], "
-                 "carry_back = false); every run folder holds its run.toml, which repeats "
-                 "the run.")
+                 "carry_back = false; paths, as out and robot, from the working folder); "
+                 "every run folder holds its run.toml, which repeats the run.")
     return "\n".join(lines)
 
 
