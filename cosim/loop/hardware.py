@@ -43,8 +43,10 @@ class HardwarePort:
         self.config = config
         self._osc_cfg = osc_image(config.gait)
         self._last = None
-        #: Clocks from ``obs`` taken to ``cmd`` taken, one entry per :meth:`tick`.
+        #: Clocks from ``obs`` taken to ``cmd`` taken, one entry per :meth:`tick` while
+        #: ``keep_tick_cycles`` (a training run of 10^6 ticks turns it off).
         self.tick_cycles: list[int] = []
+        self.keep_tick_cycles = True
 
     async def configure(self, seed: bool = True) -> None:
         self.bus.set("stride", POS.to_int(self.config.gait.stride))
@@ -105,7 +107,8 @@ class HardwarePort:
         taken = self.bus.now()
         p = await self.bus.get("cmd")
         # Clocks from the edge that took obs to the edge that took cmd, per tick.
-        self.tick_cycles.append(self.bus.now() - taken)
+        if self.keep_tick_cycles:
+            self.tick_cycles.append(self.bus.now() - taken)
         goals = np.array(list(p["goals"]), dtype=np.int64)
         decided = bool(p["decided"])
         return TickOut(goals, bool(p["walking"]), decided,

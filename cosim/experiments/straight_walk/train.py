@@ -101,6 +101,8 @@ async def run(port, job: dict) -> dict:
     if isinstance(port, ModelPort):
         learning = port
     else:
+        # Hundreds of episodes of thousands of ticks: no per-tick clock list.
+        port.keep_tick_cycles = False
         learning = ShadowedPort(port, ModelPort("fixed", controller_config(job)))
     await learning.configure()
     rows, paths, done = [], [], 0
