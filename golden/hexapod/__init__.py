@@ -1,0 +1,7 @@
+"""Paper 003's hexapod: its geometry and joint conventions, the tripod gait and the leg IK.
+
+:mod:`.geometry` (the facts the models and the MuJoCo robot share: Table 11's links, the
+body, the leg numbering of Fig. 1 and Table 5, joint axes), :mod:`.ik` (coxa-femur-tibia
+inverse and forward kinematics, float), :mod:`.gait` (the open-loop tripod gait, float).
+Our reading of the paper: docs/hexapod.md.
+"""
