@@ -1,1 +1,8 @@
-"""placeholder"""
+"""Paper 003's hexapod: its joints, MJCF, instances and open-loop tripod walk.
+
+:mod:`.joints` (its 18 servo joints and servo type), :mod:`.robot` (the procedural MJCF and
+named accessors), :mod:`.instances` (mechanism error over its joints, shipped configs in
+``robots/``), :mod:`.walker` (the open-loop tripod walk on the float gait and IK of
+:mod:`gaitcore.golden.hexapod`), :mod:`.figures` (the gait and walk figures).
+Our reading of the paper: docs/hexapod.md.
+"""
