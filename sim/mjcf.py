@@ -18,9 +18,9 @@ from gaitcore.sim.servo import ServoModel
 __all__ = ["fmt", "sub", "servo_defaults", "servo_joint", "play_joint_name"]
 
 
-def fmt(*v: float) -> str:
-    """Numbers as an MJCF attribute (space separated, 6 significant digits)."""
-    return " ".join(f"{x:.6g}" for x in v)
+def fmt(*v: float, digits: int = 6) -> str:
+    """Numbers as an MJCF attribute (space separated, ``digits`` significant digits)."""
+    return " ".join(f"{x:.{digits}g}" for x in v)
 
 
 def sub(parent, tag: str, **attrs):

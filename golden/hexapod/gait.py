@@ -21,10 +21,11 @@ at lift-off and touch-down, as eq. 1 has it).
 
 Walk from rest (``from_rest=True``): at ``t = 0`` every foot is at its neutral point; during
 the first half-cycle ``[0, T/2)`` each foot's ``dx`` is the periodic one minus
-``(1 - 2 t / T) dx(0)``, a linearly fading offset, so the walk starts with every foot at
-neutral and joins the periodic gait at ``T/2`` with no jump.  With ``beta = 1/2`` the first
-half-cycle is a half step: legs 1, 3, 5 push from neutral to the back of their stroke while
-2, 4, 6 swing from neutral to its front.
+``f(t) dx(0)`` with the raised-cosine fade ``f = (1 + cos(2 pi t / T)) / 2`` (1 at the
+start, 0 with zero slope at ``T/2``), so the walk starts with every foot at neutral and joins
+the periodic gait at ``T/2`` with no jump in position or horizontal speed.  With
+``beta = 1/2`` the first half-cycle is a half step: legs 1, 3, 5 push from neutral to the
+back of their stroke while 2, 4, 6 swing from neutral to its front.
 
 In the leg frame of :mod:`gaitcore.golden.hexapod.geometry` the walking frame's forward is
 ``+y`` for the right legs and ``-y`` for the left (legs mounted square to the body), so the
@@ -178,7 +179,8 @@ def foot_offsets(gait: TripodGait, t, *, from_rest: bool = True) -> np.ndarray:
     dx, dz = _periodic(gait, leg_phase(gait, tt))
     if from_rest:
         dx0, _ = _periodic(gait, _OFFSET.copy())
-        fade = np.clip(1.0 - 2.0 * tt / gait.period, 0.0, 1.0)[..., None]
+        fade = np.where(tt < gait.period / 2,
+                        0.5 * (1.0 + np.cos(2.0 * np.pi * tt / gait.period)), 0.0)[..., None]
         dx = dx - fade * dx0
     return np.stack([dx, np.zeros_like(dx), dz], axis=-1)
 

@@ -199,7 +199,9 @@ def build_hexapod_mjcf(instance=None, *, geom: HexapodGeometry = DEFAULT_HEXAPOD
         name = el.get("name")
         qpos.append(0.0 if name.endswith("_play") else home[name] + instance.offsets[name])
     ctrl = [home[j] + instance.offsets[j] for j in JOINTS]
-    sub(sub(root, "keyframe"), "key", name="home", qpos=fmt(*qpos), ctrl=fmt(*ctrl))
+    # Full precision: the standing feet touch the floor to the nanometre.
+    sub(sub(root, "keyframe"), "key", name="home", qpos=fmt(*qpos, digits=17),
+        ctrl=fmt(*ctrl, digits=17))
 
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="unicode") + "\n"
