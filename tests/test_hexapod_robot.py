@@ -131,8 +131,8 @@ def test_stands_for_two_seconds(model):
         mujoco.mj_step(m, d)
     assert view.torso_pos(d)[2] == pytest.approx(G.body_height, abs=0.005)
     assert view.torso_up(d) > math.cos(0.01)
-    # The servos sag under the load (about 1 N m on a femur at kp = 30 N m/rad: 0.03 rad,
-    # 3 mm at the foot); the feet stay where they are to within that.
+    # The servos give under the load (0.38 N m on a femur at kp = 30 N m/rad: 0.013 rad,
+    # 2.4 mm at the foot); the feet stay where they are to within that.
     assert np.abs(view.foot_pos(d)[:, :2] - feet0[:, :2]).max() < 0.004
     assert np.linalg.norm(d.qvel[:6]) < 1e-3
 
