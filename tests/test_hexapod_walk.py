@@ -31,6 +31,8 @@ def test_nominal_walk_goes_forward_straight_at_about_v_r(nominal):
     assert abs(m.lateral) < 0.03                         # m over 3.8 m
     assert abs(m.heading_change) < 0.02                  # rad
     assert w.torso[:, 2].min() > 0.15                    # walks, does not crawl
+    # The centre of gravity rides with the body: legs move symmetrically about it.
+    assert np.abs(w.cog[:, :2] - w.torso[:, :2]).max() < 0.02
 
 
 def test_stiff_servos_walk_at_the_kinematic_speed():
@@ -58,6 +60,7 @@ def test_same_robot_same_walk():
     a = walk(load_instance("default"), config=HexapodWalkConfig(duration=1.0))
     b = walk(load_instance("default"), config=HexapodWalkConfig(duration=1.0))
     np.testing.assert_array_equal(a.torso, b.torso)
+    np.testing.assert_array_equal(a.cog, b.cog)
     np.testing.assert_array_equal(a.feet, b.feet)
 
 

@@ -63,14 +63,14 @@ def gait_figure(gait: TripodGait, path, cycles: int = 2, dt: float = 0.001) -> P
 
 
 def walk_figure(walks: Mapping[str, HexapodWalk], path) -> Path:
-    """Body (CoG) paths of walks in their start frames, and forward progress over time
-    against ``V_R t``."""
+    """Centre-of-gravity paths of walks in their start frames, and forward progress over
+    time against ``V_R t``."""
     if not walks:
         raise ValueError("walks must name at least one walk")
     plt = pyplot()
     fig, ax = plt.subplots(2, 1, figsize=(8, 7))
     for name, w in walks.items():
-        fl = in_start_frame(w.torso[:, :2], w.yaw)
+        fl = in_start_frame(w.cog[:, :2], w.yaw)
         label = name if w.metrics is None else (
             f"{name}: {w.metrics.forward_speed:.3f} m/s, drift {w.metrics.lateral * 100:.1f} "
             f"cm, heading {np.degrees(w.metrics.heading_change):.1f} deg")
@@ -80,11 +80,11 @@ def walk_figure(walks: Mapping[str, HexapodWalk], path) -> Path:
     ax[1].plot(w0.t, w0.gait.speed * w0.t, "k:", label=f"V_R t (V_R = {w0.gait.speed} m/s)")
     ax[0].set_xlabel("forward (m)")
     ax[0].set_ylabel("lateral, left (cm)")
-    ax[0].set_title("Body origin (CoG plane) path, start frame; metrics over whole cycles "
-                    "after the first")
+    ax[0].set_title("Centre of gravity, start frame; metrics over whole cycles after the "
+                    "first")
     ax[0].legend(fontsize=8)
     ax[1].set_xlabel("t since the walk began (s)")
-    ax[1].set_ylabel("forward (m)")
+    ax[1].set_ylabel("CoG forward (m)")
     ax[1].legend(fontsize=8)
     fig.tight_layout()
     return save_png(fig, path)

@@ -263,6 +263,10 @@ class HexapodView:
     def torso_pos(self, data) -> np.ndarray:
         return data.xpos[self.torso_id].copy()
 
+    def cog(self, data) -> np.ndarray:
+        """Centre of gravity of the whole robot (m)."""
+        return data.subtree_com[self.torso_id].copy()
+
     def torso_yaw(self, data) -> float:
         """Heading of the body's +x axis in the floor plane (rad)."""
         m = data.xmat[self.torso_id]

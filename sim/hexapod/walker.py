@@ -8,9 +8,10 @@ gives each foot's target in its leg frame, the float IK
 ``home`` pose and stands ``settle`` seconds before the walk begins (from rest, with the
 gait's half step).
 
-Speed, drift and heading change are measured over whole gait cycles, from the end of the
-first cycle (the start is done) to the last cycle boundary, at cycle boundaries, where the
-body's in-cycle sway is at the same point of its cycle (:mod:`gaitcore.sim.path`).
+Speed, drift and heading change are those of the robot's centre of gravity (the paper's
+measure) and the body's heading, over whole gait cycles, from the end of the first cycle
+(the start is done) to the last cycle boundary, sampled at cycle boundaries, where the
+in-cycle sway is at the same point of its cycle (:mod:`gaitcore.sim.path`).
 """
 
 from __future__ import annotations
@@ -90,6 +91,8 @@ class HexapodWalk:
         Time of each control tick since the walk began (s); sample 0 is the start.
     torso : ndarray (N, 3)
         Body origin (m).
+    cog : ndarray (N, 3)
+        The whole robot's centre of gravity (m).
     yaw : ndarray (N,)
         Body heading (rad).
     feet : ndarray (N, 6, 3)
@@ -102,6 +105,7 @@ class HexapodWalk:
 
     t: np.ndarray
     torso: np.ndarray
+    cog: np.ndarray
     yaw: np.ndarray
     feet: np.ndarray
     fell: bool
@@ -161,12 +165,13 @@ def walk(instance=None, gait: TripodGait = DEFAULT_GAIT,
     targets = leg_targets(gait, t, geom)
     angles, _ = leg_ik(targets, geom)          # the gait stays in reach (tests say so)
     ctrl = servos.ctrl(angles.reshape(n + 1, -1))
-    torso, yaw, feet = np.empty((n + 1, 3)), np.empty(n + 1), np.empty((n + 1, 6, 3))
+    torso, cog, yaw = np.empty((n + 1, 3)), np.empty((n + 1, 3)), np.empty(n + 1)
+    feet = np.empty((n + 1, 6, 3))
     fell = False
     k = 0
     for k in range(n + 1):
-        torso[k], yaw[k], feet[k] = view.torso_pos(data), view.torso_yaw(data), \
-            view.foot_pos(data)
+        torso[k], cog[k], yaw[k] = view.torso_pos(data), view.cog(data), view.torso_yaw(data)
+        feet[k] = view.foot_pos(data)
         if torso[k, 2] < config.fall_height or view.torso_up(data) < math.cos(config.fall_tilt):
             fell = True
             break
@@ -175,13 +180,13 @@ def walk(instance=None, gait: TripodGait = DEFAULT_GAIT,
         view.set_ctrl(data, ctrl[k])
         for _ in range(config.n_substeps):
             mujoco.mj_step(model, data)
-    t, torso, yaw, feet = t[:k + 1], torso[:k + 1], yaw[:k + 1], feet[:k + 1]
+    t, torso, cog, yaw, feet = t[:k + 1], torso[:k + 1], cog[:k + 1], yaw[:k + 1], feet[:k + 1]
 
     per_cycle = gait.period / config.ctrl_dt
     bounds = [round(c * per_cycle) for c in range(1, int(t[-1] / gait.period + 1e-9) + 1)]
     metrics = None
     if len(bounds) >= 2:
         idx = np.array(bounds)
-        metrics = path_metrics(t[idx], torso[idx, :2], yaw[idx])
-    return HexapodWalk(t=t, torso=torso, yaw=yaw, feet=feet, fell=fell, metrics=metrics,
-                       gait=gait)
+        metrics = path_metrics(t[idx], cog[idx, :2], yaw[idx])
+    return HexapodWalk(t=t, torso=torso, cog=cog, yaw=yaw, feet=feet, fell=fell,
+                       metrics=metrics, gait=gait)
