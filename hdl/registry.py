@@ -23,6 +23,7 @@ CORES: dict[str, str] = {
     "ik_iterative": "gaitcore.hdl.ik:iterative_core",
     "learner": "gaitcore.hdl.learner:default_core",
     "learner_sequential": "gaitcore.hdl.learner:sequential_core",
+    "pitch": "gaitcore.hdl.pitch:default_core",
 }
 
 
