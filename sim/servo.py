@@ -156,14 +156,25 @@ class ServoBank:
         g[..., self.other] = np.clip(other, 0, SERVO_TICKS_PER_TURN - 1)
         return g
 
-    def commanded_angles(self, goals) -> np.ndarray:
-        """Joint angles (rad) the goals ask for, clipped to the joint ranges."""
-        g = self._check_goals(goals)
+    def _goal_angles(self, g: np.ndarray) -> np.ndarray:
         a = np.empty(g.shape, dtype=np.float64)
         a[..., self.left] = goal_to_angle(g[..., self.left], "L")
         a[..., self.right] = goal_to_angle(g[..., self.right], "R")
         a[..., self.other] = (g[..., self.other] - SERVO_CENTRE) * SERVO_RAD_PER_TICK
-        return np.clip(a, self.lo, self.hi)
+        return a
+
+    @property
+    def servo_ranges(self) -> np.ndarray:
+        """The angle (rad) each servo can be sent, shape (n, 2) in :attr:`joints` order:
+        ``(low, high)`` of its goals 0 and 4095 (mirrored where the mounting mirrors), before
+        the joint range clips it and without the calibration offset."""
+        ends = self._goal_angles(np.array([[0] * len(self.joints),
+                                           [SERVO_TICKS_PER_TURN - 1] * len(self.joints)]))
+        return np.stack([ends.min(axis=0), ends.max(axis=0)], axis=1)
+
+    def commanded_angles(self, goals) -> np.ndarray:
+        """Joint angles (rad) the goals ask for, clipped to the joint ranges."""
+        return np.clip(self._goal_angles(self._check_goals(goals)), self.lo, self.hi)
 
     def ctrl(self, goals) -> np.ndarray:
         """Actuator controls (rad): where this instance's servos put the links for ``goals``."""

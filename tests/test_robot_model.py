@@ -15,7 +15,7 @@ from gaitcore.golden.shared.geometry import DEFAULT_LEG, LegGeometry
 from gaitcore.sim.humanoid.instances import default_instance, mechanism, perfect_instance
 from gaitcore.sim.humanoid.joints import JOINTS, LEG_JOINTS, joint_range, servo_bank, servo_of
 from gaitcore.sim.humanoid.robot import (ASSET_PATH, RobotView, add_floor, build_robot_mjcf,
-                                         home_joint_angles)
+                                         home_joint_angles, nominal_robot_mjcf)
 from gaitcore.sim.servo import MX28, MX64
 
 
@@ -200,19 +200,11 @@ def test_home_keyframe_stands(perfect):
     assert home["left_knee"] == pytest.approx(2 * home["left_hip_pitch"])
 
 
-def test_robot_geoms_do_not_collide_with_each_other(perfect):
-    m, _ = perfect
-    for g in range(m.ngeom):
-        t, a = m.geom_contype[g], m.geom_conaffinity[g]
-        assert (t & a) == 0          # never with another robot geom (2 & 1 == 0)
-        assert (t & 1) == 0 and (a & 1) in (0, 1)
-
-
 def test_committed_assets_match_the_generator():
-    assert ASSET_PATH.read_text() == build_robot_mjcf(), \
+    assert ASSET_PATH.read_text() == nominal_robot_mjcf(), \
         "sim/humanoid/assets/robot.xml is stale: run python -m gaitcore.sim.humanoid.robot"
     scene = mujoco.MjModel.from_xml_path(str(ASSET_PATH.with_name("scene.xml")))
-    alone = mujoco.MjModel.from_xml_string(add_floor(build_robot_mjcf()))
+    alone = mujoco.MjModel.from_xml_string(add_floor(nominal_robot_mjcf()))
     assert (scene.nq, scene.nv, scene.nu, scene.ngeom) == (alone.nq, alone.nv, alone.nu,
                                                           alone.ngeom)
 

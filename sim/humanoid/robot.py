@@ -1,7 +1,11 @@
-"""The kid-size humanoid as MJCF, generated from the shared geometry and a robot instance.
+"""The kid-size humanoid as MJCF: the nominal robot from the shared geometry, and a robot
+instance's mechanism error applied to it.
 
 23 servo joints (:mod:`gaitcore.sim.humanoid.joints`).  About 56 cm tall with straight legs
-and 5 kg.  Primitive geoms only.
+and 5 kg.  Primitive geoms only.  The two legs collide with each other (thighs and calves
+with the other leg's thigh, calf and sole; the soles not with each other), every robot geom
+with the floor; nothing else of the robot collides with itself.
+The ``home`` keyframe stands with the knees bent.
 
 Frames: +x forward, +y left, +z up.  The root body ``torso`` has its origin midway between
 the two hip joints; every leg's hip yaw, roll and pitch axes meet at the hip joint centre
@@ -10,11 +14,13 @@ is exactly the chain the inverse kinematics solves (:mod:`gaitcore.golden.ik`). 
 axes are oriented so that a positive joint angle is a positive IK angle: the IK's angles go
 to the actuators unchanged.
 
-Leg lengths come from :data:`gaitcore.golden.shared.geometry.DEFAULT_LEG`; the mechanism error
-(backlash play joints, gain and friction asymmetry) from a
-:class:`~gaitcore.sim.mechanism.RobotInstance`.  Calibration offsets are a servo error and
-are applied by :class:`~gaitcore.sim.servo.ServoBank`, except in the ``home`` keyframe, which
-shows where the instance's servos hold the links.
+Leg lengths come from :data:`gaitcore.golden.shared.geometry.DEFAULT_LEG`.  The shipped
+``assets/robot.xml`` is the nominal robot (:func:`nominal_robot_mjcf`): both sides alike, no
+backlash.  :func:`apply_instance` builds a :class:`~gaitcore.sim.mechanism.RobotInstance`'s
+error into it at load (play joints, gain and friction asymmetry).  Calibration offsets are a
+servo error and are applied by :class:`~gaitcore.sim.servo.ServoBank`; in the model they
+only shift the actuators' control ranges and the ``home`` keyframe, which shows where the
+instance's servos hold the links.
 """
 
 from __future__ import annotations
@@ -30,19 +36,19 @@ import numpy as np
 from gaitcore.files import atomic_write_text
 from gaitcore.golden.ik import leg_ik
 from gaitcore.golden.shared.geometry import DEFAULT_LEG, JOINT_AXES, LegGeometry
-from gaitcore.sim.humanoid.instances import default_instance
+from gaitcore.sim.humanoid.instances import default_instance, perfect_instance
 from gaitcore.sim.humanoid.joints import (ARM_JOINT_KINDS, JOINTS, LEG_JOINT_KINDS, SIDES,
-                                          joint_kind, joint_range, servo_of)
+                                          joint_kind, joint_range, servo_bank, servo_of)
 from gaitcore.sim.servo import MX28, MX64
 
-__all__ = ["SIM_DT", "STAND_HEIGHT", "ASSET_PATH", "build_robot_mjcf", "add_floor",
-           "home_joint_angles", "RobotView"]
+__all__ = ["SIM_DT", "STAND_HEIGHT", "ASSET_PATH", "nominal_robot_mjcf", "apply_instance",
+           "build_robot_mjcf", "add_floor", "home_joint_angles", "RobotView"]
 
 #: Physics time step (s).
 SIM_DT = 0.002
 #: Hip-to-ankle height of the home pose (m): the gait's d^z, knees bent.
 STAND_HEIGHT = 0.19
-#: The committed MJCF of the default instance (``python -m gaitcore.sim.humanoid.robot``
+#: The committed MJCF of the nominal robot (``python -m gaitcore.sim.humanoid.robot``
 #: writes it).
 ASSET_PATH = Path(__file__).resolve().parent / "assets" / "robot.xml"
 
@@ -70,6 +76,14 @@ _MARKER_R = 0.012
 _UPPER_ARM, _FOREARM = 0.09, 0.09
 _SOLE_THICKNESS = 0.01
 _GAP_BETWEEN_SOLES = 0.002
+
+# Collision bits (contype / conaffinity).  The floor is a scene's default geom (1 / 1), so
+# it meets every robot geom; the torso, arms and head meet nothing else; each leg meets the
+# other leg and not itself.  No left link is next to a right one, so adjacency needs no
+# <exclude>; the soles get one (nominal_robot_mjcf says why).
+_WORLD, _BODY, _LEFT_LEG, _RIGHT_LEG = 1, 2, 4, 8
+_COLLISION = {"robot": (_BODY, _WORLD), "left_leg": (_LEFT_LEG, _WORLD | _RIGHT_LEG),
+              "right_leg": (_RIGHT_LEG, _WORLD | _LEFT_LEG)}
 
 _COLOURS = {"body": "0.25 0.27 0.30 1", "servo": "0.1 0.1 0.1 1", "limb": "0.85 0.85 0.82 1",
             "sole": "0.2 0.2 0.2 1", "marker": "0.05 0.2 0.95 1"}
@@ -100,25 +114,31 @@ def _sub(parent, tag, **attrs):
     return ET.SubElement(parent, tag, {k.rstrip("_"): str(v) for k, v in attrs.items()})
 
 
-def _servo_joint(body, joint: str, instance, pos=(0.0, 0.0, 0.0)):
-    servo = servo_of(joint)
-    kind = joint_kind(joint)
+def _fmt_outward(lo: float, hi: float) -> str:
+    """A range written to 10 microradians, rounded outward so that it holds ``[lo, hi]``."""
+    return _fmt(math.floor(lo * 1e5) / 1e5, math.ceil(hi * 1e5) / 1e5)
+
+
+def _servo_class(joint: str) -> str:
+    return "mx64" if servo_of(joint) is MX64 else "mx28"
+
+
+def _servo_joint(body, joint: str):
     lo, hi = joint_range(joint)
-    _sub(body, "joint", name=joint, class_="mx64" if servo is MX64 else "mx28",
-         pos=_fmt(*pos), axis=_fmt(*_AXES[kind]), range=_fmt(lo, hi),
-         frictionloss=_fmt(servo.frictionloss * instance.friction_scale[joint]))
-    play = instance.backlash[joint]
-    if play > 0.0:
-        _sub(body, "joint", name=f"{joint}_play", class_="play", pos=_fmt(*pos),
-             axis=_fmt(*_AXES[kind]), range=_fmt(-play / 2, play / 2))
+    _sub(body, "joint", name=joint, class_=_servo_class(joint), pos="0 0 0",
+         axis=_fmt(*_AXES[joint_kind(joint)]), range=_fmt(lo, hi))
 
 
 def _defaults(root):
     default = _sub(root, "default")
     robot = _sub(default, "default", class_="robot")
-    # contype 2 / conaffinity 1: robot geoms touch the scene's default geoms, not each other.
-    _sub(robot, "geom", contype=2, conaffinity=1, condim=3, friction="0.9 0.005 0.0001",
-         group=1, rgba=_COLOURS["limb"])
+    contype, conaffinity = _COLLISION["robot"]
+    _sub(robot, "geom", contype=contype, conaffinity=conaffinity, condim=3,
+         friction="0.9 0.005 0.0001", group=1, rgba=_COLOURS["limb"])
+    for side in SIDES:
+        contype, conaffinity = _COLLISION[f"{side}_leg"]
+        _sub(_sub(robot, "default", class_=f"{side}_leg"), "geom", contype=contype,
+             conaffinity=conaffinity)
     _sub(robot, "site", group=4, size="0.008", rgba="1 0.3 0.1 1")
     for cls, servo in (("mx64", MX64), ("mx28", MX28)):
         d = _sub(robot, "default", class_=cls)
@@ -136,37 +156,38 @@ def _defaults(root):
     _sub(marker, "geom", contype=0, conaffinity=0, group=2, rgba=_COLOURS["marker"])
 
 
-def _leg(torso, side: str, geometry: LegGeometry, instance):
+def _leg(torso, side: str, geometry: LegGeometry):
     s = 1.0 if side == "left" else -1.0
+    leg = f"{side}_leg"
     j = {k: f"{side}_{k}" for k in LEG_JOINT_KINDS}
     hip_yaw = _sub(torso, "body", name=f"{side}_hip_yaw_link",
                    pos=_fmt(0, s * geometry.hip_spacing / 2, 0))
-    _servo_joint(hip_yaw, j["hip_yaw"], instance)
+    _servo_joint(hip_yaw, j["hip_yaw"])
     _sub(hip_yaw, "geom", class_="visual", type="box", size="0.012 0.016 0.012",
          pos="0 0 0.018", mass=_MASS["hip_yaw"])
     hip_roll = _sub(hip_yaw, "body", name=f"{side}_hip_roll_link")
-    _servo_joint(hip_roll, j["hip_roll"], instance)
+    _servo_joint(hip_roll, j["hip_roll"])
     _sub(hip_roll, "geom", class_="visual", type="box", size="0.02 0.012 0.012",
          mass=_MASS["hip_roll"])
     thigh = _sub(hip_roll, "body", name=f"{side}_thigh")
-    _servo_joint(thigh, j["hip_pitch"], instance)
-    _sub(thigh, "geom", name=f"{side}_thigh", type="capsule", size="0.02",
+    _servo_joint(thigh, j["hip_pitch"])
+    _sub(thigh, "geom", name=f"{side}_thigh", class_=leg, type="capsule", size="0.02",
          fromto=_fmt(0, 0, -0.02, 0, 0, -geometry.thigh + 0.02), mass=_MASS["thigh"])
     calf = _sub(thigh, "body", name=f"{side}_calf", pos=_fmt(0, 0, -geometry.thigh))
-    _servo_joint(calf, j["knee"], instance)
-    _sub(calf, "geom", name=f"{side}_calf", type="capsule", size="0.018",
+    _servo_joint(calf, j["knee"])
+    _sub(calf, "geom", name=f"{side}_calf", class_=leg, type="capsule", size="0.018",
          fromto=_fmt(0, 0, -0.01, 0, 0, -geometry.calf + 0.02), mass=_MASS["calf"])
     ankle = _sub(calf, "body", name=f"{side}_ankle_link", pos=_fmt(0, 0, -geometry.calf))
-    _servo_joint(ankle, j["ankle_pitch"], instance)
+    _servo_joint(ankle, j["ankle_pitch"])
     _sub(ankle, "geom", class_="visual", type="box", size="0.014 0.02 0.012",
          mass=_MASS["ankle"])
     foot = _sub(ankle, "body", name=f"{side}_foot")
-    _servo_joint(foot, j["ankle_roll"], instance)
+    _servo_joint(foot, j["ankle_roll"])
     _sub(foot, "site", name=f"{side}_ankle")
     # Soles sit a little outboard so that the two never overlap when the feet stand together.
     out = max(0.0, geometry.sole_width / 2 - geometry.hip_spacing / 2 + _GAP_BETWEEN_SOLES / 2)
     zs = -geometry.ankle_to_sole + _SOLE_THICKNESS / 2
-    _sub(foot, "geom", name=f"{side}_sole", type="box", rgba=_COLOURS["sole"],
+    _sub(foot, "geom", name=f"{side}_sole", class_=leg, type="box", rgba=_COLOURS["sole"],
          size=_fmt(geometry.sole_length / 2, geometry.sole_width / 2, _SOLE_THICKNESS / 2),
          pos=_fmt(0, s * out, zs), mass=_MASS["foot"], friction="1.0 0.005 0.0001")
     _sub(foot, "geom", class_="visual", type="box", size="0.02 0.02 0.01",
@@ -174,35 +195,35 @@ def _leg(torso, side: str, geometry: LegGeometry, instance):
     _sub(foot, "site", name=f"{side}_sole", pos=_fmt(0, s * out, -geometry.ankle_to_sole))
 
 
-def _arm(chest, side: str, instance):
+def _arm(chest, side: str):
     s = 1.0 if side == "left" else -1.0
     j = {k: f"{side}_{k}" for k in ARM_JOINT_KINDS}
     x, y, z = _SHOULDER
     shoulder = _sub(chest, "body", name=f"{side}_shoulder_link", pos=_fmt(x, s * y, z))
-    _servo_joint(shoulder, j["shoulder_pitch"], instance)
+    _servo_joint(shoulder, j["shoulder_pitch"])
     _sub(shoulder, "geom", class_="visual", type="box", size="0.012 0.012 0.012",
          mass=_MASS["shoulder"])
     roll = _sub(shoulder, "body", name=f"{side}_arm_roll_link")
-    _servo_joint(roll, j["shoulder_roll"], instance)
+    _servo_joint(roll, j["shoulder_roll"])
     _sub(roll, "geom", class_="visual", type="sphere", size="0.012", mass=_MASS["arm_roll"])
     upper = _sub(roll, "body", name=f"{side}_upper_arm")
-    _servo_joint(upper, j["upper_arm_yaw"], instance)
+    _servo_joint(upper, j["upper_arm_yaw"])
     _sub(upper, "geom", name=f"{side}_upper_arm", type="capsule", size="0.015",
          fromto=_fmt(0, 0, -0.015, 0, 0, -_UPPER_ARM + 0.01), mass=_MASS["upper_arm"])
     fore = _sub(upper, "body", name=f"{side}_forearm", pos=_fmt(0, 0, -_UPPER_ARM))
-    _servo_joint(fore, j["elbow"], instance)
+    _servo_joint(fore, j["elbow"])
     _sub(fore, "geom", name=f"{side}_forearm", type="capsule", size="0.014",
          fromto=_fmt(0, 0, -0.01, 0, 0, -_FOREARM), mass=_MASS["forearm"])
 
 
-def build_robot_mjcf(instance=None, *, geometry: LegGeometry = DEFAULT_LEG,
-                     stand_height: float = STAND_HEIGHT) -> str:
-    """The robot as an MJCF document.
+def nominal_robot_mjcf(*, geometry: LegGeometry = DEFAULT_LEG,
+                       stand_height: float = STAND_HEIGHT) -> str:
+    """The nominal robot as an MJCF document: both sides alike, no backlash, no offsets.
+
+    ``sim/humanoid/assets/robot.xml`` is this document for the default arguments.
 
     Parameters
     ----------
-    instance : RobotInstance, optional
-        Mechanism error (default: :func:`gaitcore.sim.humanoid.instances.default_instance`).
     geometry : LegGeometry
         Leg dimensions, shared with the IK.
     stand_height : float
@@ -212,11 +233,10 @@ def build_robot_mjcf(instance=None, *, geometry: LegGeometry = DEFAULT_LEG,
     -------
     str
         A ``<mujoco>`` document whose worldbody holds one free body, ``torso``, with the
-        default classes, actuators (one per joint, same name), sensors and keyframe
+        default classes, actuators
+        (one per joint, same name, control range the servo's), sensors and keyframe
         ``home``; angles in radians.
     """
-    if instance is None:
-        instance = default_instance()
     home = home_joint_angles(stand_height, geometry)
 
     root = ET.Element("mujoco", model="gaitcore_humanoid")
@@ -224,25 +244,28 @@ def build_robot_mjcf(instance=None, *, geometry: LegGeometry = DEFAULT_LEG,
     _sub(root, "option", timestep=_fmt(SIM_DT), integrator="implicitfast")
     _defaults(root)
     world = _sub(root, "worldbody")
-    torso_z = stand_height + geometry.ankle_to_sole
-    torso = _sub(world, "body", name="torso", childclass="robot", pos=_fmt(0, 0, torso_z))
+    # qpos0 keeps the torso at the home height, straight legs 3 cm into the floor: MuJoCo
+    # computes dof_invweight0 (constraint softness) at qpos0, so standing it on the floor
+    # moves every documented walk at round-off (docs/robot.md, Limits).
+    torso = _sub(world, "body", name="torso", childclass="robot",
+                 pos=_fmt(0, 0, stand_height + geometry.ankle_to_sole))
     _sub(torso, "freejoint", name="root")
     _sub(torso, "geom", name="pelvis", type="box", size=_fmt(*_PELVIS_HALF),
          pos=_fmt(0, 0, _PELVIS_HALF[2] + 0.005), mass=_MASS["pelvis"], rgba=_COLOURS["body"])
     _sub(torso, "site", name="imu", pos=_fmt(0, 0, _PELVIS_HALF[2]))
     for side in SIDES:
-        _leg(torso, side, geometry, instance)
+        _leg(torso, side, geometry)
     chest = _sub(torso, "body", name="chest", pos=_fmt(0, 0, _WAIST_Z))
-    _servo_joint(chest, "waist_yaw", instance)
+    _servo_joint(chest, "waist_yaw")
     _sub(chest, "geom", name="chest", type="box", size=_fmt(*_CHEST_HALF),
          pos=_fmt(0, 0, _CHEST_HALF[2] + 0.01), mass=_MASS["chest"], rgba=_COLOURS["body"])
     for side in SIDES:
-        _arm(chest, side, instance)
+        _arm(chest, side)
     neck = _sub(chest, "body", name="neck", pos=_fmt(0, 0, _NECK_Z))
-    _servo_joint(neck, "head_yaw", instance)
+    _servo_joint(neck, "head_yaw")
     _sub(neck, "geom", class_="visual", type="cylinder", size="0.012 0.01", mass=_MASS["neck"])
     head = _sub(neck, "body", name="head", pos="0 0 0.015")
-    _servo_joint(head, "head_pitch", instance)
+    _servo_joint(head, "head_pitch")
     _sub(head, "geom", name="head", type="sphere", size=_fmt(_HEAD_R), pos=_fmt(0, 0, _HEAD_R),
          mass=_MASS["head"], rgba=_COLOURS["body"])
     top = 2 * _HEAD_R + _MARKER_R / 2
@@ -250,11 +273,16 @@ def build_robot_mjcf(instance=None, *, geometry: LegGeometry = DEFAULT_LEG,
          size=_fmt(_MARKER_R), pos=_fmt(0, 0, top), mass=0.0)
     _sub(head, "site", name="head_marker", pos=_fmt(0, 0, top))
 
+    # The gait swings one foot past the other with the soles overlapping by up to 13 mm
+    # (docs/robot.md): colliding soles would change the walk that every documented result was
+    # measured on, so they pass through each other.
+    _sub(_sub(root, "contact"), "exclude", body1="left_foot", body2="right_foot")
+
     act = _sub(root, "actuator")
-    for j in JOINTS:
-        servo = servo_of(j)
-        _sub(act, "position", name=j, joint=j, class_="mx64" if servo is MX64 else "mx28",
-             kp=_fmt(servo.kp * instance.kp_scale[j]))
+    servo_ranges = servo_bank(perfect_instance()).servo_ranges
+    for j, (lo, hi) in zip(JOINTS, servo_ranges):
+        _sub(act, "position", name=j, joint=j, class_=_servo_class(j),
+             ctrlrange=_fmt_outward(lo, hi))
 
     sensor = _sub(root, "sensor")
     _sub(sensor, "framequat", name="imu_quat", objtype="site", objname="imu")
@@ -262,17 +290,115 @@ def build_robot_mjcf(instance=None, *, geometry: LegGeometry = DEFAULT_LEG,
     _sub(sensor, "accelerometer", name="imu_acc", site="imu")
     _sub(sensor, "framepos", name="head_marker_pos", objtype="site", objname="head_marker")
 
-    # qpos order is the order joints appear in the body tree: the servo joint, then its play.
-    qpos = [0.0, 0.0, torso_z, 1.0, 0.0, 0.0, 0.0]
-    for el in torso.iter("joint"):
-        name = el.get("name")
-        qpos.append(0.0 if name.endswith("_play") else home[name] + instance.offsets[name])
-    ctrl = [home[j] + instance.offsets[j] for j in JOINTS]
+    # qpos order is the order joints appear in the body tree.
+    qpos = [0.0, 0.0, stand_height + geometry.ankle_to_sole, 1.0, 0.0, 0.0, 0.0]
+    qpos += [home[el.get("name")] for el in torso.iter("joint")]
     kf = _sub(root, "keyframe")
-    _sub(kf, "key", name="home", qpos=_fmt(*qpos), ctrl=_fmt(*ctrl))
+    _sub(kf, "key", name="home", qpos=_fmt(*qpos), ctrl=_fmt(*(home[j] for j in JOINTS)))
 
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="unicode") + "\n"
+
+
+def apply_instance(robot_xml: str, instance) -> str:
+    """A nominal robot MJCF with one robot instance's mechanism error built in.
+
+    Parameters
+    ----------
+    robot_xml : str
+        A nominal robot (``sim/humanoid/assets/robot.xml``, or :func:`nominal_robot_mjcf`'s):
+        each joint the instance names is a hinge driven by a position actuator of the same
+        name, none has a play joint yet, and the defaults hold a class ``play``.
+    instance : RobotInstance
+        The mechanism error.
+
+    Returns
+    -------
+    str
+        The document with, per joint: a play joint ``<joint>_play`` of class ``play`` right
+        after it (same body, axis and anchor, range ``[-b/2, b/2]``) where it has backlash
+        ``b``; its dry friction and its actuator's kp scaled by the instance's factors; its
+        actuator's control range and every keyframe's qpos and ctrl shifted by its
+        calibration offset (a play joint's keyframe qpos is 0).  A factor of 1, a zero
+        offset or no backlash leaves the joint as it was.
+    """
+    try:
+        root = ET.fromstring(robot_xml)
+    except ET.ParseError as exc:
+        raise ValueError(f"robot_xml is not valid XML: {exc}") from None
+    model = mujoco.MjModel.from_xml_string(robot_xml)
+    if root.find(".//default[@class='play']") is None:
+        raise ValueError("robot_xml has no default class 'play' for the play joints")
+    body_of = {child: body for body in root.iter("body") for child in body}
+    joints = {el.get("name"): el for el in root.iter("joint")}
+    actuators = {el.get("name"): el for el in root.iter("position")}
+    for j in instance.offsets:
+        if j not in joints or j not in actuators or f"{j}_play" in joints:
+            raise ValueError(f"robot_xml must have joint {j!r} with a position actuator of the "
+                             f"same name and no play joint {j + '_play'!r} (a nominal robot)")
+    key_qpos, key_ctrl = model.key_qpos.copy(), model.key_ctrl.copy()
+    width = {int(mujoco.mjtJoint.mjJNT_FREE): 7, int(mujoco.mjtJoint.mjJNT_BALL): 4}
+
+    for j, off in instance.offsets.items():
+        el, act = joints[j], actuators[j]
+        jid, aid = model.joint(j).id, model.actuator(j).id
+        if instance.friction_scale[j] != 1.0:
+            el.set("frictionloss", _fmt(model.dof_frictionloss[model.jnt_dofadr[jid]]
+                                        * instance.friction_scale[j]))
+        if instance.kp_scale[j] != 1.0:
+            act.set("kp", _fmt(model.actuator_gainprm[aid, 0] * instance.kp_scale[j]))
+        if off != 0.0 and model.actuator_ctrllimited[aid]:
+            lo, hi = model.actuator_ctrlrange[aid]
+            act.set("ctrlrange", _fmt_outward(lo + off, hi + off))
+        b = instance.backlash[j]
+        if b > 0.0:
+            body = body_of[el]
+            play = ET.Element("joint", {"name": f"{j}_play", "class": "play",
+                                        "pos": _fmt(*model.jnt_pos[jid]),
+                                        "axis": _fmt(*model.jnt_axis[jid]),
+                                        "range": _fmt(-b / 2, b / 2)})
+            body.insert(list(body).index(el) + 1, play)
+
+    for k, key in enumerate(root.iter("key")):
+        if key.get("qpos") is not None:
+            qpos = []
+            for i in range(model.njnt):
+                adr, name = model.jnt_qposadr[i], model.joint(i).name
+                q = list(key_qpos[k, adr:adr + width.get(int(model.jnt_type[i]), 1)])
+                if name in instance.offsets:
+                    q[0] += instance.offsets[name]
+                    if instance.backlash[name] > 0.0:
+                        q.append(0.0)       # the play joint follows its servo joint
+                qpos += q
+            key.set("qpos", _fmt(*qpos))
+        if key.get("ctrl") is not None:
+            ctrl = key_ctrl[k].copy()
+            for j, off in instance.offsets.items():
+                ctrl[model.actuator(j).id] += off
+            key.set("ctrl", _fmt(*ctrl))
+
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="unicode") + "\n"
+
+
+def build_robot_mjcf(instance=None, *, geometry: LegGeometry = DEFAULT_LEG,
+                     stand_height: float = STAND_HEIGHT) -> str:
+    """The robot of one instance as an MJCF document: :func:`apply_instance` on
+    :func:`nominal_robot_mjcf`.
+
+    Parameters
+    ----------
+    instance : RobotInstance, optional
+        Mechanism error (default: :func:`gaitcore.sim.humanoid.instances.default_instance`).
+    geometry : LegGeometry
+        Leg dimensions, shared with the IK.
+    stand_height : float
+        Hip-to-ankle height of the ``home`` keyframe (m).
+    """
+    if instance is None:
+        instance = default_instance()
+    return apply_instance(nominal_robot_mjcf(geometry=geometry, stand_height=stand_height),
+                          instance)
 
 
 @dataclass
@@ -425,8 +551,8 @@ def add_floor(robot_xml: str) -> str:
 
 
 def write_asset(path: Path = ASSET_PATH) -> Path:
-    """Write the default instance's MJCF to ``sim/humanoid/assets/robot.xml``."""
-    return atomic_write_text(path, build_robot_mjcf())
+    """Write the nominal robot's MJCF to ``sim/humanoid/assets/robot.xml``."""
+    return atomic_write_text(path, nominal_robot_mjcf())
 
 
 if __name__ == "__main__":
