@@ -2,6 +2,8 @@
 
 Shipped configs live in ``sim/humanoid/robots/*.toml`` (``default``, ``perfect``, ``seed1``,
 ``seed2``, ``seed8``); the layout is :meth:`gaitcore.sim.mechanism.MechanismConfig.from_dict`'s.
+:func:`gaitcore.sim.humanoid.robot.apply_instance` builds an instance's error into the
+nominal MJCF (``sim/humanoid/assets/robot.xml``) when the robot is loaded.
 """
 
 from __future__ import annotations
