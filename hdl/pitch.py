@@ -5,9 +5,11 @@ constants come from there, and this core equals that model bit for bit.  Per sam
 
 1. take ``i`` (gyro, ax, az); start the CORDIC's vectoring on ``(az, -ax)`` (``-ax``
    saturated) and, meanwhile, the gyro's angle step (one multiplication by the constant);
-2. with the CORDIC's angle and magnitude: trust the accelerometer or not, predict, correct
-   (shifts and adds on 24-bit binary angles, wrapping), filter the rate;
-3. convert the angle to radians (one multiplication by the constant), offer ``o``.
+2. predict while the CORDIC runs; with its angle and magnitude: trust the accelerometer or
+   not, correct (shifts and adds on 24-bit binary angles, wrapping; registered every two
+   adders), filter the rate;
+3. convert the angle to radians (one multiplication by the constant, its product registered
+   before the rounding), offer ``o``.
 
 One sample is in flight at a time (a control tick is thousands of clocks).
 """
@@ -30,6 +32,34 @@ __all__ = ["Pitch", "default_core"]
 
 IN_LAYOUT = data.StructLayout({"gyro": shape(GYRO), "ax": shape(ACCEL), "az": shape(ACCEL)})
 OUT_LAYOUT = data.StructLayout({"pitch": shape(PITCH), "rate": shape(GYRO)})
+
+
+#: Clocks from a registered operand to its constant product (:func:`_const_product`).
+PRODUCT_CLOCKS = 3
+
+
+def _const_product(m, a, k: int, name: str):
+    """``a * k`` for a signed signal ``a`` and a constant ``k >= 0``, PRODUCT_CLOCKS clocks
+    after ``a``: ``a`` and ``k`` split in halves, the four partial products registered
+    (each small enough for one DSP), then summed in two registered levels."""
+    wa, wk = len(a), max(k.bit_length(), 1)
+    la, lk = wa // 2, (wk + 1) // 2
+    a_lo, a_hi = a[:la].as_unsigned(), a[la:].as_signed()
+    k_lo, k_hi = k & ((1 << lk) - 1), k >> lk
+    parts = [(a_lo, k_lo, 0), (a_lo, k_hi, lk), (a_hi, k_lo, la), (a_hi, k_hi, la + lk)]
+    width = wa + wk + 2
+    regs = []
+    for i, (x, kk, shift) in enumerate(parts):
+        r = Signal(signed(width), name=f"{name}_p{i}")
+        m.d.sync += r.eq(x * kk)
+        regs.append((r, shift))
+    s0 = Signal(signed(width), name=f"{name}_s0")
+    s1 = Signal(signed(width), name=f"{name}_s1")
+    out = Signal(signed(width), name=f"{name}_product")
+    m.d.sync += [s0.eq(regs[0][0] + (regs[1][0] << regs[1][1])),
+                 s1.eq((regs[2][0] << regs[2][1]) + (regs[3][0] << regs[3][1])),
+                 out.eq(s0 + s1)]
+    return out
 
 
 class Pitch(wiring.Component):
@@ -69,8 +99,9 @@ class Pitch(wiring.Component):
 
     @property
     def latency(self) -> int:
-        """Clocks from ``i`` taken to ``o`` valid: the CORDIC's, plus three."""
-        return self.cordic.latency + 3
+        """Clocks from ``i`` taken to ``o`` valid: the CORDIC's, plus five and the
+        product's pipeline."""
+        return self.cordic.latency + 5 + PRODUCT_CLOCKS
 
     @property
     def interval(self) -> int:
@@ -100,7 +131,9 @@ class Pitch(wiring.Component):
         theta = Signal(signed(aw))            # binary angle, wraps
         rate = Signal(shape(GYRO))
         started = Signal()
-        theta_new = Signal(signed(aw))
+        # The two constant products, in pipelined pieces (timing): PRODUCT_CLOCKS after
+        # their operand is registered.
+        prod_g = _const_product(m, gyro, c.gyro_to_angle, "gyro_step")
         pitch_wide = Signal(signed(aw + 20))
 
         # The CORDIC's request, registered as the sample is taken: vectoring on (az, -ax)
@@ -110,18 +143,15 @@ class Pitch(wiring.Component):
         m.d.comb += [cordic.i.valid.eq(req_valid), cordic.i.payload.eq(req),
                      cordic.o.ready.eq(1)]
 
-        # Step 2's combinational filter, from the CORDIC's result.
-        ang = cordic.o.payload.z
-        mag = cordic.o.payload.x
-        trusted = (mag >= c.lo_code) & (mag <= c.hi_code)
+        # Step 2, in registered pieces (each at most two adders deep): the prediction while
+        # the CORDIC runs, then the error, then the correction.
+        ang = Signal(signed(aw))
+        trusted = Signal()
         pred = Signal(signed(aw))
         err = Signal(signed(aw))
-        m.d.comb += [
-            pred.eq((theta + inc)[:aw].as_signed()),
-            err.eq(Mux(trusted, (ang - pred)[:aw], 0).as_signed()),
-            theta_new.eq(Mux(started, (pred + round_shift(err, cfg.k_shift))[:aw],
-                             Mux(trusted, ang, 0)).as_signed()),
-        ]
+        mag = cordic.o.payload.x
+
+        prod_t = _const_product(m, theta, c.angle_to_rad, "to_rad")
 
         with m.FSM():
             with m.State("IDLE"):
@@ -139,19 +169,34 @@ class Pitch(wiring.Component):
             with m.State("CORDIC"):
                 with m.If(cordic.i.ready):
                     m.d.sync += req_valid.eq(0)
-                m.d.sync += inc.eq(round_shift(gyro * c.gyro_to_angle, GYRO_TO_ANGLE_FRAC))
+                # Three clocks to the prediction; the CORDIC takes longer (latency >= 8).
+                m.d.sync += [inc.eq(round_shift(prod_g, GYRO_TO_ANGLE_FRAC)),
+                             pred.eq((theta + inc)[:aw].as_signed())]
                 with m.If(cordic.o.valid):
-                    m.d.sync += [
-                        theta.eq(theta_new),
-                        rate.eq(Mux(started, rate + round_shift(gyro - rate, cfg.rate_shift),
-                                    gyro)),
-                        started.eq(1),
-                    ]
-                    m.next = "SCALE"
+                    m.d.sync += [ang.eq(cordic.o.payload.z),
+                                 trusted.eq((mag >= c.lo_code) & (mag <= c.hi_code))]
+                    m.next = "ERROR"
+            with m.State("ERROR"):
+                m.d.sync += [
+                    err.eq(Mux(trusted, (ang - pred)[:aw], 0).as_signed()),
+                    rate.eq(Mux(started, rate + round_shift(gyro - rate, cfg.rate_shift), gyro)),
+                ]
+                m.next = "CORRECT"
+            with m.State("CORRECT"):
+                m.d.sync += [
+                    theta.eq(Mux(started, (pred + round_shift(err, cfg.k_shift))[:aw],
+                                 Mux(trusted, ang, 0)).as_signed()),
+                    started.eq(1),
+                ]
+                m.next = "SCALE"
             with m.State("SCALE"):
-                m.d.sync += pitch_wide.eq(round_shift(theta * c.angle_to_rad,
-                                                      ANGLE_TO_RAD_FRAC))
-                m.next = "OUT"
+                # theta holds still from here on: its product is ready PRODUCT_CLOCKS later.
+                wait = Signal(range(PRODUCT_CLOCKS + 1))
+                m.d.sync += wait.eq(wait + 1)
+                with m.If(wait == PRODUCT_CLOCKS):
+                    m.d.sync += [wait.eq(0),
+                                 pitch_wide.eq(round_shift(prod_t, ANGLE_TO_RAD_FRAC))]
+                    m.next = "OUT"
             with m.State("OUT"):
                 m.d.comb += [self.o.valid.eq(1),
                              self.o.payload.pitch.eq(saturate(pitch_wide, PITCH)),
