@@ -1,6 +1,6 @@
 """Gymnasium environment of paper 000's learning task: walk straight to the target region.
 
-``gaitcore/StraightWalk-v0`` (registered when :mod:`gaitcore.sim` is imported):
+``gaitcore/StraightWalk-v0`` (registered by ``import gaitcore``):
 
 * **observation** ``Discrete(60)``: the paper's state s = 12 dy + dx + 1 (eq. 20) from the
   platform's two infrared sensors, minus one (Gymnasium counts from 0: observation 24 is
@@ -32,16 +32,16 @@ from __future__ import annotations
 import math
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from gaitcore import ENV_ID
 from gaitcore.golden.gait import GaitParams
 from gaitcore.golden.shared.actions import ACTION_PHI
-from gaitcore.sim import ENV_ID
 from gaitcore.sim.humanoid.instances import default_instance
 from gaitcore.sim.humanoid.robot import build_robot_mjcf
 from gaitcore.sim.humanoid.walker import WALK_GAIT, Walker, WalkerConfig
+from gaitcore.sim.offscreen import make_renderer
 from gaitcore.sim.platform.field import DEFAULT_FIELD, FieldConfig, RangeSensorConfig
 from gaitcore.sim.platform.gantry import PlatformConfig
 from gaitcore.sim.platform.scene import DEFAULT_GANTRY, GantryConfig
@@ -134,7 +134,7 @@ class StraightWalkEnv(gym.Env):
 
         self.observation_space = spaces.Discrete(field.n_states)
         self.action_space = spaces.Discrete(len(ACTION_PHI))
-        self._renderer: mujoco.Renderer | None = None
+        self._renderer = None
         self._strides = 0
         self._done = True
 
@@ -219,7 +219,7 @@ class StraightWalkEnv(gym.Env):
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, *self.render_size)
+            self._renderer = make_renderer(self.model, *self.render_size)
         self._renderer.update_scene(self.data, camera="overview")
         return self._renderer.render()
 

@@ -23,6 +23,7 @@ from tqdm import tqdm
 from gaitcore.files import atomic_write_json, ensure_out_dir
 from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.sim.humanoid.env import StraightWalkEnv
+from gaitcore.sim.offscreen import make_renderer
 from gaitcore.sim.platform.scene import ROPE_GROUP
 
 __all__ = ["film_episode", "caption", "POLICIES"]
@@ -78,7 +79,7 @@ def film_episode(out: str | os.PathLike, *, still: str | os.PathLike | None = No
     # The gantry camera's view, a quarter of the frame wide, in the lower right corner.
     inset_w = width // 4
     inset_h = inset_w * 3 // 4
-    inset = mujoco.Renderer(model, inset_h, inset_w)
+    inset = make_renderer(model, inset_h, inset_w)
     inset_opt = mujoco.MjvOption()
     inset_opt.tendongroup[ROPE_GROUP] = 0
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".mp4", dir=out.parent)

@@ -25,6 +25,7 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from gaitcore.sim.offscreen import make_renderer
 from gaitcore.sim.platform.scene import ROPE_GROUP, SceneHandles
 
 __all__ = ["CameraConfig", "HsvThreshold", "Measurement", "IdealTracker", "CameraTracker",
@@ -206,7 +207,7 @@ class CameraTracker(IdealTracker):
                              f"{morphology_radius!r}")
         self.hsv = hsv
         self.morphology_radius = morphology_radius
-        self._renderer = mujoco.Renderer(model, camera.height, camera.width)
+        self._renderer = make_renderer(model, camera.height, camera.width)
         self._options = mujoco.MjvOption()
         self._options.tendongroup[ROPE_GROUP] = 0
         self.last_image: np.ndarray | None = None
