@@ -1,15 +1,12 @@
 """``gaitcore render``: an episode filmed offscreen to MP4, a JSON summary and a still."""
 
 import json
-import os
 
-os.environ.setdefault("MUJOCO_GL", "osmesa")
+import imageio.v2 as imageio
+import numpy as np
+import pytest
 
-import imageio.v2 as imageio  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-from gaitcore.cli import main  # noqa: E402
+from gaitcore.cli import main
 
 
 def test_render_writes_a_video_its_summary_and_a_still(tmp_path, capsys):

@@ -1,19 +1,15 @@
 """The Gymnasium environment gaitcore/StraightWalk-v0."""
 
-import os
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
 
-os.environ.setdefault("MUJOCO_GL", "osmesa")
-
-import gymnasium as gym  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from gymnasium.utils.env_checker import check_env  # noqa: E402
-
-import gaitcore.sim  # noqa: E402, F401  (registers the id)
-from gaitcore.golden.shared.actions import ACTION_PHI  # noqa: E402
-from gaitcore.sim.humanoid.env import StraightWalkEnv  # noqa: E402
-from gaitcore.sim.platform.field import DEFAULT_FIELD, FieldConfig, Region  # noqa: E402
-from gaitcore.sim.platform.gantry import PlatformState  # noqa: E402
+import gaitcore  # noqa: F401  (registers the id)
+from gaitcore.golden.shared.actions import ACTION_PHI
+from gaitcore.sim.humanoid.env import StraightWalkEnv
+from gaitcore.sim.platform.field import DEFAULT_FIELD, FieldConfig, Region
+from gaitcore.sim.platform.gantry import PlatformState
 
 
 @pytest.fixture(scope="module")

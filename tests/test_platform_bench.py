@@ -1,11 +1,8 @@
 """``gaitcore bench platform``: its figures under their stable names, and its plot."""
 
 import json
-import os
 
-os.environ.setdefault("MUJOCO_GL", "osmesa")
-
-from gaitcore.cli import main  # noqa: E402
+from gaitcore.cli import main
 
 
 def test_bench_platform_quick_writes_its_figures_and_plot(tmp_path):

@@ -5,21 +5,18 @@ the walking tests put part A's robot and walker under it.
 """
 
 import logging
-import os
 
-os.environ.setdefault("MUJOCO_GL", "osmesa")
+import mujoco
+import numpy as np
+import pytest
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-from gaitcore.sim.humanoid.instances import default_instance  # noqa: E402
-from gaitcore.sim.humanoid.robot import build_robot_mjcf  # noqa: E402
-from gaitcore.sim.humanoid.walker import WALK_GAIT, Walker  # noqa: E402
-from gaitcore.sim.platform.field import DEFAULT_FIELD  # noqa: E402
-from gaitcore.sim.platform.gantry import Platform, PlatformConfig, PlatformState  # noqa: E402
-from gaitcore.sim.platform.scene import build_scene_mjcf, standin_robot_mjcf  # noqa: E402
-from gaitcore.sim.platform.tracking import IdealTracker  # noqa: E402
+from gaitcore.sim.humanoid.instances import default_instance
+from gaitcore.sim.humanoid.robot import build_robot_mjcf
+from gaitcore.sim.humanoid.walker import WALK_GAIT, Walker
+from gaitcore.sim.platform.field import DEFAULT_FIELD
+from gaitcore.sim.platform.gantry import Platform, PlatformConfig, PlatformState
+from gaitcore.sim.platform.scene import build_scene_mjcf, standin_robot_mjcf
+from gaitcore.sim.platform.tracking import IdealTracker
 
 CTRL_DT, N_SUB = 0.01, 5
 S = PlatformState

@@ -1,20 +1,16 @@
 """Marker detection: HSV, erosion/dilation, blob, and the ideal tracker against the camera."""
 
-import os
+import colorsys
 
-os.environ.setdefault("MUJOCO_GL", "osmesa")
+import mujoco
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+from hypothesis.extra import numpy as hnp
 
-import colorsys  # noqa: E402
-
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from hypothesis import given, settings, strategies as st  # noqa: E402
-from hypothesis.extra import numpy as hnp  # noqa: E402
-
-from gaitcore.sim.platform.scene import (  # noqa: E402
+from gaitcore.sim.platform.scene import (
     SceneHandles, build_scene_mjcf, standin_robot_mjcf)
-from gaitcore.sim.platform.tracking import (  # noqa: E402
+from gaitcore.sim.platform.tracking import (
     CameraConfig, CameraTracker, HsvThreshold, IdealTracker, blob, clean_mask, dilate, erode,
     make_tracker, rgb_to_hsv,
 )

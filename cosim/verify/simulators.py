@@ -338,15 +338,12 @@ def run_test(built: Build, test_module: str, env: dict, *, log_name: str = "sim.
              waves_to: Path | None = None) -> Path:
     """Run the cocotb test module ``test_module`` on a build; return the log's path.
 
-    ``env`` is added to the simulator's environment (the case or job file the test reads;
-    ``MUJOCO_GL``/``PYOPENGL_PLATFORM`` pass through).  ``waves_to`` dumps waves to that
-    file.  A failing cocotb test is not an exception here: each test writes its own result
+    ``env`` is added to the simulator's environment (the case or job file the test reads),
+    which is otherwise this process's: a ``MUJOCO_GL`` the user set, or none, and the display
+    reach the plant as they are, so it renders as it would here (:mod:`gaitcore.sim.offscreen`).
+    ``waves_to`` dumps waves to that file.  A failing cocotb test is not an exception here: each test writes its own result
     file, which the caller reads (and whose absence it reports with the log).
     """
-    env = dict(env)
-    for key in ("MUJOCO_GL", "PYOPENGL_PLATFORM"):
-        if key in os.environ:
-            env.setdefault(key, os.environ[key])
     args = {}
     if waves_to is not None:
         args = ({"plusargs": [f"+dumpfile_path={waves_to}"]} if built.simulator == "icarus"
