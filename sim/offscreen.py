@@ -120,7 +120,7 @@ class ProcessRenderer:
         next :meth:`render`."""
         if not isinstance(camera, (int, str)):
             raise TypeError(f"camera must be a camera's name or id, got {type(camera).__name__}")
-        # The whole MjData goes (it pickles; 0.6 MB for the training scene): the frame shows
+        # The whole MjData goes (it pickles; 0.57 MB for the training scene): the frame shows
         # exactly what mujoco.Renderer would, positions from the last mj_step included.
         state = pickle.dumps(data, protocol=pickle.HIGHEST_PROTOCOL)
         option = None if scene_option is None else _option_fields(scene_option)
@@ -150,6 +150,8 @@ class ProcessRenderer:
             self._proc.stdin.flush()
             kind, value = pickle.load(self._proc.stdout)
         except (OSError, EOFError, pickle.UnpicklingError):
+            if self._proc.poll() is None:       # alive but out of step: end it
+                self._proc.kill()
             self._proc.wait()
             self._log.seek(0)
             tail = self._log.read()[-2000:].decode(errors="replace").strip()

@@ -229,13 +229,14 @@ def test_a_user_set_mujoco_gl_renders_in_process(tmp_path):
         r = env.unwrapped._renderer
         print(type(r).__name__, mujoco.GLContext.__module__, int(frame.std() > 5))
         env.close()
-    """, tmp_path, env=dict(HEADLESS_ENV, MUJOCO_GL="egl"))
-    assert out.split() == ["Renderer", "mujoco.egl", "1"]
+    """, tmp_path, env=dict(HEADLESS_ENV, MUJOCO_GL="osmesa"))
+    assert out.split() == ["Renderer", "mujoco.osmesa", "1"]
 
 
 @pytest.mark.parametrize("environ, expected", [
     ({}, False),
     ({"MUJOCO_GL": "egl"}, True),
+    ({"MUJOCO_GL": "osmesa", "DISPLAY": ":1"}, True),
     ({"MUJOCO_GL": ""}, False),
     ({"DISPLAY": ":0"}, True),
     ({"WAYLAND_DISPLAY": "wayland-0"}, True),
