@@ -35,9 +35,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from gaitcore import ENV_ID
 from gaitcore.golden.gait import GaitParams
 from gaitcore.golden.shared.actions import ACTION_PHI
+from gaitcore.sim import ENV_ID
 from gaitcore.sim.humanoid.instances import default_instance
 from gaitcore.sim.humanoid.robot import build_robot_mjcf
 from gaitcore.sim.humanoid.walker import WALK_GAIT, Walker, WalkerConfig
