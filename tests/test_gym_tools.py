@@ -270,3 +270,11 @@ def test_process_renderer_errors_name_their_cause():
         r.render()
     with pytest.raises(RuntimeError, match="closed"):
         r.render()
+
+
+@pytest.mark.parametrize("ci, outcome", [("true", pytest.fail.Exception),
+                                         ("", pytest.skip.Exception)])
+def test_a_missing_tool_fails_under_ci_and_skips_elsewhere(monkeypatch, ci, outcome):
+    monkeypatch.setenv("CI", ci)
+    with pytest.raises(outcome, match="no_such_tool_x not installed"):
+        require("json", "no_such_tool_x")
