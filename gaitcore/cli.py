@@ -88,6 +88,15 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "and drives the MuJoCo humanoid on the training platform. Writes walk.json, "
         "walk.csv, the paths plot and, with --video, a film of the walk.",
     ),
+    "baseline": (
+        "gaitcore.commands.baseline",
+        "deep-RL baseline: SB3 PPO or DQN on the Gymnasium environment",
+        "Train Stable-Baselines3 PPO or DQN on gaitcore/StraightWalk-v0 (the documented "
+        "protocol's task) for a budget of strides, evaluate the greedy policy periodically "
+        "and report its success beside the strides the tabular learner needed. Writes "
+        "curve.json/csv, evaluation and training episodes, summary.json, learning_curve.png "
+        "and report.md under --out; checkpoints after every evaluation, --resume continues.",
+    ),
     "drift": (
         "gaitcore.commands.drift",
         "walk robot instances untrained (phi = 0) and plot their drift",

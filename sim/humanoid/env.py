@@ -15,6 +15,12 @@
 * **reward** eq. 21: ``60 / t`` on reaching the target region (t = seconds since the
   episode's walk began), ``-1`` on entering the danger region, 0 otherwise (a fall in a
   normal cell gives ``fall_reward``, 0 by default as eq. 21 has no term for it);
+  ``reward="shaped"`` adds to it, every stride, the change of the potential
+  ``(x - |y - y_line|) / cell`` of the torso's position (simulator truth, metres; ``y_line``
+  the start's y, ``cell`` the field's cell): progress along the line minus the growth of the
+  lateral offset, in cells.  It is potential-based, so it telescopes over an episode to the
+  end position's potential minus the start's, and does not change which policy is best
+  (Ng, Harada and Russell 1999, for an undiscounted return);
 * the episode **terminates** at the target, in danger or on a fall (the platform's end
   state), and is **truncated** after ``max_strides`` strides.
 
@@ -48,9 +54,11 @@ from gaitcore.sim.platform.scene import DEFAULT_GANTRY, GantryConfig
 from gaitcore.sim.platform.tracking import CameraConfig
 from gaitcore.sim.platform.world import TrainingWorld
 
-__all__ = ["ENV_ID", "RESET_MODES", "StraightWalkEnv"]
+__all__ = ["ENV_ID", "RESET_MODES", "REWARDS", "StraightWalkEnv"]
 
 RESET_MODES = ("place", "platform")
+#: ``reward=`` choices: eq. 21 alone (the default), or eq. 21 plus the shaping term.
+REWARDS = ("eq21", "shaped")
 
 
 class StraightWalkEnv(gym.Env):
@@ -80,6 +88,9 @@ class StraightWalkEnv(gym.Env):
         Truncation limit, 1..1000 strides.
     fall_reward : float
         Reward for a fall outside the target and danger regions.
+    reward : str
+        ``"eq21"`` (default) or ``"shaped"`` (eq. 21 plus the potential-based shaping term
+        above).
     render_mode : str, optional
         ``"rgb_array"``: :meth:`render` returns the overview camera's image.
     render_size : tuple of int
@@ -94,7 +105,7 @@ class StraightWalkEnv(gym.Env):
                  platform: PlatformConfig = PlatformConfig(),
                  gantry: GantryConfig = DEFAULT_GANTRY, tracking: str = "ideal",
                  camera: CameraConfig = CameraConfig(), reset_mode: str = "place",
-                 max_strides: int = 60, fall_reward: float = 0.0,
+                 max_strides: int = 60, fall_reward: float = 0.0, reward: str = "eq21",
                  render_mode: str | None = None, render_size: tuple[int, int] = (480, 640)):
         if reset_mode not in RESET_MODES:
             raise ValueError(f"reset_mode must be one of {RESET_MODES}, got {reset_mode!r}")
@@ -103,6 +114,8 @@ class StraightWalkEnv(gym.Env):
             raise ValueError(f"max_strides must be an integer in 1..1000, got {max_strides!r}")
         if not (isinstance(fall_reward, (int, float)) and math.isfinite(fall_reward)):
             raise ValueError(f"fall_reward must be a finite number, got {fall_reward!r}")
+        if reward not in REWARDS:
+            raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of "
                              f"{self.metadata['render_modes']}, got {render_mode!r}")
@@ -116,6 +129,7 @@ class StraightWalkEnv(gym.Env):
         self.reset_mode = reset_mode
         self.max_strides = max_strides
         self.fall_reward = float(fall_reward)
+        self.reward = reward
         self.render_mode = render_mode
         self.render_size = render_size
 
@@ -153,6 +167,10 @@ class StraightWalkEnv(gym.Env):
         set it down (state ``OPERATION`` again)."""
         self.world.carry_back()
 
+    def _potential(self) -> float:
+        x, y = self.walker.torso_xy()
+        return float(x - abs(y - self.field.start[1])) / self.field.cell
+
     def _observation(self) -> np.int64:
         return np.int64(self.world.state() - 1)
 
@@ -186,6 +204,7 @@ class StraightWalkEnv(gym.Env):
                              f"(index into ACTION_PHI), got {action!r}")
         phi = float(ACTION_PHI[int(action)])
         w, p = self.walker, self.platform
+        potential = self._potential()
         w.set_phi(phi)
         fell = False
         # One stride: up to and including the boundary tick that latches phi, then the
@@ -209,6 +228,8 @@ class StraightWalkEnv(gym.Env):
             reward = -1.0
         else:
             reward = self.fall_reward
+        if self.reward == "shaped":
+            reward += self._potential() - potential
         truncated = not terminated and self._strides >= self.max_strides
         self._done = terminated or truncated
         info = self._info()
