@@ -32,6 +32,9 @@ def configure(parser):
     parser.add_argument("--eval-episodes", type=int, default=10, metavar="N",
                         help="evaluation episodes (default 10); also the tabular learner's "
                              "window of training episodes")
+    parser.add_argument("--max-seconds", type=float, default=60.0,
+                        help="longest walk of an episode (s of simulated time; default 60, "
+                             "the protocol's)")
     parser.add_argument("--robot", default="default",
                         help="robot instance: a name in sim/humanoid/robots or a TOML path")
     parser.add_argument("--tabular", default="docs/results/default/episodes.csv",
@@ -45,12 +48,14 @@ def run(args) -> int:
     settings = make_settings(algo=args.algo, seed=args.seed,
                              reward=args.reward, eval_every=args.eval_every,
                              eval_episodes=args.eval_episodes, robot=args.robot,
+                             max_seconds=args.max_seconds,
                              tabular=args.tabular)
     s = train(settings, args.strides, Path(args.out), resume=args.resume, progress=not args.no_progress)
     f, t = s["final"], s["tabular"]
+    tab = t["success_at_baseline_strides"]
     print(f"{args.algo} ({args.reward}) after {s['strides_trained']:,} strides: greedy policy "
           f"reached the target in {f['success_rate']:.0%} of {f['episodes']} episodes "
           f"(best {s['best']['success_rate']:.0%}); tabular learner: "
-          f"{t['success_at_baseline_strides']:.0%} after as many strides; report: "
+          f"{'n/a' if tab is None else f'{tab:.0%}'} after as many strides; report: "
           f"{Path(args.out) / 'report.md'}")
     return 0
