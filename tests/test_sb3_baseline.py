@@ -154,6 +154,8 @@ def test_a_tiny_ppo_run_writes_its_folder_and_resumes(tmp_path, monkeypatch):
     # The walk under way at the interruption is not logged; every other stride is.
     assert totals[-1] - 17 < sum(int(r["strides"]) for r in trained) <= totals[-1]
     assert {r["outcome"] for r in trained} <= {"target", "danger", "fall", "timeout"}
+    last_two = [r["outcome"] == "target" for r in trained[-2:]]
+    assert s["training_episodes"]["success_last_window"] == sum(last_two) / 2
 
     # The tabular side comes from the documented run's CSV, counted here independently.
     with open(DOC_CSV, newline="") as f:

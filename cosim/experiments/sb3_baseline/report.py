@@ -25,6 +25,7 @@ def summary(settings: dict, budget: int, state: dict, curve_tab: dict, hyper: di
     final = curve[-1]
     best = max(curve, key=lambda r: r["success_rate"])  # the first evaluation at the best
     trained = final["strides"]
+    own = _training_curve(state, curve_tab["window"])
 
     def reach(level):
         return tabular.strides_to_reach(curve_tab, level) if level > 0 else None
@@ -36,6 +37,12 @@ def summary(settings: dict, budget: int, state: dict, curve_tab: dict, hyper: di
         "strides_trained": trained, "train_episodes": final["train_episodes"],
         "wall_s": final["wall_s"], "evaluations": len(curve),
         "final": final, "best": best, "curve": curve,
+        "training_episodes": {
+            "window": own["window"],
+            "success_last_window": own["success_rate"][-1] if own["episodes"] else None,
+            "strides_to_50pct": tabular.strides_to_reach(own, 0.5),
+            "strides_to_90pct": tabular.strides_to_reach(own, 0.9),
+        },
         "tabular": {
             "source": curve_tab["source"], "window": curve_tab["window"],
             "episodes": curve_tab["episodes"], "strides": curve_tab["strides"][-1],
@@ -49,7 +56,15 @@ def summary(settings: dict, budget: int, state: dict, curve_tab: dict, hyper: di
     }
 
 
-def plot(path: Path, curve: list[dict], curve_tab: dict, settings: dict) -> None:
+def _training_curve(state: dict, window: int) -> dict:
+    """The agent's own training episodes (its exploring policy), as the tabular curve."""
+    eps = state["train_episodes"]
+    return tabular.trailing_curve([e["strides_total"] for e in eps],
+                                  [e["outcome"] for e in eps], window)
+
+
+def plot(path: Path, state: dict, curve_tab: dict, settings: dict) -> None:
+    curve = state["curve"]
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
     xs = [s for s, r in zip(curve_tab["strides"], curve_tab["success_rate"]) if r is not None]
@@ -61,12 +76,18 @@ def plot(path: Path, curve: list[dict], curve_tab: dict, settings: dict) -> None
             "o-", color="tab:red", lw=1.4, ms=4,
             label=f"SB3 {settings['algo'].upper()} ({settings['reward']} reward), greedy, "
                   f"{settings['eval_episodes']} evaluation episodes")
+    own = _training_curve(state, curve_tab["window"])
+    ax.plot([s for s, r in zip(own["strides"], own["success_rate"]) if r is not None],
+            [100 * r for r in own["success_rate"] if r is not None], "--", color="tab:red",
+            lw=0.9, alpha=0.7,
+            label=f"SB3 {settings['algo'].upper()}, its last {own['window']} training "
+                  f"episodes (sampling its policy)")
     ax.set_xlabel("strides (environment steps) of training")
     ax.set_ylabel("reached the target (%)")
     ax.set_ylim(-3, 103)
     ax.set_xlim(0, max(curve[-1]["strides"], xs[-1] if xs else 0))
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="best", fontsize=8)
     ax.set_title("Walk straight to the one-cell target: success against strides", fontsize=10)
     fig.tight_layout()
     save_png(fig, path)
@@ -121,7 +142,12 @@ def write_report(out: Path, s: dict) -> None:
         + _reach("best", b, t["strides_to_best_success"])
         + f"; 50 % after {_n(t['strides_to_50pct'])} strides, 90 % "
         f"after {_n(t['strides_to_90pct'])}; {_pct(t['success_at_baseline_strides'])} after "
-        f"the baseline's {s['strides_trained']:,} strides.",
+        f"the baseline's {s['strides_trained']:,} strides. The baseline's own training "
+        f"episodes (its policy sampled, as PPO explores): "
+        f"{_pct(s['training_episodes']['success_last_window'])} of the last "
+        f"{s['training_episodes']['window']} at the target; 50 % first after "
+        f"{_n(s['training_episodes']['strides_to_50pct'])} strides, 90 % after "
+        f"{_n(s['training_episodes']['strides_to_90pct'])}.",
         "",
         "![success against strides](learning_curve.png)",
         "",

@@ -14,7 +14,18 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["read_curve", "strides_to_reach", "success_at"]
+__all__ = ["trailing_curve", "read_curve", "strides_to_reach", "success_at", "final_stage"]
+
+
+def trailing_curve(strides, outcomes, window: int) -> dict:
+    """Strides walked after each episode (``strides``: cumulative) and the share of the last
+    ``window`` episodes that reached the target (None before ``window`` episodes)."""
+    hit = np.array([o == "target" for o in outcomes], dtype=np.float64)
+    c = np.concatenate([[0.0], np.cumsum(hit)])
+    rate = [None if i + 1 < window else float((c[i + 1] - c[i + 1 - window]) / window)
+            for i in range(len(hit))]
+    return {"window": int(window), "episodes": len(hit),
+            "strides": [int(v) for v in strides], "success_rate": rate}
 
 
 def read_curve(path, window: int) -> dict:
@@ -29,12 +40,8 @@ def read_curve(path, window: int) -> dict:
         raise ValueError(f"--tabular: {path} is not a gaitcore train episodes.csv "
                          f"(needs columns decisions, outcome)")
     strides = np.cumsum([int(r["decisions"]) for r in rows])
-    hit = np.array([r["outcome"] == "target" for r in rows], dtype=np.float64)
-    c = np.concatenate([[0.0], np.cumsum(hit)])
-    rate = [None if i + 1 < window else float((c[i + 1] - c[i + 1 - window]) / window)
-            for i in range(len(rows))]
-    return {"source": str(path), "window": int(window), "episodes": len(rows),
-            "strides": [int(v) for v in strides], "success_rate": rate}
+    return {"source": str(path),
+            **trailing_curve(strides, [r["outcome"] for r in rows], window)}
 
 
 def strides_to_reach(curve: dict, level: float) -> int | None:

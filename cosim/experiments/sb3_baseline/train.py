@@ -145,7 +145,7 @@ def train(settings: dict, strides: int, out: Path, *, resume: bool = False,
         eval_env.close()
     summary = report.summary(settings, budget, state, curve_tab, hyperparameters(settings))
     atomic_write_json(out / "summary.json", summary)
-    report.plot(out / "learning_curve.png", state["curve"], curve_tab, settings)
+    report.plot(out / "learning_curve.png", state, curve_tab, settings)
     report.write_report(out, summary)
     return summary
 
