@@ -96,6 +96,7 @@ def test_tabular_strides_to_a_success_rate(tmp_path):
     assert tabular.strides_to_reach(c, 1.0) == 150
     assert tabular.strides_to_reach(c, 0.51) == 150
     assert tabular.success_at(c, 149) == 0.5 and tabular.success_at(c, 150) == 1.0
+    assert tabular.success_at(c, 211) is None  # past the run's end
     with pytest.raises(ValueError, match="--tabular"):
         tabular.read_curve(tmp_path / "none.csv", window=2)
 

@@ -42,6 +42,7 @@ def summary(settings: dict, budget: int, state: dict, curve_tab: dict, hyper: di
             "success_last_window": own["success_rate"][-1] if own["episodes"] else None,
             "strides_to_50pct": tabular.strides_to_reach(own, 0.5),
             "strides_to_90pct": tabular.strides_to_reach(own, 0.9),
+            "success_since_last_evaluation": _since_each_evaluation(state),
         },
         "tabular": {
             "source": curve_tab["source"], "window": curve_tab["window"],
@@ -61,6 +62,18 @@ def _training_curve(state: dict, window: int) -> dict:
     eps = state["train_episodes"]
     return tabular.trailing_curve([e["strides_total"] for e in eps],
                                   [e["outcome"] for e in eps], window)
+
+
+def _since_each_evaluation(state: dict) -> list:
+    """The share of training episodes that reached the target between each evaluation and
+    the one before (None where none ended)."""
+    out, lo = [], -1
+    for row in state["curve"]:
+        ends = [e["outcome"] for e in state["train_episodes"]
+                if lo < e["strides_total"] <= row["strides"]]
+        out.append(sum(o == "target" for o in ends) / len(ends) if ends else None)
+        lo = row["strides"]
+    return out
 
 
 def plot(path: Path, state: dict, curve_tab: dict, settings: dict) -> None:
@@ -141,8 +154,11 @@ def write_report(out: Path, s: dict) -> None:
         f"episodes): " + _reach("final", f, t["strides_to_final_success"]) + ", "
         + _reach("best", b, t["strides_to_best_success"])
         + f"; 50 % after {_n(t['strides_to_50pct'])} strides, 90 % "
-        f"after {_n(t['strides_to_90pct'])}; {_pct(t['success_at_baseline_strides'])} after "
-        f"the baseline's {s['strides_trained']:,} strides. The baseline's own training "
+        f"after {_n(t['strides_to_90pct'])}; "
+        + (f"{_pct(t['success_at_baseline_strides'])} after the baseline's "
+           f"{s['strides_trained']:,} strides." if t["success_at_baseline_strides"] is not None
+           else f"its run ended at {t['strides']:,} strides, before the baseline's "
+                f"{s['strides_trained']:,}.") + f" The baseline's own training "
         f"episodes (its policy sampled, as PPO explores): "
         f"{_pct(s['training_episodes']['success_last_window'])} of the last "
         f"{s['training_episodes']['window']} at the target; 50 % first after "
@@ -151,12 +167,17 @@ def write_report(out: Path, s: dict) -> None:
         "",
         "![success against strides](learning_curve.png)",
         "",
-        "| strides | training episodes | reached target | danger | fall | timeout "
-        "| walking distance | lateral offset |",
-        "|---|---|---|---|---|---|---|---|",
+        "Each evaluation (greedy policy), and the training episodes since the one before "
+        "that reached the target:",
+        "",
+        "| strides | training episodes | training episodes at the target since | "
+        "reached target | danger | fall | timeout | walking distance | lateral offset |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for r in s.get("curve", []):
-        lines.append(f"| {r['strides']:,} | {r['train_episodes']} | {_pct(r['success_rate'])} "
+    since = s["training_episodes"]["success_since_last_evaluation"]
+    for r, own in zip(s["curve"], since):
+        lines.append(f"| {r['strides']:,} | {r['train_episodes']} | {_pct(own)} "
+                     f"| {_pct(r['success_rate'])} "
                      f"| {_pct(r['danger_rate'])} | {_pct(r['fall_rate'])} "
                      f"| {_pct(r['timeout_rate'])} | {r['walking_distance_cm']:.1f} cm "
                      f"| {r['lateral_offset_cm']:.1f} cm |")

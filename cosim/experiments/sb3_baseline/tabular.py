@@ -54,7 +54,10 @@ def strides_to_reach(curve: dict, level: float) -> int | None:
 
 
 def success_at(curve: dict, strides: int) -> float | None:
-    """The trailing success rate after the last episode ended within ``strides``."""
+    """The trailing success rate after the last episode ended within ``strides`` (None past
+    the run's end: what it would have done later is not known)."""
+    if strides > curve["strides"][-1]:
+        return None
     best = None
     for s, r in zip(curve["strides"], curve["success_rate"]):
         if s > strides:
