@@ -10,11 +10,10 @@ import numpy as np
 import pytest
 from stable_baselines3 import PPO
 
-import gaitcore.sim  # noqa: F401  (registers the environment id)
 from gaitcore.cosim.experiments.sb3_baseline import tabular
 from gaitcore.cosim.experiments.sb3_baseline.settings import check_strides, make_settings
 from gaitcore.cosim.experiments.sb3_baseline.train import train
-from gaitcore.sim import ENV_ID
+from gaitcore.sim import ENV_ID  # importing gaitcore.sim registers the id
 
 DOC_CSV = str(Path(__file__).resolve().parents[1] / "docs/results/default/episodes.csv")
 

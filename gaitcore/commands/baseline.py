@@ -50,12 +50,15 @@ def run(args) -> int:
                              eval_episodes=args.eval_episodes, robot=args.robot,
                              max_seconds=args.max_seconds,
                              tabular=args.tabular)
-    s = train(settings, args.strides, Path(args.out), resume=args.resume, progress=not args.no_progress)
+    s = train(settings, args.strides, Path(args.out), resume=args.resume,
+              progress=not args.no_progress)
     f, t = s["final"], s["tabular"]
-    tab = t["success_at_baseline_strides"]
+    tab, best = t["success_at_baseline_strides"], t["strides_to_best_success"]
+    tab = (f"its run ended at {t['strides']:,} strides" if tab is None
+           else f"{tab:.0%} of its last {t['window']} episodes after as many strides")
     print(f"{args.algo} ({args.reward}) after {s['strides_trained']:,} strides: greedy policy "
           f"reached the target in {f['success_rate']:.0%} of {f['episodes']} episodes "
-          f"(best {s['best']['success_rate']:.0%}); tabular learner: "
-          f"{'n/a' if tab is None else f'{tab:.0%}'} after as many strides; report: "
+          f"(best {s['best']['success_rate']:.0%}); tabular learner: {tab}, and the "
+          f"baseline's best after {'n/a' if best is None else f'{best:,}'} strides; report: "
           f"{Path(args.out) / 'report.md'}")
     return 0

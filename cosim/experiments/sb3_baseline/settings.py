@@ -11,13 +11,13 @@ import math
 
 import gymnasium as gym
 
-import gaitcore.sim  # noqa: F401  (registers the environment id)
 from gaitcore.cosim.experiments.straight_walk.settings import field_of, robot_instance
-from gaitcore.sim import ENV_ID
+from gaitcore.sim import ENV_ID  # importing gaitcore.sim registers the id
 from gaitcore.sim.humanoid.env import REWARDS
 from gaitcore.sim.humanoid.walker import WALK_GAIT
 
-__all__ = ["ALGOS", "PROTOCOL_BAND_CM", "check_strides", "make_settings", "make_env", "max_strides_of"]
+__all__ = ["ALGOS", "PROTOCOL_BAND_CM", "check_strides", "make_settings", "make_env",
+           "max_strides_of"]
 
 #: ``--algo`` choices: the Stable-Baselines3 algorithms for a discrete action space.
 ALGOS = ("ppo", "dqn")
