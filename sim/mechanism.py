@@ -31,7 +31,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-__all__ = ["MechanismConfig", "RobotInstance", "read_config"]
+__all__ = ["MechanismConfig", "RobotInstance", "read_config", "load_robot_config"]
 
 
 def _nonneg(section: str, key: str, v) -> float:
@@ -248,3 +248,25 @@ def read_config(path: str | Path, joints, leg_joints) -> MechanismConfig:
             raise ValueError(f"robot config {p}: not valid TOML: {exc}") from None
     return MechanismConfig.from_dict(d, joints=joints, leg_joints=leg_joints,
                                      source=f"robot config {p}")
+
+
+def load_robot_config(path_or_name: str | Path, robots_dir: Path, joints, leg_joints, *,
+                      robot: str = "robot") -> MechanismConfig:
+    """A robot's config from a TOML file, or a shipped one by name (``robots_dir/NAME.toml``).
+
+    Errors name the value, what it is not, and the shipped names; ``robot`` names the kind
+    of robot in them ("robot", "hexapod robot").
+    """
+    p = Path(path_or_name)
+    names = ", ".join(sorted(f.stem for f in Path(robots_dir).glob("*.toml")))
+    hint = f"(a .toml file, or a shipped config; shipped: {names})"
+    if p.suffix != ".toml":
+        shipped = Path(robots_dir) / f"{path_or_name}.toml"
+        if not shipped.is_file():
+            what = ("is not a TOML robot config" if p.is_file()
+                    else "is no file and no shipped config")
+            raise ValueError(f"{robot} config {str(path_or_name)!r} {what} {hint}")
+        p = shipped
+    elif not p.is_file():
+        raise ValueError(f"{robot} config {str(path_or_name)!r}: no such file {hint}")
+    return read_config(p, joints, leg_joints)

@@ -36,7 +36,8 @@ def configure(parser):
                         help="longest walk of an episode (s of simulated time; default 60, "
                              "the protocol's)")
     parser.add_argument("--robot", default="default",
-                        help="robot instance: a name in sim/humanoid/robots or a TOML path")
+                        help="robot instance: a name in sim/humanoid/robots or a TOML path "
+                             "(default: default)")
     parser.add_argument("--tabular", default="docs/results/default/episodes.csv",
                         metavar="CSV", help="episodes.csv of the tabular run to compare with "
                                             "(default: the documented protocol's)")

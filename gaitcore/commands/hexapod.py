@@ -22,12 +22,14 @@ def configure(parser) -> None:
     g = sub.add_parser("gait", help="the tripod gait's figure",
                        description="Draw the tripod gait: phase diagram, foot offsets over "
                                    "time, foot loop (DIR/hexapod_gait.png).")
-    g.add_argument("--out", required=True, metavar="DIR")
+    g.add_argument("--out", required=True, metavar="DIR",
+                   help="folder for hexapod_gait.png (required)")
     g.add_argument("--cycles", type=int, default=2, help="gait cycles drawn (default 2)")
     w = sub.add_parser("walk", help="open-loop tripod walks in MuJoCo",
                        description="Walk hexapod instances open loop; write DIR/walk.json "
                                    "(speed, drift, heading change) and DIR/hexapod_walk.png.")
-    w.add_argument("--out", required=True, metavar="DIR")
+    w.add_argument("--out", required=True, metavar="DIR",
+                   help="folder for walk.json and hexapod_walk.png (required)")
     w.add_argument("--robot", nargs="+", default=["perfect", "default"],
                    help="shipped config names or .toml files (default: perfect default)")
     w.add_argument("--seconds", type=float, default=10.0, help="walking time (default 10)")

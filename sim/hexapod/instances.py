@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from gaitcore.sim.hexapod.joints import JOINTS, LEG_JOINTS
-from gaitcore.sim.mechanism import MechanismConfig, RobotInstance, read_config
+from gaitcore.sim.mechanism import MechanismConfig, RobotInstance, load_robot_config
 
 __all__ = ["ROBOTS_DIR", "mechanism", "load_config", "load_instance", "perfect_instance"]
 
@@ -26,17 +26,7 @@ def mechanism(**params) -> MechanismConfig:
 
 def load_config(path_or_name: str | Path) -> MechanismConfig:
     """Read a config from a TOML file, or a shipped one by name (``"default"``)."""
-    p = Path(path_or_name)
-    names = ", ".join(sorted(f.stem for f in ROBOTS_DIR.glob("*.toml")))
-    if p.suffix != ".toml":
-        p = ROBOTS_DIR / f"{path_or_name}.toml"
-        if not p.is_file():
-            raise ValueError(f"hexapod robot {str(path_or_name)!r} is no .toml file and no "
-                             f"shipped config (shipped: {names})")
-    elif not p.is_file():
-        raise ValueError(f"hexapod robot {str(path_or_name)!r}: no such file (a .toml file, "
-                         f"or a shipped config: {names})")
-    return read_config(p, JOINTS, LEG_JOINTS)
+    return load_robot_config(path_or_name, ROBOTS_DIR, JOINTS, LEG_JOINTS, robot="hexapod robot")
 
 
 def load_instance(path_or_name: str | Path, seed: int | None = None) -> RobotInstance:

@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from gaitcore.sim.humanoid.joints import JOINTS, LEG_JOINTS
-from gaitcore.sim.mechanism import MechanismConfig, RobotInstance, read_config
+from gaitcore.sim.mechanism import MechanismConfig, RobotInstance, load_robot_config
 
 __all__ = ["ROBOTS_DIR", "mechanism", "load_config", "load_instance", "default_instance",
            "perfect_instance"]
@@ -28,20 +28,7 @@ def mechanism(**params) -> MechanismConfig:
 
 def load_config(path_or_name: str | Path) -> MechanismConfig:
     """Read a config from a TOML file, or a shipped one by name (``"default"``, ``"seed1"``)."""
-    p = Path(path_or_name)
-    names = ", ".join(sorted(f.stem for f in ROBOTS_DIR.glob("*.toml")))
-    if p.suffix != ".toml":
-        shipped = ROBOTS_DIR / f"{path_or_name}.toml"
-        if not shipped.is_file():
-            what = ("is not a TOML robot config" if p.is_file()
-                    else "is no file and no shipped config")
-            raise ValueError(f"robot config {str(path_or_name)!r} {what} (a .toml file, or "
-                             f"a shipped config; shipped: {names})")
-        p = shipped
-    elif not p.is_file():
-        raise ValueError(f"robot config {str(path_or_name)!r}: no such file (a .toml file, or "
-                         f"a shipped config; shipped: {names})")
-    return read_config(p, JOINTS, LEG_JOINTS)
+    return load_robot_config(path_or_name, ROBOTS_DIR, JOINTS, LEG_JOINTS)
 
 
 def load_instance(path_or_name: str | Path, seed: int | None = None) -> RobotInstance:
