@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from gaitcore.golden.checks import check_range
 from gaitcore.golden.lwpr import Lwpr, LwprConfig
 
 __all__ = ["BalanceParams", "gradient", "BalanceLearner"]
@@ -46,10 +47,7 @@ class BalanceParams:
 
     def __post_init__(self):
         for name in ("p_theta", "p_s", "eta"):
-            v = float(getattr(self, name))
-            if not math.isfinite(v) or v < 0 or (name == "eta" and v == 0):
-                bound = "> 0" if name == "eta" else ">= 0"
-                raise ValueError(f"{name} must be a finite number {bound}, got {v}")
+            check_range(name, getattr(self, name), 0.0, math.inf, lo_open=name == "eta")
 
 
 def gradient(theta_end: float, step_size: float, step_cmd: float,
@@ -65,8 +63,9 @@ class BalanceLearner:
     Parameters
     ----------
     lwpr : LwprConfig, optional
-        The map's settings (default: two inputs, the library's defaults); its inputs are the controller's state (trunk pitch, pitch rate,
-        and the commanded step size where it varies).
+        The map's settings (default: two inputs, the library's defaults); its inputs are
+        the controller's state (trunk pitch, pitch rate, and the commanded step size where
+        it varies).
     params : BalanceParams, optional
         Default: the paper's constants.
     """

@@ -33,6 +33,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
+from gaitcore.golden.checks import check_range
 from gaitcore.golden.shared.actions import PHI_UNIT
 from gaitcore.golden.shared.geometry import DEFAULT_LEG
 
@@ -45,20 +46,6 @@ __all__ = [
 
 #: Default parameters shipped with the package (equal to ``GaitParams()``).
 DEFAULT_TOML = Path(__file__).with_name("gait_default.toml")
-
-
-def _check_range(name: str, value, lo: float, hi: float, *, lo_open=False, hi_open=False,
-                 unit: str = "") -> float:
-    """Validate one number; the error names the parameter and its range."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    v = float(value)
-    lo_ok = v > lo if lo_open else v >= lo
-    hi_ok = v < hi if hi_open else v <= hi
-    if not (math.isfinite(v) and lo_ok and hi_ok):
-        rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
-        raise ValueError(f"{name} must be in {rng}{' ' + unit if unit else ''}, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -107,24 +94,24 @@ class GaitParams:
 
     def __post_init__(self):
         leg = DEFAULT_LEG
-        _check_range("tick_rate", self.tick_rate, 50.0, 1000.0, unit="Hz")
-        _check_range("period", self.period, 0.0, 2.0, lo_open=True, unit="s")
+        check_range("tick_rate", self.tick_rate, 50.0, 1000.0, unit="Hz")
+        check_range("period", self.period, 0.0, 2.0, lo_open=True, unit="s")
         if self.ticks_half < 2:
             raise ValueError(f"period must give at least 4 ticks per gait phase at "
                              f"tick_rate {self.tick_rate:g} Hz, i.e. be >= "
                              f"{3.5 / self.tick_rate:g} s, got {self.period!r}")
-        _check_range("hip_y", self.hip_y, 0.0, 0.2, lo_open=True, unit="m")
-        _check_range("height", self.height, leg.min_reach, leg.reach, lo_open=True,
+        check_range("hip_y", self.hip_y, 0.0, 0.2, lo_open=True, unit="m")
+        check_range("height", self.height, leg.min_reach, leg.reach, lo_open=True,
                      hi_open=True, unit="m")
-        _check_range("bob_z", self.bob_z, 0.0, 0.03, unit="m")
-        _check_range("sway_x", self.sway_x, -0.05, 0.05, unit="m")
-        _check_range("sway_y", self.sway_y, 0.0, self.hip_y + leg.sole_width / 2, unit="m")
+        check_range("bob_z", self.bob_z, 0.0, 0.03, unit="m")
+        check_range("sway_x", self.sway_x, -0.05, 0.05, unit="m")
+        check_range("sway_y", self.sway_y, 0.0, self.hip_y + leg.sole_width / 2, unit="m")
         for name in ("lift_start", "lift_gait", "lift_end"):
-            _check_range(name, getattr(self, name), 0.0, self.max_lift, hi_open=True,
+            check_range(name, getattr(self, name), 0.0, self.max_lift, hi_open=True,
                          unit="m (the ankle must stay below the hip)")
-        _check_range("stride", self.stride, 0.0, self.max_stride, hi_open=True,
+        check_range("stride", self.stride, 0.0, self.max_stride, hi_open=True,
                      unit="m (leg reach)")
-        _check_range("phi_max", self.phi_max, 0.0, 30.0, lo_open=True, unit=PHI_UNIT)
+        check_range("phi_max", self.phi_max, 0.0, 30.0, lo_open=True, unit=PHI_UNIT)
 
     # --- derived figures -----------------------------------------------------------------
     @property
@@ -159,11 +146,11 @@ class GaitParams:
         return 4 * (math.sqrt(r2) - abs(self.sway_x))
 
     def check_phi(self, phi) -> float:
-        return _check_range("phi", phi, -self.phi_max, self.phi_max, unit=PHI_UNIT)
+        return check_range("phi", phi, -self.phi_max, self.phi_max, unit=PHI_UNIT)
 
     def check_stride(self, length, lift) -> tuple[float, float]:
-        s = _check_range("stride length", length, 0.0, self.max_stride, hi_open=True, unit="m")
-        h = _check_range("lift", lift, 0.0, self.max_lift, hi_open=True, unit="m")
+        s = check_range("stride length", length, 0.0, self.max_stride, hi_open=True, unit="m")
+        h = check_range("lift", lift, 0.0, self.max_lift, hi_open=True, unit="m")
         return s, h
 
     # --- files ---------------------------------------------------------------------------
@@ -483,7 +470,7 @@ class FloatGait:
         ``peek(1.0)`` after the last tick of a phase is where the phase ends, which the
         first tick of the next phase must equal (continuity checks, fine plots).
         """
-        u = _check_range("u", u, 0.0, 1.0)
+        u = check_range("u", u, 0.0, 1.0)
         return tuple(a + b * float(eval_basis(basis, u)) for a, b, basis in self._coef)
 
     # --- stepping ------------------------------------------------------------------------

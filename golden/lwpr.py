@@ -57,22 +57,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gaitcore.golden.checks import check_range
+
 __all__ = ["LwprConfig", "ReceptiveField", "Lwpr"]
-
-
-def _positive(name: str, value: float) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a finite number > 0, got {value}")
-    return value
-
-
-def _unit_open(name: str, value: float, *, closed_top: bool = False) -> float:
-    value = float(value)
-    ok = 0 < value <= 1 if closed_top else 0 < value < 1
-    if not (math.isfinite(value) and ok):
-        raise ValueError(f"{name} must be in (0, {'1]' if closed_top else '1)'}, got {value}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -124,19 +111,19 @@ class LwprConfig:
         if d.shape != (n,):
             raise ValueError(f"init_d must be one number or {n} numbers, got {self.init_d}")
         for j, v in enumerate(d):
-            _positive(f"init_d[{j}]", v)
+            check_range(f"init_d[{j}]", v, 0.0, math.inf, lo_open=True)
         norm = np.ones(n) if self.norm_in is None else np.asarray(self.norm_in, float)
         if norm.shape != (n,):
             raise ValueError(f"norm_in must have {n} numbers, got {self.norm_in}")
         for j, v in enumerate(norm):
-            _positive(f"norm_in[{j}]", v)
-        _unit_open("w_gen", self.w_gen)
+            check_range(f"norm_in[{j}]", v, 0.0, math.inf, lo_open=True)
+        check_range("w_gen", self.w_gen, 0.0, 1.0, lo_open=True, hi_open=True)
         if not (0 < float(self.w_cutoff) < float(self.w_gen)):
             raise ValueError(f"w_cutoff must be in (0, w_gen = {self.w_gen}), "
                              f"got {self.w_cutoff}")
         for name in ("init_lambda", "final_lambda", "tau_lambda"):
-            _unit_open(name, getattr(self, name), closed_top=True)
-        _positive("init_ss", self.init_ss)
+            check_range(name, getattr(self, name), 0.0, 1.0, lo_open=True)
+        check_range("init_ss", self.init_ss, 0.0, math.inf, lo_open=True)
         object.__setattr__(self, "init_d", tuple(float(v) for v in d))
         object.__setattr__(self, "norm_in", tuple(float(v) for v in norm))
 

@@ -30,6 +30,8 @@ import math
 import operator
 from dataclasses import dataclass
 
+from gaitcore.golden.checks import check_range
+
 __all__ = ["G", "PitchConfig", "PitchFloat", "wrap_pi"]
 
 #: Standard gravity, m/s^2: the accelerometer's unit is g.
@@ -65,9 +67,7 @@ class PitchConfig:
     accel_hi_g: float = 1.5
 
     def __post_init__(self):
-        hz = float(self.tick_hz)
-        if not (math.isfinite(hz) and 10 <= hz <= 1000):
-            raise ValueError(f"tick_hz must be in [10, 1000], got {self.tick_hz}")
+        check_range("tick_hz", self.tick_hz, 10.0, 1000.0, unit="Hz")
         for name, lo, hi in (("k_shift", 1, 12), ("rate_shift", 0, 8)):
             v = operator.index(getattr(self, name))
             if not lo <= v <= hi:

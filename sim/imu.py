@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gaitcore.golden.checks import check_range
 from gaitcore.golden.pitch import G
 from gaitcore.golden.pitch_bittrue import ACCEL, GYRO
 
@@ -34,9 +35,7 @@ class ImuNoise:
 
     def __post_init__(self):
         for name in ("gyro_sd", "gyro_bias", "acc_sd", "acc_bias"):
-            v = float(getattr(self, name))
-            if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {v}")
+            check_range(name, getattr(self, name), 0.0, math.inf)
 
 
 class Imu:

@@ -26,6 +26,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from gaitcore.golden.checks import check_range
+
 __all__ = ["Pendulum", "add_pendulum", "PendulumPush", "PAPER_PENDULUM", "PAPER_ROBOT_MASS"]
 
 GRAVITY = 9.81
@@ -54,10 +56,8 @@ class Pendulum:
     radius: float = 0.06
 
     def __post_init__(self):
-        for name in ("length", "mass", "radius"):
-            v = float(getattr(self, name))
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a finite number > 0, got {v}")
+        for name, unit in (("length", "m"), ("mass", "kg"), ("radius", "m")):
+            check_range(name, getattr(self, name), 0.0, math.inf, lo_open=True, unit=unit)
         if not self.radius < self.length:
             raise ValueError(f"radius must be below length ({self.length} m), got {self.radius}")
         if not 0 < float(self.release_behind) < self.length:
@@ -114,9 +114,7 @@ class Pendulum:
     def scaled_to(self, robot_mass: float,
                   paper_robot_mass: float = PAPER_ROBOT_MASS) -> Pendulum:
         """The same geometry with the mass scaled by ``robot_mass / paper_robot_mass``."""
-        m = float(robot_mass)
-        if not (math.isfinite(m) and m > 0):
-            raise ValueError(f"robot_mass must be a finite number > 0, got {robot_mass}")
+        m = check_range("robot_mass", robot_mass, 0.0, math.inf, lo_open=True, unit="kg")
         return Pendulum(self.length, self.mass * m / paper_robot_mass, self.release_behind,
                         self.radius)
 
