@@ -201,20 +201,21 @@ def gait_to_ik_codes(codes, ik: IKConfig = DEFAULT_IK, yaw_k: int = YAW_TO_ANGLE
     the IK's length format by a left shift (exact) and saturate to it; the yaw becomes a
     binary angle by one constant multiplication, rounded half up.
 
-    Returns ``(lx, ly, lz, yaw)``, each an int64 array of shape (2,): left, right.
+    Returns ``(lx, ly, lz, yaw)``, each an int64 array of shape (2,): left, right.  Given
+    the codes of ``n`` samples (shape ``(n, 11)``), each array has shape ``(2 n,)``: left
+    then right leg of the first sample, then of the next.
     """
-    w = np.asarray(codes[0:3], dtype=np.int64)
-    legs = (np.asarray(codes[3:7], dtype=np.int64), np.asarray(codes[7:11], dtype=np.int64))
+    c = np.asarray(codes, dtype=np.int64)
+    c = c.reshape(-1, c.shape[-1])
+    w = c[:, None, 0:3]                                        # (n, 1, 3)
+    legs = np.stack([c[:, 3:7], c[:, 7:11]], axis=1)           # (n, 2, 4): left, right
     hip = POS.to_int(DEFAULT_LEG.hip_spacing / 2)
     shift = ik.length.frac_bits - POS.frac_bits
-    out = [[], [], [], []]
-    for side, a in enumerate(legs):
-        hy = hip if side == 0 else -hip
-        vals = (a[0] - w[0], a[1] - w[1] - hy, w[2] - a[2])
-        for k, v in enumerate(vals):
-            out[k].append(ik.length.saturate(int(v) << shift))
-        out[3].append(ik.angle.wrap(round_shift(int(a[3]) * yaw_k, YAW_TO_ANGLE_FMT.frac_bits)))
-    return tuple(np.array(v, dtype=np.int64) for v in out)
+    vals = (legs[..., 0] - w[..., 0], legs[..., 1] - w[..., 1] - np.array([hip, -hip]),
+            w[..., 2] - legs[..., 2])
+    lx, ly, lz = (ik.length.saturate(v << shift).reshape(-1) for v in vals)
+    yaw = ik.angle.wrap(round_shift(legs[..., 3] * yaw_k, YAW_TO_ANGLE_FMT.frac_bits))
+    return lx, ly, lz, np.asarray(yaw, dtype=np.int64).reshape(-1)
 
 
 def float_leg_goals(samples) -> tuple[np.ndarray, np.ndarray]:
@@ -447,8 +448,7 @@ class BitTrueController(_ControllerBase):
 
     def _ik_block(self, samples):
         n = len(samples)
-        legs = [gait_to_ik_codes(smp.codes, self.config.ik) for smp in samples]
-        lx, ly, lz, yaw = (np.concatenate(v) for v in zip(*legs))
+        lx, ly, lz, yaw = gait_to_ik_codes([smp.codes for smp in samples], self.config.ik)
         res = ik_bittrue(self.config.ik, lx, ly, lz, yaw, side=np.tile([0, 1], n))
         return (res["goals"].reshape(n, 12),
                 np.any(res["unreachable"].reshape(n, 2), axis=1))

@@ -230,9 +230,9 @@ for _f in (DEFAULT_CONFIG.data_in, DEFAULT_CONFIG.data_out, DEFAULT_CONFIG.angle
 
 
 def _wrap(v, bits):
-    mask = (1 << bits) - 1
-    v = v & mask
-    return np.where(v >> (bits - 1) != 0, v - (1 << bits), v)
+    """Two's complement wrap into ``bits`` bits (arrays or ints)."""
+    half = 1 << (bits - 1)
+    return ((v + half) & ((1 << bits) - 1)) - half
 
 
 def _as_codes(name: str, v, fmt: Fixed, n: int) -> np.ndarray:
@@ -308,7 +308,19 @@ def cordic_bittrue(cfg: CordicConfig, mode, x, y, z=0, modes=tuple(Mode)):
     z = np.where(flip_vec, -(1 << (zb - 1)), z)
 
     quo_frac = cfg.zw - 2
-    for i in range(cfg.iterations):
+    # One mode for every sample (each call of the IK): the same micro-rotations with
+    # its own direction rule only.
+    only = int(mode[0]) if n and np.all(mode == mode[0]) else None
+    for i in range(cfg.iterations if only is not None else 0):
+        if only == Mode.DIVIDE:
+            d = np.where((y < 0) != (x < 0), 1, -1)
+            y = y + d * (x >> i)
+            z = _wrap(z - d * (1 << (quo_frac - i)), zb)
+            continue
+        d = np.where(z >= 0, 1, -1) if only == Mode.ROTATE else np.where(y < 0, 1, -1)
+        x, y = x - d * (y >> i), y + d * (x >> i)
+        z = _wrap(z - d * cfg.atan_table[i], zb)
+    for i in range(cfg.iterations if only is None else 0):
         d = np.where(rot, np.where(z >= 0, 1, -1),
                      np.where(vec, np.where(y < 0, 1, -1),
                               np.where((y < 0) != (x < 0), 1, -1)))

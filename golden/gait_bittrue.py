@@ -106,6 +106,13 @@ class OscConfig:
         n = 1 << self.table_bits
         return tuple(SHAPE.to_int(np.sin(0.5 * np.pi * np.arange(n + 1) / n)).tolist())
 
+    @cached_property
+    def table_array(self) -> np.ndarray:
+        """:attr:`table` as a read-only int64 array."""
+        arr = np.array(self.table, dtype=np.int64)
+        arr.flags.writeable = False
+        return arr
+
 
 DEFAULT_OSC = OscConfig()
 
@@ -115,7 +122,7 @@ def shape_code(cfg: OscConfig, angle):
 
     Vectorised over numpy int64 arrays.
     """
-    table = np.asarray(cfg.table, dtype=np.int64)
+    table = cfg.table_array
     n = 1 << cfg.table_bits
     a = np.asarray(angle, dtype=np.int64) & ((1 << PHASE_BITS) - 1)
     quadrant = a >> (PHASE_BITS - 2)
@@ -126,6 +133,11 @@ def shape_code(cfg: OscConfig, angle):
     t0 = table[i]
     s = t0 + round_shift((table[i + 1] - t0) * f, cfg.frac_bits)
     return np.where(quadrant >= 2, -s, s)
+
+
+#: Per basis: the right shift of the phase and the offset that make its binary angle.
+_BASIS_SHIFT = {Basis.S_QTR: (2, 0), Basis.C_QTR: (2, QUARTER_TURN),
+                Basis.S_HALF: (1, 0), Basis.C_HALF: (1, QUARTER_TURN)}
 
 
 def basis_angle(basis: Basis, acc: int) -> int:
@@ -230,6 +242,7 @@ class BitTrueGait:
         self._latched = self._pending
         self._values = rest_codes(self.pc)
         self._coef = [(2 * v, 0, Basis.S_HALF) for v in self._values]
+        self._arrays = None
         self._acc = 0
         self._n = 0
         self.last_sample: CodeSample | None = None
@@ -274,11 +287,19 @@ class BitTrueGait:
                 if kind != Kind.WAVE:
                     self._values[i] = int(operand)
             self._coef = coef
+            self._arrays = None
         else:
             self._acc += self.pc.inc_half if PHASES[phase].half else self.pc.inc_gait
-        codes = tuple(int(eval_code(a, b, int(shape_code(self.cfg, basis_angle(basis,
-                                                                               self._acc)))))
-                      for a, b, basis in self._coef)
+        if self._arrays is None:
+            # The phase's coefficients as arrays: every coordinate in one numpy pass, the
+            # same integer operations as basis_angle, shape_code and eval_code per scalar.
+            shift_off = [_BASIS_SHIFT.get(basis, (0, 0)) for _, _, basis in self._coef]
+            self._arrays = tuple(np.array(col, dtype=np.int64) for col in (
+                [c[0] for c in self._coef], [c[1] for c in self._coef],
+                [s for s, _ in shift_off], [o for _, o in shift_off]))
+        a, b, shift, offset = self._arrays
+        s = shape_code(self.cfg, (self._acc >> shift) + offset)
+        codes = tuple(eval_code(a, b, s).tolist())
         last = phase == 6 and index == seq.ticks(6) - 1
         return CodeSample(phase, seq.stride, new_stride, last, codes)
 

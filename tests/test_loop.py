@@ -4,7 +4,9 @@ walk command, and bad input.
 Equivalence: with the same seed, ``fixed`` (bit-true models), ``amaranth`` (the top-level
 core in the Amaranth simulator), ``icarus`` and ``verilator`` (its Verilog under cocotb, the
 MuJoCo loop inside the cocotb test) give bit-identical servo commands, actions and Q-table;
-``float`` stays within one servo position of ``fixed``.
+``float`` stays within one servo position of ``fixed``.  ``verilator`` is the Verilog
+compiled into a library the loop calls in process (gaitcore.cosim.loop.verilated_run); the
+same Verilog under cocotb (job key ``harness``) is held to the same.
 """
 
 import io
@@ -81,6 +83,21 @@ def test_verilator_equals_fixed(fixed_run):
     assert_same_run(fixed_run, walk_on("verilator", walk_job()), "verilator")
 
 
+def test_verilator_under_cocotb_equals_fixed(fixed_run):
+    got = walk_on("verilator", dict(walk_job(), harness="cocotb"))
+    assert_same_run(fixed_run, got, "verilator under cocotb")
+    # The cocotb harness counts its returns into the simulator per handshake edge; the
+    # library is called once per transaction (two a tick, plus configuration).
+    direct = walk_on("verilator", walk_job())
+    assert direct["sim_clocks"] == got["sim_clocks"]
+    assert direct["wakeups"] < got["wakeups"] / 2
+
+
+def test_a_bad_harness_is_an_error():
+    with pytest.raises(ValueError, match="harness must be one of verilated, cocotb"):
+        walk_on("verilator", dict(walk_job(), harness="vpi"))
+
+
 def test_tick_cycles_equal_on_every_hardware_backend():
     """Cycle by cycle in the loop: the clocks from obs taken to cmd taken, tick by tick,
     are the same in the Amaranth simulator, on Icarus and on Verilator (50 ticks: the
@@ -89,9 +106,10 @@ def test_tick_cycles_equal_on_every_hardware_backend():
     learner's experience and action come first)."""
     job = walk_job(ticks=50)
     runs = {b: walk_on(b, job) for b in ("amaranth", "icarus", "verilator")}
+    runs["verilator-cocotb"] = walk_on("verilator", dict(job, harness="cocotb"))
     ref = runs["amaranth"]["tick_cycles"]
     assert len(ref) == 50
-    for b in ("icarus", "verilator"):
+    for b in ("icarus", "verilator", "verilator-cocotb"):
         np.testing.assert_array_equal(runs[b]["tick_cycles"], ref, err_msg=b)
     core = Controller()
     floor = core.osc.max_cycles_per_sample + int(core.ik.latency.split()[0])

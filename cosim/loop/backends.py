@@ -10,8 +10,11 @@ cocotb test, which runs inside the simulator's process, can find it.  A job modu
   (:mod:`gaitcore.cosim.loop.ports`), returning its result
   (:mod:`gaitcore.cosim.loop.results`).
 
-:func:`run_backend` runs it on a model (synchronously), in the Amaranth simulator, or on the
-Verilog under cocotb, where the same coroutine runs inside the cocotb test.
+:func:`run_backend` runs it on a model (synchronously), in the Amaranth simulator, on the
+Verilog compiled by Verilator and called from this process
+(:mod:`gaitcore.cosim.loop.verilated_run`, ``verilator``), or on the Verilog under cocotb
+(``icarus``; ``verilator`` with the job key ``"harness": "cocotb"``), where the same
+coroutine runs inside the cocotb test.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import importlib
 from gaitcore.cosim.loop.cocotb_run import run_job
 from gaitcore.cosim.loop.hardware import run_in_amaranth
 from gaitcore.cosim.loop.ports import BACKENDS, MODEL_BACKENDS, ModelPort, run_sync
+from gaitcore.cosim.loop.verilated_run import HARNESSES, run_verilated
 
 __all__ = ["run_backend", "job_module"]
 
@@ -41,4 +45,9 @@ def run_backend(backend: str, job: dict) -> dict:
     if backend == "amaranth":
         return run_in_amaranth(config, lambda port: module.run(port, job),
                                ik_arch=job.get("ik_arch", "pipelined"), configure=False)
+    harness = job.get("harness", "verilated" if backend == "verilator" else "cocotb")
+    if backend == "verilator" and harness not in HARNESSES:
+        raise ValueError(f"harness must be one of {', '.join(HARNESSES)}, got {harness!r}")
+    if backend == "verilator" and harness == "verilated":
+        return run_verilated(job, module)
     return run_job(backend, job)

@@ -11,28 +11,10 @@ from cocotb.triggers import ReadOnly, RisingEdge
 from cocotb.utils import get_sim_time
 
 from gaitcore.cosim.rtl.verilog import stream_members
-from gaitcore.cosim.verify.payload import PayloadCodec
+from gaitcore.cosim.verify.payload import PayloadCodec, as_index_dicts, as_lists
 from gaitcore.cosim.verify.simulators import CLOCK_NS
 
 __all__ = ["CocotbBus"]
-
-
-def _lists(v):
-    """Nested dicts whose keys are array indices ("0", "1", ...) as lists."""
-    if isinstance(v, dict):
-        if v and all(isinstance(k, str) and k.isdigit() for k in v):
-            return [_lists(v[str(i)]) for i in range(len(v))]
-        return {k: _lists(x) for k, x in v.items()}
-    return v
-
-
-def _dicts(v):
-    """Lists as dicts keyed by index strings, as the payload codec expects."""
-    if isinstance(v, (list, tuple)):
-        return {str(i): _dicts(x) for i, x in enumerate(v)}
-    if isinstance(v, dict):
-        return {k: _dicts(x) for k, x in v.items()}
-    return v
 
 
 class CocotbBus:
@@ -55,7 +37,7 @@ class CocotbBus:
         return getattr(self.dut, f"{port}__{part}")
 
     async def put(self, name: str, payload: dict) -> None:
-        self._h(name, "payload").value = self._codec[name].pack(_dicts(payload), name)
+        self._h(name, "payload").value = self._codec[name].pack(as_index_dicts(payload), name)
         self._h(name, "valid").value = 1
         while True:
             await ReadOnly()
@@ -78,7 +60,7 @@ class CocotbBus:
         bits = int(self._h(name, "payload").value)
         await RisingEdge(self.dut.clk)
         self._h(name, "ready").value = 0
-        return _lists(self._codec[name].unpack(bits))
+        return as_lists(self._codec[name].unpack(bits))
 
     def set(self, name: str, value: int) -> None:
         sig = getattr(self.dut, name)

@@ -14,11 +14,9 @@ description and its result travel as JSON/NPZ files named in an environment vari
 from __future__ import annotations
 
 import json
-import threading
 from pathlib import Path
 
-from tqdm import tqdm
-
+from gaitcore.cosim.loop.progress import with_progress
 from gaitcore.cosim.loop.results import load_result
 from gaitcore.cosim.verify import simulators
 from gaitcore.hdl.controller import Controller
@@ -29,26 +27,6 @@ __all__ = ["run_job", "build_controller", "JOB_ENV", "VERILATOR_ARGS"]
 JOB_ENV = "GAITCORE_HIL_JOB"
 #: Verilator options of the closed loop's build (beside the waivers).
 VERILATOR_ARGS = ("-O3",)
-
-
-def _with_progress(fn, progress: Path, job: dict) -> None:
-    """Run ``fn`` (the simulator, in this process's thread) with a bar over what the cocotb
-    side reports (its own output goes to the simulator log): ticks, or the job's own
-    ``progress_unit`` out of ``progress_total`` (from ``progress_initial``)."""
-    total = int(job.get("progress_total",
-                        int(job.get("max_ticks", 6000)) * int(job.get("episodes", 1))))
-    worker = threading.Thread(target=fn)
-    worker.start()
-    with tqdm(total=total, initial=int(job.get("progress_initial", 0)),
-              unit=job.get("progress_unit", "tick"), desc=f"{job.get('simulator')} in the loop",
-              disable=not job.get("show_progress", True), mininterval=1.0) as bar:
-        while worker.is_alive():
-            worker.join(timeout=1.0)
-            try:
-                done = int(progress.read_text() or 0)
-            except (OSError, ValueError):
-                continue
-            bar.update(max(0, min(done, total) - bar.n))
 
 
 def build_controller(simulator: str, job: dict, folder: Path | None = None):
@@ -87,7 +65,7 @@ def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
             log.append(simulators.run_test(built, "gaitcore.cosim.loop.controller_cocotb",
                                            {JOB_ENV: str(job_file)}))
 
-        _with_progress(simulate, progress, job)
+        with_progress(simulate, progress, job)
         if not result.exists():
             raise RuntimeError(f"the {simulator} closed-loop run left no result; see "
                                f"{folder / 'sim.log'}")

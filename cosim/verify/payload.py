@@ -11,7 +11,26 @@ from amaranth.lib import data
 
 from gaitcore.cosim.rtl.verilog import payload_fields
 
-__all__ = ["PayloadCodec"]
+__all__ = ["PayloadCodec", "as_lists", "as_index_dicts"]
+
+
+def as_lists(v):
+    """Nested dicts whose keys are array indices ("0", "1", ...) as lists (an unpacked
+    payload as the closed loop's ports use it)."""
+    if isinstance(v, dict):
+        if v and all(isinstance(k, str) and k.isdigit() for k in v):
+            return [as_lists(v[str(i)]) for i in range(len(v))]
+        return {k: as_lists(x) for k, x in v.items()}
+    return v
+
+
+def as_index_dicts(v):
+    """Lists as dicts keyed by index strings, as :meth:`PayloadCodec.pack` expects."""
+    if isinstance(v, (list, tuple)):
+        return {str(i): as_index_dicts(x) for i, x in enumerate(v)}
+    if isinstance(v, dict):
+        return {k: as_index_dicts(x) for k, x in v.items()}
+    return v
 
 
 class PayloadCodec:

@@ -66,6 +66,7 @@ async def run(port, job: dict) -> dict:
             if previous is not None:
                 previous()
         plant.on_tick = on_tick
+    t_walk = time.perf_counter()
     try:
         for ep in range(int(job.get("episodes", 1))):
             seed = run_settings.episode_seed(job["settings"], ep)
@@ -81,6 +82,7 @@ async def run(port, job: dict) -> dict:
             if job.get("record_tables"):
                 tables.append(np.asarray(await port.dump_table(), dtype=np.int64))
     finally:
+        episodes_s = time.perf_counter() - t_walk
         if recorder is not None:
             recorder.close()
         plant.close()
@@ -88,7 +90,7 @@ async def run(port, job: dict) -> dict:
     return {"rows": rows, "actions": actions, "goals": goals, "paths": paths,
             "tables": tables, "q": np.asarray(q, dtype=np.int64),
             "tick_cycles": np.array(getattr(port, "tick_cycles", []), dtype=np.int64),
-            "wall_s": time.perf_counter() - t0}
+            "wall_s": time.perf_counter() - t0, "episodes_s": episodes_s}
 
 
 class VideoRecorder:
