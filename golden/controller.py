@@ -242,8 +242,9 @@ class GoalBlock(NamedTuple):
 class FloatGoalSource:
     """Float gait, float IK and the servo map: leg goal positions for a turning command.
 
-    Phi and a stop take effect only at a stride boundary, so the ticks up to the end of the
-    running stride are fixed once it starts: :meth:`next_block` hands them out in one go
+    Phi and a stop take effect only at a stride boundary (and the stride, held constant
+    here, at a step), so the ticks up to the end of the running stride are fixed once it
+    starts: :meth:`next_block` hands them out in one go
     (one vectorised IK call instead of one per tick).
 
     Parameters

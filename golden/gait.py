@@ -149,7 +149,10 @@ class GaitParams:
         return check_range("phi", phi, -self.phi_max, self.phi_max, unit=PHI_UNIT)
 
     def check_stride(self, length, lift) -> tuple[float, float]:
-        s = check_range("stride length", length, 0.0, self.max_stride, hi_open=True, unit="m")
+        """A step command: ``length`` signed (a negative stride steps backwards, as a
+        balance learner may ask), ``|length| < max_stride``; ``0 <= lift < max_lift``."""
+        s = check_range("stride length", length, -self.max_stride, self.max_stride,
+                        lo_open=True, hi_open=True, unit="m")
         h = check_range("lift", lift, 0.0, self.max_lift, hi_open=True, unit="m")
         return s, h
 
@@ -380,7 +383,10 @@ class Sequencer:
 
     ``advance()`` is called once per tick and returns ``(phase, index, new_phase,
     new_stride)``; ``index`` counts ticks within the phase.  The owner supplies
-    ``ticks(phase)`` and latches its stride commands when ``new_stride`` is true.
+    ``ticks(phase)``, latches the turning command when ``new_stride`` is true (a gait
+    cycle, or the end mode, begins) and the step command (stride and lift) when
+    :attr:`new_step` is true: at every step, i.e. at each ``new_stride`` and at the start
+    of the cycle's second step (phase 4).
     """
 
     def __init__(self, ticks_half: int):
@@ -390,17 +396,21 @@ class Sequencer:
         self.stride = 0
         self.stop_requested = False
         self.done = False
+        #: The tick just advanced to starts a step: latch the step command.
+        self.new_step = False
         self._started = False
 
     def ticks(self, phase: int) -> int:
         return self.ticks_half if PHASES[phase].half else 2 * self.ticks_half
 
     def advance(self):
+        self.new_step = False
         if self.done:
             return 0, 0, False, False
         if not self._started:
             self._started = True
             self.phase, self.index, self.stride = 1, 0, 0
+            self.new_step = True
             return 1, 0, True, True
         self.index += 1
         if self.index < self.ticks(self.phase):
@@ -415,6 +425,7 @@ class Sequencer:
         new_stride = nxt in (3, 5)
         if new_stride:
             self.stride += 1
+        self.new_step = nxt in (3, 4, 5)
         self.phase = nxt
         return nxt, 0, True, new_stride
 
@@ -428,9 +439,9 @@ class FloatGait:
     phi : float
         Turning direction for the first gait cycle (deg of hip yaw).
 
-    The walk starts with the first :meth:`tick`.  :meth:`set_phi` and :meth:`set_stride`
-    take effect at the next stride boundary (the first tick of a gait cycle), never
-    mid-swing; :meth:`request_stop` lets the current gait cycle finish, then walks the end
+    The walk starts with the first :meth:`tick`.  :meth:`set_phi` takes effect at the next
+    stride boundary (the first tick of a gait cycle), :meth:`set_stride` at the next step
+    (the first tick of either phase of a gait cycle), never mid-swing; :meth:`request_stop` lets the current gait cycle finish, then walks the end
     mode.  After the end mode, :attr:`done` is true and ticks return the rest pose.
     """
 
@@ -453,7 +464,8 @@ class FloatGait:
         self._pending_phi = self.params.check_phi(phi)
 
     def set_stride(self, length: float, lift: float) -> None:
-        """Stride S^G (m) and lift H^G (m) from the next stride boundary."""
+        """Stride S^G (m, signed) and lift H^G (m) from the next step: the swing foot of
+        that step ends ``length / 4`` ahead of the waist, the stance foot as far behind."""
         self._pending_stride = self.params.check_stride(length, lift)
 
     def request_stop(self) -> None:
@@ -492,6 +504,7 @@ class FloatGait:
                               tuple(v[7:11]), False, self._phi)
         if new_stride:
             self._phi = self._pending_phi
+        if seq.new_step:
             self._stride_cmd = self._pending_stride
         if new_phase:
             plan = phase_plan(phase, self._stride_values())

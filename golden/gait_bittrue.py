@@ -8,8 +8,9 @@ Arithmetic
 ----------
 1. Parameters become a register image (:func:`encode_params`): lengths in ``gait_pos``,
    phase increments ``inc = round(2**28 / N)`` for the phases of ``N`` ticks.
-2. At a stride boundary the commands are latched: phi (``gait_phi``, degrees), stride and
-   lift (``gait_pos``).  The plan operands are ``S/4 = round_shift(S, 2)`` and the yaw split
+2. At a stride boundary the turning command phi (``gait_phi``, degrees) is latched, at
+   every step (each phase of a gait cycle) the step command: stride (signed) and lift
+   (``gait_pos``).  The plan operands are ``S/4 = round_shift(S, 2)`` and the yaw split
    ``yaw3 = round_shift(|phi| * K3, 14)``, ``yaw7 = round_shift(|phi| * K7, 14)`` with
    ``K3 = 0.3 pi/180``, ``K7 = 0.7 pi/180`` in ``gait_yaw_per_deg``.
 3. At a phase start ``(A, B)`` of every coordinate are set in ``gait_coef`` (one more
@@ -276,7 +277,9 @@ class BitTrueGait:
         if phase == 0:
             return None
         if new_stride:
-            self._latched = self._pending
+            self._latched = (self._pending[0],) + self._latched[1:]
+        if seq.new_step:
+            self._latched = (self._latched[0],) + self._pending[1:]
         if new_phase:
             self._acc = 0
             plan = phase_plan(phase, stride_values(self.pc, *self._latched))

@@ -121,8 +121,9 @@ class Controller(wiring.Component):
     start : In(1)
         Strobe: start an episode (the oscillator starts its walk).
     stride, lift : In(gait_pos)
-        Stride length S^G and gait lift H^G, held by the host; the oscillator latches them
-        at each stride boundary (a balance learner may modulate them later).
+        Stride length S^G (signed) and gait lift H^G, held by the host; the oscillator
+        latches them at every step (a balance learner may modulate them step by step; the
+        closed loop of paper 000 holds them constant).
     osc_cfg, learner_cfg, load, dump_req, dump, clear
         The oscillator's and the learner's configuration and table ports.  ``osc_cfg``
         consumes an image the controller cannot run without passing it on.
@@ -183,9 +184,9 @@ class Controller(wiring.Component):
             "start": {"format": None, "unit": "",
                       "meaning": "strobe: start an episode (the oscillator's walk)"},
             "stride": {"format": POS, "unit": "m",
-                       "meaning": "stride length S^G, latched at each stride boundary"},
+                       "meaning": "stride length S^G (signed), latched at every step"},
             "lift": {"format": POS, "unit": "m",
-                     "meaning": "gait lift H^G, latched at each stride boundary"},
+                     "meaning": "gait lift H^G, latched at every step"},
             "clear": {"format": None, "unit": "",
                       "meaning": "strobe: empty the Q-table and traces, restart the timer"},
             "walking": {"format": None, "unit": "", "meaning": "the episode goes on"},

@@ -386,8 +386,9 @@ class Oscillator(wiring.Component):
         Control tick pulse, used when ``tick_div`` is 0; otherwise an internal divider
         makes one tick every ``tick_div`` clock cycles.
     phi, stride, lift : In
-        Turning direction (``gait_phi``, deg), stride S^G and lift H^G (``gait_pos``, m),
-        sampled at each stride boundary.
+        Turning direction (``gait_phi``, deg), sampled at each stride boundary; stride S^G
+        (signed) and lift H^G (``gait_pos``, m), sampled at every step (each phase of a
+        gait cycle, and at the start).
     o : Out(stream.Signature(SAMPLE_LAYOUT))
         Samples: waist (x, y, z), left and right ankle (x, y, z in ``gait_pos``, yaw in
         ``gait_yaw``), phase 1..6, mode, swing foot, stride index, ``boundary`` (first
@@ -476,9 +477,10 @@ class Oscillator(wiring.Component):
             "phi": {"format": PHI, "unit": "deg",
                     "meaning": "turning direction, latched at stride boundaries"},
             "stride": {"format": POS, "unit": "m",
-                       "meaning": "stride S^G, latched at stride boundaries"},
+                       "meaning": "stride S^G (signed: < 0 steps backwards), latched at "
+                                  "every step"},
             "lift": {"format": POS, "unit": "m",
-                     "meaning": "lift H^G, latched at stride boundaries"},
+                     "meaning": "lift H^G, latched at every step"},
             "busy": {"format": None, "unit": "", "meaning": "a walk is in progress"},
             "overrun": {"format": None, "unit": "", "meaning": "sticky: a tick was lost"},
             "o.payload.phase": {"format": None, "unit": "", "meaning": "phase 1..6"},
@@ -871,10 +873,15 @@ class Oscillator(wiring.Component):
         return last
 
     def _latch_commands(self, cmd):
+        """The turning command, latched at a stride boundary (and the step's, as at every
+        step)."""
         mag = Mux(self.phi < 0, -self.phi, self.phi)
         return [cmd.phi_sign.eq(Mux(self.phi > 0, 1, Mux(self.phi < 0, 2, 0))),
-                cmd.phi_mag.eq(mag), cmd.quarter.eq(round_shift(self.stride, 2)),
-                cmd.lift_l.eq(self.lift)]
+                cmd.phi_mag.eq(mag), *self._latch_step(cmd)]
+
+    def _latch_step(self, cmd):
+        """The step command (stride, signed, and lift), latched at every step."""
+        return [cmd.quarter.eq(round_shift(self.stride, 2)), cmd.lift_l.eq(self.lift)]
 
     def _control(self, m, prm, loaded, walk, cmd, sch, ticks, take, half_phase, phase_ends,
                  done, last):
@@ -949,6 +956,9 @@ class Oscillator(wiring.Component):
                 m.d.sync += self._latch_commands(cmd)
             with m.Else():
                 m.d.sync += walk.new_stride.eq(0)
+                with m.If(nxt == 4):
+                    # The cycle's second step takes its own step command.
+                    m.d.sync += self._latch_step(cmd)
 
 
 def _clip(value, fmt):

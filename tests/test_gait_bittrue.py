@@ -30,7 +30,7 @@ def long_walks(draw):
     reach = min(0.2, 0.999 * p.max_stride)
     p = p.replace(stride=draw(st.floats(0.0, 1.0)) * reach)
     phis = draw(st.lists(st.sampled_from(ACTION_PHI), min_size=1, max_size=3))
-    strides = draw(st.lists(st.tuples(st.floats(0.0, 1.0).map(lambda f: f * reach),
+    strides = draw(st.lists(st.tuples(st.floats(-1.0, 1.0).map(lambda f: f * 0.999 * reach),
                                       st.floats(0.0, 0.05)),
                             min_size=len(phis), max_size=len(phis)))
     return p, phis, strides
@@ -86,3 +86,30 @@ def test_formats_registered_and_commands_quantised():
             assert (n - 1) * inc < 1 << 28
             assert abs(n * inc - (1 << 28)) <= n / 2
     assert encode_params(GaitParams()).height == POS.to_int(0.19)
+
+
+def test_step_commands_latched_at_every_step_on_both_models():
+    """A new step command (signed stride, lift) every few ticks: float and bit-true take
+    each at the same step starts (phase 3 and phase 4), phi only at a gait cycle."""
+    p = GaitParams()
+    f, b = FloatGait(p), BitTrueGait(p)
+    rng = np.random.default_rng(5)
+    n = 0
+    sf, sb = [], []
+    while not f.done:
+        if n % 7 == 0:
+            cmd = (float(rng.uniform(-0.9, 0.9) * p.max_stride), float(rng.uniform(0, 0.02)))
+            phi = float(rng.choice(ACTION_PHI))
+            for g in (f, b):
+                g.set_stride(*cmd)
+                g.set_phi(phi)
+        if n == 900:
+            f.request_stop()
+            b.request_stop()
+        sf.append(f.tick())
+        sb.append(b.tick())
+        n += 1
+    assert b.done
+    np.testing.assert_allclose([s.left + s.right for s in sf], [s.left + s.right for s in sb],
+                               atol=5e-5)
+    assert [s.phi for s in sf] == [s.phi for s in sb]

@@ -286,3 +286,56 @@ def test_bad_commands_refused():
         g.set_stride(0.9, 0.01)
     with pytest.raises(ValueError, match="lift"):
         g.set_stride(0.05, 0.3)
+
+
+def _run_steps(p: GaitParams, steps: list, phi: float = 0.0):
+    """The default walk with ``steps[k]`` (stride, lift) set just after step ``k`` has
+    begun; the samples and, per step (phase 3 or 4), the swing foot's x at its end."""
+    gait = FloatGait(p, phi=phi)
+    ends, samples, k = [], [], 0
+    while True:
+        s = gait.tick()
+        samples.append(s)
+        if s.phase == 0:
+            break
+        first_of_phase = len(samples) == 1 or samples[-2].phase != s.phase
+        if first_of_phase and s.phase in (3, 4):
+            end = gait.peek(1.0)
+            ends.append((s.phase, end[Coord.LX], end[Coord.RX]))
+            if k < len(steps):
+                gait.set_stride(*steps[k])
+                k += 1
+            else:
+                gait.request_stop()
+    return samples, ends
+
+
+def test_each_step_takes_the_stride_set_during_the_step_before():
+    p = GaitParams.from_toml(DEFAULT_TOML)
+    steps = [(0.08, 0.02), (-0.04, 0.015), (0.0, 0.01), (0.06, 0.02)]
+    _, ends = _run_steps(p, steps)
+    # Step 0 (the first p3) runs the parameters' stride; step j + 1 the one set in step j;
+    # the stop asked in step 4 lets its gait cycle finish, with the last stride.
+    strides = [p.stride] + [s for s, _ in steps] + [steps[-1][0]]
+    assert len(ends) == len(strides)
+    for (phase, lx, rx), s in zip(ends, strides):
+        swing, stance = (lx, rx) if phase == 3 else (rx, lx)
+        assert swing == pytest.approx(s / 4, abs=1e-12), (phase, s)
+        assert stance == pytest.approx(-s / 4, abs=1e-12), (phase, s)
+
+
+def test_a_negative_stride_steps_backwards_and_stays_continuous():
+    p = GaitParams.from_toml(DEFAULT_TOML)
+    samples, ends = _run_steps(p, [(-0.06, 0.02)] * 4)
+    assert all((lx if ph == 3 else rx) < 0 for ph, lx, rx in ends[1:])
+    xs = np.array([[s.left[0], s.right[0]] for s in samples])
+    # No jump: a tick moves a foot by at most its step over the phase's ticks, times pi/2.
+    assert np.abs(np.diff(xs, axis=0)).max() <= 0.5 * (0.06 + p.stride) * np.pi / p.ticks_gait
+
+
+def test_a_stride_beyond_the_reach_is_refused_either_way():
+    p = GaitParams.from_toml(DEFAULT_TOML)
+    gait = FloatGait(p)
+    for bad in (p.max_stride, -p.max_stride):
+        with pytest.raises(ValueError, match="stride length must be in"):
+            gait.set_stride(bad, 0.01)

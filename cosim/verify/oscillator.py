@@ -168,7 +168,9 @@ def random_walk(seed: int, *, max_ticks_half: int = 8, cycles: int = 9,
     phis = list(ACTION_PHI)
     rng.shuffle(phis)
     phis = (phis + [rng.choice(ACTION_PHI) for _ in range(cycles)])[:cycles]
-    strides = [(rng.uniform(0.0, 0.1), rng.uniform(0.0, 0.03)) for _ in phis]
+    # Signed strides: a balance learner may step backwards (and each stride is latched at
+    # a step, so a cycle's two steps may take different ones).
+    strides = [(rng.uniform(-0.1, 0.1), rng.uniform(0.0, 0.03)) for _ in phis]
     return WalkScenario(params, phis, strides, seed=seed, out_stall=rng.uniform(0.0, 0.6),
                         max_gap=rng.randint(0, 6), name=name or f"random{seed}")
 
