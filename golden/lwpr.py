@@ -179,10 +179,13 @@ class ReceptiveField:
 
     def update(self, cfg: LwprConfig, xs: np.ndarray, y: float, w: float) -> None:
         lam = self.lam
-        w_new = lam * self.W + w
-        self.x0 = (lam * self.W * self.x0 + w * xs) / w_new
-        self.b0 = (lam * self.W * self.b0 + w * y) / w_new
-        self.W = w_new
+        self.W = lam * self.W + w
+        # The means as moving averages: equal to (lam W_old m + w new) / W, and a sample
+        # equal to the mean leaves it exactly (a step's equal targets give res = 0, not
+        # rounding noise that would set u's direction).
+        a = w / self.W
+        self.x0 = self.x0 + a * (xs - self.x0)
+        self.b0 = self.b0 + a * (y - self.b0)
         z = xs - self.x0
         res = y - self.b0
         for r in range(len(self.ss)):
