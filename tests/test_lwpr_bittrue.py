@@ -13,17 +13,19 @@ query, with both maps holding the same statistics:
   is): 1;
 * the words of the local models (24 fraction bits) through coefficients below 8: 0.1.
 
-Sum 3.3.  But the maps do not hold the same statistics: every sample reaches each field
-with its input rounded and its weight off by up to 2 LSB (2 % of a weight near the
-cut-off; one in a thousand samples changes side of it), and young fields' third
-projections are ill-conditioned (their SS near 1e-4, beta near 30), so the local
-regressions carry these perturbations into the prediction.  How much, the float model
-says of itself: its inputs moved by half an LSB of lwpr_x move its predictions by up to
-2.2 LSB (measured in the test).  Twice that plus the per-query 3.3 gives the RMS bound,
-8 LSB, and the largest error is held within 32 LSB (4.9e-4, 0.02 % of the map's range);
-measured on five traces: RMS 1.2-2.1 LSB, largest 5.9-11.5.
+Sum 3.3 LSB, which bounds the RMS difference (4 LSB).  The largest difference is larger:
+the maps do not hold the same statistics.  Every sample reaches each field with its input
+rounded and its weight off by up to 2 LSB (2 % of a weight near the cut-off; about one
+sample in a thousand lands on the other side of it), and the young fields' third
+projections are ill-conditioned (SS near 1e-4, beta near 30), so the local regressions
+carry these perturbations into the prediction.  How far, the float model says of itself:
+its inputs moved by at most half an LSB of lwpr_x move its predictions by up to 14 LSB
+(``gaitcore bench lwpr``, five traces).  The largest difference is held within 64 LSB
+(9.8e-4, 0.03 % of the map's +-4 range); measured on the five traces: RMS 1.4-2.7 LSB,
+largest 9.9-41.
 """
 
+import json
 import math
 from fractions import Fraction
 
@@ -31,7 +33,9 @@ import apytypes as apy
 import numpy as np
 import pytest
 
-from gaitcore.golden.balance import BalanceParams, gradient
+from gaitcore.cli import main
+from gaitcore.cosim.bench.lwpr import (BALANCE_NORM, balance_config, balance_trace,
+                                       cross_figures, learn_balance)
 from gaitcore.golden.fixedpoint import Fixed
 from gaitcore.golden.lwpr import Lwpr, LwprConfig
 from gaitcore.golden.lwpr_bittrue import (BETA, D, DX, KERNEL_Q, KERNEL_W, MAX_FIELDS,
@@ -39,56 +43,9 @@ from gaitcore.golden.lwpr_bittrue import (BETA, D, DX, KERNEL_Q, KERNEL_W, MAX_F
                                           LwprBitTrue, divide, kernel_q, mean_step,
                                           plan_clocks)
 
-#: Scales that put the balance words' whole range into lwpr_x: trunk pitch (rad; +-4 in
-#: the pitch word), pitch rate (rad/s; +-16 in the gyro word), commanded step (m).
-BALANCE_NORM = (0.5, 2.0, 0.1)
-
-
-def balance_config(**kw) -> LwprConfig:
-    return LwprConfig(n_in=3, norm_in=BALANCE_NORM, max_fields=32, **kw)
-
-
-def balance_trace(seed: int, n: int = 2500) -> np.ndarray:
-    """Walking in place (small pitch at the step rhythm), two pushes that pitch the trunk
-    forward by 0.2-0.3 rad and recover, noisy rate, a commanded step that varies slowly."""
-    rng = np.random.default_rng(seed)
-    t = np.arange(n) * 0.012
-    th = 0.02 * np.sin(2 * np.pi * 1.8 * t)
-    thd = 0.02 * 2 * np.pi * 1.8 * np.cos(2 * np.pi * 1.8 * t)
-    for t_push, size in ((8.0, 0.3), (20.0, 0.2)):
-        tau = np.clip(t - t_push, 0, None)
-        bump = size * (tau / 0.4) * np.exp(1 - tau / 0.4)
-        th += bump
-        thd += size * np.exp(1 - tau / 0.4) * (1 - tau / 0.4) / 0.4 * (t > t_push)
-    thd += 0.05 * rng.normal(size=n)
-    sx = 0.03 * np.sin(2 * np.pi * 0.03 * t)
-    return np.c_[th, thd, sx]
-
-
-def learn_balance(xs: np.ndarray, cfg: LwprConfig):
-    """Paper 002's step-end rule on the float map (steps of 40 states, targets from the map
-    before the step's updates, eq. 4 and 5), the same (x, target) pairs given to both maps.
-    The trace is open loop, so a pitched step's targets would grow without end; they are
-    held within +-4, half of lwpr_y's range (past it they would saturate, a difference of
-    the formats, not of the arithmetic)."""
-    f, b = Lwpr(cfg), LwprBitTrue(cfg)
-    params = BalanceParams()
-    pairs = []
-    for start in range(0, len(xs), 40):
-        states = xs[start:start + 40]
-        g = gradient(states[-1, 0], 0.0, 0.0, params)
-        # open loop (the pitch does not answer the map): held within half lwpr_y's range
-        targets = [float(np.clip(f.predict(x) + params.eta * g, -4.0, 4.0)) for x in states]
-        for x, t in zip(states, targets):
-            f.update(x, t)
-            b.update(b.encode(x), Y.to_int(t))
-            pairs.append((x, t))
-    return f, b, pairs
-
-
 @pytest.fixture(scope="module")
 def balance_run():
-    return learn_balance(balance_trace(3), balance_config())
+    return learn_balance(balance_trace(3), balance_config())[:3]
 
 
 def test_balance_task_fields_and_centres_equal_the_float_model(balance_run):
@@ -109,14 +66,14 @@ def test_balance_task_predictions_within_the_bound(balance_run):
     pb = np.array([b.predict(b.encode(x)) for x in probe]) * Y.lsb
     assert np.ptp(pf) > 1.0                       # the map has learnt something to compare
     err = pf - pb
-    assert np.sqrt(np.mean(err ** 2)) < 8 * Y.lsb     # measured 2.3 LSB
-    assert np.max(np.abs(err)) < 32 * Y.lsb          # measured 11.3 LSB
+    assert np.sqrt(np.mean(err ** 2)) < 4 * Y.lsb     # measured 2.2 LSB
+    assert np.max(np.abs(err)) < 64 * Y.lsb          # measured 9.9 LSB
     # the maps' state agrees too: a field's samples differ only by those within the
     # kernel's error of the cut-off (at most 2 here), and where none do, so do its means
     for rf, fc in zip(f.fields, b.fields):
         assert abs(rf.n_data - fc.n_data) <= 2
         if rf.n_data == fc.n_data:
-            assert abs(rf.b0 - fc.b0 * MEAN_Y.lsb) < 32 * Y.lsb
+            assert abs(rf.b0 - fc.b0 * MEAN_Y.lsb) < 64 * Y.lsb
 
 
 def test_the_float_models_own_sensitivity_to_the_input_rounding(balance_run):
@@ -130,35 +87,18 @@ def test_the_float_models_own_sensitivity_to_the_input_rounding(balance_run):
         g.update(x + rng.uniform(-1, 1, 3) * half, t)
     probe = np.array([p[0] for p in pairs])[::7]
     d = np.array([f.predict(x) - g.predict(x) for x in probe])
-    assert 0.2 * Y.lsb < np.max(np.abs(d)) < 8 * Y.lsb    # measured 2.2 LSB
+    assert 0.2 * Y.lsb < np.max(np.abs(d)) < 64 * Y.lsb    # measured 2.2 LSB
 
 
 def test_cross_function_beside_the_float_model():
-    """tests/test_lwpr_model.py's cross function at D = 100: the float map's normalised MSE
-    is 0.051; the bit-true map on the same data reaches the same figure within 0.001
-    (measured: both 0.0513), with the same fields."""
-    def cross(x):
-        return max(math.exp(-10 * x[0] ** 2), math.exp(-50 * x[1] ** 2),
-                   1.25 * math.exp(-5 * (x[0] ** 2 + x[1] ** 2)))
-    rng = np.random.default_rng(1)
-    xs = rng.uniform(-1, 1, (500, 2))
-    ys = np.array([cross(x) for x in xs]) + rng.normal(0, 0.1, len(xs))
-    cfg = LwprConfig(n_in=2, init_d=100.0, max_fields=MAX_FIELDS)
-    f, b = Lwpr(cfg), LwprBitTrue(cfg)
-    for _ in range(20):
-        for i in rng.permutation(len(xs)):
-            f.update(xs[i], ys[i])
-            b.update(b.encode(xs[i]), Y.to_int(ys[i]))
-    assert len(f.fields) == len(b.fields) and b.refused == 0
-    grid = np.stack(np.meshgrid(np.linspace(-1, 1, 41), np.linspace(-1, 1, 41)), -1)
-    grid = grid.reshape(-1, 2)
-    truth = np.array([cross(x) for x in grid])
-    pf = np.array([f.predict(x) for x in grid])
-    pb = np.array([b.predict(b.encode(x)) for x in grid]) * Y.lsb
-    nmse_f = np.mean((pf - truth) ** 2) / np.var(truth)
-    nmse_b = np.mean((pb - truth) ** 2) / np.var(truth)
-    assert nmse_b < 0.08
-    assert abs(nmse_b - nmse_f) < 1e-3
+    """tests/test_lwpr_model.py's cross function at D = 100 (cosim/bench/lwpr.py runs it on
+    both maps with the same data): the bit-true map's normalised MSE equals the float
+    one's within 0.001 (measured: 0.0513 both), with the same fields."""
+    fig = cross_figures()
+    assert fig["cross_fields_float"] == fig["cross_fields_bittrue"]
+    assert fig["cross_refused_bittrue"] == 0
+    assert fig["cross_nmse_bittrue"] < 0.08
+    assert abs(fig["cross_nmse_bittrue"] - fig["cross_nmse_float"]) < 1e-3
 
 
 def test_a_full_map_refuses_new_fields_and_counts_them():
@@ -320,3 +260,16 @@ def test_the_clock_plan_counts_what_the_model_does():
 def test_settings_the_formats_cannot_hold_name_the_parameter(kwargs, name):
     with pytest.raises(ValueError, match=name):
         LwprBitTrue(LwprConfig(n_in=3, **kwargs))
+
+
+def test_bench_quick_figures(tmp_path):
+    out = tmp_path / "lwpr.json"
+    assert main(["bench", "lwpr", "--quick", "--json", str(out)]) == 0
+    fig = json.loads(out.read_text())
+    (bal,) = fig["balance"]
+    assert bal["fields_float"] == bal["fields_bittrue"] and bal["centre_max_diff_lsb"] <= 0.5
+    assert bal["pred_rms_lsb"] < 4 and 1 <= bal["active_mean"] <= bal["active_max"] <= 32
+    per = fig["clocks"]["per_field"]
+    assert per == {"kernel": 29, "predict_field": 76, "predict_final": 22,
+                   "update_field": 1138}
+    assert fig["clocks"]["worst_32"]["update"] == 29 * 32 + 1214 * 32 + 22

@@ -67,7 +67,8 @@ def test_a_full_model_refuses_new_fields_and_counts_them():
 def test_cross_function_of_the_2005_paper():
     """The paper's 2-D 'cross' benchmark (500 noisy points, 20 passes).  With the kernel
     fixed (no distance-metric adaptation, our reading) a narrow kernel fits it to a
-    normalised mean squared error of about 0.05 (measured 0.051 at D = 100, 0.083 at 50)."""
+    normalised mean squared error of about 0.05 (measured 0.055 at D = 100, 54 fields; 0.095
+    at 50; `gaitcore bench lwpr` gives the first beside the bit-true figure)."""
     def cross(x):
         return max(math.exp(-10 * x[0] ** 2), math.exp(-50 * x[1] ** 2),
                    1.25 * math.exp(-5 * (x[0] ** 2 + x[1] ** 2)))

@@ -26,6 +26,9 @@ BENCHES: dict[str, tuple[str, str]] = {
            "leg IK accuracy vs the float model, cycles per leg and update, area"),
     "learner": ("gaitcore.cosim.bench.learner",
                 "RL core cycles per update and trace cost, error bounds, grid-field run"),
+    "lwpr": ("gaitcore.cosim.bench.lwpr",
+             "bit-true LWPR beside the float model (balance traces, cross function), "
+             "clock plan"),
     "loop": ("gaitcore.cosim.bench.loop",
              "closed loop: real-time factor of every controller backend, side by side"),
     "sim": ("gaitcore.cosim.bench.sim",
