@@ -127,3 +127,18 @@ def test_bad_inputs_name_what_is_wrong():
         m.predict([0.0, math.nan])
     with pytest.raises(ValueError, match="y must be finite"):
         m.update([0.0, 0.0], math.inf)
+
+
+def test_equal_targets_leave_the_projections_empty():
+    """Paper 002's first step trains every state towards one target (the map starts at 0).
+    Then res is 0 and u must stay exactly 0: were rounding noise left in the mean output,
+    it would set u's direction and, through SS and SZ, the field's later regressions, so
+    that perturbations of the inputs far below any rounding moved the predictions."""
+    rng = np.random.default_rng(3)
+    m = Lwpr(LwprConfig(n_in=3, init_d=1.0))
+    for x in rng.uniform(-0.5, 0.5, (40, 3)):
+        m.update(x, 0.0637)
+    assert len(m.fields) == 1
+    rf = m.fields[0]
+    assert rf.b0 == 0.0637 and np.all(rf.u == 0) and np.all(rf.sr == 0)
+    assert m.predict([0.3, -0.2, 0.1]) == 0.0637
