@@ -38,7 +38,8 @@ unchanged by that common factor, and every statistic becomes one moving average:
 
 with ``a`` in (0, 1], so a mean always lies between its old value and the new sample: it
 never saturates, and the words stay narrow however large ``W`` grows (up to ``1 / g``,
-1e5 for the final forgetting factor).  The float model's ``init_ss`` (1e-10) has no
+1e5 for the final forgetting factor; with no forgetting, ``lambda = 1``, ``W`` stops at
+:data:`W_SUM`'s rail, 2**18, and the means then forget as with ``lambda = 1 - w / 2**18``).  The float model's ``init_ss`` (1e-10) has no
 counterpart: ``SS`` starts at 0 and the divider's zero rule covers it.
 
 The kernel (per field)
@@ -262,13 +263,21 @@ class LwprCodes:
             check_range(f"init_d[{j}]", v, D.lsb, D.max_value)
         check_range("max_fields", cfg.max_fields, 1, MAX_FIELDS)
         check_range("w_cutoff", cfg.w_cutoff, KERNEL_W.lsb, 1.0)
-        # w > v on codes: above the largest code at or below v
-        below = lambda v: math.floor(v * 2 ** KERNEL_W.frac_bits)   # noqa: E731
         return cls(d=tuple(D.to_int(v) for v in cfg.init_d),
-                   w_cutoff=below(cfg.w_cutoff), w_gen=below(cfg.w_gen),
+                   w_cutoff=_code_at_or_below(cfg.w_cutoff),
+                   w_gen=_code_at_or_below(cfg.w_gen),
                    g_init=FORGET.to_int(1 - cfg.init_lambda),
                    g_final=FORGET.to_int(1 - cfg.final_lambda),
                    k_tau=TAU_C.to_int(1 - cfg.tau_lambda))
+
+
+def _code_at_or_below(v: float) -> int:
+    """The largest :data:`KERNEL_W` code at or below ``v``: ``w > v`` is ``code > this``."""
+    return math.floor(v * 2 ** KERNEL_W.frac_bits)
+
+
+def _zeros(n: int) -> list[list[int]]:
+    return [[0] * n for _ in range(n)]
 
 
 def _sat(fmt: Fixed, v: int) -> int:
@@ -311,10 +320,9 @@ class FieldCodes:
     @classmethod
     def new(cls, c: list[int], g: int) -> FieldCodes:
         n = len(c)
-        zeros = lambda: [[0] * n for _ in range(n)]   # noqa: E731 (n x n fresh zeros)
         return cls(c=list(c), g=g, x0=[v << (MEAN_X.frac_bits - X.frac_bits) for v in c],
-                   u=zeros(), ss=[0] * n, sr=[0] * n, sz=zeros(), u_hat=zeros(),
-                   beta=[0] * n, p=zeros())
+                   u=_zeros(n), ss=[0] * n, sr=[0] * n, sz=_zeros(n), u_hat=_zeros(n),
+                   beta=[0] * n, p=_zeros(n))
 
 
 class LwprBitTrue:

@@ -273,3 +273,17 @@ def test_bench_quick_figures(tmp_path):
     assert per == {"kernel": 29, "predict_field": 76, "predict_final": 22,
                    "update_field": 1138}
     assert fig["clocks"]["worst_32"]["update"] == 29 * 32 + 1214 * 32 + 22
+
+
+def test_without_forgetting_w_stops_at_its_rail_and_the_means_still_move():
+    b = LwprBitTrue(LwprConfig(n_in=1, init_d=1.0, init_lambda=1.0, final_lambda=1.0))
+    b.update([0], 0)
+    f = b.fields[0]
+    f.W = W_SUM.max_int - (5 << W_SUM.frac_bits)      # five updates of w = 1 from the rail
+    for _ in range(8):
+        b.update([0], Y.max_int)
+    assert f.W == W_SUM.max_int
+    # a = w / W at the rail: the mean output keeps stepping towards the new target
+    a = divide(1 << KERNEL_W.frac_bits, KERNEL_W.frac_bits, W_SUM.max_int, W_SUM.frac_bits,
+               RATE)
+    assert a > 0 and 0 < f.b0 < Y.max_int << (MEAN_Y.frac_bits - Y.frac_bits)
