@@ -84,10 +84,10 @@ One sequential datapath shared by the kernel, the prediction and the update:
   MULT18X18D of the LFE5U-25F's 28), every product of this module goes through it; we
   count :data:`MUL_CLOCKS` (4) per product, issue plus three pipeline stages, as if none
   overlapped;
-* **one restoring divider**, one quotient bit a clock on the magnitudes, the sign and the
-  half-up rounding applied after (a negative dividend's floor is ``-trunc - (rem != 0)``):
-  ``bits + 2`` clocks (:func:`divide_clocks`; 43 for ``a``, 28 for ``uh``, 34 for
-  ``beta`` and ``p``, 22 for the final mean);
+* **one restoring divider** (``hdl/divider.py``), one quotient bit a clock on the
+  magnitudes, the sign and the half-up rounding applied after (a negative dividend's floor
+  is ``-trunc - (rem != 0)``): ``width + 3`` clocks (:func:`divide_clocks`; 44 for ``a``,
+  29 for ``uh``, 35 for ``beta`` and ``p``, 23 for the final mean);
 * **the square-root block** (``hdl/isqrt.py``, iterative, 60-bit radicand): 33 clocks;
 * **the kernel table** (one block RAM read, 1 clock) and its interpolation product (through
   the multiplier).
@@ -96,13 +96,13 @@ One sequential datapath shared by the kernel, the prediction and the update:
 counts into clocks.  Per field (3 inputs, 3 projections): the kernel is 7 products and a
 table read (29 clocks); its part of a prediction 19 products (76 clocks); its update 84
 products, 22 divisions (1 into :data:`RATE`, 9 into :data:`U_HAT`, 3 into :data:`BETA`, 9
-into :data:`P`) and 3 square roots (1,138 clocks).  With F fields of which A take part, a
-prediction costs ``29 F + 76 A + 22`` clocks (the last term the final division) and an
-update, which answers the prediction at its input first, ``29 F + 1,214 A + 22`` (+ 1,138
+into :data:`P`) and 3 square roots (1,160 clocks).  With F fields of which A take part, a
+prediction costs ``29 F + 76 A + 23`` clocks (the last term the final division) and an
+update, which answers the prediction at its input first, ``29 F + 1,236 A + 23`` (+ 1,160
 when it makes a field).  With 32 fields, all taking part (the worst case), a prediction is
-3,382 clocks (34 us) and an update 39,798 (0.40 ms); a step of 40 states (0.5 s at 83.3 Hz)
-learns in at most 16 ms, well inside the next step, and a query that arrives mid-update
-waits for at most the field being updated (1,138 clocks, 11 us: a field's update is atomic,
+3,383 clocks (34 us) and an update 40,503 (0.41 ms); a step of 40 states (0.5 s at 83.3 Hz)
+learns in at most 16.2 ms, well inside the next step, and a query that arrives mid-update
+waits for at most the field being updated (1,160 clocks, 12 us: a field's update is atomic,
 the query goes first between fields), so it is answered within 45 us of the 12 ms budget.
 The measured number of fields taking part on the balance data is in docs/balance.md.
 """
@@ -227,8 +227,9 @@ def divide(num: int, num_frac: int, den: int, den_frac: int, out: Fixed) -> int:
 
 
 def divide_clocks(out: Fixed) -> int:
-    """Clocks of one division into ``out``: a quotient bit a clock, then sign and rounding."""
-    return out.width + 2
+    """Clocks of one division into ``out`` (``hdl/divider.py``): a load, ``out.width + 1``
+    quotient bits (the last one the rounding's), then sign, rounding and saturation."""
+    return out.width + 3
 
 
 #: Clocks per operation kind (plan_clocks).

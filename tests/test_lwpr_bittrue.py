@@ -239,16 +239,16 @@ def apy_signed(v: apy.APyFixed, width: int) -> int:
 
 def test_the_clock_plan_counts_what_the_model_does():
     """Per field with 3 inputs: the kernel 29 clocks, its part of a prediction 76, its
-    update 1,138 (module docstring); an update of one field answers its prediction first."""
+    update 1,160 (module docstring); an update of one field answers its prediction first."""
     b = LwprBitTrue(balance_config())
     b.update([0, 0, 0], 1000)
-    assert plan_clocks(b.ops) == 1138                     # a new field: its first update
+    assert plan_clocks(b.ops) == 1160                     # a new field: its first update
     b.ops.clear()
     b.predict([100, 0, 0])
-    assert plan_clocks(b.ops) == 29 + 76 + 22
+    assert plan_clocks(b.ops) == 29 + 76 + 23
     b.ops.clear()
     b.update([100, 0, 0], 2000)
-    assert len(b.fields) == 1 and plan_clocks(b.ops) == 29 + 1214 + 22
+    assert len(b.fields) == 1 and plan_clocks(b.ops) == 29 + 1236 + 23
     with pytest.raises(ValueError, match="ops has unknown"):
         plan_clocks({"fft": 1})
 
@@ -270,9 +270,9 @@ def test_bench_quick_figures(tmp_path):
     assert bal["fields_float"] == bal["fields_bittrue"] and bal["centre_max_diff_lsb"] <= 0.5
     assert bal["pred_rms_lsb"] < 4 and 1 <= bal["active_mean"] <= bal["active_max"] <= 32
     per = fig["clocks"]["per_field"]
-    assert per == {"kernel": 29, "predict_field": 76, "predict_final": 22,
-                   "update_field": 1138}
-    assert fig["clocks"]["worst_32"]["update"] == 29 * 32 + 1214 * 32 + 22
+    assert per == {"kernel": 29, "predict_field": 76, "predict_final": 23,
+                   "update_field": 1160}
+    assert fig["clocks"]["worst_32"]["update"] == 29 * 32 + 1236 * 32 + 23
 
 
 def test_without_forgetting_w_stops_at_its_rail_and_the_means_still_move():
