@@ -39,8 +39,9 @@ unchanged by that common factor, and every statistic becomes one moving average:
 with ``a`` in (0, 1], so a mean always lies between its old value and the new sample: it
 never saturates, and the words stay narrow however large ``W`` grows (up to ``1 / g``,
 1e5 for the final forgetting factor; with no forgetting, ``lambda = 1``, ``W`` stops at
-:data:`W_SUM`'s rail, 2**18, and the means then forget as with ``lambda = 1 - w / 2**18``).  The float model's ``init_ss`` (1e-10) has no
-counterpart: ``SS`` starts at 0 and the divider's zero rule covers it.
+:data:`W_SUM`'s rail, 2**18, and the means then forget as with ``lambda = 1 - w / 2**18``).
+The float model's ``init_ss`` (1e-10) has no counterpart: ``SS`` starts at 0 and the
+divider's zero rule covers it.
 
 The kernel (per field)
 ----------------------
@@ -125,8 +126,8 @@ __all__ = ["KERNEL_Q", "KERNEL_W", "KERNEL_SEGMENTS", "KERNEL_FRAC_BITS", "kerne
            "kernel_bittrue", "X", "Y", "DX", "D", "W_SUM", "FORGET", "RATE", "MEAN_X",
            "MEAN_Y", "Z", "RES", "S", "U", "U_NORM", "U_HAT", "SS", "SR", "SZ", "BETA", "P",
            "Y_LOCAL", "ACC_NUM", "ACC_DEN", "TAU_C", "MAX_FIELDS", "MUL_CLOCKS",
-           "SQRT_CLOCKS", "mean_step", "kernel_q", "divide", "divide_clocks", "plan_clocks", "LwprCodes",
-           "FieldCodes", "LwprBitTrue"]
+           "SQRT_CLOCKS", "mean_step", "kernel_q", "divide", "divide_clocks", "plan_clocks",
+           "LwprCodes", "FieldCodes", "LwprBitTrue"]
 
 KERNEL_Q = register(Fixed(False, 4, 16, name="lwpr_kernel_q", unit="1",
                           meaning="LWPR kernel's argument q = sum D (x - c)^2, saturating at 16"))
