@@ -6,7 +6,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from gaitcore.cosim.verify.harness import StreamCase, run_amaranth
+from gaitcore.cosim.verify.harness import StreamCase, run_amaranth, run_cocotb
 from gaitcore.golden.fixedpoint import Fixed
 from gaitcore.golden.lwpr_bittrue import (ACC_DEN, ACC_NUM, BETA, KERNEL_W, RATE, SR, SS, U,
                                           U_HAT, U_NORM, W_SUM, Y, divide, divide_clocks)
@@ -90,3 +90,12 @@ def test_bad_formats_are_named(kwargs, match):
     args = {"num": SR, "den": SS, "out": BETA, **kwargs}
     with pytest.raises((ValueError, TypeError), match=match):
         Divider(**args)
+
+
+@pytest.mark.parametrize("simulator", ["icarus", "verilator"])
+def test_generated_verilog_equals_the_model(simulator):
+    """The core's Verilog, on both simulators, at the Amaranth simulator's clocks."""
+    name, num, den, out = DIVISIONS[3]
+    case = make_case(f"mean_{simulator}", num, den, out, operands(num, den, 60, seed=13))
+    res = run_cocotb(case, simulator=simulator, seed=14)
+    assert res.stats == run_amaranth(case, seed=14).stats
