@@ -2,26 +2,28 @@
 balance task's inputs and on the 2005 paper's cross function, its saturation and its words,
 and one multiply-accumulate step each against apytypes, an independent fixed-point library.
 
-Error bound of a prediction against the float model (in LSB of lwpr_y, 2**-16).  Per
+Error bound of a prediction against the float model, in LSB of lwpr_y (2**-16).  Per
 query, with both maps holding the same statistics:
 
-* the output's rounding: 0.5;
-* the input's rounding to lwpr_x (2**-17 a component, in scaled units), through the map's
-  slope (at most 2 per scaled unit here) over 3 inputs: 2 * 2**-17 * sqrt(3) = 1.7;
+* the output's rounding: 0.5 (RMS 0.29);
+* the input's rounding to lwpr_x (at most 2**-17 a component, in scaled units), through the
+  map's slope: ||grad||_1 / 2 LSB; the float map's ||grad||_1 on the probes below is at
+  most 14.5 per scaled unit, so 7.3 (RMS ||grad||_2 / sqrt(12), 1-2 at the probes' slopes);
 * the kernel's 2 LSB of lwpr_kernel_w on each weight, times the spread of the local
   predictions about the mean (under 0.5), over the weights' sum (about 1 where the data
   is): 1;
 * the words of the local models (24 fraction bits) through coefficients below 8: 0.1.
 
-Sum 3.3 LSB, which bounds the RMS difference (4 LSB).  The largest difference is larger:
-the maps do not hold the same statistics.  Every sample reaches each field with its input
-rounded and its weight off by up to 2 LSB (2 % of a weight near the cut-off; about one
-sample in a thousand lands on the other side of it), and the young fields' third
-projections are ill-conditioned (SS near 1e-4, beta near 30), so the local regressions
-carry these perturbations into the prediction.  How far, the float model says of itself:
+That is 8.9 LSB at most and about 2 RMS: the test holds the RMS under 4 LSB.  The largest
+difference is larger, because the maps do not hold quite the same statistics: each sample
+reaches a field with its input rounded and its weight off by up to 2 LSB (2 % of a weight
+near the cut-off; about one sample in a thousand lands on the other side of it, and a field
+with 256 samples instead of 255 predicted 55 LSB away on one trace), and young fields' third
+projections are ill-conditioned (SS near 1e-4, beta near 10), so the local regressions carry
+these perturbations into the prediction.  The float model shows that conditioning of itself:
 its inputs moved by at most half an LSB of lwpr_x move its predictions by up to 14 LSB
 (``gaitcore bench lwpr``, five traces).  The largest difference is held within 64 LSB
-(9.8e-4, 0.03 % of the map's +-4 range); measured on the five traces: RMS 1.4-2.7 LSB,
+(9.8e-4, 0.01 % of the map's +-4 range); measured on the five traces: RMS 1.4-2.7 LSB,
 largest 9.9-41.
 """
 
