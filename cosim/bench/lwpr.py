@@ -5,7 +5,8 @@ Figures (stable names):
 * ``balance`` -- per seed of :func:`balance_trace`, learnt with paper 002's step-end rule
   (:func:`learn_balance`): fields of each map, refusals, the largest centre difference
   (LSB of lwpr_x), the prediction's RMS and largest difference (LSB of lwpr_y) on 400
-  probes near the trace, the fields taking part per update (mean, max);
+  probes near the trace, the fields taking part per update (mean, max), the samples that
+  reached a field in one map and not in the other (``samples_differing``);
 * ``float_sensitivity_max_lsb`` -- per seed, how far the float model itself moves when
   each input is moved by up to half an LSB of lwpr_x;
 * ``cross_nmse_float``, ``cross_nmse_bittrue`` -- the 2005 paper's cross function at
@@ -107,6 +108,9 @@ def _balance_figures(seed: int) -> dict:
             "centre_max_diff_lsb": centre, "pred_rms_lsb": float(np.sqrt(np.mean(err ** 2))),
             "pred_max_lsb": float(np.max(np.abs(err))),
             "active_mean": float(np.mean(active)), "active_max": int(np.max(active)),
+            # samples that reached a field in one map and not the other (the cut-off)
+            "samples_differing": int(sum(abs(rf.n_data - fc.n_data)
+                                         for rf, fc in zip(f.fields, b.fields))) if same else None,
             "float_sensitivity_max_lsb": float(sens)}
 
 
