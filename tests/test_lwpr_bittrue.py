@@ -14,16 +14,16 @@ query, with both maps holding the same statistics:
   is): 1;
 * the words of the local models (24 fraction bits) through coefficients up to 10: 0.1.
 
-That is 8.9 LSB at most and about 2 RMS: the test holds the RMS under 4 LSB.  The largest
+That is 8.9 LSB at most and about 2 RMS: the test holds the RMS under 4 LSB. The largest
 difference is larger, because the maps do not hold quite the same statistics: each sample
 reaches a field with its input rounded and its weight off by up to 2 LSB (2 % of a weight
 near the cut-off; 0-3 samples of a trace's 2,500 reach a field in one map only), and young
 fields' third projections are ill-conditioned (SS near 1e-4, beta near 10), so the local
-regressions carry these perturbations into the prediction.  The float model shows that
+regressions carry these perturbations into the prediction. The float model shows that
 conditioning of itself: its inputs moved by at most half an LSB of lwpr_x move its
-predictions by up to 14 LSB (``gaitcore bench lwpr``, five traces).  The largest difference is held within 64 LSB
-(9.8e-4, 0.01 % of the map's +-4 range); measured on the five traces: RMS 1.4-2.7 LSB,
-largest 9.9-41.
+predictions by up to 14 LSB (``gaitcore bench lwpr``, five traces). The largest difference
+is held within 64 LSB (9.8e-4, 0.01 % of the map's +-4 range); measured on the five traces:
+RMS 1.4-2.7 LSB, largest 9.9-41.
 """
 
 import json
