@@ -5,6 +5,8 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from gaitcore.cosim.verify.harness import StreamCase, run_amaranth, run_cocotb
 from gaitcore.golden.fixedpoint import Fixed
@@ -30,7 +32,7 @@ def operands(num: Fixed, den: Fixed, n: int, seed: int) -> list[tuple[int, int]]
     pts = [(num.max_int, den.max_int), (num.min_int, den.max_int), (num.max_int, 1),
            (num.min_int, 1), (0, 0), (num.max_int, 0), (num.min_int, 0), (0, 5),
            (-1, 2), (1, 2), (-3, 2), (3, 6)]
-    pts = [(max(num.min_int, a), b) for a, b in pts]
+    pts = [(min(max(num.min_int, a), num.max_int), min(b, den.max_int)) for a, b in pts]
     for _ in range(n):
         d = int(rng.integers(1, den.max_int + 1)) >> int(rng.integers(0, den.width))
         scale = 2.0 ** (num.frac_bits - den.frac_bits) * d * float(rng.uniform(-3, 3))
@@ -99,3 +101,19 @@ def test_generated_verilog_equals_the_model(simulator):
     case = make_case(f"mean_{simulator}", num, den, out, operands(num, den, 60, seed=13))
     res = run_cocotb(case, simulator=simulator, seed=14)
     assert res.stats == run_amaranth(case, seed=14).stats
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.data())
+def test_any_formats(data):
+    """Formats other than the LWPR's (fraction bits moving the quotient either way, unsigned
+    dividends): the core still equals the model."""
+    num = Fixed(data.draw(st.booleans(), label="num signed"), data.draw(st.integers(1, 12)),
+                data.draw(st.integers(0, 24)))
+    den = Fixed(False, data.draw(st.integers(1, 12)), data.draw(st.integers(0, 24)))
+    out = Fixed(True, data.draw(st.integers(1, 10)), data.draw(st.integers(0, 20)))
+    pairs = data.draw(st.lists(st.tuples(st.integers(num.min_int, num.max_int),
+                                         st.integers(0, den.max_int)), min_size=1,
+                               max_size=16), label="pairs")
+    run_amaranth(make_case("any", num, den, out, operands(num, den, 8, seed=1) + pairs),
+                 seed=2)
