@@ -39,7 +39,7 @@ from gaitcore.files import atomic_write_text
 
 __all__ = ["simulate", "in_ci", "SIMULATORS", "TOPLEVEL", "TIMESCALE", "CLOCK_NS", "RESET_CYCLES", "Build", "require", "build", "run_test",
            "build_root", "case_dir", "folder_lock", "waves_requested", "icarus_time_zero",
-           "verilator_make_env", "clocked_top", "BUILD_STAMP"]
+           "verilator_make_env", "clocked_top", "wrap_toplevel", "BUILD_STAMP"]
 
 #: The cocotb simulators the project runs on.
 SIMULATORS = ("icarus", "verilator")
@@ -203,6 +203,42 @@ def icarus_time_zero(v_path) -> Path:
     return out
 
 
+def wrap_toplevel(v_path, suffix: str, *, inner: tuple[str, ...] = (), body: tuple[str, ...],
+                  connect=None, toplevel: str = TOPLEVEL) -> Path:
+    """A copy of the Verilog (``<name>_<suffix>.v``) whose toplevel ``toplevel`` becomes
+    module ``<toplevel>_core`` inside a wrapper of the old name.
+
+    The wrapper has the core's ports except ``inner`` (signals it makes itself in ``body``,
+    its lines of Verilog); ``connect(port)`` names what drives each core port (default:
+    the wrapper's signal of the same name).  A copy whose text is unchanged is not
+    rewritten.
+    """
+    v_path = Path(v_path)
+    text = v_path.read_text()
+    head = re.search(rf"^module {toplevel}\((.*?)\);\n(.*?)^endmodule", text, re.S | re.M)
+    if head is None:
+        raise ValueError(f"{v_path}: no module {toplevel}")
+    ports = [p.strip() for p in head.group(1).split(",")]
+    for name in inner:
+        if name not in ports:
+            raise ValueError(f"{v_path}: module {toplevel} has no {name} port")
+    decls = [ln for ln in head.group(2).splitlines()
+             if re.match(r"\s*(input|output)\b", ln)
+             and not any(re.search(rf"\b{n};", ln) for n in inner)]
+    outer = [p for p in ports if p not in inner]
+    connect = connect or (lambda port: port)
+    wrapper = "\n".join([
+        f"module {toplevel}({', '.join(outer)});", *decls, *body,
+        f"  {toplevel}_core core ({', '.join(f'.{p}({connect(p)})' for p in ports)});",
+        "endmodule", ""])
+    core = text[:head.start()] + f"module {toplevel}_core(" + text[head.start(1):]
+    out = v_path.with_name(f"{v_path.stem}_{suffix}.v")
+    fixed = core + "\n" + wrapper
+    if not (out.is_file() and out.read_text() == fixed):
+        atomic_write_text(out, fixed)
+    return out
+
+
 def clocked_top(v_path) -> Path:
     """A copy of the Verilog (``<name>_clocked.v``) whose toplevel :data:`TOPLEVEL` runs its
     own clock: the core becomes module ``<TOPLEVEL>_core`` and a wrapper of that name drives
@@ -212,30 +248,9 @@ def clocked_top(v_path) -> Path:
     The simulator then toggles the clock itself, with no VPI write and no callback into
     the cocotb scheduler per edge (Verilator needs ``--timing`` for the delay).
     """
-    v_path = Path(v_path)
-    text = v_path.read_text()
-    head = re.search(rf"^module {TOPLEVEL}\((.*?)\);\n(.*?)^endmodule", text, re.S | re.M)
-    if head is None:
-        raise ValueError(f"{v_path}: no module {TOPLEVEL}")
-    ports = [p.strip() for p in head.group(1).split(",")]
-    decls = [ln for ln in head.group(2).splitlines()
-             if re.match(r"\s*(input|output)\b", ln) and not re.search(r"\bclk;", ln)]
-    if "clk" not in ports:
-        raise ValueError(f"{v_path}: module {TOPLEVEL} has no clk port")
-    outer = [p for p in ports if p != "clk"]
     half = CLOCK_NS / 2
-    wrapper = "\n".join([
-        f"module {TOPLEVEL}({', '.join(outer)});", *decls,
-        "  reg clk = 1'b0;",
-        f"  always #{half:g} clk = ~clk;",
-        f"  {TOPLEVEL}_core core ({', '.join(f'.{p}({p})' for p in ports)});",
-        "endmodule", ""])
-    core = text[:head.start()] + f"module {TOPLEVEL}_core(" + text[head.start(1):]
-    out = v_path.with_name(f"{v_path.stem}_clocked.v")
-    fixed = core + "\n" + wrapper
-    if not (out.is_file() and out.read_text() == fixed):
-        atomic_write_text(out, fixed)
-    return out
+    return wrap_toplevel(v_path, "clocked", inner=("clk",),
+                         body=("  reg clk = 1'b0;", f"  always #{half:g} clk = ~clk;"))
 
 
 class _IcarusVcd(Icarus):

@@ -64,28 +64,14 @@ def registered_reset(v_path, toplevel: str = simulators.TOPLEVEL) -> Path:
     """A copy of the Verilog (``<name>_rr.v``) whose toplevel registers ``rst`` once
     before the core (renamed ``<toplevel>_core``) sees it; the register starts at 1, so
     the core is in reset from the first edge."""
-    v_path = Path(v_path)
-    text = v_path.read_text()
-    head = re.search(rf"^module {toplevel}\((.*?)\);\n(.*?)^endmodule", text, re.S | re.M)
-    if head is None:
-        raise ValueError(f"{v_path}: no module {toplevel}")
-    ports = [p.strip() for p in head.group(1).split(",")]
-    if "rst" not in ports or "clk" not in ports:
+    text = Path(v_path).read_text()
+    head = re.search(rf"^module {toplevel}\((.*?)\);", text, re.M)
+    if head is not None and not {"clk", "rst"} <= {p.strip() for p in head.group(1).split(",")}:
         raise ValueError(f"{v_path}: module {toplevel} needs clk and rst ports")
-    decls = [ln for ln in head.group(2).splitlines() if re.match(r"\s*(input|output)\b", ln)]
-    wrapper = "\n".join([
-        f"module {toplevel}({', '.join(ports)});", *decls,
-        "  reg rst_q = 1'b1;",
-        "  always @(posedge clk) rst_q <= rst;",
-        f"  {toplevel}_core core ("
-        + ", ".join(f".{p}({'rst_q' if p == 'rst' else p})" for p in ports) + ");",
-        "endmodule", ""])
-    core = text[:head.start()] + f"module {toplevel}_core(" + text[head.start(1):]
-    out = v_path.with_name(f"{v_path.stem}_rr.v")
-    fixed = core + "\n" + wrapper
-    if not (out.is_file() and out.read_text() == fixed):
-        atomic_write_text(out, fixed)
-    return out
+    return simulators.wrap_toplevel(
+        v_path, "rr", toplevel=toplevel,
+        body=("  reg rst_q = 1'b1;", "  always @(posedge clk) rst_q <= rst;"),
+        connect=lambda port: "rst_q" if port == "rst" else port)
 
 
 def _cname(port: str) -> str:
