@@ -17,7 +17,14 @@ import gymnasium
 __version__ = "0.1.0"
 
 ENV_ID = "gaitcore/StraightWalk-v0"
-ENV_IDS = (ENV_ID,)
+#: Paper 003's leg level, the six legs as one agent (the PettingZoo view of six agents is
+#: :class:`gaitcore.sim.hexapod.env.HexapodLegsParallelEnv`).
+HEXAPOD_LEGS_ENV_ID = "gaitcore/HexapodLegs-v0"
+ENV_IDS = (ENV_ID, HEXAPOD_LEGS_ENV_ID)
 
-if ENV_ID not in gymnasium.registry:
-    gymnasium.register(id=ENV_ID, entry_point="gaitcore.sim.humanoid.env:StraightWalkEnv")
+_ENTRY_POINTS = {ENV_ID: "gaitcore.sim.humanoid.env:StraightWalkEnv",
+                 HEXAPOD_LEGS_ENV_ID: "gaitcore.sim.hexapod.env:HexapodLegsEnv"}
+for _id, _entry in _ENTRY_POINTS.items():
+    if _id not in gymnasium.registry:
+        gymnasium.register(id=_id, entry_point=_entry)
+del _id, _entry

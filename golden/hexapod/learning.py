@@ -41,7 +41,7 @@ from gaitcore.golden.learner_bittrue import LearnerBitTrue
 
 __all__ = ["PROTRACTION", "RETRACTION", "N_STATES", "N_ACTIONS", "ALL_GROUND", "REWARD",
            "PENALTY", "RetractionLimits", "LegMemory", "REST", "configuration", "leg_reward",
-           "leg_rewards", "next_memory", "leg_seeds", "LEG_CONFIG", "LegLearners"]
+           "leg_rewards", "next_memory", "leg_seeds", "LEG_CONFIG", "LEG_PARAMS", "LegLearners"]
 
 #: Action codes (Table 5's leg codes: 0 in the air, 1 on the ground).
 PROTRACTION = 0
@@ -57,6 +57,11 @@ PENALTY = -1.0
 
 #: Each agent's learner: 64 states, 2 actions; the trace list of the core's default length.
 LEG_CONFIG = LearnerConfig(n_states=N_STATES, n_actions=N_ACTIONS, max_traces=16, tick_hz=100)
+#: Our default settings: Algorithm 1 (Watkins Q(lambda)) with eq. 6's accumulating traces,
+#: gamma and lambda of the paper's best sets (Tables 12-13: 0.9, 0.9); alpha 0.2 and
+#: epsilon 0.1 (never given) chosen by measurement (docs/hexapod.md, "Learning").
+LEG_PARAMS = LearnerParams(alpha=0.2, gamma=0.9, lam=0.9, epsilon=0.1,
+                           algorithm=Algorithm.WATKINS, trace_mode=TraceMode.ACCUMULATING)
 
 
 @dataclass(frozen=True)
@@ -201,10 +206,8 @@ class LegLearners:
         Must have 64 states and 2 actions.
     """
 
-    def __init__(self, params: LearnerParams = LearnerParams(
-                     alpha=0.05, gamma=0.9, lam=0.9, epsilon=0.05, algorithm=Algorithm.WATKINS,
-                     trace_mode=TraceMode.ACCUMULATING),
-                 seed: int = 0, *, bit_true: bool = True, traces: str = "list",
+    def __init__(self, params: LearnerParams = LEG_PARAMS, seed: int = 0, *,
+                 bit_true: bool = True, traces: str = "list",
                  config: LearnerConfig = LEG_CONFIG):
         if not isinstance(params, LearnerParams):
             raise ValueError(f"params must be a LearnerParams, got {params!r}")
@@ -230,6 +233,14 @@ class LegLearners:
         """The six Q-tables in reward units."""
         t = self.tables
         return REWARD_FMT.to_float(t) if self.bit_true else t
+
+    def set_params(self, params: LearnerParams) -> None:
+        """New run-time parameters for all six agents (e.g. epsilon 0 to evaluate)."""
+        if not isinstance(params, LearnerParams):
+            raise ValueError(f"params must be a LearnerParams, got {params!r}")
+        self.params = params
+        for ag in self.agents:
+            ag.set_params(params)
 
     def greedy(self, state: int) -> tuple[int, ...]:
         """Each leg's greedy action in ``state`` (no exploration, no LFSR draw)."""

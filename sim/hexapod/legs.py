@@ -41,7 +41,7 @@ import mujoco
 import numpy as np
 
 from gaitcore.golden.checks import check_range
-from gaitcore.golden.hexapod.gait import DEFAULT_GAIT, TripodGait
+from gaitcore.golden.hexapod.gait import DEFAULT_GAIT, TRIPOD_TABLE, TripodGait
 from gaitcore.golden.hexapod.geometry import DEFAULT_HEXAPOD, LEGS, HexapodGeometry
 from gaitcore.golden.hexapod.ik import body_to_leg, leg_ik, leg_to_body
 from gaitcore.golden.hexapod.leg_motion import foot_offset
@@ -128,8 +128,9 @@ class Iteration(NamedTuple):
     xy_yaw: tuple[float, float, float]
 
 
-#: The tripod gait of Table 5 as actions, from rest: legs 1, 3, 5 swing first.
-TRIPOD_ACTIONS = ((PROTRACTION, RETRACTION) * 3, (RETRACTION, PROTRACTION) * 3)
+#: The tripod gait of Table 5 as actions: its rows T1, T2 are the action codes (1 on the
+#: ground: legs 1, 3, 5 retract in T1 while 2, 4, 6 protract).
+TRIPOD_ACTIONS = TRIPOD_TABLE
 
 
 def tripod_policy(k: int, state: int) -> tuple[int, ...]:
