@@ -108,7 +108,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "line, alone on a flat floor. Writes DIR/walk.json, DIR/walk.csv (distance walked, "
         "falls, sideways offset per run) and DIR/drift.png (top view of every path).",
     ),
-    "hexapod": ("gaitcore.commands.hexapod", "paper 003's hexapod: its tripod gait figure and open-loop MuJoCo walks", "Draw the tripod gait (`gaitcore hexapod gait --out DIR`) or walk hexapod instances open loop and measure speed, drift and heading change (`gaitcore hexapod walk --out DIR`)."),
+    "hexapod": ("gaitcore.commands.hexapod", "paper 003's hexapod: its tripod gait figure, open-loop MuJoCo walks, its legs learning to walk", "Draw the tripod gait (`gaitcore hexapod gait --out DIR`), walk hexapod instances open loop and measure speed, drift and heading change (`gaitcore hexapod walk --out DIR`), or train the six leg agents over seeds and evaluate them against baselines (`gaitcore hexapod learn --out DIR`)."),
 }
 
 
