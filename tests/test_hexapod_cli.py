@@ -28,3 +28,23 @@ def test_walk_writes_its_metrics(tmp_path, capsys):
 def test_bad_clearance_is_refused(tmp_path, capsys):
     assert main(["hexapod", "gait", "--out", str(tmp_path), "--clearance", "-1"]) != 0
     assert "clearance" in capsys.readouterr().err
+
+
+def test_learn_writes_runs_and_baselines(tmp_path, capsys):
+    assert main(["hexapod", "learn", "--out", str(tmp_path), "--seeds", "1",
+                 "--iterations", "20", "--eval-iterations", "6",
+                 "--algorithm", "sarsa-lambda"]) == 0
+    got = json.loads((tmp_path / "learn.json").read_text())
+    base = got["baselines"]
+    assert base["tripod"] == {"reward_per_leg_iteration": 10.0, "falls": 0,
+                              "distance_m": pytest.approx(0.6, rel=0.15), "tripod": True}
+    assert base["untrained"]["reward_per_leg_iteration"] == -1.0
+    s = got["settings"]["sarsa-lambda"]
+    assert s["algorithm"] == "SARSA_LAMBDA" and s["iterations"] == 20
+    assert len(s["runs"]) == 1 and len(s["runs"][0]["train_reward_blocks"]) == 10
+    assert "sarsa-lambda seed 0" in capsys.readouterr().out
+
+
+def test_learn_bad_iterations_is_refused(tmp_path, capsys):
+    assert main(["hexapod", "learn", "--out", str(tmp_path), "--iterations", "15"]) != 0
+    assert "iterations" in capsys.readouterr().err

@@ -311,3 +311,25 @@ def test_the_legs_learn_to_walk_better_than_the_baselines(plant):
     assert learned.poses[-1, 0] > rand.poses[-1, 0] + 1.0      # it walks forward (m)
     first, last = train.rewards[:200].mean(), train.rewards[-200:].mean()
     assert last > first + 1.0, (first, last)
+
+
+def test_without_the_support_test_lifting_all_six_legs_is_no_physical_fall():
+    """Why the fall is the support polygon's: our robot sinks by the clearance but neither
+    tips nor drops within an iteration with every leg in the air."""
+    plant = LegPlant(config=LegEpisodeConfig(min_margin=-np.inf))
+    it = plant.step((P,) * 6)
+    assert not it.fell and it.ticks == plant.ticks_per_iteration
+    assert LegPlant().step((P,) * 6).fell
+
+
+@pytest.mark.parametrize("corner", [1, 3, 4, 6])
+def test_the_middle_legs_trap_no_single_corner_leg_escapes_it(plant, corner):
+    """The cycle some seeds learn (docs/hexapod.md): the middle legs swing from standing
+    (state 45), then the four corners swing and the robot falls.  One corner leg retracting
+    instead still falls and earns -1 for a retraction too long."""
+    plant.reset()
+    assert plant.step((R, P, R, R, P, R)).state == 0b101101 == 45
+    acts = [P, R, P, P, R, P]
+    acts[corner - 1] = R
+    it = plant.step(acts)
+    assert it.fell and it.rewards[corner - 1] == -1.0

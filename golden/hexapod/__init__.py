@@ -2,6 +2,9 @@
 
 :mod:`.geometry` (the facts the models and the MuJoCo robot share: Table 11's links, the
 body, the leg numbering of Fig. 1 and Table 5, joint axes), :mod:`.ik` (coxa-femur-tibia
-inverse and forward kinematics, float), :mod:`.gait` (the open-loop tripod gait, float).
+inverse and forward kinematics, float), :mod:`.gait` (the open-loop tripod gait, float),
+:mod:`.learning` (the distributed per-leg learner of Algorithms 1-2 and Table 10's rewards,
+float and bit-true, on :mod:`gaitcore.golden.learner`), :mod:`.leg_motion` (a leg's foot
+path for a protraction or retraction), :mod:`.stability` (the support polygon, Fig. 8).
 Our reading of the paper: docs/hexapod.md.
 """

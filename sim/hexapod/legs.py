@@ -77,7 +77,7 @@ class LegEpisodeConfig:
         Fallen when the body origin is lower than this above the floor (m), [0, 0.5].
     min_margin : float
         Fallen when the centre of gravity is less than this inside the support polygon of
-        the retracting feet (m), [-0.5, 0.5].
+        the retracting feet (m), [-0.5, 0.5]; ``-inf`` turns the support test off.
     limits : RetractionLimits
         Table 10's minimum and maximum retraction, in iterations.
     """
@@ -97,7 +97,8 @@ class LegEpisodeConfig:
         check_range("LegEpisodeConfig.fall_tilt", self.fall_tilt, 0.0, math.pi / 2,
                     lo_open=True, unit="rad")
         check_range("LegEpisodeConfig.fall_height", self.fall_height, 0.0, 0.5, unit="m")
-        check_range("LegEpisodeConfig.min_margin", self.min_margin, -0.5, 0.5, unit="m")
+        if self.min_margin != -math.inf:
+            check_range("LegEpisodeConfig.min_margin", self.min_margin, -0.5, 0.5, unit="m")
         if not isinstance(self.limits, RetractionLimits):
             raise ValueError(f"LegEpisodeConfig.limits must be a RetractionLimits, "
                              f"got {self.limits!r}")
@@ -262,12 +263,6 @@ class EpisodeRecord:
     fell: np.ndarray
     states: np.ndarray
     poses: np.ndarray
-
-    def summary(self) -> dict:
-        n = len(self.fell)
-        return {"iterations": n, "falls": int(self.fell.sum()),
-                "reward_per_leg_iteration": float(self.rewards.mean()) if n else 0.0,
-                "protraction_share": float((self.actions == PROTRACTION).mean()) if n else 0.0}
 
 
 def run_iterations(plant: LegPlant, n: int, learners: LegLearners | None = None, *,
