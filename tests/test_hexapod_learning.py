@@ -4,6 +4,7 @@ stability and the leg level on the MuJoCo hexapod (sim/hexapod/legs.py)."""
 import numpy as np
 import pytest
 
+from gaitcore.cosim.verify.learner import expected, param_ops, run_amaranth
 from gaitcore.golden.hexapod.gait import DEFAULT_GAIT, TripodGait, foot_offsets
 from gaitcore.golden.hexapod.leg_motion import foot_offset
 from gaitcore.golden.hexapod.learning import (
@@ -333,3 +334,45 @@ def test_the_middle_legs_trap_no_single_corner_leg_escapes_it(plant, corner):
     acts[corner - 1] = R
     it = plant.step(acts)
     assert it.fell and it.rewards[corner - 1] == -1.0
+
+
+class _Recorder:
+    """One agent's calls, as the learner core's scenario operations."""
+
+    def __init__(self, inner):
+        self.inner, self.ops = inner, []
+
+    def act(self, s):
+        self.ops.append(("act", int(s)))
+        return self.inner.act(s)
+
+    def update(self, x):
+        self.ops.append(("exp", x))
+        self.inner.update(x)
+
+    def restart_timer(self):
+        self.ops.append(("restart",))
+        self.inner.restart_timer()
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+
+@pytest.mark.parametrize("algorithm", [Algorithm.WATKINS, Algorithm.SARSA_LAMBDA])
+def test_the_learner_core_computes_the_bit_true_agents_of_a_mujoco_run(plant, algorithm):
+    """Legs 1 and 2's calls in 120 iterations of closed-loop learning, replayed into the
+    Amaranth learner core (hdl/learner, 64 states, 2 actions): every action and the final
+    table equal the bit-true agent's."""
+    params = LearnerParams(**{**LEG_PARAMS.__dict__, "algorithm": algorithm})
+    ll = LegLearners(params, seed=2)
+    ll.agents = [_Recorder(ag) for ag in ll.agents]
+    plant.reset()
+    rec = run_iterations(plant, 120, ll)
+    assert rec.fell.any() and (rec.rewards == 10.0).any()
+    for j in (0, 1):
+        ops = param_ops(params, seed=ll.seeds[j]) + ll.agents[j].ops
+        answers, table, _ = expected(ll.config, ops)
+        np.testing.assert_array_equal(table, ll.agents[j].q)
+        out = run_amaranth(ll.config, ops, arch="pipelined")
+        assert out.answers == answers
+        np.testing.assert_array_equal(out.table, table)
