@@ -19,8 +19,7 @@ holds what paper 003 adds on top of it (our reading, docs/hexapod.md "Learning")
 * **Algorithms** (:class:`~gaitcore.golden.learner.Algorithm`): ``WATKINS`` is Algorithm 1
   with eq. 6-8's traces (Watkins Q(lambda): traces cut when the next action is not greedy),
   ``SARSA_LAMBDA`` Algorithm 2 with them; accumulating traces (``e <- gamma lambda e + 1``)
-  by default, as eq. 6 writes them.  One-step ``Q`` and ``SARSA`` run too (lambda = 0
-  makes the trace variants equal to them but for rounding).
+  by default, as eq. 6 writes them.  One-step ``Q`` and ``SARSA`` run too.
 * a **fall** is terminal for every agent (the robot is reset, Algorithms 1-2 line 9-10, so
   no next state follows from the action): no bootstrap, traces cut.
 """
@@ -222,7 +221,6 @@ class LegLearners:
             self.agents = [LearnerFloat(config, params, s, traces=traces) for s in self.seeds]
         self.state: int | None = None
         self.actions: tuple[int, ...] | None = None
-        self.explored: tuple[bool, ...] = (False,) * len(LEGS)
 
     @property
     def tables(self) -> np.ndarray:
@@ -233,14 +231,6 @@ class LegLearners:
         """The six Q-tables in reward units."""
         t = self.tables
         return REWARD_FMT.to_float(t) if self.bit_true else t
-
-    def set_params(self, params: LearnerParams) -> None:
-        """New run-time parameters for all six agents (e.g. epsilon 0 to evaluate)."""
-        if not isinstance(params, LearnerParams):
-            raise ValueError(f"params must be a LearnerParams, got {params!r}")
-        self.params = params
-        for ag in self.agents:
-            ag.set_params(params)
 
     def greedy(self, state: int) -> tuple[int, ...]:
         """Each leg's greedy action in ``state`` (no exploration, no LFSR draw)."""
@@ -256,9 +246,7 @@ class LegLearners:
         return int(REWARD_FMT.to_int(float(r)))
 
     def _act(self, s: int) -> tuple[int, ...]:
-        picks = [ag.act(s) for ag in self.agents]
-        self.explored = tuple(e for _, e in picks)
-        return tuple(a for a, _ in picks)
+        return tuple(ag.act(s)[0] for ag in self.agents)
 
     def begin(self, state: int = ALL_GROUND) -> tuple[int, ...]:
         """An episode begins in ``state``: traces emptied, first actions chosen."""
