@@ -57,10 +57,12 @@ def configure(parser) -> None:
                    help="training iterations per run, a multiple of 10 (default 2000)")
     n.add_argument("--eval-iterations", type=int, default=40,
                    help="greedy walk after training (default 40)")
-    for name, default in (("alpha", LEG_PARAMS.alpha), ("gamma", LEG_PARAMS.gamma),
-                          ("lam", LEG_PARAMS.lam), ("epsilon", LEG_PARAMS.epsilon)):
+    for name, what, default in (("alpha", "learning rate", LEG_PARAMS.alpha),
+                                ("gamma", "discount factor", LEG_PARAMS.gamma),
+                                ("lam", "trace decay lambda", LEG_PARAMS.lam),
+                                ("epsilon", "exploration rate", LEG_PARAMS.epsilon)):
         n.add_argument(f"--{name}", type=float, default=default,
-                       help=f"{name} in [0, 1] (default {default})")
+                       help=f"{what}, in [0, 1] (default {default})")
     n.add_argument("--float", action="store_true",
                    help="the float learner instead of the bit-true one (default bit-true)")
     for p in (g, w, n):

@@ -58,8 +58,8 @@ PENALTY = -1.0
 LEG_CONFIG = LearnerConfig(n_states=N_STATES, n_actions=N_ACTIONS, max_traces=16, tick_hz=100)
 #: Our default settings: Algorithm 1 (Watkins Q(lambda)) with eq. 6's accumulating traces,
 #: gamma and lambda of the paper's best sets (Tables 12-13: 0.9, 0.9); alpha 0.2 and
-#: epsilon 0.1 (never given) chosen by measurement (docs/hexapod.md, "Learning").
-LEG_PARAMS = LearnerParams(alpha=0.2, gamma=0.9, lam=0.9, epsilon=0.1,
+#: epsilon 0.2 (never given) chosen by measurement (docs/hexapod.md, "Learning").
+LEG_PARAMS = LearnerParams(alpha=0.2, gamma=0.9, lam=0.9, epsilon=0.2,
                            algorithm=Algorithm.WATKINS, trace_mode=TraceMode.ACCUMULATING)
 
 
