@@ -8,8 +8,9 @@ Importing this package registers every Gymnasium environment of gaitcore (:data:
 as Gymnasium's plugin packages do, so ``import gymnasium as gym, gaitcore;
 gym.register_envs(gaitcore); gym.make("gaitcore/StraightWalk-v0")`` works, and so does the
 ``"gaitcore:gaitcore/StraightWalk-v0"`` form (Gymnasium imports ``gaitcore`` first), which a
-worker process that never imported gaitcore needs.  Registration is by entry point string:
-MuJoCo and the robot load only when an environment is made.
+worker process that never imported gaitcore needs; likewise ``gaitcore/HexapodLegs-v0``,
+paper 003's six hexapod legs as one agent.  Registration is by entry point string: MuJoCo
+and the robot load only when an environment is made.
 """
 
 import gymnasium

@@ -1,10 +1,13 @@
-"""``gaitcore hexapod gait|walk``: the figures and the walk's JSON."""
+"""``gaitcore hexapod gait|walk|learn``: the figures, the walk's JSON, the leg learning runs."""
 
+import argparse
 import json
+from pathlib import Path
 
 import pytest
 
 from gaitcore.cli import main
+from gaitcore.commands import hexapod
 from gaitcore.golden.hexapod.gait import DEFAULT_GAIT
 
 
@@ -48,3 +51,38 @@ def test_learn_writes_runs_and_baselines(tmp_path, capsys):
 def test_learn_bad_iterations_is_refused(tmp_path, capsys):
     assert main(["hexapod", "learn", "--out", str(tmp_path), "--iterations", "15"]) != 0
     assert "iterations" in capsys.readouterr().err
+
+
+RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results" / "hexapod" / "legs"
+DOC = Path(__file__).resolve().parents[1] / "docs" / "hexapod.md"
+
+
+def _doc_figures(summary: dict) -> list[str]:
+    n = summary["runs"]
+    return [f"{round(summary['tripod_share'] * n)} / {n}",
+            f"{round(summary['no_fall_share'] * n)} / {n}",
+            f"{summary['greedy_reward_mean']:.2f} ± {summary['greedy_reward_sd']:.2f}"]
+
+
+@pytest.mark.parametrize("name, argv", [
+    ("default.json", []),
+    ("eps01.json", ["--epsilon", "0.1"]),
+    ("alpha005.json", ["--alpha", "0.05", "--epsilon", "0.1", "--seeds", "5"]),
+])
+def test_the_documented_leg_learning_runs_are_the_committed_files(name, argv):
+    """docs/hexapod.md's tables quote these files, and each file holds what its command's
+    settings are."""
+    parser = argparse.ArgumentParser()
+    hexapod.configure(parser)
+    args = parser.parse_args(["learn", "--out", "x", *argv])
+    got = json.loads((RESULTS / name).read_text())
+    doc = DOC.read_text()
+    assert list(got["settings"]) == args.algorithm
+    for s in got["settings"].values():
+        assert (s["alpha"], s["gamma"], s["lambda"], s["epsilon"]) == (
+            args.alpha, args.gamma, args.lam, args.epsilon)
+        assert (s["iterations"], s["eval_iterations"], s["bit_true"]) == (
+            args.iterations, args.eval_iterations, not args.float)
+        assert [r["seed"] for r in s["runs"]] == list(range(args.seeds))
+        for fig in _doc_figures(s["summary"]):
+            assert fig in doc, (name, fig)
