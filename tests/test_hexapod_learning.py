@@ -245,6 +245,9 @@ def test_eighteen_of_64_configurations_are_stable_as_the_paper_counts():
     assert len(st) == 18
     assert 0b010101 in st and 0b101010 in st and ALL_GROUND in st
     assert 0b111000 not in st      # the right side (legs 1-3) all lifted
+    # alternating, each set of legs stands while the other swings: only the two tripods
+    # have both halves stable, so the tripod is the agents' joint optimum (docs)
+    assert [s for s in st if ALL_GROUND - s in st] == [0b010101, 0b101010]
     # the diagonal (legs 3, 4) passes through the centre: marginal, not stable
     feet = neutral_feet_xy()
     assert support_margin(feet[[2, 3]], (0, 0)) == pytest.approx(0.0, abs=1e-12)
