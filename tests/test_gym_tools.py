@@ -59,7 +59,7 @@ def test_import_gaitcore_registers_the_env_and_loads_no_mujoco(tmp_path):
         env.close()
     """, tmp_path)
     ids, made = out.splitlines()
-    assert ids == "['gaitcore/StraightWalk-v0']"
+    assert ids == "['gaitcore/HexapodLegs-v0', 'gaitcore/StraightWalk-v0']"
     assert made == "StraightWalkEnv Discrete(60) Discrete(9)"
 
 
