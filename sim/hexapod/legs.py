@@ -23,12 +23,13 @@ the 64 configurations hold the body (:func:`~gaitcore.golden.hexapod.stability.
 stable_configurations`), the paper's count.  The iteration stops at the fall.  Table
 10 gives its -1 to the legs that protracted in it (the ones that lifted and let the body
 tip), after which the robot is **reset** in place: set down standing (every foot at
-neutral, the ``home`` angles) where its body was, facing as it did, and left to settle
-(Algorithms 1-2: "reset to any stable configuration").
+neutral, the ``home`` angles) with its body over where its centre of gravity was, facing
+as it did, and left to settle (Algorithms 1-2: "reset to any stable configuration").
 
-:class:`LegPlant` is the robot and this logic; :func:`run_iterations` is Algorithms 1-2's
-inner loop with a :class:`~gaitcore.golden.hexapod.learning.LegLearners` (or a fixed
-policy), used by the tests and by the PettingZoo / Gymnasium environments of :mod:`.env`.
+:class:`LegPlant` is the robot and this logic (the environments of :mod:`.env` step it);
+:func:`run_iterations` is Algorithms 1-2's inner loop on it with a
+:class:`~gaitcore.golden.hexapod.learning.LegLearners` (or a fixed policy), for the tests
+and :mod:`gaitcore.cosim.experiments.hexapod_legs`.
 """
 
 from __future__ import annotations
@@ -220,7 +221,8 @@ class LegPlant:
         self.state = ALL_GROUND
 
     def _targets(self, dx: np.ndarray, dz: np.ndarray) -> np.ndarray:
-        return self._neutral + self._forward * dx[:, None] + np.array([0.0, 0.0, 1.0]) * dz[:, None]
+        up = np.array([0.0, 0.0, 1.0])
+        return self._neutral + self._forward * dx[:, None] + up * dz[:, None]
 
     # -- one iteration ------------------------------------------------------------------
 
