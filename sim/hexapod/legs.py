@@ -29,7 +29,7 @@ as it did, and left to settle (Algorithms 1-2: "reset to any stable configuratio
 :class:`LegPlant` is the robot and this logic (the environments of :mod:`.env` step it);
 :func:`run_iterations` is Algorithms 1-2's inner loop on it with a
 :class:`~gaitcore.golden.hexapod.learning.LegLearners` (or a fixed policy), for the tests
-and :mod:`gaitcore.cosim.experiments.hexapod_legs`.
+and the learning experiment (`gaitcore hexapod learn`).
 """
 
 from __future__ import annotations
