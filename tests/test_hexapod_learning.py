@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from gaitcore.cosim.verify.learner import expected, param_ops, run_amaranth
+from gaitcore.hdl.learner import ARCHS
 from gaitcore.golden.hexapod.gait import DEFAULT_GAIT, TripodGait, foot_offsets
 from gaitcore.golden.hexapod.leg_motion import foot_offset
 from gaitcore.golden.hexapod.learning import (
@@ -362,11 +363,13 @@ class _Recorder:
         return getattr(self.inner, name)
 
 
+@pytest.mark.parametrize("arch", ARCHS)
 @pytest.mark.parametrize("algorithm", [Algorithm.WATKINS, Algorithm.SARSA_LAMBDA])
-def test_the_learner_core_computes_the_bit_true_agents_of_a_mujoco_run(plant, algorithm):
+def test_the_learner_core_computes_the_bit_true_agents_of_a_mujoco_run(plant, algorithm,
+                                                                       arch):
     """Legs 1 and 2's calls in 120 iterations of closed-loop learning, replayed into the
-    Amaranth learner core (hdl/learner, 64 states, 2 actions): every action and the final
-    table equal the bit-true agent's."""
+    Amaranth learner core (hdl/learner, both architectures, 64 states, 2 actions): every
+    action and the final table equal the bit-true agent's."""
     params = LearnerParams(**{**LEG_PARAMS.__dict__, "algorithm": algorithm})
     ll = LegLearners(params, seed=2)
     ll.agents = [_Recorder(ag) for ag in ll.agents]
@@ -377,6 +380,6 @@ def test_the_learner_core_computes_the_bit_true_agents_of_a_mujoco_run(plant, al
         ops = param_ops(params, seed=ll.seeds[j]) + ll.agents[j].ops
         answers, table, _ = expected(ll.config, ops)
         np.testing.assert_array_equal(table, ll.agents[j].q)
-        out = run_amaranth(ll.config, ops, arch="pipelined")
+        out = run_amaranth(ll.config, ops, arch=arch)
         assert out.answers == answers
         np.testing.assert_array_equal(out.table, table)
