@@ -76,7 +76,7 @@ def test_each_documented_run_is_its_preset(tmp_path, folder, preset):
 #: docs/results.md's --out of each train command -> the folder of what it measured.
 DOCUMENTED = {"runs/default": "default", "runs/seed1": "seed1",
               "runs/q3": "first_protocol/default", "runs/q3_seed1": "first_protocol/seed1",
-              "runs/v300": "default"}
+              "runs/v300": "default", "runs/f300": "default"}
 
 
 def test_the_commands_of_docs_results_run_what_they_report():
