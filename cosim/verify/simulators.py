@@ -204,14 +204,14 @@ def icarus_time_zero(v_path) -> Path:
 
 
 def wrap_toplevel(v_path, suffix: str, *, inner: tuple[str, ...] = (), body: tuple[str, ...],
-                  connect=None, toplevel: str = TOPLEVEL) -> Path:
+                  connect=None, needs: tuple[str, ...] = (), toplevel: str = TOPLEVEL) -> Path:
     """A copy of the Verilog (``<name>_<suffix>.v``) whose toplevel ``toplevel`` becomes
     module ``<toplevel>_core`` inside a wrapper of the old name.
 
     The wrapper has the core's ports except ``inner`` (signals it makes itself in ``body``,
     its lines of Verilog); ``connect(port)`` names what drives each core port (default:
-    the wrapper's signal of the same name).  A copy whose text is unchanged is not
-    rewritten.
+    the wrapper's signal of the same name); ``needs`` are ports ``body`` reads, which the
+    core must have.  A copy whose text is unchanged is not rewritten.
     """
     v_path = Path(v_path)
     text = v_path.read_text()
@@ -219,7 +219,7 @@ def wrap_toplevel(v_path, suffix: str, *, inner: tuple[str, ...] = (), body: tup
     if head is None:
         raise ValueError(f"{v_path}: no module {toplevel}")
     ports = [p.strip() for p in head.group(1).split(",")]
-    for name in inner:
+    for name in (*inner, *needs):
         if name not in ports:
             raise ValueError(f"{v_path}: module {toplevel} has no {name} port")
     decls = [ln for ln in head.group(2).splitlines()

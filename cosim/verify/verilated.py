@@ -32,7 +32,6 @@ import ctypes
 import hashlib
 import json
 import os
-import re
 import shutil
 import subprocess
 import time
@@ -64,12 +63,8 @@ def registered_reset(v_path, toplevel: str = simulators.TOPLEVEL) -> Path:
     """A copy of the Verilog (``<name>_rr.v``) whose toplevel registers ``rst`` once
     before the core (renamed ``<toplevel>_core``) sees it; the register starts at 1, so
     the core is in reset from the first edge."""
-    text = Path(v_path).read_text()
-    head = re.search(rf"^module {toplevel}\((.*?)\);", text, re.M)
-    if head is not None and not {"clk", "rst"} <= {p.strip() for p in head.group(1).split(",")}:
-        raise ValueError(f"{v_path}: module {toplevel} needs clk and rst ports")
     return simulators.wrap_toplevel(
-        v_path, "rr", toplevel=toplevel,
+        v_path, "rr", toplevel=toplevel, needs=("clk", "rst"),
         body=("  reg rst_q = 1'b1;", "  always @(posedge clk) rst_q <= rst;"),
         connect=lambda port: "rst_q" if port == "rst" else port)
 
