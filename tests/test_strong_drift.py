@@ -1,0 +1,73 @@
+"""Issue 19's strong-drift family: the committed configs are the script's draw, within the
+issue's bounds, and a re-run untrained walk gives the recorded figures."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from gaitcore.sim.humanoid.instances import ROBOTS_DIR, load_config
+
+ROOT = Path(__file__).resolve().parents[1]
+FAMILY_DIR = ROBOTS_DIR / "strong_drift"
+RECORD = ROOT / "docs" / "results" / "strong_drift" / "untrained.json"
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location(
+        "strong_drift_family", ROOT / "scripts" / "strong_drift_family.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def record():
+    return json.loads(RECORD.read_text())
+
+
+def test_family_is_the_first_ten_qualifying_candidates(record):
+    fam = _script()
+    files = sorted(FAMILY_DIR.glob("*.toml"))
+    assert len(files) == 10
+    kept = [c for c in record["candidates"] if c["rejected"] is None]
+    assert [c["name"] for c in kept] == record["family"]
+    assert sorted(f"s{c['seed']}.toml" for c in kept) == sorted(f.name for f in files)
+    # Every candidate before the last kept one was tried, in order, and judged by the rule.
+    assert [c["seed"] for c in record["candidates"]] == list(range(len(record["candidates"])))
+    for c in record["candidates"]:
+        assert fam.verdict(c["walks"]) == c["rejected"]
+        assert fam.candidate(c["seed"]) == {k: c[k] for k in ("name", "seed", "offsets",
+                                                              "weak", "factor")}
+
+
+@pytest.mark.parametrize("path", sorted(FAMILY_DIR.glob("*.toml")), ids=lambda p: p.stem)
+def test_config_is_the_draw_within_the_issues_bounds(path):
+    fam = _script()
+    d = tomllib.loads(path.read_text())
+    c = fam.candidate(d["seed"])
+    assert path.read_text() == fam.to_toml(c)
+    offs = d["calibration"]["offsets"]
+    assert set(offs) == {f"{s}_{k}" for s in ("left", "right")
+                         for k in ("hip_yaw", "hip_pitch", "knee", "ankle_roll")}
+    assert all(abs(v) <= 0.05 for v in offs.values())
+    gains = d["asymmetry"]
+    assert len(gains) == 1 and 0.85 <= next(iter(gains.values())) <= 1.0
+    # Loadable by name, as `gaitcore train --robot strong_drift/sK` does.
+    cfg = load_config(f"strong_drift/{path.stem}")
+    assert cfg.offsets == offs
+
+
+def test_rerun_walk_gives_the_recorded_figures(record):
+    """The untrained walk is deterministic: one robot's first walk, run again, equals the
+    record, and it is strong drift by the rule (no fall; turn or offset over the bound)."""
+    fam = _script()
+    c = next(c for c in record["candidates"] if c["name"] == record["family"][-1])
+    walks = fam.untrained_walks(fam.candidate(c["seed"]))
+    assert walks == c["walks"]
+    assert fam.verdict(walks) is None
+    assert all(abs(w["turn_deg"]) > 45 or w["max_lateral_m"] > 0.8 for w in walks)
