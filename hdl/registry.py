@@ -24,6 +24,7 @@ CORES: dict[str, str] = {
     "learner": "gaitcore.hdl.learner:default_core",
     "learner_sequential": "gaitcore.hdl.learner:sequential_core",
     "pitch": "gaitcore.hdl.pitch:default_core",
+    "lwpr": "gaitcore.hdl.lwpr:default_core",
 }
 
 

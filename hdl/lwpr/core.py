@@ -1,0 +1,190 @@
+"""The LWPR core: the command stream, the sequencer over the fields, the final division.
+
+The sequencer runs :func:`gaitcore.hdl.lwpr.program.command`'s order: the prologue, then
+per field the kernel and, for a field taking part, its share of the prediction; the
+weighted mean by the divider (0 with no field taking part); the result offered on ``o``;
+for an update then every field taking part updated, and the new field made (or the
+input refused and counted).
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Module, Signal, unsigned
+from amaranth.lib import data, stream, wiring
+from amaranth.lib.wiring import In, Out
+
+from gaitcore.golden.lwpr import LwprConfig
+from gaitcore.golden.lwpr_bittrue import ACC_DEN, ACC_NUM, MAX_FIELDS, X, Y
+
+from ..divider import Divider
+from ..fixed import shape
+from .datapath import Datapath
+from .program import Program
+
+__all__ = ["Lwpr", "OP_PREDICT", "OP_UPDATE", "REFUSED_WIDTH"]
+
+OP_PREDICT = 0
+OP_UPDATE = 1
+#: The refusal counter's width (it saturates).
+REFUSED_WIDTH = 32
+
+
+class Lwpr(wiring.Component):
+    """LWPR, bit for bit :class:`gaitcore.golden.lwpr_bittrue.LwprBitTrue`.
+
+    Parameters
+    ----------
+    config : LwprConfig
+        The learner's settings; ``n_in`` 1..3 (the square root's radicand), ``max_fields``
+        1..255, ``init_d`` and ``w_cutoff`` as the bit-true model accepts them.
+
+    Members
+    -------
+    i : In(stream.Signature(StructLayout{op, x, y}))
+        A command: ``op`` :data:`OP_PREDICT` (``y`` ignored) or :data:`OP_UPDATE`;
+        ``x`` ``n_in`` words of lwpr_x, ``y`` lwpr_y.
+    o : Out(stream.Signature(StructLayout{y}))
+        Per command, the prediction at ``x`` (for an update, before it).
+    n_fields : Out(range(max_fields + 1))
+        Fields in use.
+    refused : Out(REFUSED_WIDTH)
+        Inputs that would have made a field with all in use (saturating).
+    """
+
+    def __init__(self, config: LwprConfig = LwprConfig()):
+        if not isinstance(config, LwprConfig):
+            raise TypeError(f"config must be an LwprConfig, got {config!r}")
+        if not 1 <= config.n_in <= 3:
+            raise ValueError(f"config.n_in must be in [1, 3] for the core (u . u fits the "
+                             f"60-bit square root), got {config.n_in}")
+        if not 1 <= config.max_fields <= MAX_FIELDS:
+            raise ValueError(f"config.max_fields must be in [1, {MAX_FIELDS}], got "
+                             f"{config.max_fields}")
+        self._cfg = config
+        self._prog = Program(config)
+        super().__init__({
+            "i": In(stream.Signature(data.StructLayout({
+                "op": unsigned(1), "x": data.ArrayLayout(shape(X), config.n_in),
+                "y": shape(Y)}))),
+            "o": Out(stream.Signature(data.StructLayout({"y": shape(Y)}))),
+            "n_fields": Out(range(config.max_fields + 1)),
+            "refused": Out(REFUSED_WIDTH),
+        })
+
+    @property
+    def config(self) -> LwprConfig:
+        return self._cfg
+
+    @property
+    def program(self) -> Program:
+        return self._prog
+
+    def elaborate(self, platform):
+        m = Module()
+        cfg, prog, codes = self._cfg, self._prog, self._prog.codes
+        m.submodules.dp = dp = Datapath(prog, cfg.max_fields)
+        m.submodules.mean = mean = Divider(ACC_NUM, ACC_DEN, Y)
+
+        op = Signal()
+        k = Signal(range(cfg.max_fields + 1))
+        active = Signal(cfg.max_fields)
+        gen = Signal()
+        den = Signal(shape(ACC_DEN))
+        result = Signal(shape(Y))
+        n_fields = Signal(range(cfg.max_fields + 1))
+        refused = Signal(REFUSED_WIDTH)
+        m.d.comb += [self.n_fields.eq(n_fields), self.refused.eq(refused),
+                     dp.field.eq(k), mean.i.payload.num.eq(dp.num),
+                     mean.i.payload.den.eq(den), mean.o.ready.eq(1)]
+
+        with m.If(self.o.valid & self.o.ready):
+            m.d.sync += self.o.valid.eq(0)
+
+        def call(routine, then):
+            m.d.comb += [dp.start.eq(1), dp.entry.eq(prog.entry[routine])]
+            m.next = then
+
+        with m.FSM():
+            with m.State("IDLE"):
+                m.d.comb += self.i.ready.eq(1)
+                with m.If(self.i.valid):
+                    p = self.i.payload
+                    m.d.sync += [op.eq(p.op), dp.x.eq(p.x), dp.y.eq(p.y), k.eq(0),
+                                 active.eq(0), gen.eq(0), den.eq(0)]
+                    m.d.comb += dp.clear.eq(1)
+                    m.next = "PROLOGUE"
+            with m.State("PROLOGUE"):
+                call("prologue", "PROLOGUE_WAIT")
+            with m.State("PROLOGUE_WAIT"):
+                with m.If(dp.done):
+                    m.next = "KERNEL"
+            with m.State("KERNEL"):
+                with m.If(k == n_fields):
+                    m.next = "MEAN"
+                with m.Else():
+                    call("kernel", "KERNEL_WAIT")
+            with m.State("KERNEL_WAIT"):
+                with m.If(dp.done):
+                    with m.If(dp.w > codes.w_gen):
+                        m.d.sync += gen.eq(1)
+                    with m.If(dp.w > codes.w_cutoff):
+                        m.d.sync += [den.eq(den + dp.w), active.bit_select(k, 1).eq(1)]
+                        m.next = "PREDICT"
+                    with m.Else():
+                        m.d.sync += k.eq(k + 1)
+                        m.next = "KERNEL"
+            with m.State("PREDICT"):
+                call("predict", "PREDICT_WAIT")
+            with m.State("PREDICT_WAIT"):
+                with m.If(dp.done):
+                    m.d.sync += k.eq(k + 1)
+                    m.next = "KERNEL"
+            with m.State("MEAN"):
+                with m.If(den == 0):
+                    m.d.sync += result.eq(0)
+                    m.next = "OUT"
+                with m.Else():
+                    m.d.comb += mean.i.valid.eq(1)
+                    with m.If(mean.i.ready):
+                        m.next = "MEAN_WAIT"
+            with m.State("MEAN_WAIT"):
+                with m.If(mean.o.valid):
+                    m.d.sync += result.eq(mean.o.payload.q)
+                    m.next = "OUT"
+            with m.State("OUT"):
+                with m.If(~self.o.valid | self.o.ready):
+                    m.d.sync += [self.o.payload.y.eq(result), self.o.valid.eq(1), k.eq(0)]
+                    with m.If(op == OP_UPDATE):
+                        m.next = "UPDATE"
+                    with m.Else():
+                        m.next = "IDLE"
+            with m.State("UPDATE"):
+                with m.If(k == n_fields):
+                    m.next = "CREATE"
+                with m.Elif(active.bit_select(k, 1)):
+                    call("update", "UPDATE_WAIT")
+                with m.Else():
+                    m.d.sync += k.eq(k + 1)
+            with m.State("UPDATE_WAIT"):
+                with m.If(dp.done):
+                    m.d.sync += k.eq(k + 1)
+                    m.next = "UPDATE"
+            with m.State("CREATE"):
+                with m.If(gen):
+                    m.next = "IDLE"
+                with m.Elif(n_fields == cfg.max_fields):
+                    with m.If(refused != (1 << REFUSED_WIDTH) - 1):
+                        m.d.sync += refused.eq(refused + 1)
+                    m.next = "IDLE"
+                with m.Else():
+                    call("create", "CREATE_WAIT")
+            with m.State("CREATE_WAIT"):
+                with m.If(dp.done):
+                    m.next = "LEARN_NEW"
+            with m.State("LEARN_NEW"):
+                call("update", "LEARN_NEW_WAIT")
+            with m.State("LEARN_NEW_WAIT"):
+                with m.If(dp.done):
+                    m.d.sync += n_fields.eq(n_fields + 1)
+                    m.next = "IDLE"
+        return m
