@@ -1,0 +1,210 @@
+"""The LWPR core (hdl/lwpr/) equals the bit-true LwprBitTrue bit for bit: its microprogram
+in Python on long traces (every field's words compared), the core on the Amaranth simulator
+(random commands over the whole code range with the rails, a balance trace to max_fields and
+refusals, the status outputs, output stalls), its Verilog on Icarus and Verilator at the
+same clocks; and its clocks against the plan of golden/lwpr_bittrue.py."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from amaranth.sim import Simulator
+
+from gaitcore.cosim.bench.lwpr import balance_config, balance_trace
+from gaitcore.cosim.verify.harness import StreamCase, run_amaranth, run_backends
+from gaitcore.golden.lwpr import LwprConfig
+from gaitcore.golden.lwpr_bittrue import X, Y, LwprBitTrue, plan_clocks
+from gaitcore.hdl.lwpr import OP_PREDICT, OP_UPDATE, Lwpr, default_core
+from gaitcore.hdl.lwpr.program import Machine, Program, command
+
+IDLE = 200_000     # clocks without a transfer before the harness calls it a deadlock
+
+
+def rails_and_random(rng, n, n_in=3):
+    """Commands over every code of x and y, the rails included."""
+    cmds = []
+    for _ in range(n):
+        pick = lambda fmt: int(rng.choice([fmt.min_int, fmt.max_int, 0,
+                                           int(rng.integers(fmt.min_int, fmt.max_int + 1))]))
+        x = [pick(X) for _ in range(n_in)]
+        cmds.append((OP_UPDATE if rng.random() < 0.7 else OP_PREDICT, x, pick(Y)))
+    return cmds
+
+
+def near(rng, cmds, scale):
+    """Each command followed by a predict near its x (the map read back after it)."""
+    out = []
+    for op, x, y in cmds:
+        out.append((op, x, y))
+        out.append((OP_PREDICT, [int(np.clip(v + rng.integers(-scale, scale + 1),
+                                             X.min_int, X.max_int)) for v in x], 0))
+    return out
+
+
+def balance_commands(seed, n, stride):
+    cfg = balance_config()
+    m = LwprBitTrue(cfg)
+    cmds = []
+    for x in balance_trace(seed)[::stride][:n]:
+        code = m.encode(x)
+        cmds.append((OP_UPDATE, code, Y.to_int(np.clip(3 * np.tanh(4 * x[0] + x[1]), -4, 4))))
+    return cmds
+
+
+def model_run(cfg, cmds):
+    """Expected outputs, and per command the plan's clocks and the state after it."""
+    m = LwprBitTrue(cfg)
+    outs, plans, states = [], [], []
+    for op, x, y in cmds:
+        before = m.ops.copy()
+        outs.append(m.update(x, y) if op == OP_UPDATE else m.predict(x))
+        plans.append(plan_clocks(m.ops - before))
+        states.append((len(m.fields), m.refused))
+    return outs, plans, states, m
+
+
+def case_of(name, cfg, cmds):
+    outs, _, _, _ = model_run(cfg, cmds)
+    ins = [{"op": op, "x": {str(j): v for j, v in enumerate(x)}, "y": y} for op, x, y in cmds]
+    return StreamCase(name, lambda: Lwpr(cfg), ins, [{"y": v} for v in outs])
+
+
+# --- the microprogram, in Python, against the model (no simulator: long traces) ----------
+
+def field_words(prog, mach, k):
+    f = mach.fields[k]
+    return {"c": [f[r.slot] for r in prog.c], "g": f[prog.g.slot], "W": f[prog.W.slot],
+            "x0": [f[r.slot] for r in prog.x0], "b0": f[prog.b0.slot],
+            "u": [[f[r.slot] for r in row] for row in prog.u],
+            "ss": [f[r.slot] for r in prog.ss], "sr": [f[r.slot] for r in prog.sr],
+            "sz": [[f[r.slot] for r in row] for row in prog.sz],
+            "u_hat": [[f[r.slot] for r in row] for row in prog.uh],
+            "beta": [f[r.slot] for r in prog.beta],
+            "p": [[f[r.slot] for r in row] for row in prog.p]}
+
+
+def model_words(fc):
+    return {k: getattr(fc, k) for k in ("c", "g", "W", "x0", "b0", "u", "ss", "sr", "sz",
+                                        "u_hat", "beta", "p")}
+
+
+@pytest.mark.parametrize("kind", ["balance", "rails"])
+def test_program_equals_the_model_word_for_word(kind):
+    rng = np.random.default_rng(7)
+    if kind == "balance":
+        cfg = dataclasses.replace(balance_config(), max_fields=5)
+        cmds = near(rng, balance_commands(3, 400, 6), 300)
+    else:
+        cfg = LwprConfig(n_in=3, max_fields=4, init_d=(1.0, 4.0, 25.0))
+        cmds = near(rng, rails_and_random(rng, 150), 3000)
+    prog = Program(cfg)
+    mach, m = Machine(prog), LwprBitTrue(cfg)
+    for k, (op, x, y) in enumerate(cmds):
+        want = m.update(x, y) if op == OP_UPDATE else m.predict(x)
+        assert command(mach, "update" if op == OP_UPDATE else "predict", x, y) == want, k
+        assert len(mach.fields) == len(m.fields) and mach.refused == m.refused
+        if op == OP_UPDATE:
+            for j, fc in enumerate(m.fields):
+                assert field_words(prog, mach, j) == model_words(fc), (k, j)
+    # the trace reached max_fields and refused inputs
+    assert len(m.fields) == cfg.max_fields and m.refused > 0
+
+
+# --- the core on the Amaranth simulator --------------------------------------------------
+
+def test_core_on_rails_and_random_words_with_stalls():
+    """(a), (c), (d): updates and predicts over the whole code range, each followed by a
+    predict nearby; the output stalled at random."""
+    rng = np.random.default_rng(1)
+    cfg = LwprConfig(n_in=3, max_fields=2, init_d=(1.0, 4.0, 25.0))
+    cmds = near(rng, rails_and_random(rng, 5), 3000)
+    case = case_of("lwpr_rails", cfg, cmds)
+    res = run_amaranth(case, seed=2, in_stall=0.3, out_stall=0.5, idle_limit=IDLE)
+    assert res.stats["out_backpressure"] > 0
+
+
+def run_status(cfg, cmds):
+    """Run ``cmds`` on the core; per command the output, n_fields and refused as they stand
+    when the core is ready for the next command, and the clocks of each command."""
+    dut = Lwpr(cfg)
+    got = []
+
+    async def bench(ctx):
+        for op, x, y in cmds:
+            ctx.set(dut.i.payload, {"op": op, "x": x, "y": y})
+            ctx.set(dut.i.valid, 1)
+            await ctx.tick().until(dut.i.ready)
+            ctx.set(dut.i.valid, 0)
+            ctx.set(dut.o.ready, 1)
+            n_pred = 0
+            while not ctx.get(dut.o.valid):
+                await ctx.tick()
+                n_pred += 1
+            y_out = ctx.get(dut.o.payload.y)
+            await ctx.tick()
+            ctx.set(dut.o.ready, 0)
+            n_all = n_pred + 1
+            while not ctx.get(dut.i.ready):
+                await ctx.tick()
+                n_all += 1
+            got.append((y_out, ctx.get(dut.n_fields), ctx.get(dut.refused), n_pred, n_all))
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    sim.run()
+    return got
+
+
+def test_core_on_a_balance_trace_to_max_fields_and_refusals():
+    """(b): a balance trace's updates, fields made up to max_fields, then refused; the
+    status outputs after each command; and the clocks against the plan."""
+    cfg = dataclasses.replace(balance_config(), max_fields=2)
+    cmds = balance_commands(1, 2500, 1)
+    cmds = [cmds[i] for i in (0, 1, 667, 668, 675, 695)]
+    cmds = near(np.random.default_rng(3), cmds, 2000)
+    outs, plans, states, m = model_run(cfg, cmds)
+    assert m.refused > 0 and len(m.fields) == cfg.max_fields
+    got = run_status(cfg, cmds)
+    assert [g[0] for g in got] == outs
+    assert [g[1:3] for g in got] == states
+    # Clocks against the plan (plan_clocks of the model's operations for the command):
+    # the core spends a fixed prologue (the inputs aligned, 16 clocks with the handshake)
+    # and a clock per field the plan does not count, and resets a new field's words
+    # (its create routine) where the plan counts nothing; every product, division and
+    # root costs less than the plan's price, so a field taking part costs less.
+    fields_before = [0] + [s[0] for s in states[:-1]]
+    for (op, _, _), plan, g, f0, f1 in zip(cmds, plans, got, fields_before, states):
+        n_pred, n_all = g[3], g[4]
+        made = f1[0] > f0
+        assert n_pred <= plan + 16 + f0
+        assert n_all <= plan + 16 + 2 * f0 + 2 + 70 * made, (op, plan, g)
+    # with two fields taking part the core is under the plan, prediction and update
+    two = [k for k, g in enumerate(got) if g[3] > 200]
+    assert two and all(got[k][4] < plans[k] for k in two)
+
+
+def test_verilog_on_icarus_and_verilator_at_the_same_clocks():
+    rng = np.random.default_rng(4)
+    cfg = LwprConfig(n_in=3, max_fields=2, init_d=(1.0, 4.0, 25.0))
+    cmds = near(rng, rails_and_random(rng, 4), 3000)
+    case = case_of("lwpr_backends", cfg, cmds)
+    outs = run_backends(case, ("amaranth", "icarus", "verilator"), seed=5, out_stall=0.4,
+                        idle_limit=IDLE)
+    assert outs["verilator"].stats["out_backpressure"] > 0
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"n_in": 4}, r"config.n_in must be in \[1, 3\]"),
+    ({"max_fields": 256}, r"max_fields must be in \[1, 255\]"),
+])
+def test_bad_settings_are_named(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        Lwpr(LwprConfig(**{"n_in": 3, **kwargs}))
+
+
+def test_default_core_is_the_balance_learner():
+    core = default_core()
+    assert core.config.n_in == 3 and core.config.max_fields == 32
+    with pytest.raises(TypeError, match="config must be an LwprConfig"):
+        Lwpr("3")
