@@ -8,6 +8,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from amaranth.hdl import Fragment
 from amaranth.sim import Simulator
 
 from gaitcore.cosim.bench.lwpr import balance_config, balance_trace
@@ -206,5 +207,6 @@ def test_bad_settings_are_named(kwargs, match):
 def test_default_core_is_the_balance_learner():
     core = default_core()
     assert core.config.n_in == 3 and core.config.max_fields == 32
+    Fragment.get(core, None)        # it elaborates
     with pytest.raises(TypeError, match="config must be an LwprConfig"):
         Lwpr("3")
