@@ -79,6 +79,34 @@ class Lwpr(wiring.Component):
     def program(self) -> Program:
         return self._prog
 
+    @property
+    def latency(self) -> str:
+        """The measured clocks in words (docs/balance.md): they depend on the fields."""
+        return ("predict: 16 + 30 F + 61 A + 23 clocks (16 + 30 F with no field taking "
+                "part) for F fields of which A take part; update: the same, then "
+                "1116 A + (F - A) + 2 clocks, + 1185 when it makes a field")
+
+    @property
+    def interval(self) -> str:
+        return ("one command at a time: the next is taken when the last and its update are "
+                "done, clocks as latency")
+
+    def port_docs(self) -> dict:
+        n = self._cfg.n_in
+        return {
+            "i.payload.op": {"format": None, "unit": "enum",
+                             "meaning": "0 predict, 1 update (learn y at x)"},
+            **{f"i.payload.x.{j}": {"format": X, "unit": "1",
+                                    "meaning": f"input {j} divided by norm_in"}
+               for j in range(n)},
+            "i.payload.y": {"format": Y, "unit": "1", "meaning": "target (update only)"},
+            "o.payload.y": {"format": Y, "unit": "1",
+                            "meaning": "prediction at x (for an update, before it)"},
+            "n_fields": {"format": None, "unit": "count", "meaning": "receptive fields in use"},
+            "refused": {"format": None, "unit": "count",
+                        "meaning": "inputs refused a field with all in use (saturating)"},
+        }
+
     def elaborate(self, platform):
         m = Module()
         cfg, prog, codes = self._cfg, self._prog, self._prog.codes
