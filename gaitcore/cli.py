@@ -108,6 +108,15 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "line, alone on a flat floor. Writes DIR/walk.json, DIR/walk.csv (distance walked, "
         "falls, sideways offset per run) and DIR/drift.png (top view of every path).",
     ),
+    "push": (
+        "gaitcore.commands.push",
+        "paper 002's push recovery: the balance learner in closed loop, pushed from behind",
+        "Walk the MuJoCo humanoid in place with the LWPR balance function setting each "
+        "step's stride from the torso IMU's pitch, push it from behind twice (14 and 24 s "
+        "by default), learn online from zero, over seeds. Writes runs.json/csv, Fig. 7 and "
+        "8 with their numbers, a film of a push, push.json and report.md under --out; "
+        "--sweep adds push sizes and phases, untrained against trained.",
+    ),
     "hexapod": ("gaitcore.commands.hexapod", "paper 003's hexapod: its tripod gait figure, open-loop MuJoCo walks, its legs learning to walk", "Draw the tripod gait (`gaitcore hexapod gait --out DIR`), walk hexapod instances open loop and measure speed, drift and heading change (`gaitcore hexapod walk --out DIR`), or train the six leg agents over seeds and evaluate them against baselines (`gaitcore hexapod learn --out DIR`)."),
 }
 

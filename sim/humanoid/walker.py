@@ -214,10 +214,12 @@ class Walker:
         self.unreachable = bool(self._block_unreachable[k])
         self._step(self._block_ctrl[k])
 
-    def step_goals(self, leg_goals, rng: np.random.Generator | None = None) -> None:
+    def step_goals(self, leg_goals, rng: np.random.Generator | None = None,
+                   on_substep=None) -> None:
         """One control tick with twelve leg goal positions from a controller (left leg then
         right, :data:`~gaitcore.golden.shared.geometry.JOINTS` order); ``rng``, if given,
-        dithers them by up to ``config.goal_noise_ticks``."""
+        dithers them by up to ``config.goal_noise_ticks``.  ``on_substep()``, if given, is
+        called after every physics step of the tick (to integrate contact forces)."""
         goals = self.home_goals.copy()
         goals[self._leg] = np.asarray(leg_goals, dtype=np.int64)
         n = self.config.goal_noise_ticks
@@ -226,16 +228,21 @@ class Walker:
                                        + rng.integers(-n, n + 1, len(self._leg)), 0,
                                        SERVO_TICKS_PER_TURN - 1)
         self.goals = goals
-        self._step(self.servos.ctrl(goals))
+        self._step(self.servos.ctrl(goals), on_substep)
 
     def hold_home(self) -> None:
         """The servos hold the home pose for one control tick (the robot hangs or stands)."""
         self.view.set_ctrl(self.data, self.servos.ctrl(self.home_goals))
         mujoco.mj_step(self.model, self.data, nstep=self.config.n_substeps)
 
-    def _step(self, ctrl) -> None:
+    def _step(self, ctrl, on_substep=None) -> None:
         self.view.set_ctrl(self.data, ctrl)
-        mujoco.mj_step(self.model, self.data, nstep=self.config.n_substeps)
+        if on_substep is None:
+            mujoco.mj_step(self.model, self.data, nstep=self.config.n_substeps)
+        else:
+            for _ in range(self.config.n_substeps):
+                mujoco.mj_step(self.model, self.data)
+                on_substep()
         self.ticks += 1
 
     def _next_block(self) -> None:

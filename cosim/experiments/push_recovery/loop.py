@@ -1,0 +1,406 @@
+"""Paper 002's closed loop: torso IMU -> pitch estimator -> balance learner -> oscillator ->
+leg IK -> servos, walking in place, pushed from behind by the pendulum.
+
+One control tick (100 Hz, the gait's tick; the paper's loop ran at 83.3 Hz):
+
+1. the pendulum is held behind the robot, or swinging (:class:`Pusher`);
+2. the torso IMU's reading (:mod:`gaitcore.sim.imu`) goes through the pitch estimator
+   (:class:`~gaitcore.golden.pitch.PitchFloat`): ``(theta_p, dtheta_p)``;
+3. the balance function is queried at ``x = (theta_p, dtheta_p, S_x)`` and ``x`` is kept
+   as a state of the running step.  If this tick starts a step, the step before is closed
+   first (eq. 4 and 5: :meth:`~gaitcore.golden.balance.BalanceLearner.end_step` with the
+   pitch now and the step size measured from the feet now) and ``A_p = S_x + B_p(x)``,
+   saturated to the gait's stride range, becomes the new step's stride
+   (:meth:`~gaitcore.golden.gait.FloatGait.set_stride`, latched at this very tick);
+4. the gait ticks; the float IK gives the twelve leg goals; the walker steps the physics,
+   summing the pendulum's contact force on the robot at every physics step.
+
+A fall (the walker's test: torso tilted over 0.8 rad or low) ends the running step there
+(learnt from, ``learn_falling_step``, or dropped), leaves the robot lying for ``lie_s``, then sets it back standing (the
+walker's reset) and restarts the estimator and the gait; the map keeps what it learnt.
+The settling of a reset (0.3 s) is outside the run's clock.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from gaitcore.golden.balance import BalanceLearner, BalanceParams, gradient
+from gaitcore.golden.checks import check_range
+from gaitcore.golden.controller import float_leg_goals
+from gaitcore.golden.gait import PHASES, FloatGait
+from gaitcore.golden.lwpr import LwprConfig
+from gaitcore.golden.pitch import PitchConfig, PitchFloat
+from gaitcore.sim.humanoid.instances import default_instance
+from gaitcore.sim.humanoid.robot import add_floor, build_robot_mjcf
+from gaitcore.sim.humanoid.walker import WALK_GAIT, Walker
+from gaitcore.sim.imu import Imu, ImuNoise
+from gaitcore.sim.push import PAPER_PENDULUM, Pendulum, add_pendulum
+
+from .scene import back_point
+
+__all__ = ["LoopConfig", "Pusher", "BalanceRun", "StepRecord", "run_balance",
+           "IN_PLACE_GAIT", "robot_mass"]
+
+#: Where the pendulum's anchor waits between pushes (world, m).
+PARK = (-5.0, 0.0, 2.0)
+
+#: Paper 000's walking gait, commanded to walk in place (S_x = 0).
+IN_PLACE_GAIT = WALK_GAIT.replace(stride=0.0)
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    """One run of the closed loop.
+
+    Parameters
+    ----------
+    duration : float
+        Run length, s, (0, 120].
+    push_times : tuple of float
+        When the sphere reaches the bottom of its swing (the hit), s from the run's start,
+        each in [2, duration).
+    mass_scale : float
+        The pendulum's mass over the robot-scaled paper pendulum's, (0, 5] (0.5: our robot
+        cannot recover from the full push with any one stride, docs/push-recovery.md).
+    eta : float
+        Eq. 5's learning rate, m of stride per rad of end-of-step pitch, > 0 (the paper's
+        2.0 is in its CPG's activation units; docs/push-recovery.md).
+    p_theta, p_s : float
+        Eq. 4's constants (the paper's 0.1 rad and 30 / m).
+    init_d : float
+        The LWPR kernel's metric, > 0 (the library's default is 25; 100 halves the
+        kernel's width, docs/push-recovery.md).
+    norm_in : tuple of float
+        LWPR input scales (rad, rad/s, m), each > 0.
+    learn : bool
+        False: B_p stays zero (the untrained robot).
+    lie_s : float
+        How long a fallen robot lies before it is set back standing, s, [0, 10].
+    max_stride_frac : float
+        A_p is saturated to this fraction of the gait's ``max_stride``, (0, 1).
+    learn_falling_step : bool
+        The step in which a fall is detected ends at the detection and is learnt from
+        (True), or is dropped (False); nothing is learnt after it until the robot stands.
+    imu_noise : ImuNoise
+    """
+    duration: float = 30.0
+    push_times: tuple[float, ...] = (14.0, 24.0)
+    mass_scale: float = 0.5
+    eta: float = 0.3
+    p_theta: float = 0.1
+    p_s: float = 30.0
+    init_d: float = 100.0
+    norm_in: tuple[float, float, float] = (0.5, 2.0, 0.1)
+    learn: bool = True
+    lie_s: float = 1.0
+    max_stride_frac: float = 0.9
+    learn_falling_step: bool = True
+    imu_noise: ImuNoise = field(default_factory=ImuNoise)
+
+    def __post_init__(self):
+        check_range("duration", self.duration, 0.0, 120.0, lo_open=True, unit="s")
+        object.__setattr__(self, "push_times", tuple(float(t) for t in self.push_times))
+        for t in self.push_times:
+            check_range("push_times", t, 2.0, self.duration, hi_open=True, unit="s")
+        check_range("mass_scale", self.mass_scale, 0.0, 5.0, lo_open=True)
+        check_range("init_d", self.init_d, 0.0, math.inf, lo_open=True)
+        check_range("lie_s", self.lie_s, 0.0, 10.0, unit="s")
+        check_range("max_stride_frac", self.max_stride_frac, 0.0, 1.0, lo_open=True,
+                    hi_open=True)
+        if len(self.norm_in) != 3:
+            raise ValueError(f"norm_in must have 3 numbers (rad, rad/s, m), got {self.norm_in}")
+        BalanceParams(self.p_theta, self.p_s, self.eta)   # checks eta, p_theta, p_s
+
+    def lwpr(self) -> LwprConfig:
+        return LwprConfig(n_in=3, init_d=self.init_d, norm_in=tuple(self.norm_in))
+
+    def balance(self) -> BalanceParams:
+        return BalanceParams(self.p_theta, self.p_s, self.eta)
+
+
+def robot_mass(model) -> float:
+    """The robot's mass in a model that holds only the robot and the floor, kg."""
+    return float(np.sum(model.body_mass))
+
+
+class Pusher:
+    """The pendulum of :func:`~gaitcore.sim.push.add_pendulum`, pushing at given run times.
+
+    Held at its release angle behind the robot, except from the release (a quarter swing
+    before the hit) to ``after_s`` past the hit.  At the release its anchor is moved so that
+    the sphere's lowest point is the robot's back as it is at that moment (the robot walks in
+    place, so it is where it will be); after the swing the pendulum is parked far behind.
+    """
+
+    def __init__(self, model, pendulum: Pendulum, hits, *, name: str = "push",
+                 after_s: float = 0.6):
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{name}_hinge")
+        if jid < 0:
+            raise ValueError(f"the model has no joint {name}_hinge (add_pendulum)")
+        self.model, self.pendulum = model, pendulum
+        self.hits = tuple(float(h) for h in hits)
+        self.quarter = pendulum.quarter_swing()
+        self.after_s = after_s
+        self._qpos, self._dof = model.jnt_qposadr[jid], model.jnt_dofadr[jid]
+        self._anchor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{name}_anchor")
+        self.sphere = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{name}_sphere")
+        self._swinging = None
+        self._cancelled: set[int] = set()
+
+    def active(self, t: float) -> int | None:
+        """The index of the push whose swing is on at run time ``t``, or None."""
+        for k, h in enumerate(self.hits):
+            if h - self.quarter <= t < h + self.after_s and k not in self._cancelled:
+                return k
+        return None
+
+    def park(self, data) -> None:
+        """End the running swing now (before the robot is set back standing)."""
+        if self._swinging is not None:
+            self._cancelled.add(self._swinging)
+        self._swinging = None
+        self.model.body_pos[self._anchor] = PARK
+        data.qpos[self._qpos] = self.pendulum.release_angle
+        data.qvel[self._dof] = 0.0
+
+    def before_tick(self, t: float, data) -> None:
+        k = self.active(t)
+        if k is not None and self._swinging != k:
+            target = back_point(data, self.model)
+            self.model.body_pos[self._anchor] = (target[0] - self.pendulum.radius, target[1],
+                                                 target[2] + self.pendulum.length)
+            data.qpos[self._qpos] = self.pendulum.release_angle
+            data.qvel[self._dof] = 0.0
+        self._swinging = k
+        if k is None:
+            # Parked far behind: a reset of the robot (its settling, with the pendulum
+            # hanging at the bottom of its swing) must not meet it.
+            self.model.body_pos[self._anchor] = PARK
+            data.qpos[self._qpos] = self.pendulum.release_angle
+            data.qvel[self._dof] = 0.0
+
+    def force_on_robot(self, data) -> np.ndarray:
+        """The sphere's contact force on the robot now (world frame, N)."""
+        f6, total = np.zeros(6), np.zeros(3)
+        for i in range(data.ncon):
+            c = data.contact[i]
+            if self.sphere not in (c.geom1, c.geom2):
+                continue
+            mujoco.mj_contactForce(self.model, data, i, f6)
+            # In the contact frame, whose normal (first row) points from geom1 to geom2:
+            # the force geom1 exerts on geom2.
+            f = c.frame.reshape(3, 3).T @ f6[:3]
+            total += f if c.geom1 == self.sphere else -f
+        return total
+
+
+@dataclass
+class StepRecord:
+    """One closed step."""
+    index: int
+    t_start: float
+    t_end: float
+    stride: float          # A_p latched for the step (m)
+    theta_end: float       # estimated pitch at its end (rad)
+    step_size: float       # S_Ex measured from the feet (m of stride)
+    gradient: float        # eq. 4
+    fallen: bool
+    learnt: int            # states trained (0 when fallen or not learning)
+    states: np.ndarray     # (n, 3) the states queried during the step
+
+
+@dataclass
+class BalanceRun:
+    """A run's record: per tick, per step, per push."""
+    config: LoopConfig
+    seed: int
+    t: np.ndarray = None
+    theta: np.ndarray = None        # estimated pitch (rad)
+    theta_true: np.ndarray = None   # the torso's pitch from MuJoCo (rad)
+    rate: np.ndarray = None         # estimated pitch rate (rad/s)
+    activation: np.ndarray = None   # A_p latched for the running step (m)
+    query: np.ndarray = None        # S_x + B_p(x) at this tick (m)
+    steps: list = field(default_factory=list)
+    falls: list = field(default_factory=list)      # run times of fall detections
+    impulses: list = field(default_factory=list)   # per push: (x, y, z) N s on the robot
+    maps: list = field(default_factory=list)       # (step index, map copy) after each step
+    robot_mass: float = 0.0
+
+    def push_fell(self, k: int, window: float = 3.0) -> bool:
+        """A fall within ``window`` s after push ``k``'s hit."""
+        h = self.config.push_times[k]
+        return any(h <= f < h + window for f in self.falls)
+
+    def return_to_zero(self, k: int, threshold: float = 0.01) -> float | None:
+        """Seconds from push ``k``'s hit until the latched step size ``|A_p|`` stays below
+        ``threshold`` (m) up to the next push (or the run's end); None if it fell or never
+        settled."""
+        if self.push_fell(k):
+            return None
+        h = self.config.push_times[k]
+        end = (self.config.push_times[k + 1] if k + 1 < len(self.config.push_times)
+               else self.config.duration)
+        sel = (self.t >= h) & (self.t < end)
+        above = np.flatnonzero(sel & (np.abs(self.activation) >= threshold))
+        if len(above) == 0:
+            return 0.0
+        last = above[-1]
+        if last + 1 >= len(self.t) or self.t[last + 1] >= end:
+            return None
+        return float(self.t[last + 1] - h)
+
+
+def _scene(instance) -> str:
+    xml = add_floor(build_robot_mjcf(instance, stand_height=IN_PLACE_GAIT.height))
+    # A side camera for the film (cameras change no physics).
+    return xml.replace("</worldbody>", '<camera name="side" pos="-0.1 -1.3 0.35" '
+                       'xyaxes="1 0 0 0 0.2 1"/></worldbody>', 1)
+
+
+def _starts_step(gait: FloatGait) -> bool:
+    """The gait's next tick starts a step (where the oscillator latches the stride)."""
+    seq = gait._seq
+    if seq.done:
+        return False
+    if seq.phase == 0:
+        return True
+    return seq.index + 1 >= seq.ticks(seq.phase) and seq.phase in (2, 3, 4)
+
+
+def _feet_lead(model, data, walker, swing: str) -> float:
+    """The swing foot's lead over the stance foot along the torso's heading, times 2: the
+    stride the step realised (a stride S ends the swing foot S/2 ahead of the stance foot)."""
+    left = data.xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "left_foot")]
+    right = data.xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "right_foot")]
+    yaw = walker.torso_yaw()
+    d = (left - right) if swing == "L" else (right - left)
+    return 2.0 * float(d[0] * math.cos(yaw) + d[1] * math.sin(yaw))
+
+
+def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=None,
+                instance=None, on_tick=None, keep_maps: bool = True) -> BalanceRun:
+    """Run the closed loop of the module docstring for ``config.duration`` s.
+
+    ``seed`` sets the IMU's noise and bias and the set-down error and goal dither;
+    ``learner`` continues a :class:`~gaitcore.golden.balance.BalanceLearner` (default: a
+    new one, B_p = 0).  ``on_tick(model, data, t)`` is called after every tick (filming).
+    """
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    instance = instance or default_instance()
+    xml = _scene(instance)
+    mass = robot_mass(mujoco.MjModel.from_xml_string(xml))
+    pendulum = PAPER_PENDULUM.scaled_to(mass)
+    pendulum = Pendulum(pendulum.length, pendulum.mass * config.mass_scale,
+                        pendulum.release_behind, pendulum.radius)
+    # The anchor starts parked; each release moves it (Pusher).
+    model = mujoco.MjModel.from_xml_string(add_pendulum(xml, pendulum, (PARK[0], 0.0, 0.3)))
+    data = mujoco.MjData(model)
+    gp = IN_PLACE_GAIT
+    walker = Walker(model, data, instance, gp, seed=seed)
+    pusher = Pusher(model, pendulum, config.push_times)
+    imu = Imu(config.imu_noise, seed=seed)
+    est = PitchFloat(PitchConfig(tick_hz=gp.tick_rate))
+    learner = learner or BalanceLearner(config.lwpr(), config.balance())
+    rng = np.random.default_rng(seed + 1_000_003)
+    s_cmd = 0.0
+    limit = config.max_stride_frac * gp.max_stride
+    run = BalanceRun(config, seed, robot_mass=mass)
+    impulses = [np.zeros(3) for _ in config.push_times]
+    rows = []
+
+    def substep():
+        k = pusher._swinging
+        if k is not None:
+            impulses[k] += pusher.force_on_robot(data) * model.opt.timestep
+
+    n_ticks = round(config.duration / gp.dt)
+    walker.reset()
+    gait = FloatGait(gp)
+    step_open = None          # (t_start, stride, phase) of the running step
+    stride_now = 0.0
+    tick = 0
+    while tick < n_ticks:
+        t = tick * gp.dt
+        pusher.before_tick(t, data)
+        g, ax, az = imu.read(walker.view.sensor(data, "imu_gyro"),
+                             walker.view.sensor(data, "imu_acc"))
+        theta, rate = est.step(g, ax, az)
+        x = (theta, rate, s_cmd)
+        if walker.fallen():
+            run.falls.append(t)
+            if step_open is not None:
+                # The step the robot fell in ends at the detection (our reading: the
+                # paper's robot learnt from the steps of its fall; ours falls within one).
+                learnt = config.learn_falling_step
+                size = _feet_lead(model, data, walker, PHASES[gait._seq.phase].swing)
+                _close(run, learner, step_open, t, theta, s_cmd, size, fallen=not learnt,
+                       learn=config.learn)
+            step_open = None
+            learner.step_states = []
+            lie = round(config.lie_s / gp.dt)
+            for _ in range(lie):
+                pusher.before_tick(tick * gp.dt, data)
+                walker.hold_home()
+                rows.append((tick * gp.dt, math.nan, math.nan, math.nan, 0.0, math.nan))
+                tick += 1
+            pusher.park(data)
+            walker.reset()
+            est.reset()
+            gait = FloatGait(gp)
+            stride_now = 0.0
+            continue
+        starts = _starts_step(gait)
+        if starts and step_open is not None:
+            swing = PHASES[gait._seq.phase].swing
+            size = _feet_lead(model, data, walker, swing)
+            _close(run, learner, step_open, t, theta, s_cmd, size, fallen=False,
+                   learn=config.learn)
+            if keep_maps:
+                run.maps.append((run.steps[-1].index, copy.deepcopy(learner.map)))
+        b = learner.activation(x) if config.learn else 0.0
+        if not config.learn:
+            learner.step_states.append(tuple(x))
+        a = s_cmd + b
+        if starts:
+            stride_now = float(np.clip(a, -limit, limit))
+            gait.set_stride(stride_now, gp.lift_gait)
+            step_open = (t, stride_now)
+        sample = gait.tick()
+        goals, _ = float_leg_goals([sample])
+        walker.step_goals(goals[0], rng, on_substep=substep)
+        rows.append((t, theta, rate, stride_now, a,
+                     _true_pitch(data, walker)))
+        if on_tick is not None:
+            on_tick(model, data, t)
+        tick += 1
+    arr = np.array(rows)
+    run.t, run.theta, run.rate, run.activation, run.query, run.theta_true = arr.T
+    run.impulses = [tuple(float(v) for v in imp) for imp in impulses]
+    run.learner = learner
+    return run
+
+
+def _true_pitch(data, walker) -> float:
+    m = data.xmat[walker.view.torso_id]
+    return math.atan2(-m[6], m[8])
+
+
+def _close(run: BalanceRun, learner: BalanceLearner, step_open, t_end, theta, s_cmd, size,
+           *, fallen: bool, learn: bool = True) -> None:
+    t0, stride = step_open
+    states = np.array(learner.step_states).reshape(-1, 3)
+    if learn:
+        g, targets = learner.end_step(theta, size, s_cmd, fallen)
+    else:
+        g = gradient(theta, size, s_cmd, learner.params)
+        targets = []
+        learner.step_states = []
+    run.steps.append(StepRecord(len(run.steps), t0, t_end, stride, theta, size, g, fallen,
+                                len(targets), states))
