@@ -171,3 +171,19 @@ def test_the_command_writes_its_run_folder(tmp_path):
                  "--push-times", "4", "--no-video", "--quiet"]) == 2
     assert main(["push", "--out", str(out), "--seeds", "1", "--duration", "5",
                  "--push-times", "4", "--no-video", "--quiet", "--resume"]) == 0
+
+
+def test_the_substep_hook_leaves_the_walk_bit_identical():
+    from gaitcore.sim.humanoid.instances import default_instance
+    from gaitcore.sim.humanoid.walker import WALK_GAIT, Walker, robot_alone
+
+    inst = default_instance()
+    qs, calls = [], []
+    for hook in (None, lambda: calls.append(1)):
+        model, data = robot_alone(inst, WALK_GAIT)
+        w = Walker(model, data, inst, WALK_GAIT, seed=2)
+        for _ in range(30):
+            w.step_goals(w.home_goals[w._leg] + 5, on_substep=hook)
+        qs.append(data.qpos.copy())
+    np.testing.assert_array_equal(qs[0], qs[1])
+    assert len(calls) == 30 * w.config.n_substeps
