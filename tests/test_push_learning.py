@@ -187,3 +187,15 @@ def test_the_substep_hook_leaves_the_walk_bit_identical():
         qs.append(data.qpos.copy())
     np.testing.assert_array_equal(qs[0], qs[1])
     assert len(calls) == 30 * w.config.n_substeps
+
+
+def test_a_push_that_never_arrived_is_not_counted_absorbed():
+    from gaitcore.cosim.experiments.push_recovery.protocol import summarise
+
+    base = {"first_push_fell": True, "impulse_first_ns": 1.6, "fall_times_s": [14.3],
+            "return_to_zero_s": None}
+    rows = [{**base, "second_push_fell": False, "impulse_second_ns": 0.0},
+            {**base, "second_push_fell": False, "impulse_second_ns": 1.5},
+            {**base, "second_push_fell": True, "impulse_second_ns": 1.5}]
+    s = summarise(rows, 14.0)
+    assert s["second_absorbed_after_first_fell"] == 1 and s["pushes_missed"] == 1

@@ -40,13 +40,18 @@ def summarise(rows: list[dict], first_push: float) -> dict:
     """The protocol's figures: how often the second push was absorbed where the first one
     felled the robot (the paper's outcome), and the pushes' impulses."""
     felled = [r for r in rows if r["first_push_fell"]]
-    absorbed = [r for r in felled if r["second_push_fell"] is False]
+    # A push that never arrived (the robot had fallen and been set back; the swing is
+    # ended then) is not absorbed.
+    absorbed = [r for r in felled if r["second_push_fell"] is False
+                and (r["impulse_second_ns"] or 0) > 0]
     imps = [r[k] for r in rows for k in ("impulse_first_ns", "impulse_second_ns")
             if r[k] is not None and r[k] > 0]
     rz = [r["return_to_zero_s"] for r in rows if r["return_to_zero_s"] is not None]
     return {"runs": len(rows),
             "first_push_fell": len(felled),
             "second_push_fell": sum(1 for r in rows if r["second_push_fell"]),
+            "pushes_missed": sum(1 for r in rows for k in ("impulse_first_ns",
+                                 "impulse_second_ns") if r[k] is not None and r[k] <= 0),
             "second_absorbed_after_first_fell": len(absorbed),
             "falls_before_first_push": sum(
                 1 for r in rows for f in r["fall_times_s"] if f < first_push),

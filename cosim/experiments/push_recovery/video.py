@@ -46,6 +46,7 @@ def film_push(out: Path, config: LoopConfig, seed: int = 0, *, push: int = 1,
     try:
         run_balance(config, seed, on_tick=shoot, keep_maps=False)
         writer.close()
+        os.chmod(tmp, 0o644)
         os.replace(tmp, out)
     except BaseException:
         writer.close()
