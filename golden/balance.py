@@ -40,14 +40,26 @@ class BalanceParams:
         Gain inside the tanh, >= 0 (1/m).
     eta : float
         Learning rate, > 0.
+    g_floor : float
+        A step whose ``|G|`` is below this (rad) trains nothing, >= 0 (0: every step, the
+        paper's rule).  A noise floor for walking in place (docs/push-recovery.md).
+    recent : int or None
+        Train only the last ``recent`` states of a step (>= 1), the ones nearest the step's
+        end where the gradient is measured; None: every state of the step (the paper's).
     """
     p_theta: float = 0.1
     p_s: float = 30.0
     eta: float = 2.0
+    g_floor: float = 0.0
+    recent: int | None = None
 
     def __post_init__(self):
-        for name in ("p_theta", "p_s", "eta"):
+        for name in ("p_theta", "p_s", "eta", "g_floor"):
             check_range(name, getattr(self, name), 0.0, math.inf, lo_open=name == "eta")
+        if self.recent is not None and (isinstance(self.recent, bool)
+                                        or not isinstance(self.recent, int)
+                                        or self.recent < 1):
+            raise ValueError(f"recent must be None or an integer >= 1, got {self.recent!r}")
 
 
 def gradient(theta_end: float, step_size: float, step_cmd: float,
@@ -84,11 +96,15 @@ class BalanceLearner:
     def end_step(self, theta_end: float, step_size: float, step_cmd: float,
                  fallen: bool) -> tuple[float, list[float]]:
         """Close a step: returns ``(G, targets)``; ``targets`` is empty when fallen (the
-        step's states are dropped and nothing is learnt)."""
+        step's states are dropped and nothing is learnt) or when ``|G|`` is below
+        ``params.g_floor``; with ``params.recent`` only the step's last states are
+        trained."""
         g = gradient(theta_end, step_size, step_cmd, self.params)
         states, self.step_states = self.step_states, []
-        if fallen:
+        if fallen or abs(g) < self.params.g_floor:
             return g, []
+        if self.params.recent is not None:
+            states = states[-self.params.recent:]
         targets = [self.map.predict(x) + self.params.eta * g for x in states]
         for x, t in zip(states, targets):
             self.map.update(x, t)

@@ -14,7 +14,12 @@ release angle (:meth:`PendulumPush.hold`, called before every control tick);
 (the swing's quarter period, integrated from the pendulum's own equation, not the
 small-angle one).  The sphere collides with robot geoms (contype 1, conaffinity 2; a
 robot's geoms have contype 2, conaffinity 1) and with nothing else of a scene that uses
-MuJoCo's default bits only for the floor, which it never reaches.
+MuJoCo's default bits only for the floor, which it never reaches.  Its contacts are
+frictionless (``condim`` 1, with ``priority`` 1 so that its setting, not the robot's,
+holds): the rigid rod keeps the sphere pressed on the back for some 70 ms, and with the
+robot's friction (0.9) it dragged the back sideways and down as the robot swayed and
+pitched, 1.2-1.4 N s across and down beside 2.6 N s forward at the mass-scaled paper
+push; the paper's mass hangs on a rope and pushes along its swing.
 """
 
 from __future__ import annotations
@@ -143,7 +148,7 @@ def add_pendulum(scene_xml: str, pendulum: Pendulum, target, *, name: str = "pus
     ET.SubElement(ball, "geom", name=f"{name}_sphere", type="sphere",
                   size=f"{pendulum.radius:.6g}", pos=f"0 0 {-pendulum.length:.6g}",
                   mass=f"{pendulum.mass:.6g}", contype="1", conaffinity="2",
-                  rgba="0.8 0.2 0.1 1")
+                  condim="1", priority="1", rgba="0.8 0.2 0.1 1")
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="unicode") + "\n"
 

@@ -54,7 +54,40 @@ def test_repeated_falls_forward_grow_the_step():
     assert all(later > earlier for earlier, later in itertools.pairwise(outs[1:]))
 
 
-@pytest.mark.parametrize("name", ["p_theta", "p_s", "eta"])
+def test_a_step_below_the_gradient_floor_trains_nothing():
+    # |G| = 0.02 < 0.03: nothing learnt, the states dropped; |G| = 0.05 above it: the
+    # paper's rule, every state towards B_p + eta G.
+    b = BalanceLearner(LwprConfig(n_in=2, norm_in=(0.1, 1.0)), BalanceParams(g_floor=0.03))
+    b.activation((0.0, 0.1))
+    g, targets = b.end_step(theta_end=-0.02, step_size=0.0, step_cmd=0.0, fallen=False)
+    assert g == pytest.approx(-0.02) and targets == []
+    assert b.map.fields == [] and b.step_states == []
+    for x in ((0.0, 0.1), (0.01, 0.2)):
+        b.activation(x)
+    g, targets = b.end_step(theta_end=0.05, step_size=0.0, step_cmd=0.0, fallen=False)
+    assert targets == pytest.approx([2.0 * 0.05] * 2) and b.map.fields
+
+
+def test_recent_trains_only_the_last_states_of_the_step():
+    b = BalanceLearner(LwprConfig(n_in=2, norm_in=(0.1, 1.0)), BalanceParams(recent=2))
+    states = [(-0.3, -3.0), (0.0, 0.0), (0.01, 0.3), (0.02, 0.5)]
+    for x in states:
+        b.activation(x)
+    g, targets = b.end_step(theta_end=0.1, step_size=0.0, step_cmd=0.0, fallen=False)
+    assert targets == pytest.approx([0.2, 0.2])
+    # The map learnt near the last two states only: the first, far away, is untouched.
+    assert b.map.predict(states[-1]) > 0.05
+    assert b.map.predict(states[0]) == 0.0
+    assert b.step_states == []
+
+
+@pytest.mark.parametrize("name", ["p_theta", "p_s", "eta", "g_floor"])
 def test_bad_constants_name_the_parameter(name):
     with pytest.raises(ValueError, match=name):
         BalanceParams(**{name: -1.0})
+
+
+@pytest.mark.parametrize("recent", [0, -2, 1.5, True])
+def test_bad_recent_is_refused(recent):
+    with pytest.raises(ValueError, match="recent"):
+        BalanceParams(recent=recent)

@@ -39,6 +39,18 @@ def configure(parser) -> None:
                         help=f"eq. 5's learning rate, m/rad, > 0 (default {D.eta})")
     parser.add_argument("--init-d", type=float, default=D.init_d,
                         help=f"LWPR kernel metric, > 0 (default {D.init_d})")
+    parser.add_argument("--g-floor", type=float, default=D.g_floor,
+                        help="no learning from a step whose |G| is below this, rad, >= 0 "
+                             f"(default {D.g_floor}: the paper's rule)")
+    parser.add_argument("--recent-s", type=float, default=D.recent_s,
+                        help="train only a step's last RECENT_S s of states, (0, 1] "
+                             "(default: every state, the paper's)")
+    parser.add_argument("--period", type=float, default=D.period,
+                        help="the in-place gait's step period, s, [0.2, 0.6] (default "
+                             "paper 000's 0.44)")
+    parser.add_argument("--untrained", action="store_true",
+                        help="B_p stays 0 (no learning): how often each push fells the "
+                             "robot (default off)")
     parser.add_argument("--sweep", action="store_true",
                         help="also sweep push sizes and phases, untrained against trained "
                              "(default off)")
@@ -60,7 +72,9 @@ def run(args) -> int:
         if not 0 <= p < 1:
             raise ValueError(f"--sweep-phases must each be in [0, 1), got {p}")
     config = LoopConfig(duration=args.duration, push_times=tuple(args.push_times),
-                        mass_scale=args.mass_scale, eta=args.eta, init_d=args.init_d)
+                        mass_scale=args.mass_scale, eta=args.eta, init_d=args.init_d,
+                        g_floor=args.g_floor, recent_s=args.recent_s, period=args.period,
+                        learn=not args.untrained)
     out = Path(args.out)
     rows, summary, first = protocol(out, args.seeds, config, resume=args.resume,
                                     progress=not args.quiet)
@@ -72,7 +86,7 @@ def run(args) -> int:
                                 progress=not args.quiet)
         atomic_write_json(out / "sweep.json", result["sweep"])
         for k in ("max_impulse_untrained_ns", "max_impulse_trained_ns", "impulse_ratio",
-                  "pushes_to_learn"):
+                  "pushes_to_learn", "return_to_zero_s"):
             result[k] = result["sweep"][k]
     if not args.no_video:
         result["video"] = film_push(out / "push.mp4", config, 0,

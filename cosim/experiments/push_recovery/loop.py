@@ -23,6 +23,7 @@ The settling of a reset (0.3 s) is outside the run's clock.
 
 from __future__ import annotations
 
+import collections
 import copy
 import math
 from dataclasses import dataclass, field
@@ -88,6 +89,14 @@ class LoopConfig:
         The step in which a fall is detected ends at the detection and is learnt from
         (True), or is dropped (False); nothing is learnt after it until the robot stands.
     imu_noise : ImuNoise
+    g_floor : float
+        No learning from a step whose ``|G|`` is below this, rad, >= 0 (0: the paper's).
+    recent_s : float or None
+        Train only the states of a step's last ``recent_s`` s, (0, 1]; None: all (paper).
+    period : float or None
+        The in-place gait's step period T, s, [0.2, 0.6]; None: paper 000's (0.44 s).  An
+        experiment-level setting: a shorter step lands the step after a hit sooner
+        (docs/push-recovery.md, the feasibility search).
     """
     duration: float = 30.0
     push_times: tuple[float, ...] = (14.0, 24.0)
@@ -102,8 +111,15 @@ class LoopConfig:
     max_stride_frac: float = 0.9
     learn_falling_step: bool = True
     imu_noise: ImuNoise = field(default_factory=ImuNoise)
+    g_floor: float = 0.0
+    recent_s: float | None = None
+    period: float | None = None
 
     def __post_init__(self):
+        if self.recent_s is not None:
+            check_range("recent_s", self.recent_s, 0.0, 1.0, lo_open=True, unit="s")
+        if self.period is not None:
+            check_range("period", self.period, 0.2, 0.6, unit="s")
         check_range("duration", self.duration, 0.0, 120.0, lo_open=True, unit="s")
         object.__setattr__(self, "push_times", tuple(float(t) for t in self.push_times))
         for t in self.push_times:
@@ -115,13 +131,20 @@ class LoopConfig:
                     hi_open=True)
         if len(self.norm_in) != 3:
             raise ValueError(f"norm_in must have 3 numbers (rad, rad/s, m), got {self.norm_in}")
-        BalanceParams(self.p_theta, self.p_s, self.eta)   # checks eta, p_theta, p_s
+        self.balance()   # checks eta, p_theta, p_s, g_floor
 
     def lwpr(self) -> LwprConfig:
         return LwprConfig(n_in=3, init_d=self.init_d, norm_in=tuple(self.norm_in))
 
     def balance(self) -> BalanceParams:
-        return BalanceParams(self.p_theta, self.p_s, self.eta)
+        recent = (None if self.recent_s is None
+                  else max(1, round(self.recent_s / self.gait().dt)))
+        return BalanceParams(self.p_theta, self.p_s, self.eta, self.g_floor, recent)
+
+    def gait(self):
+        """The in-place gait of the run (paper 000's, its period replaced if set)."""
+        return IN_PLACE_GAIT if self.period is None else IN_PLACE_GAIT.replace(
+            period=self.period)
 
 
 def robot_mass(model) -> float:
@@ -134,12 +157,18 @@ class Pusher:
 
     Held at its release angle behind the robot, except from the release (a quarter swing
     before the hit) to ``after_s`` past the hit.  At the release its anchor is moved so that
-    the sphere's lowest point is the robot's back as it is at that moment (the robot walks in
-    place, so it is where it will be); after the swing the pendulum is parked far behind.
+    the sphere's lowest point is where the robot's back will be at the hit: walking in place
+    is periodic, so that is where the back was one gait cycle (``cycle_s``) before the hit
+    (the back sways 0.13 m from side to side within a cycle: aimed at the back as it is at
+    the release, the sphere met the chest's side edge, with impulses of 2 N s across and
+    down).  Without that record (the first cycle after a reset) the back as it is at the
+    release is the aim.  After the swing the pendulum is parked far behind.
     """
 
     def __init__(self, model, pendulum: Pendulum, hits, *, name: str = "push",
-                 after_s: float = 0.6):
+                 after_s: float = 0.6,
+                 cycle_s: float = 2 * IN_PLACE_GAIT.ticks_gait * IN_PLACE_GAIT.dt,
+                 dt: float = IN_PLACE_GAIT.dt):
         jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{name}_hinge")
         if jid < 0:
             raise ValueError(f"the model has no joint {name}_hinge (add_pendulum)")
@@ -152,6 +181,9 @@ class Pusher:
         self.sphere = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"{name}_sphere")
         self._swinging = None
         self._cancelled: set[int] = set()
+        self.cycle_s, self.dt = cycle_s, dt
+        self._backs = collections.deque(maxlen=round(cycle_s / dt) + 2)   # (t, point)
+        self.aims: list[np.ndarray] = []     # per release: the point aimed at
 
     def active(self, t: float) -> int | None:
         """The index of the push whose swing is on at run time ``t``, or None."""
@@ -165,14 +197,24 @@ class Pusher:
         if self._swinging is not None:
             self._cancelled.add(self._swinging)
         self._swinging = None
+        self._backs.clear()     # the reset restarts the gait: its sway's phase is new
         self.model.body_pos[self._anchor] = PARK
         data.qpos[self._qpos] = self.pendulum.release_angle
         data.qvel[self._dof] = 0.0
 
+    def _aim(self, t_hit: float, data) -> np.ndarray:
+        want = t_hit - self.cycle_s
+        for t, p in self._backs:
+            if abs(t - want) < self.dt / 2:
+                return p
+        return back_point(data, self.model)
+
     def before_tick(self, t: float, data) -> None:
+        self._backs.append((t, back_point(data, self.model)))
         k = self.active(t)
         if k is not None and self._swinging != k:
-            target = back_point(data, self.model)
+            target = self._aim(self.hits[k], data)
+            self.aims.append(target)
             self.model.body_pos[self._anchor] = (target[0] - self.pendulum.radius, target[1],
                                                  target[2] + self.pendulum.length)
             data.qpos[self._qpos] = self.pendulum.release_angle
@@ -302,9 +344,10 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
     # The anchor starts parked; each release moves it (Pusher).
     model = mujoco.MjModel.from_xml_string(add_pendulum(xml, pendulum, (PARK[0], 0.0, 0.3)))
     data = mujoco.MjData(model)
-    gp = IN_PLACE_GAIT
+    gp = config.gait()
     walker = Walker(model, data, instance, gp, seed=seed)
-    pusher = Pusher(model, pendulum, config.push_times)
+    pusher = Pusher(model, pendulum, config.push_times, cycle_s=2 * gp.ticks_gait * gp.dt,
+                    dt=gp.dt)
     imu = Imu(config.imu_noise, seed=seed)
     est = PitchFloat(PitchConfig(tick_hz=gp.tick_rate))
     learner = learner or BalanceLearner(config.lwpr(), config.balance())
@@ -384,6 +427,7 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
     run.t, run.theta, run.rate, run.activation, run.query, run.theta_true = arr.T
     run.impulses = [tuple(float(v) for v in imp) for imp in impulses]
     run.learner = learner
+    run.aims = [tuple(float(v) for v in a) for a in pusher.aims]
     return run
 
 

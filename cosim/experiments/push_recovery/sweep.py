@@ -48,14 +48,18 @@ def sweep(config: LoopConfig, sizes, phases, seed: int = 0, progress: bool = Tru
                          "untrained_impulse_ns": round(r0.impulses[0][0], 4),
                          "trained_fell": fell,
                          "trained_impulses_ns": [round(i[0], 4) for i in r1.impulses],
-                         "pushes_to_learn": absorbed[0] if absorbed else None})
+                         "pushes_to_learn": absorbed[0] if absorbed else None,
+                         "return_to_zero_s": (r1.return_to_zero(absorbed[0]) if absorbed
+                                              else None)})
     bar.close()
     ok_u = [r["untrained_impulse_ns"] for r in rows if not r["untrained_fell"]]
     ok_t = [r["trained_impulses_ns"][k] for r in rows
             for k, f in enumerate(r["trained_fell"]) if not f and r["trained_impulses_ns"][k] > 0]
     mu, mt = max(ok_u, default=0.0), max(ok_t, default=0.0)
     learnt = [r["pushes_to_learn"] for r in rows if r["pushes_to_learn"]]
+    rz = [r["return_to_zero_s"] for r in rows if r["return_to_zero_s"] is not None]
     return {"rows": rows, "max_impulse_untrained_ns": mu, "max_impulse_trained_ns": mt,
             "impulse_ratio": mt / mu if mu > 0 else None,
             "pushes_to_learn": max(learnt) if learnt else None,
+            "return_to_zero_s": max(rz) if rz else None,
             "sizes": list(sizes), "phases": list(phases), "seed": seed}
