@@ -21,6 +21,7 @@ CORES: dict[str, str] = {
     "oscillator": "gaitcore.hdl.oscillator:default_core",
     "ik": "gaitcore.hdl.ik:default_core",
     "ik_iterative": "gaitcore.hdl.ik:iterative_core",
+    "hexapod_leg_ik": "gaitcore.hdl.hexapod.leg_ik:default_core",
     "learner": "gaitcore.hdl.learner:default_core",
     "learner_sequential": "gaitcore.hdl.learner:sequential_core",
     "pitch": "gaitcore.hdl.pitch:default_core",
