@@ -11,9 +11,10 @@ from gaitcore.golden.fixedpoint import registered_formats
 
 
 def load_all_formats():
-    """Import every golden module so that each registers its formats; return them by name."""
-    for info in pkgutil.iter_modules(pkg.__path__):
-        importlib.import_module(f"{pkg.__name__}.{info.name}")
+    """Import every golden module, subpackages' included, so that each registers its
+    formats; return them by name."""
+    for info in pkgutil.walk_packages(pkg.__path__, prefix=f"{pkg.__name__}."):
+        importlib.import_module(info.name)
     return registered_formats()
 
 
