@@ -2,7 +2,7 @@
 
 The same closed form as the float model :func:`gaitcore.golden.hexapod.ik.leg_ik`, in
 integer codes, on the project's CORDIC (:func:`~gaitcore.golden.cordic.cordic_bittrue`,
-VECTOR mode only) and rounded square root (:func:`~gaitcore.golden.isqrt.isqrt_bittrue`).
+VECTOR mode) and rounded square root (:func:`~gaitcore.golden.isqrt.isqrt_bittrue`).
 With the foot target ``(x, y, z)`` in the leg frame as ``cfg.length`` codes:
 
 1. ``(rho, coxa) = VECTOR(x, y)``; the vector ``(0, 0)`` takes ``coxa = 0`` (the float
@@ -200,7 +200,10 @@ class LegIKConfig:
 
     @property
     def cordic_modes(self) -> tuple:
-        return (Mode.VECTOR,)
+        """The engine's modes: only VECTOR is used, ROTATE is built beside it because a
+        one-mode engine drives its mode register from a constant, which Icarus and
+        Verilator's lint reject (``always @*`` with no sensitivity)."""
+        return (Mode.VECTOR, Mode.ROTATE)
 
 
 DEFAULT_LEG_IK = LegIKConfig()

@@ -1,7 +1,8 @@
 """Coxa-femur-tibia leg IK core on the project's CORDIC and square root.
 
 Computes, bit for bit, :func:`gaitcore.golden.hexapod.ik_bittrue.leg_ik_bittrue`: four
-VECTOR operations on one :class:`~gaitcore.hdl.cordic.Cordic`, one rounded square root on
+VECTOR operations on one :class:`~gaitcore.hdl.cordic.Cordic` (built with VECTOR and ROTATE, see
+:attr:`~gaitcore.golden.hexapod.ik_bittrue.LegIKConfig.cordic_modes`), one rounded square root on
 one :class:`~gaitcore.hdl.isqrt.Isqrt` and three products on one
 :class:`~gaitcore.hdl.hexapod.multiplier.TiledMultiplier`, one leg at a time, in a fixed
 order:
@@ -16,8 +17,8 @@ order:
 6. ``femur = alpha - gamma``, ``tibia = alpha + beta`` into the output register.
 
 Each CORDIC operand pair is loaded into one register pair before it is issued, so the
-engine sees registers, not a multiplexer, and a zero test on that pair gives the model's
-rule that the vector ``(0, 0)`` takes angle 0.
+engine sees registers, not a multiplexer, and a registered zero test on that pair gives
+the model's rule that the vector ``(0, 0)`` takes angle 0.
 
 Why one leg at a time, iterative engines by default: the hexapod's controller runs at
 100 Hz (``ctrl_dt`` 10 ms) and needs six legs a step.  The iterative core solves a leg in
@@ -218,10 +219,12 @@ class LegIK(wiring.Component):
             cordic.o.ready.eq(1),
             isqrt.i.payload.x.eq(mul.p[:cfg.isqrt.width]),
             isqrt.o.ready.eq(1),
-            zero.eq((cx == 0) & (cy == 0)),
             self.o.valid.eq(full),
             self.o.payload.eq(result),
         ]
+        # Registered: the operands hold still from their load to the result (the CORDIC's
+        # latency, many clocks), and the zero test stays off the angle adders' path.
+        m.d.sync += zero.eq((cx == 0) & (cy == 0))
         angle_out = Mux(zero, 0, cordic.o.payload.z)
 
         def load(vx, vy):
