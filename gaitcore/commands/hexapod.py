@@ -3,17 +3,31 @@
 ``gaitcore hexapod gait --out DIR``: the gait figure (phase diagram, foot offsets, foot
 loop).  ``gaitcore hexapod walk --out DIR``: walks of robot instances, their metrics (JSON)
 and body paths (PNG).  ``gaitcore hexapod learn --out DIR``: the six leg agents trained
-over seeds, their greedy walks and the baselines (DIR/learn.json).
+over seeds, their greedy walks and the baselines (DIR/learn.json).  ``gaitcore hexapod
+navigate --out DIR``: the navigation experiment (Table 9's poses, Tables 12-13's parameter
+sets, seeds; DIR/navigate.json, report.md, poses.csv, runs.json, CoG plots).
+``gaitcore hexapod agree --out DIR``: the kinematic body against MuJoCo on Table 9's poses
+(DIR/agreement.json, agreement.png).
 """
 
 from __future__ import annotations
 
 import json
+import shlex
+import sys
+
+from tqdm import tqdm
 
 from gaitcore.cosim.experiments.hexapod_legs.learn import LearnRun, learning_sweep
+from gaitcore.cosim.experiments.hexapod_nav.agreement import plant_agreement
+from gaitcore.cosim.experiments.hexapod_nav.navigate import (PLANTS, NavSettings, summarise,
+                                                            sweep)
+from gaitcore.cosim.experiments.hexapod_nav.report import agreement_figure, write_report
 from gaitcore.files import atomic_write_json, ensure_out_dir
 from gaitcore.golden.hexapod.gait import DEFAULT_GAIT, TripodGait
 from gaitcore.golden.hexapod.learning import LEG_PARAMS
+from gaitcore.golden.hexapod.navigation import (DEFAULT_NAVIGATION, NavigationParams,
+                                                check_pose)
 from gaitcore.golden.learner import Algorithm, LearnerParams
 from gaitcore.sim.hexapod.legs import LegPlant
 from gaitcore.sim.hexapod.figures import gait_figure, walk_figure
@@ -65,7 +79,51 @@ def configure(parser) -> None:
                        help=f"{what}, in [0, 1] (default {default})")
     n.add_argument("--float", action="store_true",
                    help="the float learner instead of the bit-true one (default bit-true)")
-    for p in (g, w, n):
+    v = sub.add_parser("navigate", help="the navigation experiment: Table 9's poses, "
+                       "Tables 12-13's parameter sets, over seeds",
+                       description="Per algorithm, experiment (Tables 12-13) and seed: fresh "
+                                   "leg agents learn to walk, then steer from Table 9's eight "
+                                   "poses in turn to the target; write DIR/navigate.json, "
+                                   "report.md, poses.csv, runs.json and the CoG plots.")
+    v.add_argument("--out", required=True, metavar="DIR",
+                   help="run folder (required)")
+    v.add_argument("--json", metavar="FILE",
+                   help="also write the summary (navigate.json's content) here (default none)")
+    v.add_argument("--algorithm", nargs="+", choices=ALGORITHMS, default=list(ALGORITHMS),
+                   help="watkins (Algorithm 1, Q(lambda)), sarsa-lambda (Algorithm 2) "
+                        "(default both)")
+    v.add_argument("--experiments", nargs="+", type=int, default=[1, 2, 3, 4, 5],
+                   help="parameter sets of Tables 12-13, 1..5 (default 1 2 3 4 5)")
+    v.add_argument("--seeds", type=int, default=10, help="seeds 0..N-1 per algorithm and "
+                   "experiment (default 10)")
+    v.add_argument("--first-seed", type=int, default=0,
+                   help="first seed, to run the rest of a grid (default 0)")
+    v.add_argument("--pretrain", type=int, default=2000,
+                   help="iterations of learning to walk before pose 1 (default 2000)")
+    v.add_argument("--epsilon", type=float, default=LEG_PARAMS.epsilon,
+                   help=f"exploration while learning to walk (default {LEG_PARAMS.epsilon})")
+    v.add_argument("--nav-epsilon", type=float, default=0.0,
+                   help="exploration during the poses, learning on (default 0.0)")
+    v.add_argument("--plant", choices=PLANTS, default="kinematic",
+                   help="kinematic body or MuJoCo (default kinematic)")
+    v.add_argument("--target", type=float, default=DEFAULT_NAVIGATION.target_distance,
+                   help=f"target's x ahead of the start (m, default "
+                        f"{DEFAULT_NAVIGATION.target_distance})")
+    v.add_argument("--max-iterations", type=int, default=DEFAULT_NAVIGATION.max_iterations,
+                   help=f"iterations after which a pose has failed (default "
+                        f"{DEFAULT_NAVIGATION.max_iterations})")
+    v.add_argument("--float", action="store_true",
+                   help="float leg agents and navigation level (default bit-true)")
+    v.add_argument("--jobs", type=int, default=1, help="worker processes, 1..8 (default 1)")
+    c = sub.add_parser("agree", help="the kinematic body against MuJoCo on Table 9's poses",
+                       description="Walk Table 9's poses with Table 5's tripod and the "
+                                   "navigation level on the kinematic body and on MuJoCo; "
+                                   "write DIR/agreement.json and DIR/agreement.png.")
+    c.add_argument("--out", required=True, metavar="DIR",
+                   help="folder for agreement.json and agreement.png (required)")
+    c.add_argument("--poses", nargs="+", type=int, default=[1, 2, 3, 4, 5, 6, 7, 8],
+                   help="Table 9's poses (default 1 2 3 4 5 6 7 8)")
+    for p in (g, w, n, v, c):
         p.add_argument("--clearance", type=float, default=DEFAULT_GAIT.clearance,
                        help=f"foot clearance F_C (m, default {DEFAULT_GAIT.clearance})")
 
@@ -93,11 +151,67 @@ def _learn(args, gait: TripodGait, out) -> int:
     return 0
 
 
+def _navigate(args, gait: TripodGait, out) -> int:
+    if not 1 <= args.seeds <= 1000:
+        raise ValueError(f"--seeds must be in [1, 1000], got {args.seeds}")
+    if not 0 <= args.first_seed <= 100_000:
+        raise ValueError(f"--first-seed must be in [0, 100000], got {args.first_seed}")
+    if not 1 <= args.jobs <= 8:
+        raise ValueError(f"--jobs must be in [1, 8], got {args.jobs}")
+    nav = NavigationParams(target_distance=args.target, max_iterations=args.max_iterations)
+    settings = NavSettings(pretrain_iterations=args.pretrain, epsilon=args.epsilon,
+                           nav_epsilon=args.nav_epsilon, bit_true=not args.float,
+                           plant=args.plant, nav=nav, gait=gait)
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    total = len(args.algorithm) * len(args.experiments) * len(seeds)
+    with tqdm(total=total, desc="navigation runs", unit="run", file=sys.stderr) as bar:
+        def progress(r):
+            ok = sum(p["success"] for p in r["poses"])
+            bar.set_postfix_str(f"{r['algorithm']} exp {r['experiment']} seed {r['seed']}: "
+                                f"{ok}/8 ({r['seconds']} s)")
+            bar.update()
+        runs = sweep(settings, args.algorithm, args.experiments, seeds, args.jobs, progress)
+    summary = summarise(runs)
+    sdict = {"pretrain_iterations": settings.pretrain_iterations, "epsilon": settings.epsilon,
+             "nav_epsilon": settings.nav_epsilon, "bit_true": settings.bit_true,
+             "plant": settings.plant, "seeds": list(seeds), "nav": repr(nav),
+             "gait": repr(gait)}
+    command = "gaitcore hexapod navigate " + shlex.join(
+        a for a in sys.argv[3:]) if sys.argv[1:3] == ["hexapod", "navigate"] else \
+        "gaitcore hexapod navigate (from Python)"
+    write_report(out, runs, summary, sdict, command)
+    result = {alg: {exp: {k: s[k] for k in ("success_rate", "ey_abs_mean_m",
+                                             "etheta_abs_mean_rad", "iterations_median")}
+                    for exp, s in exps.items()} for alg, exps in summary.items()}
+    if args.json:
+        atomic_write_json(args.json, {"settings": sdict, "summary": summary})
+    print(json.dumps(result, indent=2))
+    return 0
+
+
+def _agree(args, gait: TripodGait, out) -> int:
+    settings = NavSettings(gait=gait)
+    for p in args.poses:
+        check_pose(p)
+    res = plant_agreement(settings, args.poses, lambda pose, r: print(
+        f"pose {pose}: iterations {r['kinematic_iterations']} (kinematic) "
+        f"{r['mujoco_iterations']} (MuJoCo), paths within {r['path_distance_max_m']:.3f} m, "
+        f"tracks at equal iterations within {r['track_distance_max_m']:.3f} m and "
+        f"{r['heading_difference_max_rad']:.3f} rad", flush=True))
+    atomic_write_json(out / "agreement.json", res)
+    print(agreement_figure(res, out / "agreement.png"))
+    return 0
+
+
 def run(args) -> int:
     out = ensure_out_dir(args.out)
     gait = TripodGait(clearance=args.clearance)
     if args.what == "learn":
         return _learn(args, gait, out)
+    if args.what == "navigate":
+        return _navigate(args, gait, out)
+    if args.what == "agree":
+        return _agree(args, gait, out)
     if args.what == "gait":
         print(gait_figure(gait, out / "hexapod_gait.png", cycles=args.cycles))
         return 0
