@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from gaitcore.cli import main
-from gaitcore.cosim.experiments.hexapod_nav.agreement import path_distance
+from gaitcore.cosim.experiments.hexapod_nav.agreement import path_distance, plant_agreement
 from gaitcore.cosim.experiments.hexapod_nav.navigate import (NavSettings, Navigator,
                                                             navigate_pose, summarise)
 from gaitcore.cosim.experiments.hexapod_nav.paper import EXPERIMENTS, PAPER
@@ -194,3 +194,14 @@ def test_navigate_bad_options_are_refused(tmp_path, capsys, argv, name):
     assert main(["hexapod", "navigate", "--out", str(tmp_path), "--pretrain", "10",
                  *argv]) != 0
     assert name in capsys.readouterr().err
+
+
+def test_mujoco_navigates_a_pose_as_the_kinematic_body_does():
+    """Pose 3 (facing +y, 0.5 m off) with Table 5's tripod and the bit-true navigation
+    level on MuJoCo: it reaches the target in the band, along the kinematic body's path
+    (measured: within 1.5 cm, 55 iterations against 59)."""
+    r = plant_agreement(NavSettings(), poses=(3,))["3"]
+    assert r["mujoco_success"] and r["kinematic_success"]
+    assert r["path_distance_max_m"] < 0.03
+    assert abs(r["mujoco_ey"]) < 0.01 and abs(r["mujoco_etheta"]) < 0.01
+    assert 0.85 * r["kinematic_iterations"] <= r["mujoco_iterations"] <= r["kinematic_iterations"]

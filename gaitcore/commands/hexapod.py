@@ -20,7 +20,8 @@ from tqdm import tqdm
 
 from gaitcore.cosim.experiments.hexapod_legs.learn import LearnRun, learning_sweep
 from gaitcore.cosim.experiments.hexapod_nav.agreement import plant_agreement
-from gaitcore.cosim.experiments.hexapod_nav.navigate import (PLANTS, NavSettings, summarise,
+from gaitcore.cosim.experiments.hexapod_nav.navigate import (PLANTS, NavSettings,
+                                                            compare_algorithms, summarise,
                                                             sweep)
 from gaitcore.cosim.experiments.hexapod_nav.report import agreement_figure, write_report
 from gaitcore.files import atomic_write_json, ensure_out_dir
@@ -115,6 +116,9 @@ def configure(parser) -> None:
     v.add_argument("--float", action="store_true",
                    help="float leg agents and navigation level (default bit-true)")
     v.add_argument("--jobs", type=int, default=1, help="worker processes, 1..8 (default 1)")
+    v.add_argument("--report-only", action="store_true",
+                   help="rebuild navigate.json, report.md and the plots from DIR/runs.json "
+                        "and DIR/navigate.json's settings, without running (default: run)")
     c = sub.add_parser("agree", help="the kinematic body against MuJoCo on Table 9's poses",
                        description="Walk Table 9's poses with Table 5's tripod and the "
                                    "navigation level on the kinematic body and on MuJoCo; "
@@ -151,7 +155,36 @@ def _learn(args, gait: TripodGait, out) -> int:
     return 0
 
 
+def _finish(args, out, runs: list, sdict: dict, command: str) -> int:
+    summary = summarise(runs)
+    comparison = compare_algorithms(runs, summary)
+    write_report(out, runs, summary, sdict, command, comparison)
+    result = {alg: {exp: {k: s[k] for k in ("success_rate", "ey_abs_mean_m",
+                                             "etheta_abs_mean_rad", "iterations_median")}
+                    for exp, s in exps.items()} for alg, exps in summary.items()}
+    if args.json:
+        atomic_write_json(args.json, {"command": command, "settings": sdict,
+                                      "summary": summary, "comparison": comparison})
+    print(json.dumps({"summary": result, "comparison": comparison}, indent=2))
+    return 0
+
+
+def _report_only(args, out) -> int:
+    runs_file, nav_file = out / "runs.json", out / "navigate.json"
+    if not runs_file.exists() or not nav_file.exists():
+        raise ValueError(f"--report-only needs {runs_file} and {nav_file} from a run")
+    saved = json.loads(nav_file.read_text())
+    command = saved.get("command")
+    if command is None:        # a run folder from before navigate.json held its command
+        line = next(ln for ln in (out / "report.md").read_text().splitlines()
+                    if ln.startswith("Command: `"))
+        command = line[len("Command: `"):-1]
+    return _finish(args, out, json.loads(runs_file.read_text()), saved["settings"], command)
+
+
 def _navigate(args, gait: TripodGait, out) -> int:
+    if args.report_only:
+        return _report_only(args, out)
     if not 1 <= args.seeds <= 1000:
         raise ValueError(f"--seeds must be in [1, 1000], got {args.seeds}")
     if not 0 <= args.first_seed <= 100_000:
@@ -171,22 +204,14 @@ def _navigate(args, gait: TripodGait, out) -> int:
                                 f"{ok}/8 ({r['seconds']} s)")
             bar.update()
         runs = sweep(settings, args.algorithm, args.experiments, seeds, args.jobs, progress)
-    summary = summarise(runs)
     sdict = {"pretrain_iterations": settings.pretrain_iterations, "epsilon": settings.epsilon,
              "nav_epsilon": settings.nav_epsilon, "bit_true": settings.bit_true,
              "plant": settings.plant, "seeds": list(seeds), "nav": repr(nav),
              "gait": repr(gait)}
-    command = "gaitcore hexapod navigate " + shlex.join(
-        a for a in sys.argv[3:]) if sys.argv[1:3] == ["hexapod", "navigate"] else \
-        "gaitcore hexapod navigate (from Python)"
-    write_report(out, runs, summary, sdict, command)
-    result = {alg: {exp: {k: s[k] for k in ("success_rate", "ey_abs_mean_m",
-                                             "etheta_abs_mean_rad", "iterations_median")}
-                    for exp, s in exps.items()} for alg, exps in summary.items()}
-    if args.json:
-        atomic_write_json(args.json, {"settings": sdict, "summary": summary})
-    print(json.dumps(result, indent=2))
-    return 0
+    command = ("gaitcore hexapod navigate " + shlex.join(sys.argv[3:])
+               if sys.argv[1:3] == ["hexapod", "navigate"]
+               else "gaitcore hexapod navigate (from Python)")
+    return _finish(args, out, runs, sdict, command)
 
 
 def _agree(args, gait: TripodGait, out) -> int:

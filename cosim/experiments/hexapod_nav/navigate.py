@@ -42,7 +42,7 @@ from gaitcore.sim.hexapod.legs import run_iterations
 from gaitcore.sim.hexapod.steered import KinematicLegPlant, SteeredLegPlant
 
 __all__ = ["ALGORITHMS", "PLANTS", "NavSettings", "Navigator", "navigate_pose", "run_one",
-           "summarise", "sweep"]
+           "summarise", "best_experiment", "compare_algorithms", "permutation_p", "sweep"]
 
 ALGORITHMS = {"watkins": Algorithm.WATKINS, "sarsa-lambda": Algorithm.SARSA_LAMBDA}
 PLANTS = ("kinematic", "mujoco")
@@ -215,6 +215,62 @@ def summarise(runs: list[dict]) -> dict:
                 "iterations_median": float(np.median([p["iterations"] for p in rows])),
                 "poses": per_pose}
     return summary
+
+
+def best_experiment(summary_alg: dict) -> str:
+    """An algorithm's best parameter set: the highest success rate, then the fewest
+    median iterations, then the smallest mean |E_y| + |E_theta|."""
+    return min(summary_alg, key=lambda e: (-summary_alg[e]["success_rate"],
+                                           summary_alg[e]["iterations_median"],
+                                           summary_alg[e]["ey_abs_mean_m"]
+                                           + summary_alg[e]["etheta_abs_mean_rad"]))
+
+
+def permutation_p(a, b, n: int = 10_000, seed: int = 0) -> float:
+    """Two-sided permutation test of the difference in means of ``a`` and ``b``: the
+    share of ``n`` random relabellings (numpy, seeded) whose difference is at least as
+    large as the observed one."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    obs = abs(a.mean() - b.mean())
+    pool = np.concatenate([a, b])
+    rng = np.random.default_rng(seed)
+    hits = 0
+    for _ in range(n):
+        rng.shuffle(pool)
+        hits += abs(pool[:len(a)].mean() - pool[len(a):].mean()) >= obs - 1e-12
+    return (hits + 1) / (n + 1)
+
+
+def compare_algorithms(runs: list[dict], summary: dict) -> dict:
+    """The paper's claim (Q-learning converges faster and more accurately than SARSA)
+    across seeds: each algorithm's best set, and all five sets pooled.  The unit is a run
+    (one seed: its eight poses share the agents' tables, so they are not independent):
+    per run the mean over its poses of the iterations, |E_y| and |E_theta|; compared are
+    the runs' means, with permutation p-values, and the (pose, seed) success rates."""
+    if set(summary) != {"watkins", "sarsa-lambda"}:
+        return {}
+    best = {alg: best_experiment(summary[alg]) for alg in summary}
+    out = {"best_experiment": best}
+    for name, pick in (("best", lambda alg, e: str(e) == best[alg]),
+                       ("pooled", lambda alg, e: True)):
+        chosen = {alg: [r for r in runs if r["algorithm"] == alg and pick(alg, r["experiment"])]
+                  for alg in summary}
+        res = {}
+        for key, f in (("iterations", lambda p: p["iterations"]),
+                       ("ey_abs", lambda p: abs(p["ey"])),
+                       ("etheta_abs", lambda p: abs(p["etheta"]))):
+            per_run = {alg: [float(np.mean([f(p) for p in r["poses"]])) for r in rs]
+                       for alg, rs in chosen.items()}
+            q, sa = per_run["watkins"], per_run["sarsa-lambda"]
+            res[key] = {"watkins_mean": float(np.mean(q)), "watkins_sd": float(np.std(q)),
+                        "sarsa_mean": float(np.mean(sa)), "sarsa_sd": float(np.std(sa)),
+                        "p_value": permutation_p(q, sa)}
+        res["success_rate"] = {alg: float(np.mean([p["success"] for r in rs
+                                                   for p in r["poses"]]))
+                               for alg, rs in chosen.items()}
+        res["runs"] = {alg: len(rs) for alg, rs in chosen.items()}
+        out[name] = res
+    return out
 
 
 def sweep(settings: NavSettings, algorithms, experiments, seeds, jobs: int = 1,

@@ -107,7 +107,7 @@ def _cog_figure(runs: list[dict], alg: str, exp: int, path: Path) -> Path:
 
 
 def write_report(out: Path, runs: list[dict], summary: dict, settings: dict,
-                 command: str, left: str = "") -> list[Path]:
+                 command: str, comparison: dict | None = None) -> list[Path]:
     """Write the run folder's files (module docstring); returns the figures."""
     out = Path(out)
     compact = compact_runs(runs)
@@ -117,7 +117,9 @@ def write_report(out: Path, runs: list[dict], summary: dict, settings: dict,
                                   "etheta", "falls")}}
             for r in runs for p in r["poses"]]
     write_csv(out / "poses.csv", rows, list(rows[0]))
-    atomic_write_json(out / "navigate.json", {"settings": settings, "summary": summary})
+    atomic_write_json(out / "navigate.json", {"command": command, "settings": settings,
+                                              "summary": summary,
+                                              "comparison": comparison or {}})
     figs = []
     for alg in summary:
         for exp in summary[alg]:
@@ -127,8 +129,6 @@ def write_report(out: Path, runs: list[dict], summary: dict, settings: dict,
              "Settings: " + ", ".join(f"{k} {v}" for k, v in settings.items()
                                       if k not in ("nav", "gait")), "",
              f"Navigation: {settings['nav']}", "", f"Gait: {settings['gait']}", ""]
-    if left:
-        lines += [left, ""]
     lines += ["## Summary per algorithm and experiment", "",
               "| algorithm | experiment (α, γ, λ) | seeds | success | mean abs E_y (m) | "
               "mean abs E_θ (rad) | median iterations |", "|---|---|---|---|---|---|---|"]
@@ -138,6 +138,26 @@ def write_report(out: Path, runs: list[dict], summary: dict, settings: dict,
                          f"{s['lambda']:g}) | {len(s['seeds'])} | {s['success_rate'] * 100:.1f} % "
                          f"| {s['ey_abs_mean_m']:.4f} | {s['etheta_abs_mean_rad']:.4f} | "
                          f"{s['iterations_median']:.0f} |")
+    if comparison:
+        lines += ["", "## Q(λ) against SARSA(λ) across seeds", "",
+                  f"Best sets: Q(λ) experiment {comparison['best_experiment']['watkins']}, "
+                  f"SARSA(λ) experiment {comparison['best_experiment']['sarsa-lambda']}. "
+                  "Per run (one seed, its eight poses averaged): mean ± sd over runs; "
+                  "p: two-sided permutation test of the difference in means over runs "
+                  "(10,000 relabellings).", "",
+                  "| runs | figure | Q(λ) | SARSA(λ) | p |", "|---|---|---|---|---|"]
+        for name in ("best", "pooled"):
+            c = comparison[name]
+            lines.append(f"| {name} | success | {c['success_rate']['watkins'] * 100:.1f} % | "
+                         f"{c['success_rate']['sarsa-lambda'] * 100:.1f} % | |")
+            for key, label, d in (("iterations", "mean iterations", 1),
+                                  ("ey_abs", "mean abs E_y (m)", 4),
+                                  ("etheta_abs", "mean abs E_θ (rad)", 4)):
+                lines.append(f"| {name} ({c['runs']['watkins']} and "
+                             f"{c['runs']['sarsa-lambda']} runs) | {label} | "
+                             f"{c[key]['watkins_mean']:.{d}f} ± {c[key]['watkins_sd']:.{d}f} | "
+                             f"{c[key]['sarsa_mean']:.{d}f} ± {c[key]['sarsa_sd']:.{d}f} | "
+                             f"{c[key]['p_value']:.4f} |")
     lines += ["", "## Per pose, beside the paper", "",
               "Each cell: ours as mean ± sd over seeds (iterations: median, then mean ± sd), "
               "[the paper's single number], our success rate.", ""]
