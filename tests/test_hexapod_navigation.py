@@ -11,7 +11,8 @@ import pytest
 from gaitcore.cli import main
 from gaitcore.cosim.experiments.hexapod_nav.agreement import path_distance, plant_agreement
 from gaitcore.cosim.experiments.hexapod_nav.navigate import (NavSettings, Navigator,
-                                                            navigate_pose, summarise)
+                                                            best_experiment, navigate_pose,
+                                                            permutation_p, summarise)
 from gaitcore.cosim.experiments.hexapod_nav.paper import EXPERIMENTS, PAPER
 from gaitcore.golden.fixedpoint import registered_formats
 from gaitcore.golden.hexapod.gait import DEFAULT_GAIT
@@ -205,3 +206,17 @@ def test_mujoco_navigates_a_pose_as_the_kinematic_body_does():
     assert r["path_distance_max_m"] < 0.03
     assert abs(r["mujoco_ey"]) < 0.01 and abs(r["mujoco_etheta"]) < 0.01
     assert 0.85 * r["kinematic_iterations"] <= r["mujoco_iterations"] <= r["kinematic_iterations"]
+
+
+def test_the_permutation_test_and_the_best_set():
+    rng = np.random.default_rng(0)
+    a = rng.normal(0, 1, 10)
+    assert permutation_p(a, a.copy(), n=2000) == 1.0
+    assert permutation_p(a, a + 10, n=2000) == pytest.approx(1 / 2001)
+    s = {"1": {"success_rate": 0.9, "iterations_median": 50, "ey_abs_mean_m": 0.0,
+               "etheta_abs_mean_rad": 0.0},
+         "2": {"success_rate": 1.0, "iterations_median": 70, "ey_abs_mean_m": 0.0,
+               "etheta_abs_mean_rad": 0.0},
+         "3": {"success_rate": 1.0, "iterations_median": 60, "ey_abs_mean_m": 0.0,
+               "etheta_abs_mean_rad": 0.0}}
+    assert best_experiment(s) == "3"
