@@ -220,3 +220,40 @@ def test_the_permutation_test_and_the_best_set():
          "3": {"success_rate": 1.0, "iterations_median": 60, "ey_abs_mean_m": 0.0,
                "etheta_abs_mean_rad": 0.0}}
     assert best_experiment(s) == "3"
+
+
+def test_the_documented_navigation_run_is_the_committed_file():
+    """docs/hexapod.md quotes docs/results/hexapod/navigate/navigate.json, which holds the
+    navigate command's default settings (the full grid)."""
+    import argparse
+    from pathlib import Path
+
+    from gaitcore.commands import hexapod
+
+    root = Path(__file__).resolve().parents[1]
+    got = json.loads((root / "docs/results/hexapod/navigate/navigate.json").read_text())
+    parser = argparse.ArgumentParser()
+    hexapod.configure(parser)
+    args = parser.parse_args(["navigate", "--out", "x"])
+    st = got["settings"]
+    assert (st["pretrain_iterations"], st["epsilon"], st["nav_epsilon"], st["bit_true"],
+            st["plant"]) == (args.pretrain, args.epsilon, args.nav_epsilon, not args.float,
+                             args.plant)
+    assert st["seeds"] == list(range(args.first_seed, args.first_seed + args.seeds))
+    assert st["nav"] == repr(NavigationParams(target_distance=args.target,
+                                              max_iterations=args.max_iterations))
+    summary = got["summary"]
+    assert set(summary) == set(args.algorithm)
+    doc = (root / "docs/hexapod.md").read_text()
+    for alg, exps in summary.items():
+        assert sorted(exps, key=int) == [str(e) for e in args.experiments]
+        for s in exps.values():
+            assert f"| {s['success_rate'] * 100:.1f} % | {s['ey_abs_mean_m']:.4f} | " \
+                   f"{s['etheta_abs_mean_rad']:.4f} | {s['iterations_median']:.0f} |" in doc
+    c = got["comparison"]
+    assert c["best_experiment"] == {"watkins": "4", "sarsa-lambda": "4"}
+    assert f"| {c['pooled']['iterations']['watkins_mean']:.1f} ± " \
+           f"{c['pooled']['iterations']['watkins_sd']:.1f} | " \
+           f"{c['pooled']['iterations']['sarsa_mean']:.1f} ± " \
+           f"{c['pooled']['iterations']['sarsa_sd']:.1f} | " \
+           f"{c['pooled']['iterations']['p_value']:.3f} |" in doc
