@@ -5,6 +5,9 @@ body, the leg numbering of Fig. 1 and Table 5, joint axes), :mod:`.ik` (coxa-fem
 inverse and forward kinematics, float), :mod:`.gait` (the open-loop tripod gait, float),
 :mod:`.learning` (the distributed per-leg learner of Algorithms 1-2 and Table 10's rewards,
 float and bit-true, on :mod:`gaitcore.golden.learner`), :mod:`.leg_motion` (a leg's foot
-path for a protraction or retraction), :mod:`.stability` (the support polygon, Fig. 8).
+path for a protraction or retraction), :mod:`.stability` (the support polygon, Fig. 8),
+:mod:`.steering` (the gait's turn and translation commands, float), :mod:`.navigation` and
+:mod:`.navigation_bittrue` (the navigation level of Sect. 4.3, eq. 9-11, float and
+bit-true).
 Our reading of the paper: docs/hexapod.md.
 """

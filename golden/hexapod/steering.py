@@ -28,7 +28,7 @@ the iteration, as :mod:`.leg_motion` for the straight gait):
 
 A command is **reachable** when every stroke is no longer than the straight gait's stroke
 ``lambda = beta L_S`` (:func:`check_reachable`): the feet then stay within ``lambda / 2``
-of neutral at the ends of every stance, where :func:`tests/test_hexapod_steering.py` checks
+of neutral at the ends of every stance, where ``tests/test_hexapod_steering.py`` checks
 the IK reaches them inside the joint ranges.  With Table 11's ``beta = 1/2`` an iteration
 lasts a stance, so a command is also the body's motion per iteration.
 """

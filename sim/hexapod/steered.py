@@ -20,7 +20,6 @@ rewards and the fall rule are the leg level's, and a fall resets the robot in pl
 
 from __future__ import annotations
 
-import math
 
 import mujoco
 import numpy as np

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -88,10 +88,6 @@ class NavSettings:
             raise ValueError(f"plant must be one of {PLANTS}, got {self.plant!r}")
         if not isinstance(self.nav, NavigationParams):
             raise ValueError(f"nav must be a NavigationParams, got {self.nav!r}")
-
-    def as_dict(self) -> dict:
-        d = asdict(self)
-        return d
 
     def make_plant(self):
         if self.plant == "mujoco":
