@@ -257,3 +257,32 @@ def test_the_documented_navigation_run_is_the_committed_file():
            f"{c['pooled']['iterations']['sarsa_mean']:.1f} ± " \
            f"{c['pooled']['iterations']['sarsa_sd']:.1f} | " \
            f"{c['pooled']['iterations']['p_value']:.3f} |" in doc
+
+
+@pytest.mark.parametrize("folder, argv", [
+    ("mujoco_exp4", ["--plant", "mujoco", "--experiments", "4", "--seeds", "1"]),
+    ("eps01_exp4", ["--nav-epsilon", "0.1", "--experiments", "4", "--seeds", "5"]),
+])
+def test_the_documented_navigation_variants_are_the_committed_files(folder, argv):
+    import argparse
+    from pathlib import Path
+
+    from gaitcore.commands import hexapod
+
+    root = Path(__file__).resolve().parents[1]
+    got = json.loads((root / "docs/results/hexapod/navigate" / folder / "navigate.json")
+                     .read_text())
+    parser = argparse.ArgumentParser()
+    hexapod.configure(parser)
+    args = parser.parse_args(["navigate", "--out", "x", *argv])
+    st = got["settings"]
+    assert (st["pretrain_iterations"], st["nav_epsilon"], st["plant"], st["seeds"]) == (
+        args.pretrain, args.nav_epsilon, args.plant, list(range(args.seeds)))
+    doc = (root / "docs/hexapod.md").read_text()
+    row = next(ln for ln in doc.splitlines() if f"`{folder}/`" in ln)
+    for alg in ("watkins", "sarsa-lambda"):
+        s = got["summary"][alg]["4"]
+        n = len(s["seeds"]) * 8
+        share = (f"{round(s['success_rate'] * n)} / {n}" if n == 8
+                 else f"{s['success_rate'] * 100:.1f} %")
+        assert f"{share}, {s['iterations_median']:.0f}, " in row, (folder, alg, share)
