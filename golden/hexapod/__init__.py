@@ -11,3 +11,7 @@ path for a protraction or retraction), :mod:`.stability` (the support polygon, F
 bit-true).
 Our reading of the paper: docs/hexapod.md.
 """
+
+# The package registers the formats of its bit-true models when imported: `gaitcore
+# formats` (docs/fixed-point.md) imports golden's top-level modules and packages only.
+from gaitcore.golden.hexapod import navigation_bittrue  # noqa: F401
