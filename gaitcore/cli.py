@@ -109,6 +109,14 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "falls, sideways offset per run) and DIR/drift.png (top view of every path).",
     ),
     "hexapod": ("gaitcore.commands.hexapod", "paper 003's hexapod: its tripod gait figure, open-loop MuJoCo walks, its legs learning to walk", "Draw the tripod gait (`gaitcore hexapod gait --out DIR`), walk hexapod instances open loop and measure speed, drift and heading change (`gaitcore hexapod walk --out DIR`), or train the six leg agents over seeds and evaluate them against baselines (`gaitcore hexapod learn --out DIR`)."),
+    "sweep": (
+        "gaitcore.commands.sweep",
+        "a grid of training runs on a Dask cluster: results table, plots, summary",
+        "Run every point of a sweep spec (SPEC.toml: the experiment, its fixed settings and "
+        "the grid) as an ordinary run folder under --out, on a local Dask cluster or a "
+        "running one (--scheduler), resumable (--resume); writes results.csv, results.json, "
+        "summary.json and plots/ (docs/sweeps.md). Exit status 1 if a point failed.",
+    ),
 }
 
 

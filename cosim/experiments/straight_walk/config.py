@@ -23,7 +23,7 @@ from gaitcore.cosim.experiments.straight_walk.settings import (
 from gaitcore.cosim.loop.ports import BACKENDS
 from gaitcore.files import atomic_write_text
 
-__all__ = ["Option", "OPTIONS", "RUN_FILE", "read_config", "resolve", "run_toml",
+__all__ = ["Option", "OPTIONS", "RUN_FILE", "read_config", "resolve", "run_toml", "typed",
            "write_run_toml"]
 
 #: The run folder's config file, written with ``settings.json``.
@@ -72,7 +72,7 @@ _KINDS = {"int": "an integer", "float": "a number", "str": "a string",
           "bool": "true or false", "pair": "a list of two numbers"}
 
 
-def _typed(option: Option, value, where: str):
+def typed(option: Option, value, where: str):
     """``value`` as the option's kind, or an error naming ``where``."""
     number = (int, float)
     if option.kind == "int":
@@ -114,7 +114,7 @@ def read_config(path) -> dict:
                              f"{', '.join(OPTIONS)}")
         if option.name != key:
             raise ValueError(f"--config {path}: write the key {key!r} as {option.name!r}")
-        config[key] = _typed(option, value, f"--config {path}: {key}")
+        config[key] = typed(option, value, f"--config {path}: {key}")
     return config
 
 
