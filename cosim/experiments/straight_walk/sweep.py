@@ -55,12 +55,12 @@ def check(fixed: dict, grid: dict, where) -> None:
     if "episodes" not in fixed:
         raise ValueError(f"{where('fixed', 'episodes')} is required")
     for key, values in grid.items():
-        if key in fixed:
-            raise ValueError(f"{where('grid', key)}: also in fixed; a key is fixed or swept")
         option = OPTIONS.get(key)
         if option is None or option.key is None:
             raise ValueError(f"{where('grid', key)}: not a run setting to sweep; the keys are "
                              f"{', '.join(o.name for o in OPTIONS.values() if o.key)}")
+        if key in fixed:
+            raise ValueError(f"{where('grid', key)}: also in fixed; a key is fixed or swept")
         for i, value in enumerate(values):
             if key == "robot" and isinstance(value, int) and not isinstance(value, bool):
                 if value < 0:

@@ -86,7 +86,7 @@ def _slug(value) -> str:
 def point_name(values: dict, identity: dict) -> str:
     """The point's folder name: its grid values, then 8 hex digits of its identity (two
     robot paths with one file name stay apart)."""
-    parts = [f"{k}-{_slug(v)}" for k, v in values.items()]
+    parts = [f"{k}-{_slug(v)}" for k, v in sorted(values.items())]
     return "__".join(parts + [_digest(identity).hex()[:8]])
 
 

@@ -1,0 +1,269 @@
+"""``gaitcore sweep`` (issue 17): specs, seeds, a LocalCluster sweep killed and resumed.
+
+The references: an uninterrupted sweep of the same spec (a resumed sweep must give every
+point the same figures), ``gaitcore train`` run on a point's own ``run.toml`` (a point is an
+ordinary training run), the shipped ``seed1`` robot (an instance seed of the default
+config), and ``gaitcore train``'s own resolution of the same options.
+"""
+
+import json
+import logging
+import os
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import pytest
+from distributed import LocalCluster
+
+from gaitcore.cli import main
+from gaitcore.cosim.experiments import runfolder
+from gaitcore.cosim.experiments.straight_walk.config import resolve
+from gaitcore.cosim.experiments.straight_walk.sweep import GOALS
+from gaitcore.cosim.experiments.sweep import registry
+from gaitcore.cosim.experiments.sweep.engine import DONE_FILE, ERROR_FILE, run_sweep
+from gaitcore.cosim.experiments.sweep.results import goal_flags, worst
+from gaitcore.cosim.experiments.sweep.spec import parse_spec
+from gaitcore.sim.humanoid.instances import load_instance
+
+#: Four points, eight short episodes each (each ends by timeout after 2 s simulated).
+SPEC = """\
+experiment = "straight_walk"
+seed = 17
+
+[fixed]
+episodes = 8
+max_seconds = 2.0
+
+[grid]
+robot = ["default", 1]
+seed = [0, 1]
+"""
+EPISODES = 8
+
+
+def write_spec(folder: Path, text: str = SPEC) -> Path:
+    path = folder / "spec.toml"
+    path.write_text(text)
+    return path
+
+
+def figures_by_point(out: Path) -> dict:
+    rows = json.loads((out / "results.json").read_text())
+    return {r["name"]: {k: v for k, v in r.items() if k not in ("wall_s",)} for r in rows}
+
+
+def episodes_without_wall_time(folder: Path) -> list[dict]:
+    return [{k: v for k, v in r.items() if k != "wall_s"}
+            for r in json.loads((folder / "episodes.json").read_text())]
+
+
+@pytest.fixture(scope="module")
+def scheduler():
+    """A two-worker LocalCluster the sweeps of this module share through its address (as
+    ``--scheduler`` does), so its workers start once; the killed sweep makes its own."""
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    yield cluster.scheduler_address
+    cluster.close()
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory, scheduler):
+    """The spec swept without interruption."""
+    folder = tmp_path_factory.mktemp("reference")
+    spec = write_spec(folder)
+    summary = run_sweep(spec, folder / "out", scheduler=scheduler, progress=False)
+    return spec, folder / "out", summary
+
+
+def test_an_uninterrupted_sweep_writes_every_point_as_a_training_run(reference, tmp_path):
+    spec, out, summary = reference
+    assert (summary["points"], summary["done"], summary["failed"]) == (4, 4, 0)
+    rows = json.loads((out / "results.json").read_text())
+    assert sorted((str(r["robot"]), r["seed"]) for r in rows) == \
+        [("1", 0), ("1", 1), ("default", 0), ("default", 1)]
+    for r in rows:
+        stages = json.loads((out / r["name"] / "stages.json").read_text())
+        assert r["walking_distance_cm"] == stages[-1]["walking_distance_cm"]
+        assert r["target_fraction"] == stages[-1]["target_fraction"]
+        assert len(json.loads((out / r["name"] / "episodes.json").read_text())) == EPISODES
+    assert (out / "results.csv").read_text().count("\n") == 5
+    assert (out / "plots" / "robot.png").stat().st_size > 0
+    # A point's folder is the run gaitcore train makes from the point's own run.toml.
+    point = out / rows[2]["name"]
+    again = tmp_path / "again"
+    assert main(["train", "--config", str(point / "run.toml"), "--out", str(again),
+                 "--no-progress"]) == 0
+    assert episodes_without_wall_time(again) == episodes_without_wall_time(point)
+    assert (again / "qtable.csv").read_text() == (point / "qtable.csv").read_text()
+
+
+def test_a_killed_sweep_resumes_to_the_uninterrupted_one(reference, scheduler, tmp_path):
+    spec, ref_out, _ = reference
+    spec = write_spec(tmp_path)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "gaitcore.cli", "sweep", str(spec), "--out", str(out),
+           "--workers", "2", "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    finished, in_flight = None, None
+    deadline = time.time() + 150
+    try:
+        while time.time() < deadline and proc.poll() is None and in_flight is None:
+            points = [p for p in out.glob("*__*") if p.is_dir()] if out.is_dir() else []
+            done = [p for p in points if (p / DONE_FILE).is_file()]
+            for p in points:
+                if done and p not in done and runfolder.has_checkpoint(p):
+                    n = runfolder.load_checkpoint(p)[0]["episodes_done"]
+                    if 1 <= n < EPISODES:
+                        finished, in_flight = done[0], p
+            time.sleep(0.05)
+        assert proc.poll() is None, "the sweep ended before it could be killed part-way"
+        assert in_flight is not None, "no point was seen finished beside one in flight"
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)   # the sweep, its cluster and its workers
+        proc.wait()
+    assert not (in_flight / DONE_FILE).exists()
+    kept_rows = runfolder.load_checkpoint(in_flight)[0]["rows"]
+    done_marker = (finished / DONE_FILE).read_text()
+    done_checkpoint = (finished / runfolder.CHECKPOINT_FILE).stat().st_mtime_ns
+
+    summary = run_sweep(spec, out, scheduler=scheduler, resume=True, progress=False)
+    assert (summary["done"], summary["failed"]) == (4, 0)
+    assert figures_by_point(out) == figures_by_point(ref_out)
+    # The finished point was skipped, the one in flight went on from its checkpoint (its
+    # first episodes kept, their wall times included).
+    assert (finished / DONE_FILE).read_text() == done_marker
+    assert (finished / runfolder.CHECKPOINT_FILE).stat().st_mtime_ns == done_checkpoint
+    resumed = json.loads((in_flight / "episodes.json").read_text())
+    assert resumed[:len(kept_rows)] == kept_rows
+    assert episodes_without_wall_time(in_flight) == \
+        episodes_without_wall_time(ref_out / in_flight.name)
+
+
+def test_resume_refuses_another_spec_and_a_rerun_needs_resume(reference):
+    spec, out, _ = reference
+    with pytest.raises(ValueError, match="already holds a sweep; pass --resume"):
+        run_sweep(spec, out, workers=1, progress=False)
+    other = spec.parent / "other.toml"
+    other.write_text(SPEC.replace("seed = 17", "seed = 18"))
+    with pytest.raises(ValueError, match="holds another sweep"):
+        run_sweep(other, out, workers=1, resume=True, progress=False)
+    with pytest.raises(ValueError, match="holds no sweep to resume"):
+        run_sweep(spec, spec.parent / "empty", workers=1, resume=True, progress=False)
+
+
+def test_a_failing_point_is_recorded_and_the_others_run(scheduler, tmp_path):
+    spec = write_spec(tmp_path, SPEC.replace('robot = ["default", 1]', "")
+                      .replace("episodes = 8", "episodes = 1"))
+    out = tmp_path / "out"
+    points = parse_spec(tomllib.loads(spec.read_text()), out).points
+    # The second point's folder already holds another run: train refuses it at run time.
+    bad = out / points[1].name
+    bad.mkdir(parents=True)
+    (bad / "settings.json").write_text(json.dumps({"robot": "elsewhere"}))
+    summary = run_sweep(spec, out, scheduler=scheduler, progress=False)
+    assert (summary["done"], summary["failed"]) == (1, 1)
+    assert summary["failed_points"][0]["name"] == points[1].name
+    assert "holds a run with other settings" in summary["failed_points"][0]["error"]
+    assert summary["worst_point"]["name"] == points[1].name
+    assert "Traceback" in (bad / ERROR_FILE).read_text()
+    rows = {r["name"]: r for r in json.loads((out / "results.json").read_text())}
+    assert rows[points[1].name]["status"] == "failed"
+    assert rows[points[0].name]["status"] == "done"
+    assert (out / points[0].name / DONE_FILE).is_file()
+
+
+def points_of(text: str, folder: Path) -> dict:
+    return {p.name: p for p in parse_spec(tomllib.loads(text), folder).points}
+
+
+def test_seeds_follow_the_point_not_its_place_in_the_grid(tmp_path):
+    base = points_of(SPEC, tmp_path)
+    shuffled = points_of(SPEC.replace('robot = ["default", 1]\nseed = [0, 1]',
+                                      'seed = [5, 1, 0]\nrobot = [4, 1, "default"]'), tmp_path)
+    assert len(shuffled) == 9
+    for name, p in base.items():
+        assert shuffled[name].run_seed == p.run_seed
+        assert shuffled[name].job == p.job
+    seeds = [p.run_seed for p in shuffled.values()]
+    assert len(set(seeds)) == len(seeds)
+    other = points_of(SPEC.replace("seed = 17", "seed = 18"), tmp_path)
+    assert not {p.run_seed for p in other.values()} & set(seeds)
+
+
+def test_a_point_is_the_run_gaitcore_train_resolves(tmp_path):
+    text = SPEC.replace('robot = ["default", 1]', 'robot = ["seed2"]\nalpha = [0.25]')
+    (p,) = points_of(text.replace("seed = [0, 1]", "seed = [3]"), tmp_path).values()
+    settings, episodes, _ = resolve({"robot": "seed2", "alpha": 0.25, "seed": p.run_seed,
+                                     "max_seconds": 2.0, "episodes": 8, "out": "x"})
+    assert p.job == {"settings": settings, "episodes": episodes}
+
+
+def test_an_instance_seed_is_the_default_robot_drawn_with_it(tmp_path):
+    text = SPEC.replace('robot = ["default", 1]', "robot = [1]").replace("seed = [0, 1]",
+                                                                       "seed = [0]")
+    (p,) = points_of(text, tmp_path).values()
+    registry.get("straight_walk").setup(tmp_path, [p.job])
+    drawn, shipped = load_instance(p.job["settings"]["robot"]), load_instance("seed1")
+    assert drawn.name == "default-seed1"
+    for f in ("seed", "offsets", "backlash", "kp_scale", "friction_scale"):
+        assert dict(getattr(drawn, f)) == dict(getattr(shipped, f)) if f != "seed" else \
+            drawn.seed == shipped.seed == 1
+
+
+@pytest.mark.parametrize("edit, words", [
+    (('experiment = "straight_walk"', 'colour = 1\nexperiment = "straight_walk"'),
+     "spec: colour: unknown key"),
+    (('experiment = "straight_walk"', 'experiment = "cartpole"'),
+     "spec: experiment must be one of"),
+    (("seed = 17", "seed = -1"), "spec: seed (the sweep seed) must be an integer >= 0"),
+    (("max_seconds = 2.0", "max_seconds = 2.0\nseed = 4"), "spec: fixed.seed"),
+    (("max_seconds = 2.0", "max_seconds = 2.0\nout = 'x'"), "spec: fixed.out: not a sweep"),
+    (("episodes = 8", "episodes = 0"), "spec: fixed.episodes must be in [1, 100000]"),
+    (("episodes = 8\n", ""), "spec: fixed.episodes is required"),
+    (("seed = [0, 1]", "seed = [0, 1]\nalpha = [0.3, 1.5]"),
+     "spec: grid.alpha = 1.5: must be in [0, 1]"),
+    (("seed = [0, 1]", "seed = [0, 1]\nalgorithm = ['watkins', 'td']"),
+     "spec: grid.algorithm[1] must be one of"),
+    (("seed = [0, 1]", "seed = [0, 1]\nepisodes = [3, 4]"), "spec: grid.episodes: not a run"),
+    (("seed = [0, 1]", "seed = [0, 1]\nmax_seconds = [1.0]"), "spec: grid.max_seconds: also"),
+    (('robot = ["default", 1]', 'robot = ["nosuch"]'), "spec: grid.robot = \"nosuch\":"),
+    (('robot = ["default", 1]', "robot = [-2]"), "spec: grid.robot[0]: an instance seed"),
+    (('robot = ["default", 1]', "robot = []"), "spec: grid.robot must be a non-empty list"),
+    (("seed = [0, 1]", "seed = [0, 0]"), "spec: grid.seed holds a value twice"),
+    (("seed = [0, 1]", "seed = [0, 'a']"), "spec: grid.seed[1] (a replicate label"),
+])
+def test_spec_errors_name_the_key(tmp_path, edit, words):
+    text = SPEC.replace(*edit)
+    assert text != SPEC
+    with pytest.raises(ValueError) as exc:
+        parse_spec(tomllib.loads(text), tmp_path)
+    assert words in str(exc.value)
+
+
+def test_a_bad_spec_fails_before_anything_runs(tmp_path, capsys):
+    spec = write_spec(tmp_path, SPEC.replace("seed = [0, 1]", "seed = [0, 1]\ngamma = [2]"))
+    out = tmp_path / "out"
+    assert main(["sweep", str(spec), "--out", str(out), "--no-progress"]) == 2
+    assert f"{spec}: grid.gamma = 2: must be in [0, 1]" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_goals_and_the_worst_point():
+    met = {"walking_distance_cm": 195.3, "lateral_offset_cm": 2.9, "target_fraction": 0.95}
+    one = dict(met, target_fraction=0.88)
+    two = dict(met, walking_distance_cm=192.9, lateral_offset_cm=7.3)
+    assert all(goal_flags(met, GOALS).values())
+    assert goal_flags(one, GOALS) == {"walking_distance_cm_goal_met": True,
+                                      "lateral_offset_cm_goal_met": True,
+                                      "target_fraction_goal_met": False}
+    rows = [{"name": n, "status": "done", "figures": f} for n, f in
+            (("met", met), ("one", one), ("two", two))]
+    assert worst(rows, GOALS)["name"] == "two"
+    assert worst(rows + [{"name": "x", "status": "failed"}], GOALS)["name"] == "x"
