@@ -1,7 +1,7 @@
 """The rules the house keeps (docs/architecture.md), checked on the source itself.
 
 * No import inside a function, except of an optional heavy dependency (matplotlib, imageio,
-  PIL; pytest under pytest), which carries a comment saying why.
+  PIL, Dask's distributed; pytest under pytest), which carries a comment saying why.
 * No cycle among the modules' imports.
 * No private name imported from another module; no library module imports a command.
 * Every package folder is listed in pyproject.toml, so a wheel holds what the editable
@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
 PACKAGE_DIRS = PYPROJECT["tool"]["setuptools"]["package-dir"]
 #: Imported late on purpose (optional extras, or slow and needed by one function only).
-LATE_OK = ("matplotlib", "imageio", "PIL", "pytest")
+LATE_OK = ("matplotlib", "imageio", "PIL", "pytest", "distributed")
 
 
 def _modules() -> dict[str, Path]:

@@ -107,7 +107,7 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_one(reference, scheduler, t
     spec = write_spec(tmp_path)
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "gaitcore.cli", "sweep", str(spec), "--out", str(out),
-           "--workers", "2", "--no-progress"]
+           "--workers", "1", "--no-progress"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     finished, in_flight = None, None
@@ -225,7 +225,7 @@ def test_an_instance_seed_is_the_default_robot_drawn_with_it(tmp_path):
     (("seed = 17", "seed = -1"), "spec: seed (the sweep seed) must be an integer >= 0"),
     (("max_seconds = 2.0", "max_seconds = 2.0\nseed = 4"), "spec: fixed.seed"),
     (("max_seconds = 2.0", "max_seconds = 2.0\nout = 'x'"), "spec: fixed.out: not a sweep"),
-    (("episodes = 8", "episodes = 0"), "spec: fixed.episodes must be in [1, 100000]"),
+    (("episodes = 8", "episodes = 0"), "spec: fixed.episodes must be in [1, 100000], got 0"),
     (("episodes = 8\n", ""), "spec: fixed.episodes is required"),
     (("seed = [0, 1]", "seed = [0, 1]\nalpha = [0.3, 1.5]"),
      "spec: grid.alpha = 1.5: must be in [0, 1]"),

@@ -18,10 +18,10 @@ __all__ = ["configure", "run"]
 def configure(parser) -> None:
     parser.add_argument("spec", metavar="SPEC.toml",
                         help="the sweep: experiment, sweep seed, [fixed] settings and [grid] "
-                             "lists (docs/sweeps.md; no default)")
+                             "lists, docs/sweeps.md (default none; required)")
     parser.add_argument("--out", required=True, metavar="DIR",
                         help="sweep folder: one run folder per point, results.csv, "
-                             "results.json, summary.json, plots/ (required; no default)")
+                             "results.json, summary.json, plots/ (default none; required)")
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="a running Dask scheduler, e.g. tcp://host:8786, whose workers "
                              "see DIR at the same path (default: a local cluster)")

@@ -19,8 +19,8 @@ from pathlib import Path
 
 from gaitcore.cosim.experiments import runfolder
 from gaitcore.cosim.experiments.straight_walk.config import OPTIONS, typed
-from gaitcore.cosim.experiments.straight_walk.settings import (DEFAULT_PRESET, PRESETS,
-                                                               check_settings)
+from gaitcore.cosim.experiments.straight_walk.settings import (DEFAULT_PRESET, MAX_EPISODES,
+                                                               PRESETS, check_settings)
 from gaitcore.cosim.experiments.straight_walk.train import train
 from gaitcore.files import atomic_write_text
 from gaitcore.sim.humanoid.instances import ROBOTS_DIR, load_config
@@ -101,8 +101,9 @@ def point_job(fixed: dict, values: dict, run_seed: int, sweep_dir: Path, where) 
     checked = dict(settings, robot="default") if isinstance(robot, int) else settings
     check_settings(checked, name)
     typed(OPTIONS["episodes"], episodes, where("fixed", "episodes"))
-    if not 1 <= episodes <= 100_000:
-        raise ValueError(f"{where('fixed', 'episodes')} must be in [1, 100000], got {episodes}")
+    if not 1 <= episodes <= MAX_EPISODES:
+        raise ValueError(f"{where('fixed', 'episodes')} must be in [1, {MAX_EPISODES}], got "
+                         f"{episodes}")
     return {"settings": settings, "episodes": int(episodes)}
 
 
