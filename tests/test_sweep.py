@@ -267,3 +267,20 @@ def test_goals_and_the_worst_point():
             (("met", met), ("one", one), ("two", two))]
     assert worst(rows, GOALS)["name"] == "two"
     assert worst(rows + [{"name": "x", "status": "failed"}], GOALS)["name"] == "x"
+
+
+def test_the_example_spec_is_the_documented_protocol_on_ten_robots(tmp_path):
+    """docs/sweeps/robots.toml: 10 robot instances x 3 replicates, each point the settings
+    of `gaitcore train --episodes 300` (the protocol of docs/results.md) but for its robot
+    and derived run seed."""
+    root = Path(__file__).resolve().parents[1]
+    points = points_of((root / "docs" / "sweeps" / "robots.toml").read_text(), tmp_path)
+    assert len(points) == 30
+    robots = {p.values["robot"] for p in points.values()}
+    assert len(robots) == 10 and 6 not in robots      # 6 is the default's own seed
+    registry.get("straight_walk").setup(tmp_path, [p.job for p in points.values()])
+    for p in points.values():
+        robot = p.job["settings"]["robot"]
+        settings, episodes, _ = resolve({"episodes": 300, "out": "x", "robot": robot,
+                                         "seed": p.run_seed})
+        assert p.job == {"settings": settings, "episodes": episodes}
