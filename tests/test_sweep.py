@@ -154,6 +154,8 @@ def test_resume_refuses_another_spec_and_a_rerun_needs_resume(reference):
     other.write_text(SPEC.replace("seed = 17", "seed = 18"))
     with pytest.raises(ValueError, match="holds another sweep"):
         run_sweep(other, out, workers=1, resume=True, progress=False)
+    with pytest.raises(ValueError, match="--workers: a running cluster"):
+        run_sweep(spec, out, scheduler="tcp://127.0.0.1:1", workers=2, progress=False)
     with pytest.raises(ValueError, match="holds no sweep to resume"):
         run_sweep(spec, spec.parent / "empty", workers=1, resume=True, progress=False)
 
@@ -235,6 +237,7 @@ def test_an_instance_seed_is_the_default_robot_drawn_with_it(tmp_path):
     (("seed = [0, 1]", "seed = [0, 1]\nmax_seconds = [1.0]"), "spec: grid.max_seconds: also"),
     (('robot = ["default", 1]', 'robot = ["nosuch"]'), "spec: grid.robot = \"nosuch\":"),
     (('robot = ["default", 1]', "robot = [-2]"), "spec: grid.robot[0]: an instance seed"),
+    (("max_seconds = 2.0", "max_seconds = 2.0\nrobot = -1"), "spec: fixed.robot: an instance"),
     (('robot = ["default", 1]', "robot = []"), "spec: grid.robot must be a non-empty list"),
     (("seed = [0, 1]", "seed = [0, 0]"), "spec: grid.seed holds a value twice"),
     (("seed = [0, 1]", "seed = [0, 'a']"), "spec: grid.seed[1] (a replicate label"),

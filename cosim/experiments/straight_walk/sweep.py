@@ -51,7 +51,7 @@ def check(fixed: dict, grid: dict, where) -> None:
         if key not in OPTIONS:
             raise ValueError(f"{where('fixed', key)}: unknown key; the keys are "
                              f"{', '.join(k for k in OPTIONS if k not in _NOT_FIXED)}")
-        typed(OPTIONS[key], value, where("fixed", key))
+        _check_value(OPTIONS[key], value, where("fixed", key))
     if "episodes" not in fixed:
         raise ValueError(f"{where('fixed', 'episodes')} is required")
     for key, values in grid.items():
@@ -62,12 +62,16 @@ def check(fixed: dict, grid: dict, where) -> None:
         if key in fixed:
             raise ValueError(f"{where('grid', key)}: also in fixed; a key is fixed or swept")
         for i, value in enumerate(values):
-            if key == "robot" and isinstance(value, int) and not isinstance(value, bool):
-                if value < 0:
-                    raise ValueError(f"{where('grid', key)}[{i}]: an instance seed must be "
-                                     f">= 0, got {value}")
-                continue
-            typed(option, value, f"{where('grid', key)}[{i}]")
+            _check_value(option, value, f"{where('grid', key)}[{i}]")
+
+
+def _check_value(option, value, where: str) -> None:
+    """A ``--config`` value; a robot may also be an instance seed (an integer >= 0)."""
+    if option.name == "robot" and isinstance(value, int) and not isinstance(value, bool):
+        if value < 0:
+            raise ValueError(f"{where}: an instance seed must be >= 0, got {value}")
+        return
+    typed(option, value, where)
 
 
 def _robot(value, sweep_dir: Path) -> str:
@@ -97,7 +101,7 @@ def point_job(fixed: dict, values: dict, run_seed: int, sweep_dir: Path, where) 
         return where("fixed", option) if option in fixed else \
             f"{where('fixed', 'preset')} {preset}: {option}"
 
-    robot = values.get("robot", fixed.get("robot"))
+    robot = opts.get("robot")
     checked = dict(settings, robot="default") if isinstance(robot, int) else settings
     check_settings(checked, name)
     typed(OPTIONS["episodes"], episodes, where("fixed", "episodes"))

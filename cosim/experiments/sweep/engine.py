@@ -23,6 +23,7 @@ import os
 import socket
 import time
 import traceback
+import uuid
 from pathlib import Path
 
 from tqdm import tqdm
@@ -143,8 +144,9 @@ def _run_points(sweep, todo, out, results, scheduler, workers, progress) -> None
                desc=f"sweep {out.name}", disable=not progress)
     failed = 0
     try:
+        # Keys unique to this run: a shared scheduler may hold another sweep of one spec.
         futures = {client.submit(run_point, sweep.experiment, _point_dict(p), str(out.resolve()),
-                                 key=f"sweep-{p.name}", pure=False): p for p in todo}
+                                 key=f"{p.name}-{uuid.uuid4().hex[:8]}"): p for p in todo}
         pending = set(futures)
         while pending:
             try:
