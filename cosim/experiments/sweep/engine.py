@@ -43,8 +43,10 @@ ERROR_FILE = "sweep-error.txt"
 
 
 def default_workers() -> int:
-    """One worker per core this process may run on."""
-    return len(os.sched_getaffinity(0))
+    """One worker per core this process may run on (every core where that is unknown)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
 
 
 def run_point(experiment: str, point: dict, sweep_dir: str) -> dict:
