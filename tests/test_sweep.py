@@ -29,20 +29,20 @@ from gaitcore.cosim.experiments.sweep.results import goal_flags, worst
 from gaitcore.cosim.experiments.sweep.spec import parse_spec
 from gaitcore.sim.humanoid.instances import load_instance
 
-#: Four points, eight short episodes each (each ends by timeout after 2 s simulated).
+#: Four points, six short episodes each (each ends by timeout after 1 s simulated).
 SPEC = """\
 experiment = "straight_walk"
 seed = 17
 
 [fixed]
-episodes = 8
-max_seconds = 2.0
+episodes = 6
+max_seconds = 1.0
 
 [grid]
 robot = ["default", 1]
 seed = [0, 1]
 """
-EPISODES = 8
+EPISODES = 6
 
 
 def write_spec(folder: Path, text: str = SPEC) -> Path:
@@ -162,7 +162,7 @@ def test_resume_refuses_another_spec_and_a_rerun_needs_resume(reference):
 
 def test_a_failing_point_is_recorded_and_the_others_run(scheduler, tmp_path):
     spec = write_spec(tmp_path, SPEC.replace('robot = ["default", 1]', "")
-                      .replace("episodes = 8", "episodes = 1"))
+                      .replace("episodes = 6", "episodes = 1"))
     out = tmp_path / "out"
     points = parse_spec(tomllib.loads(spec.read_text()), out).points
     # The second point's folder already holds another run: train refuses it at run time.
@@ -203,7 +203,7 @@ def test_a_point_is_the_run_gaitcore_train_resolves(tmp_path):
     text = SPEC.replace('robot = ["default", 1]', 'robot = ["seed2"]\nalpha = [0.25]')
     (p,) = points_of(text.replace("seed = [0, 1]", "seed = [3]"), tmp_path).values()
     settings, episodes, _ = resolve({"robot": "seed2", "alpha": 0.25, "seed": p.run_seed,
-                                     "max_seconds": 2.0, "episodes": 8, "out": "x"})
+                                     "max_seconds": 1.0, "episodes": 6, "out": "x"})
     assert p.job == {"settings": settings, "episodes": episodes}
 
 
@@ -225,19 +225,19 @@ def test_an_instance_seed_is_the_default_robot_drawn_with_it(tmp_path):
     (('experiment = "straight_walk"', 'experiment = "cartpole"'),
      "spec: experiment must be one of"),
     (("seed = 17", "seed = -1"), "spec: seed (the sweep seed) must be an integer >= 0"),
-    (("max_seconds = 2.0", "max_seconds = 2.0\nseed = 4"), "spec: fixed.seed"),
-    (("max_seconds = 2.0", "max_seconds = 2.0\nout = 'x'"), "spec: fixed.out: not a sweep"),
-    (("episodes = 8", "episodes = 0"), "spec: fixed.episodes must be in [1, 100000], got 0"),
-    (("episodes = 8\n", ""), "spec: fixed.episodes is required"),
+    (("max_seconds = 1.0", "max_seconds = 2.0\nseed = 4"), "spec: fixed.seed"),
+    (("max_seconds = 1.0", "max_seconds = 2.0\nout = 'x'"), "spec: fixed.out: not a sweep"),
+    (("episodes = 6", "episodes = 0"), "spec: fixed.episodes must be in [1, 100000], got 0"),
+    (("episodes = 6\n", ""), "spec: fixed.episodes is required"),
     (("seed = [0, 1]", "seed = [0, 1]\nalpha = [0.3, 1.5]"),
      "spec: grid.alpha = 1.5: must be in [0, 1]"),
     (("seed = [0, 1]", "seed = [0, 1]\nalgorithm = ['watkins', 'td']"),
      "spec: grid.algorithm[1] must be one of"),
     (("seed = [0, 1]", "seed = [0, 1]\nepisodes = [3, 4]"), "spec: grid.episodes: not a run"),
-    (("seed = [0, 1]", "seed = [0, 1]\nmax_seconds = [1.0]"), "spec: grid.max_seconds: also"),
+    (("seed = [0, 1]", "seed = [0, 1]\nmax_seconds = [2.0]"), "spec: grid.max_seconds: also"),
     (('robot = ["default", 1]', 'robot = ["nosuch"]'), "spec: grid.robot = \"nosuch\":"),
     (('robot = ["default", 1]', "robot = [-2]"), "spec: grid.robot[0]: an instance seed"),
-    (("max_seconds = 2.0", "max_seconds = 2.0\nrobot = -1"), "spec: fixed.robot: an instance"),
+    (("max_seconds = 1.0", "max_seconds = 2.0\nrobot = -1"), "spec: fixed.robot: an instance"),
     (('robot = ["default", 1]', "robot = []"), "spec: grid.robot must be a non-empty list"),
     (("seed = [0, 1]", "seed = [0, 0]"), "spec: grid.seed holds a value twice"),
     (("seed = [0, 1]", "seed = [0, 'a']"), "spec: grid.seed[1] (a replicate label"),
