@@ -25,7 +25,7 @@ from gaitcore.cosim.experiments.straight_walk.config import resolve
 from gaitcore.cosim.experiments.straight_walk.sweep import GOALS
 from gaitcore.cosim.experiments.sweep import registry
 from gaitcore.cosim.experiments.sweep.engine import DONE_FILE, ERROR_FILE, run_sweep
-from gaitcore.cosim.experiments.sweep.results import goal_flags, worst
+from gaitcore.cosim.experiments.sweep.results import goal_flags, worst, write_results
 from gaitcore.cosim.experiments.sweep.spec import parse_spec
 from gaitcore.sim.humanoid.instances import load_instance
 
@@ -287,3 +287,24 @@ def test_the_example_spec_is_the_documented_protocol_on_ten_robots(tmp_path):
         settings, episodes, _ = resolve({"episodes": 300, "out": "x", "robot": robot,
                                          "seed": p.run_seed})
         assert p.job == {"settings": settings, "episodes": episodes}
+
+
+def test_results_table_summary_and_a_plot_per_swept_parameter(tmp_path):
+    """The results of made-up figures: one of four points meets the three goals."""
+    text = SPEC.replace('robot = ["default", 1]', 'robot = ["default"]\nalpha = [0.2, 0.3]')
+    sweep = parse_spec(tomllib.loads(text), tmp_path)
+    met = {"walking_distance_cm": 195.3, "lateral_offset_cm": 2.9, "target_fraction": 0.95,
+           "mean_path_deviation_cm": 3.6, "fall_fraction": 0.0}
+    results = []
+    for i, p in enumerate(sweep.points):
+        figures = dict(met, lateral_offset_cm=2.9 + 3 * i)   # points 1-3 miss the offset
+        results.append({"name": p.name, "values": p.values, "run_seed": p.run_seed,
+                         "status": "done", "figures": figures, "wall_s": 1.0})
+    summary = write_results(tmp_path, sweep, results)
+    assert summary["share_meeting_goals"] == 0.25
+    assert summary["worst_point"]["name"] == sweep.points[-1].name
+    rows = json.loads((tmp_path / "results.json").read_text())
+    assert [r["goals_met"] for r in rows] == [True, False, False, False]
+    assert rows[1]["lateral_offset_cm_goal_met"] is False
+    assert rows[1]["target_fraction_goal_met"] is True
+    assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == ["alpha.png", "robot.png"]

@@ -25,7 +25,7 @@ def configure(parser) -> None:
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="a running Dask scheduler, e.g. tcp://host:8786, whose workers "
                              "see DIR at the same path (default: a local cluster)")
-    parser.add_argument("--workers", type=int,
+    parser.add_argument("--workers", type=int, metavar="N",
                         help="worker processes of the local cluster, >= 1 (default one per "
                              f"core: {default_workers()} here)")
     parser.add_argument("--resume", action="store_true",

@@ -116,6 +116,9 @@ def plot_results(folder: Path, sweep, results: list[dict], adapter) -> None:
     for param in swept:
         others = [k for k in swept if k != param]
         xs = sweep.grid[param]
+        # A line between values only where they are numbers: robots are categories.
+        numeric = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in xs) \
+            and param != "robot"
         fig, axes = plt.subplots(1, len(adapter.FIGURES),
                                  figsize=(3.2 * len(adapter.FIGURES), 3.4), squeeze=False)
         combos = list(itertools.product(*(sweep.grid[k] for k in others)))
@@ -136,7 +139,7 @@ def plot_results(folder: Path, sweep, results: list[dict], adapter) -> None:
                     highs.append(max(vs) - np.mean(vs))
                 name = ", ".join(f"{k} {v}" for k, v in fixed.items()) or None
                 if pos:
-                    ax.errorbar(pos, means, yerr=[lows, highs], fmt="o-", color=f"C{ci % 10}",
+                    ax.errorbar(pos, means, yerr=[lows, highs], fmt="o-" if numeric else "o", color=f"C{ci % 10}",
                                 capsize=3, ms=4, lw=1, label=name)
             if key in adapter.GOALS:
                 ax.axhline(adapter.GOALS[key][1], color="0.4", ls="--", lw=0.8)
