@@ -71,3 +71,33 @@ def test_rerun_walk_gives_the_recorded_figures(record):
     assert walks == c["walks"]
     assert fam.verdict(walks) is None
     assert all(abs(w["turn_deg"]) > 45 or w["max_lateral_m"] > 0.8 for w in walks)
+
+
+PAPER_STATE = ROOT / "docs" / "results" / "strong_drift" / "paper_state"
+
+
+def test_paper_state_summary_is_its_runs():
+    """The committed summary is what its run folders say: each robot ran the documented
+    protocol (docs/results.md) to its end, and the share meeting the goals is recomputed
+    from each run's final stage."""
+    summary = json.loads((PAPER_STATE / "summary.json").read_text())
+    spec = importlib.util.spec_from_file_location(
+        "strong_drift_summary", ROOT / "scripts" / "strong_drift_summary.py")
+    summ = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(summ)
+    family = {f"s{n.removeprefix('strong')}" for n in json.loads(RECORD.read_text())["family"]}
+    assert summary["robots_run"] == len(summary["robots"]) >= 1
+    met = 0
+    for row in summary["robots"]:
+        assert row["robot"] in family
+        settings = json.loads((PAPER_STATE / row["robot"] / "settings.json").read_text())
+        assert settings["robot"] == f"strong_drift/{row['robot']}"
+        assert (settings["algorithm"], settings["lam"], settings["gamma"], settings["alpha"],
+                settings["target_band_cm"], settings["seed"]) == (
+            "watkins", 0.8, 0.95, 0.3, [51.0, 68.0], 1)
+        final = next(s for s in json.loads((PAPER_STATE / row["robot"] / "stages.json")
+                                           .read_text()) if s["stage"] == "final")
+        assert final["count"] == 100 and row["episodes"] == 300
+        assert row["meets_goals"] == summ.meets_goals(final)
+        met += row["meets_goals"]
+    assert summary["strong_drift_share_meeting_goals_paper_state"] == met / len(summary["robots"])
