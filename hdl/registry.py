@@ -25,6 +25,7 @@ CORES: dict[str, str] = {
     "learner_sequential": "gaitcore.hdl.learner:sequential_core",
     "pitch": "gaitcore.hdl.pitch:default_core",
     "lwpr": "gaitcore.hdl.lwpr:default_core",
+    "balance": "gaitcore.hdl.balance:default_core",
 }
 
 

@@ -1,0 +1,112 @@
+"""Eq. 4's gradient unit: ``(theta_E, S~) -> (G, eta G)``, bit for bit
+:func:`gaitcore.golden.balance_bittrue.gradient_bittrue`.
+
+Five clocks from acceptance to the result, one item at a time: ``u = sat(round(p_S S~))``;
+the tanh table read at ``|u|``'s index (one block RAM of ``(e0, e1 - e0)`` entries, as the
+LWPR kernel's); the interpolation and the sign; ``G = sat(theta_E - round(p_theta t))``;
+``eta G``.  The three constants are products by constants.
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Const, Module, Mux, Signal, signed
+from amaranth.lib import data, memory, stream, wiring
+from amaranth.lib.wiring import In, Out
+
+from gaitcore.golden.balance import BalanceParams
+from gaitcore.golden.balance_bittrue import (ETA, ETA_G, GRAD, P_S, P_THETA, STEP_ERR, TANH,
+                                             TANH_ARG, TANH_FRAC_BITS, BalanceCodes,
+                                             tanh_table)
+from gaitcore.golden.pitch_bittrue import PITCH
+
+from ..fixed import round_shift, saturate, shape
+
+__all__ = ["Gradient"]
+
+
+class Gradient(wiring.Component):
+    """Eq. 4 and eta G on codes.
+
+    Parameters
+    ----------
+    params : BalanceParams
+        Eq. 4 and 5's constants, each within its format (balance_p_s, balance_p_theta,
+        balance_eta).
+
+    Members
+    -------
+    i : In(stream.Signature(StructLayout{theta_e: pitch, s_err: balance_step_err}))
+    o : Out(stream.Signature(StructLayout{g: balance_grad, eta_g: balance_eta_g}))
+    """
+
+    #: Clocks from an input's acceptance to its result's ``valid``.
+    latency = 5
+
+    def __init__(self, params: BalanceParams = BalanceParams()):
+        self._codes = BalanceCodes.of(params)
+        super().__init__({
+            "i": In(stream.Signature(data.StructLayout({"theta_e": shape(PITCH),
+                                                         "s_err": shape(STEP_ERR)}))),
+            "o": Out(stream.Signature(data.StructLayout({"g": shape(GRAD),
+                                                         "eta_g": shape(ETA_G)}))),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        codes = self._codes
+        table = tanh_table()
+        entry = data.StructLayout({"e0": shape(TANH), "de": shape(TANH)})
+        m.submodules.table = tmem = memory.Memory(
+            shape=entry, depth=len(table) - 1,
+            init=[{"e0": int(table[i]), "de": int(table[i + 1] - table[i])}
+                  for i in range(len(table) - 1)])
+        rd = tmem.read_port()
+
+        theta = Signal(shape(PITCH))
+        u = Signal(shape(TANH_ARG))
+        frac = Signal(TANH_FRAC_BITS)
+        neg = Signal()
+        t = Signal(shape(TANH))
+        g = Signal(shape(GRAD))
+        mag_max = (1 << (TANH_ARG.width - 1)) - 1
+        mag = Signal(TANH_ARG.width - 1)
+        m.d.comb += [mag.eq(Mux(u < -mag_max, mag_max, Mux(u < 0, -u, u))),
+                     rd.addr.eq(mag >> TANH_FRAC_BITS)]
+
+        p_s = Const(codes.p_s, signed(P_S.width + 1))
+        p_theta = Const(codes.p_theta, signed(P_THETA.width + 1))
+        eta = Const(codes.eta, signed(ETA.width + 1))
+        u_shift = STEP_ERR.frac_bits + P_S.frac_bits - TANH_ARG.frac_bits
+        pt_shift = P_THETA.frac_bits + TANH.frac_bits - GRAD.frac_bits
+        eta_shift = ETA.frac_bits + GRAD.frac_bits - ETA_G.frac_bits
+        theta_up = GRAD.frac_bits - PITCH.frac_bits
+
+        with m.If(self.o.valid & self.o.ready):
+            m.d.sync += self.o.valid.eq(0)
+
+        with m.FSM():
+            with m.State("IDLE"):
+                m.d.comb += self.i.ready.eq(~self.o.valid)
+                with m.If(self.i.valid & ~self.o.valid):
+                    m.d.sync += [theta.eq(self.i.payload.theta_e),
+                                 u.eq(saturate(round_shift(p_s * self.i.payload.s_err,
+                                                           u_shift), TANH_ARG))]
+                    m.next = "READ"
+            with m.State("READ"):
+                m.d.sync += [frac.eq(mag[:TANH_FRAC_BITS]), neg.eq(u < 0)]
+                m.next = "TANH"
+            with m.State("TANH"):
+                t_mag = rd.data.e0 + round_shift(rd.data.de * frac, TANH_FRAC_BITS)
+                m.d.sync += t.eq(Mux(neg, -t_mag, t_mag))
+                m.next = "GRAD"
+            with m.State("GRAD"):
+                m.d.sync += g.eq(saturate((theta << theta_up)
+                                          - round_shift(p_theta * t, pt_shift), GRAD))
+                m.next = "ETA"
+            with m.State("ETA"):
+                m.d.sync += [self.o.payload.g.eq(g),
+                             self.o.payload.eta_g.eq(saturate(round_shift(eta * g, eta_shift),
+                                                              ETA_G)),
+                             self.o.valid.eq(1)]
+                m.next = "IDLE"
+        return m
