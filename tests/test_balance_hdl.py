@@ -80,11 +80,13 @@ def run_core(cfg, capacity, steps, *, query_during, seed=0):
     async def ask(ctx, x):
         await put(ctx, dut.query, {"x": x})
         while True:                     # the activation stalled at random
-            ctx.set(dut.act.ready, rng.random() < 0.3)
-            await ctx.tick()
-            if ctx.get(dut.act.valid) and ctx.get(dut.act.ready):
+            ready = rng.random() < 0.3
+            ctx.set(dut.act.ready, ready)
+            if ready and ctx.get(dut.act.valid):
+                a, pending = ctx.get(dut.act.payload.a), ctx.get(dut.act.payload.pending)
+                await ctx.tick()
                 break
-        a, pending = ctx.get(dut.act.payload.a), ctx.get(dut.act.payload.pending)
+            await ctx.tick()
         ctx.set(dut.act.ready, 0)
         model.learn(model.pending - pending)
         assert a == model.activation(x), (a, pending)

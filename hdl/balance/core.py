@@ -99,6 +99,18 @@ class Balance(wiring.Component):
     def config(self) -> LwprConfig:
         return self._lwpr.config
 
+    @property
+    def latency(self) -> str:
+        """The clocks in words (docs/balance.md): they depend on the map."""
+        return ("query: the LWPR command in progress (at most one update), then the LWPR "
+                "core's prediction plus 4 clocks; step end: 5 clocks for the gradient, then "
+                "per stored state one LWPR prediction and one update, plus 3 clocks each")
+
+    @property
+    def interval(self) -> str:
+        return ("a state a clock; a step end once the last step is learnt; a query between "
+                "two LWPR commands (clocks as latency)")
+
     def port_docs(self) -> dict:
         n = self.config.n_in
         xs = {f"{s}.payload.x.{j}": {"format": X, "unit": "1",
