@@ -61,15 +61,20 @@ def test_gradient_unit_on_icarus_and_verilator():
 
 # --- the core, three streams, on the Amaranth simulator ---------------------------------
 
-def run_core(cfg, capacity, steps, *, query_during, seed=0):
+def run_core(cfg, capacity, steps, *, seed=0, delay=1500):
     """Drive ``steps`` [(states, theta_E, S~, fallen)] through the core; after each step
-    end one query at once (while it learns, if ``query_during``) and one when learning is
-    done.  Checks every activation against the model, placed where the core answered it
-    (its ``pending``).  Returns the pendings seen and the core's final status."""
+    end three queries: at once (during the targets' predictions), ``delay`` clocks later
+    (during an update) and once learning is done.  Checks every activation against the
+    model, placed where the core answered it (its ``pending``), and each query's wait
+    against the clock plan: the LWPR command in progress and the query's own prediction
+    (plan_clocks of the model's operations), plus the LWPR core's overheads over the plan
+    (tests/test_lwpr_hdl.py: 16 + 2 F + 2 clocks a command, 70 for a new field) and 8 of
+    the sequencer.  Returns the pendings seen, the model and the waits."""
     dut = Balance(cfg, capacity=capacity)
     model = BalanceBitTrue(cfg, capacity=capacity)
     rng = random.Random(seed)
-    seen = []
+    seen, waits = [], []
+    step_plans = []          # plan clocks of the commands of the step being learnt
 
     async def put(ctx, s, payload):
         ctx.set(s.payload, payload)
@@ -78,19 +83,35 @@ def run_core(cfg, capacity, steps, *, query_during, seed=0):
         ctx.set(s.valid, 0)
 
     async def ask(ctx, x):
-        await put(ctx, dut.query, {"x": x})
+        ctx.set(dut.query.payload, {"x": x})
+        ctx.set(dut.query.valid, 1)
+        wait = 0
         while True:                     # the activation stalled at random
             ready = rng.random() < 0.3
             ctx.set(dut.act.ready, ready)
+            taken = ctx.get(dut.query.valid) and ctx.get(dut.query.ready)
             if ready and ctx.get(dut.act.valid):
                 a, pending = ctx.get(dut.act.payload.a), ctx.get(dut.act.payload.pending)
                 await ctx.tick()
                 break
+            if not ctx.get(dut.act.valid):
+                wait += 1
             await ctx.tick()
+            if taken:
+                ctx.set(dut.query.valid, 0)
+        ctx.set(dut.query.valid, 0)
         ctx.set(dut.act.ready, 0)
-        model.learn(model.pending - pending)
+        for _ in range(model.pending - pending):
+            before = model.map.ops.copy()
+            model.learn(1)
+            step_plans.append(plan_clocks(model.map.ops - before))
+        before = model.map.ops.copy()
         assert a == model.activation(x), (a, pending)
+        own = plan_clocks(model.map.ops - before)
+        f = len(model.map.fields)
+        assert wait <= max(step_plans) + own + 2 * (16 + 2 * f + 2) + 70 + 8, (wait, pending)
         seen.append(pending)
+        waits.append(wait)
 
     async def bench(ctx):
         for states, th, se, fallen in steps:
@@ -98,8 +119,13 @@ def run_core(cfg, capacity, steps, *, query_during, seed=0):
                 await put(ctx, dut.state, {"x": x})
                 model.record(x)
             await put(ctx, dut.step, {"theta_e": th, "s_err": se, "fallen": fallen})
+            model.learn()
+            before = model.map.ops.copy()
             model.end_step(th, se, fallen)
-            await ask(ctx, states[0] if query_during else states[-1])
+            step_plans[:] = [plan_clocks(model.map.ops - before)]
+            await ask(ctx, states[0])
+            await ctx.tick().repeat(delay)
+            await ask(ctx, states[1])
             while ctx.get(dut.learning):
                 await ctx.tick()
             await ask(ctx, states[-1])
@@ -111,7 +137,7 @@ def run_core(cfg, capacity, steps, *, query_during, seed=0):
     sim.add_clock(1e-8)
     sim.add_testbench(bench)
     sim.run()
-    return seen, model
+    return seen, model, waits
 
 
 def trace_steps(seed, sizes, fallen=()):
@@ -128,13 +154,14 @@ def trace_steps(seed, sizes, fallen=()):
 
 def test_core_on_a_short_trace_with_queries_during_learning():
     """Three steps of 3, 4 and 2 states (the second past the capacity of 3), the last one
-    fallen; a query at once after each step end (answered between the updates) and one
-    after the learning."""
-    seen, model = run_core(small_config(), 3, trace_steps(1, (3, 4, 2), fallen=(2,)),
-                           query_during=True, seed=3)
+    fallen; queries during the targets' predictions, during the updates and after."""
+    steps = trace_steps(1, (3, 4, 2), fallen=(2,))
+    seen, model, waits = run_core(small_config(), 3, steps, seed=3)
     assert model.dropped == 1 and model.map.fields
-    # the first query of each learnt step went first: updates were still pending
-    assert seen[0] > 0 and seen[2] > 0 and all(p == 0 for p in seen[1::2])
+    # learnt steps: the first query went before every update, the second between two
+    # updates, the third after the learning; the fallen step learnt nothing
+    assert seen[0] == seen[3] == 3 and 0 < seen[1] < 3 and 0 < seen[4] < 3
+    assert seen[2] == seen[5] == 0 and seen[6:] == [0, 0, 0]
 
 
 # --- Verilog on Icarus and Verilator: the three streams through one tagged stream --------
@@ -192,9 +219,10 @@ def funnel_case(name, cfg, capacity, steps):
     return StreamCase(name, lambda: Funnel(cfg, capacity), ins, outs)
 
 
+@pytest.mark.slow       # Verilator builds the LWPR core: minutes of CPU
 def test_verilog_on_icarus_and_verilator_at_the_same_clocks():
-    case = funnel_case("balance_backends", small_config(), 3, trace_steps(2, (3, 2)))
-    outs = run_backends(case, ("amaranth", "icarus", "verilator"), seed=4, out_stall=0.4,
+    case = funnel_case("balance_backends", small_config(), 3, trace_steps(2, (3, 2, 2)))
+    outs = run_backends(case, ("amaranth", "icarus", "verilator"), seed=4, out_stall=0.9,
                         idle_limit=IDLE)
     assert outs["verilator"].stats["out_backpressure"] > 0
 

@@ -14,7 +14,7 @@ never for the rest of the step's learning.
 
 from __future__ import annotations
 
-from amaranth.hdl import Module, Mux, Signal, unsigned
+from amaranth.hdl import Module, Mux, Shape, Signal, unsigned
 from amaranth.lib import data, memory, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -84,7 +84,7 @@ class Balance(wiring.Component):
                 "theta_e": shape(PITCH), "s_err": shape(STEP_ERR), "fallen": unsigned(1)}))),
             "query": In(stream.Signature(xs)),
             "act": Out(stream.Signature(data.StructLayout({
-                "a": shape(Y), "pending": range(capacity + 1)}))),
+                "a": shape(Y), "pending": Shape.cast(range(capacity + 1))}))),
             "learning": Out(1),
             "dropped": Out(DROPPED_WIDTH),
             "n_fields": Out(range(lwpr.max_fields + 1)),
@@ -179,6 +179,10 @@ class Balance(wiring.Component):
             with m.State("IDLE"):
                 with m.If(self.query.valid):
                     m.next = "QUERY"
+                with m.Elif(~lwpr.i.ready):
+                    # the LWPR core still updates after its answer: a command issued now
+                    # would hold a query arriving meanwhile behind two updates
+                    pass
                 with m.Elif(i < n):
                     m.next = "READ"
                 with m.Elif(targets & (n != 0)):
