@@ -63,7 +63,7 @@ from gaitcore.golden.balance import BalanceParams
 from gaitcore.golden.checks import check_range
 from gaitcore.golden.fixedpoint import Fixed, register, round_shift
 from gaitcore.golden.lwpr import LwprConfig
-from gaitcore.golden.lwpr_bittrue import X, Y, LwprBitTrue
+from gaitcore.golden.lwpr_bittrue import Y, LwprBitTrue
 from gaitcore.golden.pitch_bittrue import PITCH
 
 __all__ = ["STEP_ERR", "TANH_ARG", "TANH", "P_S", "P_THETA", "ETA", "GRAD", "ETA_G",

@@ -4,13 +4,12 @@ unit on rails and random words (Amaranth, Icarus, Verilator); the core on short 
 output stalls; its Verilog on Icarus and Verilator at the same clocks; and the query's
 worst-case wait at 32 fields from the model's clock plan."""
 
-import copy
 import dataclasses
 import random
 
 import numpy as np
 import pytest
-from amaranth.hdl import Fragment, Module, Signal, unsigned
+from amaranth.hdl import Fragment, Module, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 from amaranth.sim import Simulator

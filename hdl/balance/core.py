@@ -216,7 +216,7 @@ class Balance(wiring.Component):
                 m.next = "ISSUE"
             with m.State("ISSUE"):
                 m.d.comb += [lwpr.i.valid.eq(1), lwpr.i.payload.x.eq(s_rd.data),
-                             lwpr.i.payload.op.eq(~targets),
+                             lwpr.i.payload.op.eq(Mux(targets, OP_PREDICT, OP_UPDATE)),
                              lwpr.i.payload.y.eq(t_rd.data)]
                 with m.If(lwpr.i.ready):
                     m.next = "ISSUE_WAIT"
