@@ -308,3 +308,20 @@ def test_results_table_summary_and_a_plot_per_swept_parameter(tmp_path):
     assert rows[1]["lateral_offset_cm_goal_met"] is False
     assert rows[1]["target_fraction_goal_met"] is True
     assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == ["alpha.png", "robot.png"]
+
+
+def test_the_strong_drift_spec_is_the_protocol_on_the_family(tmp_path):
+    """docs/sweeps/strong_drift.toml: issue 19's ten committed robots x 3 replicates of the
+    documented protocol."""
+    root = Path(__file__).resolve().parents[1]
+    points = points_of((root / "docs" / "sweeps" / "strong_drift.toml").read_text(), tmp_path)
+    assert len(points) == 30
+    family = sorted(f"strong_drift/{p.stem}" for p in
+                    (root / "sim" / "humanoid" / "robots" / "strong_drift").glob("*.toml"))
+    assert sorted({p.values["robot"] for p in points.values()}) == family
+    registry.get("straight_walk").setup(tmp_path, [p.job for p in points.values()])
+    for p in points.values():
+        settings, episodes, _ = resolve({"episodes": 300, "out": "x",
+                                         "robot": p.job["settings"]["robot"],
+                                         "seed": p.run_seed})
+        assert p.job == {"settings": settings, "episodes": episodes}
