@@ -102,10 +102,12 @@ prediction costs ``29 F + 76 A + 23`` clocks (the last term the final division) 
 update, which answers the prediction at its input first, ``29 F + 1,236 A + 23`` (+ 1,160
 when it makes a field).  With 32 fields, all taking part (the worst case), a prediction is
 3,383 clocks (34 us) and an update 40,503 (0.41 ms); a step of 40 states (0.5 s at 83.3 Hz)
-learns in at most 16.2 ms, well inside the next step, and a query that arrives mid-update
-waits for at most the field being updated (1,160 clocks, 12 us: a field's update is atomic,
-the query goes first between fields), so it is answered within 45 us of the 12 ms budget.
-The measured number of fields taking part on the balance data is in docs/balance.md.
+learns in at most 16.2 ms, well inside the next step.  The LWPR core (``hdl/lwpr``) runs
+one command at a time, so a query that arrives mid-update waits for that update (at most
+0.41 ms); the balance core (``hdl/balance``) puts a waiting query before its next LWPR
+command, so the activation query waits at most one prediction and one update (43,886
+clocks, 0.44 ms of the 12 ms budget).  The measured number of fields taking part on the
+balance data, and the cores' own clocks, are in docs/balance.md.
 """
 
 from __future__ import annotations
