@@ -2,28 +2,27 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "atomic_write_json", "ensure_out_dir"]
+__all__ = ["atomic_output", "atomic_write_bytes", "atomic_write_text", "atomic_write_json", "ensure_out_dir"]
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
-    """Write ``data`` to ``path`` so that a reader sees the old file or the new one, whole.
-
-    The bytes go to a temporary file in the same folder, are flushed to disk, then renamed
-    over ``path`` (an atomic operation on POSIX file systems).
-    """
+@contextlib.contextmanager
+def atomic_output(path: str | os.PathLike, suffix: str = ".tmp"):
+    """Yield a temporary path beside ``path`` to write to; on success it is renamed over
+    ``path`` (atomic on POSIX file systems) with the permissions of an ordinary new file,
+    on an error it is removed and ``path`` is left as it was.  For writers that open the
+    file themselves (a video writer); close them inside the ``with``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
+        yield tmp
         # mkstemp makes the file private (0600); results are for everyone to read.
         umask = os.umask(0)
         os.umask(umask)
@@ -33,7 +32,18 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
-    return path
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+    """Write ``data`` to ``path`` so that a reader sees the old file or the new one, whole:
+    the bytes go to a temporary file in the same folder, are flushed to disk, then renamed
+    over ``path`` (:func:`atomic_output`)."""
+    with atomic_output(path) as tmp:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+    return Path(path)
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:

@@ -13,14 +13,13 @@ Beside ``FILE.mp4`` it writes ``FILE.json``: the episode's outcome and every pla
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import mujoco
 import numpy as np
 from tqdm import tqdm
 
-from gaitcore.files import atomic_write_json, ensure_out_dir
+from gaitcore.files import atomic_output, atomic_write_json, ensure_out_dir
 from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.sim.humanoid.env import StraightWalkEnv
 from gaitcore.sim.offscreen import make_renderer
@@ -82,72 +81,62 @@ def film_episode(out: str | os.PathLike, *, still: str | os.PathLike | None = No
     inset = make_renderer(model, inset_h, inset_w)
     inset_opt = mujoco.MjvOption()
     inset_opt.tendongroup[ROPE_GROUP] = 0
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".mp4", dir=out.parent)
-    os.close(fd)
-    writer = imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7,
-                                macro_block_size=16)
-    frame_dt = 1.0 / fps
-    state = {"next": 0.0, "frames": 0, "still_saved": False, "phi": 0.0}
-    rng = np.random.default_rng(seed)
-    bar = tqdm(desc="render", unit="frame", disable=not progress, mininterval=2.0)
+    # The film goes to a temporary file and replaces `out` only when whole.
+    with atomic_output(out, ".mp4") as tmp:
+        writer = imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7,
+                                    macro_block_size=16)
+        frame_dt = 1.0 / fps
+        state = {"next": 0.0, "frames": 0, "still_saved": False, "phi": 0.0}
+        rng = np.random.default_rng(seed)
+        bar = tqdm(desc="render", unit="frame", disable=not progress, mininterval=2.0)
 
-    def shoot():
-        if data.time + 1e-9 < state["next"]:
-            return
-        state["next"] += frame_dt
-        frame = env.render().copy()
-        inset.update_scene(data, camera="gantry_cam", scene_option=inset_opt)
-        small = inset.render()
-        frame[height - inset_h - 4:height - 4, width - inset_w - 4:width - 4] = small
-        p = env.platform
-        s = env.field.nearest_state(*p.reading)
-        text = (f"{p.state.value:9s}  t={p.elapsed:5.1f} s  s={s:2d}  "
-                f"phi={state['phi']:+.0f}  x={p.reading[0] * 100:5.1f} cm  "
-                f"y={p.reading[1] * 100:5.1f} cm")
-        frame = caption(frame, text)
-        writer.append_data(frame)
-        if still is not None and not state["still_saved"] and p.elapsed >= still_time \
-                and p.state.value == "operation":
-            imageio.imwrite(still, frame)
-            state["still_saved"] = True
-        state["frames"] += 1
-        bar.update(1)
+        def shoot():
+            if data.time + 1e-9 < state["next"]:
+                return
+            state["next"] += frame_dt
+            frame = env.render().copy()
+            inset.update_scene(data, camera="gantry_cam", scene_option=inset_opt)
+            small = inset.render()
+            frame[height - inset_h - 4:height - 4, width - inset_w - 4:width - 4] = small
+            p = env.platform
+            s = env.field.nearest_state(*p.reading)
+            text = (f"{p.state.value:9s}  t={p.elapsed:5.1f} s  s={s:2d}  "
+                    f"phi={state['phi']:+.0f}  x={p.reading[0] * 100:5.1f} cm  "
+                    f"y={p.reading[1] * 100:5.1f} cm")
+            frame = caption(frame, text)
+            writer.append_data(frame)
+            if still is not None and not state["still_saved"] and p.elapsed >= still_time \
+                    and p.state.value == "operation":
+                imageio.imwrite(still, frame)
+                state["still_saved"] = True
+            state["frames"] += 1
+            bar.update(1)
 
-    try:
-        env.on_tick = shoot
-        obs, info = env.reset(seed=seed)
-        shoot()
-        strides = 0
-        while True:
-            action = 4 if policy == "straight" else int(rng.integers(len(ACTION_PHI)))
-            state["phi"] = ACTION_PHI[action]
-            obs, reward, terminated, truncated, info = env.step(action)
-            strides += 1
-            if terminated or truncated:
-                break
-        outcome = {"end_reason": info["end_reason"] or "truncated", "reward": reward,
-                   "strides": strides, "t": info["t"], "torso_xy": info["torso_xy"],
-                   "state": info["state"]}
-        if carry_back:
-            env.carry_back()
-        events = [{"time": e.time, "from": e.source.value if e.source else None,
-                   "to": e.target.value, "reason": e.reason, "robot_xy": e.robot_xy,
-                   "gantry_xyz": e.gantry_xyz} for e in env.platform.events]
-        writer.close()
-        # mkstemp makes the file private; the video is a result to share, as any other.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, out)
-    except BaseException:
-        writer.close()
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    finally:
-        bar.close()
-        inset.close()
-        env.close()
+        try:
+            env.on_tick = shoot
+            obs, info = env.reset(seed=seed)
+            shoot()
+            strides = 0
+            while True:
+                action = 4 if policy == "straight" else int(rng.integers(len(ACTION_PHI)))
+                state["phi"] = ACTION_PHI[action]
+                obs, reward, terminated, truncated, info = env.step(action)
+                strides += 1
+                if terminated or truncated:
+                    break
+            outcome = {"end_reason": info["end_reason"] or "truncated", "reward": reward,
+                       "strides": strides, "t": info["t"], "torso_xy": info["torso_xy"],
+                       "state": info["state"]}
+            if carry_back:
+                env.carry_back()
+            events = [{"time": e.time, "from": e.source.value if e.source else None,
+                       "to": e.target.value, "reason": e.reason, "robot_xy": e.robot_xy,
+                       "gantry_xyz": e.gantry_xyz} for e in env.platform.events]
+        finally:
+            writer.close()
+            bar.close()
+            inset.close()
+            env.close()
     summary = {"video": str(out), "frames": state["frames"], "fps": fps,
                "seconds": state["frames"] / fps, "seed": seed, "policy": policy,
                "tracking": tracking, "still": str(still) if state["still_saved"] else None,

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
+from gaitcore.files import atomic_output
 from gaitcore.sim.offscreen import make_renderer
 
 from .loop import LoopConfig, run_balance
@@ -27,10 +26,6 @@ def film_push(out: Path, config: LoopConfig, seed: int = 0, *, push: int = 1,
     t0, t1 = h - before_s, min(h + after_s, config.duration)
     height, width = size
     state = {"renderer": None, "next": t0, "frames": 0}
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".mp4", dir=out.parent)
-    os.close(fd)
-    writer = imageio.get_writer(tmp, fps=fps, codec="libx264", quality=5,
-                                macro_block_size=16)
 
     def shoot(model, data, t):
         if not (t0 <= t < t1) or t + 1e-9 < state["next"]:
@@ -43,18 +38,15 @@ def film_push(out: Path, config: LoopConfig, seed: int = 0, *, push: int = 1,
         writer.append_data(r.render())
         state["frames"] += 1
 
-    try:
-        run_balance(config, seed, on_tick=shoot, keep_maps=False)
-        writer.close()
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, out)
-    except BaseException:
-        writer.close()
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    finally:
-        if state["renderer"] is not None:
-            state["renderer"].close()
+    # The film goes to a temporary file and replaces `out` only when whole.
+    with atomic_output(out, ".mp4") as tmp:
+        writer = imageio.get_writer(tmp, fps=fps, codec="libx264", quality=5,
+                                    macro_block_size=16)
+        try:
+            run_balance(config, seed, on_tick=shoot, keep_maps=False)
+        finally:
+            writer.close()
+            if state["renderer"] is not None:
+                state["renderer"].close()
     return {"file": out.name, "frames": state["frames"], "from_s": t0, "to_s": t1,
             "seed": seed, "push": push}
