@@ -262,6 +262,11 @@ class BitTrueGait:
         POS.check_code(lift, "lift")
         self._pending = (int(phi), int(stride), int(lift))
 
+    def set_step_codes(self, stride: int, lift: int) -> None:
+        """Raw step command codes (the core's ``stride`` and ``lift`` inputs), latched at the
+        next step; the turning command stays."""
+        self.set_codes(self._pending[0], stride, lift)
+
     def request_stop(self) -> None:
         self._seq.stop_requested = True
 

@@ -13,6 +13,7 @@ from gaitcore.cli import main
 from gaitcore.cosim.experiments.push_recovery import loop as L
 from gaitcore.golden.balance import BalanceLearner, BalanceParams
 from gaitcore.golden.gait import FloatGait
+from gaitcore.golden.push_controller import starts_step
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +57,7 @@ def test_each_steps_stride_is_the_activation_at_its_first_tick():
     prev = None
     strides = iter([s.stride for s in run.steps])
     for k in range(len(run.t)):
-        if L._starts_step(gait):
+        if starts_step(gait):
             gait.set_stride(next(strides, 0.0), L.IN_PLACE_GAIT.lift_gait)
         smp = gait.tick()
         cur = np.array(smp.waist + smp.left + smp.right)

@@ -1,24 +1,25 @@
 """Paper 002's closed loop: torso IMU -> pitch estimator -> balance learner -> oscillator ->
 leg IK -> servos, walking in place, pushed from behind by the pendulum.
 
-One control tick (100 Hz, the gait's tick; the paper's loop ran at 83.3 Hz):
+The controller is a model of :mod:`gaitcore.golden.push_controller` (``config.backend``:
+the float chain, or the bit-true one the hardware must equal).  One control tick (100 Hz,
+the gait's tick; the paper's loop ran at 83.3 Hz):
 
 1. the pendulum is held behind the robot, or swinging (:class:`Pusher`);
-2. the torso IMU's reading (:mod:`gaitcore.sim.imu`) goes through the pitch estimator
-   (:class:`~gaitcore.golden.pitch.PitchFloat`): ``(theta_p, dtheta_p)``;
+2. the torso IMU's reading (:mod:`gaitcore.sim.imu`) goes through the pitch estimator:
+   ``(theta_p, dtheta_p)``;
 3. the balance function is queried at ``x = (theta_p, dtheta_p, S_x)`` and ``x`` is kept
    as a state of the running step.  If this tick starts a step, the step before is closed
-   first (eq. 4 and 5: :meth:`~gaitcore.golden.balance.BalanceLearner.end_step` with the
-   pitch now and the step size measured from the feet now) and ``A_p = S_x + B_p(x)``,
-   saturated to the gait's stride range, becomes the new step's stride
-   (:meth:`~gaitcore.golden.gait.FloatGait.set_stride`, latched at this very tick);
-4. the gait ticks; the float IK gives the twelve leg goals; the walker steps the physics,
+   first (eq. 4 and 5 with the pitch now and the step size measured from the feet now, its
+   learning done) and ``A_p = S_x + B_p(x)``, saturated to the gait's stride range,
+   becomes the new step's stride (latched at this very tick);
+4. the gait ticks; the IK gives the twelve leg goals; the walker steps the physics,
    summing the pendulum's contact force on the robot at every physics step.
 
 A fall (the walker's test: torso tilted over 0.8 rad or low) ends the running step there
-(learnt from, ``learn_falling_step``, or dropped), leaves the robot lying for ``lie_s``, then sets it back standing (the
-walker's reset) and restarts the estimator and the gait; the map keeps what it learnt.
-The settling of a reset (0.3 s) is outside the run's clock.
+(learnt from, ``learn_falling_step``, or dropped), leaves the robot lying for ``lie_s``,
+then sets it back standing (the walker's reset) and restarts the estimator and the gait;
+the map keeps what it learnt.  The settling of a reset (0.3 s) is outside the run's clock.
 """
 
 from __future__ import annotations
@@ -31,12 +32,10 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from gaitcore.golden.balance import BalanceLearner, BalanceParams, gradient
+from gaitcore.golden.balance import BalanceParams
 from gaitcore.golden.checks import check_range
-from gaitcore.golden.controller import float_leg_goals
-from gaitcore.golden.gait import PHASES, FloatGait
 from gaitcore.golden.lwpr import LwprConfig
-from gaitcore.golden.pitch import PitchConfig, PitchFloat
+from gaitcore.golden.push_controller import CONTROLLERS, PushSettings
 from gaitcore.sim.humanoid.instances import default_instance
 from gaitcore.sim.humanoid.robot import add_floor, build_robot_mjcf
 from gaitcore.sim.humanoid.walker import WALK_GAIT, Walker
@@ -97,6 +96,9 @@ class LoopConfig:
         The in-place gait's step period T, s, [0.2, 0.6]; None: paper 000's (0.44 s).  An
         experiment-level setting: a shorter step lands the step after a hit sooner
         (docs/push-recovery.md, the feasibility search).
+    backend : {"float", "fixed"}
+        The controller model (:mod:`gaitcore.golden.push_controller`): float, or bit-true
+        (the hardware's codes; g_floor and recent_s unset).
     """
     duration: float = 30.0
     push_times: tuple[float, ...] = (14.0, 24.0)
@@ -114,8 +116,12 @@ class LoopConfig:
     g_floor: float = 0.0
     recent_s: float | None = None
     period: float | None = None
+    backend: str = "float"
 
     def __post_init__(self):
+        if self.backend not in CONTROLLERS:
+            raise ValueError(f"backend must be one of {', '.join(CONTROLLERS)}, "
+                             f"got {self.backend!r}")
         if self.recent_s is not None:
             check_range("recent_s", self.recent_s, 0.0, 1.0, lo_open=True, unit="s")
         if self.period is not None:
@@ -305,16 +311,6 @@ def _scene(instance) -> str:
                        'xyaxes="1 0 0 0 0.2 1"/></worldbody>', 1)
 
 
-def _starts_step(gait: FloatGait) -> bool:
-    """The gait's next tick starts a step (where the oscillator latches the stride)."""
-    seq = gait._seq
-    if seq.done:
-        return False
-    if seq.phase == 0:
-        return True
-    return seq.index + 1 >= seq.ticks(seq.phase) and seq.phase in (2, 3, 4)
-
-
 def _feet_lead(model, data, walker, swing: str) -> float:
     """The swing foot's lead over the stance foot along the torso's heading, times 2: the
     stride the step realised (a stride S ends the swing foot S/2 ahead of the stance foot)."""
@@ -325,13 +321,25 @@ def _feet_lead(model, data, walker, swing: str) -> float:
     return 2.0 * float(d[0] * math.cos(yaw) + d[1] * math.sin(yaw))
 
 
+def make_controller(config: LoopConfig, learner=None):
+    """The run's controller model (:mod:`gaitcore.golden.push_controller`) on
+    ``config.backend``."""
+    gp = config.gait()
+    settings = PushSettings(gp, config.lwpr(), config.balance(),
+                            config.max_stride_frac * gp.max_stride)
+    return CONTROLLERS[config.backend](settings, learner)
+
+
 def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=None,
-                instance=None, on_tick=None, keep_maps: bool = True) -> BalanceRun:
+                instance=None, on_tick=None, keep_maps: bool = True,
+                controller=None) -> BalanceRun:
     """Run the closed loop of the module docstring for ``config.duration`` s.
 
     ``seed`` sets the IMU's noise and bias and the set-down error and goal dither;
-    ``learner`` continues a :class:`~gaitcore.golden.balance.BalanceLearner` (default: a
-    new one, B_p = 0).  ``on_tick(model, data, t)`` is called after every tick (filming).
+    ``learner`` continues a :class:`~gaitcore.golden.balance.BalanceLearner` (float backend;
+    default: a new one, B_p = 0); ``controller`` continues a controller of
+    :func:`make_controller`.  ``on_tick(model, data, t)`` is called after every tick
+    (filming).
     """
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
@@ -349,11 +357,8 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
     pusher = Pusher(model, pendulum, config.push_times, cycle_s=2 * gp.ticks_gait * gp.dt,
                     dt=gp.dt)
     imu = Imu(config.imu_noise, seed=seed)
-    est = PitchFloat(PitchConfig(tick_hz=gp.tick_rate))
-    learner = learner or BalanceLearner(config.lwpr(), config.balance())
+    ctl = controller or make_controller(config, learner)
     rng = np.random.default_rng(seed + 1_000_003)
-    s_cmd = 0.0
-    limit = config.max_stride_frac * gp.max_stride
     run = BalanceRun(config, seed, robot_mass=mass)
     impulses = [np.zeros(3) for _ in config.push_times]
     rows = []
@@ -363,30 +368,32 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
         if k is not None:
             impulses[k] += pusher.force_on_robot(data) * model.opt.timestep
 
+    def close(t_end, size, fallen):
+        t0, stride = step_open
+        g, n, states = ctl.close_step(size, fallen, config.learn)
+        run.steps.append(StepRecord(len(run.steps), t0, t_end, stride, ctl.theta, size, g,
+                                    fallen, n, states))
+
     n_ticks = round(config.duration / gp.dt)
     walker.reset()
-    gait = FloatGait(gp)
-    step_open = None          # (t_start, stride, phase) of the running step
+    ctl.reset()
+    step_open = None          # (t_start, stride) of the running step
     stride_now = 0.0
     tick = 0
     while tick < n_ticks:
         t = tick * gp.dt
         pusher.before_tick(t, data)
-        g, ax, az = imu.read(walker.view.sensor(data, "imu_gyro"),
-                             walker.view.sensor(data, "imu_acc"))
-        theta, rate = est.step(g, ax, az)
-        x = (theta, rate, s_cmd)
+        theta, rate = ctl.sense(imu, walker.view.sensor(data, "imu_gyro"),
+                                walker.view.sensor(data, "imu_acc"))
         if walker.fallen():
             run.falls.append(t)
             if step_open is not None:
                 # The step the robot fell in ends at the detection (our reading: the
                 # paper's robot learnt from the steps of its fall; ours falls within one).
-                learnt = config.learn_falling_step
-                size = _feet_lead(model, data, walker, PHASES[gait._seq.phase].swing)
-                _close(run, learner, step_open, t, theta, s_cmd, size, fallen=not learnt,
-                       learn=config.learn)
+                close(t, _feet_lead(model, data, walker, ctl.swing()),
+                      fallen=not config.learn_falling_step)
             step_open = None
-            learner.step_states = []
+            ctl.drop_step()
             lie = round(config.lie_s / gp.dt)
             for _ in range(lie):
                 pusher.before_tick(tick * gp.dt, data)
@@ -395,38 +402,28 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
                 tick += 1
             pusher.park(data)
             walker.reset()
-            est.reset()
-            gait = FloatGait(gp)
+            ctl.reset()
             stride_now = 0.0
             continue
-        starts = _starts_step(gait)
+        starts = ctl.starts_step()
         if starts and step_open is not None:
-            swing = PHASES[gait._seq.phase].swing
-            size = _feet_lead(model, data, walker, swing)
-            _close(run, learner, step_open, t, theta, s_cmd, size, fallen=False,
-                   learn=config.learn)
+            close(t, _feet_lead(model, data, walker, ctl.swing()), fallen=False)
             if keep_maps:
-                run.maps.append((run.steps[-1].index, copy.deepcopy(learner.map)))
-        b = learner.activation(x) if config.learn else 0.0
-        if not config.learn:
-            learner.step_states.append(tuple(x))
-        a = s_cmd + b
+                run.maps.append((run.steps[-1].index, copy.deepcopy(ctl.map)))
+        a = ctl.query(config.learn)
         if starts:
-            stride_now = float(np.clip(a, -limit, limit))
-            gait.set_stride(stride_now, gp.lift_gait)
+            stride_now = ctl.latch(a)
             step_open = (t, stride_now)
-        sample = gait.tick()
-        goals, _ = float_leg_goals([sample])
-        walker.step_goals(goals[0], rng, on_substep=substep)
-        rows.append((t, theta, rate, stride_now, a,
-                     _true_pitch(data, walker)))
+        walker.step_goals(ctl.goals(), rng, on_substep=substep)
+        rows.append((t, theta, rate, stride_now, a, _true_pitch(data, walker)))
         if on_tick is not None:
             on_tick(model, data, t)
         tick += 1
     arr = np.array(rows)
     run.t, run.theta, run.rate, run.activation, run.query, run.theta_true = arr.T
     run.impulses = [tuple(float(v) for v in imp) for imp in impulses]
-    run.learner = learner
+    run.controller = ctl
+    run.learner = getattr(ctl, "learner", None) or ctl
     run.aims = [tuple(float(v) for v in a) for a in pusher.aims]
     return run
 
@@ -435,16 +432,3 @@ def _true_pitch(data, walker) -> float:
     m = data.xmat[walker.view.torso_id]
     return math.atan2(-m[6], m[8])
 
-
-def _close(run: BalanceRun, learner: BalanceLearner, step_open, t_end, theta, s_cmd, size,
-           *, fallen: bool, learn: bool = True) -> None:
-    t0, stride = step_open
-    states = np.array(learner.step_states).reshape(-1, 3)
-    if learn:
-        g, targets = learner.end_step(theta, size, s_cmd, fallen)
-    else:
-        g = gradient(theta, size, s_cmd, learner.params)
-        targets = []
-        learner.step_states = []
-    run.steps.append(StepRecord(len(run.steps), t0, t_end, stride, theta, size, g, fallen,
-                                len(targets), states))

@@ -1,0 +1,296 @@
+"""Paper 002's controller, sensors to servo goals, as two models: float and bit-true.
+
+One control tick of the push-recovery loop (docs/push-recovery.md)::
+
+    IMU (gyro, a_x, a_z) -> pitch estimator -> (theta, dtheta)
+    x = (theta, dtheta, S_cmd)               the balance map's state, recorded each tick
+    at a step start: close the step before (eq. 4, 5), then A_p = S_cmd + B_p(x),
+                     saturated to +-limit, latched by the oscillator as the step's stride
+    oscillator tick -> leg IK -> twelve servo goals
+
+:class:`FloatPushController` is the float reference (:class:`~gaitcore.golden.pitch.
+PitchFloat`, :class:`~gaitcore.golden.balance.BalanceLearner`, :class:`~gaitcore.golden.
+gait.FloatGait`, the float IK).  :class:`BitTruePushController` is the same chain on integer
+codes, the specification of the push controller's hardware: :class:`~gaitcore.golden.
+pitch_bittrue.PitchBitTrue`, :class:`~gaitcore.golden.balance_bittrue.BalanceBitTrue`,
+:class:`~gaitcore.golden.gait_bittrue.BitTrueGait` and :func:`~gaitcore.golden.ik_bittrue.
+ik_bittrue`, joined by the integer glue below.  Both take floats from the plant (the IMU's
+reading, the step size measured at a step's end) and return servo goals (integers).
+
+The glue (bit-true)
+-------------------
+* **State words.**  Input ``j`` of the map is a code of format ``F_j`` (``pitch``,
+  ``imu_gyro``, ``gait_pos``) divided by ``norm_in[j]`` into ``lwpr_x``:
+  ``x_j = sat(round_half_up(code * k_j / 2**STATE_FRAC))`` with the constant
+  ``k_j = round(lsb(F_j) / (norm_in[j] lsb(lwpr_x)) 2**STATE_FRAC)``.  With norm_in a
+  power of two (0.5 rad, 2 rad/s: the defaults) ``k_j`` is exact and this is a shift.
+* **Step size.**  The plant's measured step size ``S_E`` arrives as a ``gait_pos`` word
+  (rounded half up, saturated: a sensor's ADC); ``S~ = sat(S_E - S_cmd)`` in
+  ``balance_step_err`` (the same LSB).
+* **Stride.**  ``A_p = sat_limit(S_cmd + B)`` with ``B`` (``lwpr_y``) moved to ``gait_pos``
+  (``<< 4``, exact) and ``limit = round(max_stride_frac max_stride)`` in ``gait_pos``.
+* **Order at a step start.**  The step before is closed and *all* of its learning is done
+  before the new step's stride is read from the map, as the float model does (it learns at
+  once).  The hardware's balance core answers a query between two LWPR commands
+  (hdl/balance/core.py), so a controller core waits for the step's learning to end before
+  it reads the stride; how many clocks that takes, against the 10 ms control tick, is
+  measured and reported by the hardware backends (an LWPR update is 1116 clocks a field
+  taking part, :attr:`gaitcore.hdl.lwpr.Lwpr.latency`).
+* Each tick's state is recorded in the balance core's store (64 states a step; a step
+  longer than that learns its first 64, :class:`~gaitcore.golden.balance_bittrue.
+  BalanceBitTrue`); the float model keeps every state.
+
+The float model's experiment options ``g_floor`` and ``recent`` (docs/push-recovery.md)
+are not in the balance core: the bit-true controller refuses them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitcore.golden.balance import BalanceLearner, BalanceParams, gradient
+from gaitcore.golden.balance_bittrue import GRAD, STEP_ERR, BalanceBitTrue, gradient_bittrue
+from gaitcore.golden.controller import float_leg_goals, gait_to_ik_codes
+from gaitcore.golden.fixedpoint import round_shift
+from gaitcore.golden.gait import PHASES, FloatGait, GaitParams
+from gaitcore.golden.gait_bittrue import POS, BitTrueGait
+from gaitcore.golden.ik_bittrue import DEFAULT_IK, ik_bittrue
+from gaitcore.golden.lwpr import LwprConfig
+from gaitcore.golden.lwpr_bittrue import X, Y
+from gaitcore.golden.pitch import PitchConfig, PitchFloat
+from gaitcore.golden.pitch_bittrue import GYRO, PITCH, PitchBitTrue
+
+__all__ = ["STATE_FRAC", "state_constants", "state_codes", "stride_code", "PushSettings",
+           "FloatPushController", "BitTruePushController", "FloatMapView", "CONTROLLERS", "starts_step"]
+
+#: Fraction bits of the state words' scale constants.
+STATE_FRAC = 24
+#: The formats of the map's three inputs: pitch, pitch rate, commanded step size.
+STATE_FORMATS = (PITCH, GYRO, POS)
+_Y_TO_POS = POS.frac_bits - Y.frac_bits
+if _Y_TO_POS < 0 or STEP_ERR.frac_bits != POS.frac_bits:
+    raise ImportError("push controller formats: gait_pos must hold lwpr_y exactly and "
+                      "balance_step_err must have gait_pos's LSB")
+
+
+def state_constants(norm_in) -> tuple[int, ...]:
+    """``k_j`` of the state words (module docstring), one per input."""
+    if len(norm_in) != len(STATE_FORMATS):
+        raise ValueError(f"norm_in must have {len(STATE_FORMATS)} numbers, got {norm_in}")
+    return tuple(math.floor(f.lsb / (float(n) * X.lsb) * 2 ** STATE_FRAC + 0.5)
+                 for f, n in zip(STATE_FORMATS, norm_in))
+
+
+def state_codes(pitch: int, rate: int, s_cmd: int, k) -> list[int]:
+    """The map's ``lwpr_x`` words from the pitch, rate and commanded step codes."""
+    return [int(X.saturate(round_shift(int(c) * kj, STATE_FRAC)))
+            for c, kj in zip((pitch, rate, s_cmd), k)]
+
+
+def stride_code(b: int, s_cmd: int, limit: int) -> int:
+    """``A_p = S_cmd + B`` in ``gait_pos``, saturated to ``+-limit``."""
+    a = int(s_cmd) + (int(b) << _Y_TO_POS)
+    return max(-limit, min(limit, a))
+
+
+@dataclass(frozen=True)
+class PushSettings:
+    """What a push controller is built from (the loop's configuration, resolved)."""
+    gait: GaitParams
+    lwpr: LwprConfig
+    balance: BalanceParams
+    limit: float              # |A_p| bound, m
+    s_cmd: float = 0.0        # commanded step size, m (paper 002: walking in place)
+
+
+class FloatMapView:
+    """A bit-true map seen in float units (for plots): ``predict(x)`` in the map's output
+    units and ``fields``."""
+
+    def __init__(self, lwpr_bittrue):
+        self.codes = lwpr_bittrue
+
+    @property
+    def fields(self):
+        return self.codes.fields
+
+    def predict(self, x) -> float:
+        return float(Y.to_float(self.codes.predict(self.codes.encode(x))))
+
+
+class FloatPushController:
+    """The float chain.  ``learner`` replaces the balance learner (a scripted one, for
+    the feasibility search of :mod:`gaitcore.cosim.experiments.push_recovery.oracle`)."""
+
+    kind = "float"
+
+    def __init__(self, settings: PushSettings, learner=None):
+        self.settings = settings
+        self.learner = learner or BalanceLearner(settings.lwpr, settings.balance)
+        self.est = PitchFloat(PitchConfig(tick_hz=settings.gait.tick_rate))
+        self.reset()
+
+    @property
+    def map(self):
+        return self.learner.map
+
+    def reset(self) -> None:
+        """The estimator and the gait restart (after a fall); the map keeps what it learnt."""
+        self.est.reset()
+        self.gait = FloatGait(self.settings.gait)
+        self.learner.step_states = []
+        self.theta = self.rate = 0.0
+        self.pitch_code = self.rate_code = None
+
+    def sense(self, imu, gyro_xyz, acc_xyz) -> tuple[float, float]:
+        """Read the IMU (:class:`gaitcore.sim.imu.Imu`) and estimate ``(theta, dtheta)``."""
+        self.theta, self.rate = self.est.step(*imu.read(gyro_xyz, acc_xyz))
+        return self.theta, self.rate
+
+    def state(self) -> tuple[float, float, float]:
+        return (self.theta, self.rate, self.settings.s_cmd)
+
+    def starts_step(self) -> bool:
+        return starts_step(self.gait)
+
+    def swing(self) -> str:
+        return PHASES[self.gait._seq.phase].swing
+
+    def close_step(self, size: float, fallen: bool, learn: bool):
+        """End the running step at the pitch now with the measured step size ``size`` (m):
+        ``(G, states trained, the step's states)``."""
+        states = np.array(self.learner.step_states, float).reshape(-1, 3)
+        s_cmd = self.settings.s_cmd
+        if learn:
+            g, targets = self.learner.end_step(self.theta, size, s_cmd, fallen)
+        else:
+            g, targets = gradient(self.theta, size, s_cmd, self.learner.params), []
+            self.learner.step_states = []
+        return g, len(targets), states
+
+    def drop_step(self) -> None:
+        self.learner.step_states = []
+
+    def query(self, learn: bool) -> float:
+        """``S_cmd + B_p(x)`` at this tick's state, which joins the step's states."""
+        x = self.state()
+        if not learn:
+            self.learner.step_states.append(tuple(x))
+            return self.settings.s_cmd
+        return self.settings.s_cmd + self.learner.activation(x)
+
+    def latch(self, a: float) -> float:
+        """``A_p`` saturated to the limit becomes the step's stride; returns it (m)."""
+        lim = self.settings.limit
+        stride = float(np.clip(a, -lim, lim))
+        self.gait.set_stride(stride, self.settings.gait.lift_gait)
+        return stride
+
+    def goals(self) -> np.ndarray:
+        """The gait's tick and the IK: twelve servo goals."""
+        goals, _ = float_leg_goals([self.gait.tick()])
+        return goals[0]
+
+
+class BitTruePushController(FloatPushController):
+    """The same chain on integer codes (module docstring): the hardware's specification."""
+
+    kind = "fixed"
+
+    def __init__(self, settings: PushSettings, learner=None):
+        if learner is not None:
+            raise ValueError("the bit-true controller has its own balance learner")
+        b = settings.balance
+        if b.g_floor or b.recent is not None:
+            raise ValueError("g_floor and recent_s are float-model options the balance core "
+                             "does not have (the paper's rule only): leave them unset "
+                             "for the bit-true controller")
+        self.settings = settings
+        self.balance = BalanceBitTrue(settings.lwpr, b)
+        self.k = state_constants(settings.lwpr.norm_in)
+        self.s_cmd_code = int(POS.to_int(settings.s_cmd))
+        self.limit_code = int(POS.to_int(settings.limit))
+        self.lift_code = int(POS.to_int(settings.gait.lift_gait))
+        self.est = PitchBitTrue(PitchConfig(tick_hz=settings.gait.tick_rate))
+        self._view = FloatMapView(self.balance.map)
+        self.words: tuple[int, int, int] | None = None
+        self._states: list[tuple[float, float, float]] = []
+        self.reset()
+
+    @property
+    def map(self):
+        return self._view
+
+    def reset(self) -> None:
+        self.est.reset()
+        self.gait = BitTrueGait(self.settings.gait)
+        self.balance._states = []
+        self._states = []
+        self.theta = self.rate = 0.0
+        self.pitch_code = self.rate_code = 0
+
+    def sense(self, imu, gyro_xyz, acc_xyz) -> tuple[float, float]:
+        self.words = imu.words(gyro_xyz, acc_xyz)
+        self.pitch_code, self.rate_code = self.est.step(*self.words)
+        self.theta = float(PITCH.to_float(self.pitch_code))
+        self.rate = float(GYRO.to_float(self.rate_code))
+        return self.theta, self.rate
+
+    def state_words(self) -> list[int]:
+        return state_codes(self.pitch_code, self.rate_code, self.s_cmd_code, self.k)
+
+    def close_step(self, size: float, fallen: bool, learn: bool):
+        states = np.array(self._states, float).reshape(-1, 3)
+        self._states = []
+        s_e = int(POS.to_int(size))
+        s_err = int(STEP_ERR.saturate(s_e - self.s_cmd_code))
+        if learn:
+            g, _, targets = self.balance.end_step(self.pitch_code, s_err, fallen)
+            self.balance.learn()        # the step's learning ends before the next query
+            n = len(targets)
+        else:
+            g, _ = gradient_bittrue(self.pitch_code, s_err, self.balance.codes)
+            self.balance._states = []
+            n = 0
+        return float(GRAD.to_float(g)), n, states
+
+    def drop_step(self) -> None:
+        self.balance._states = []
+        self._states = []
+
+    def query(self, learn: bool) -> float:
+        x = self.state_words()
+        self.balance.record(x)
+        self._states.append(self.state())
+        self.b_code = self.balance.activation(x) if learn else 0
+        return float(POS.to_float(self.s_cmd_code + (self.b_code << _Y_TO_POS)))
+
+    def latch(self, a: float) -> float:
+        code = stride_code(self.b_code, self.s_cmd_code, self.limit_code)
+        self.gait.set_step_codes(code, self.lift_code)
+        return float(POS.to_float(code))
+
+    def goals(self) -> np.ndarray:
+        sample = self.gait.tick_codes()
+        if sample is None:
+            raise RuntimeError("the in-place gait ended (it walks until the run stops)")
+        lx, ly, lz, yaw = gait_to_ik_codes(sample.codes, DEFAULT_IK)
+        res = ik_bittrue(DEFAULT_IK, lx, ly, lz, yaw, side=np.array([0, 1]))
+        return res["goals"].reshape(12)
+
+
+#: The controllers by backend name.
+CONTROLLERS = {"float": FloatPushController, "fixed": BitTruePushController}
+
+
+def starts_step(gait) -> bool:
+    """The gait's next tick starts a step (where the oscillator latches the stride)."""
+    seq = gait._seq
+    if seq.done:
+        return False
+    if seq.phase == 0:
+        return True
+    return seq.index + 1 >= seq.ticks(seq.phase) and seq.phase in (2, 3, 4)
