@@ -227,6 +227,8 @@ class BitTruePushController(FloatPushController):
     def reset(self) -> None:
         self.est.reset()
         self.gait = BitTrueGait(self.settings.gait)
+        self._block: list[np.ndarray] = []
+        self._phase = self.gait._seq.phase
         self.balance._states = []
         self._states = []
         self.theta = self.rate = 0.0
@@ -268,19 +270,41 @@ class BitTruePushController(FloatPushController):
         self.b_code = self.balance.activation(x) if learn else 0
         return float(POS.to_float(self.s_cmd_code + (self.b_code << _Y_TO_POS)))
 
+    def starts_step(self) -> bool:
+        return not self._block and starts_step(self.gait)
+
+    def swing(self) -> str:
+        return PHASES[self._phase].swing
+
     def latch(self, a: float) -> float:
         code = stride_code(self.b_code, self.s_cmd_code, self.limit_code)
         self.gait.set_step_codes(code, self.lift_code)
         return float(POS.to_float(code))
 
     def goals(self) -> np.ndarray:
-        sample = self.gait.tick_codes()
-        if sample is None:
-            raise RuntimeError("the in-place gait ended (it walks until the run stops)")
-        lx, ly, lz, yaw = gait_to_ik_codes(sample.codes, DEFAULT_IK)
-        res = ik_bittrue(DEFAULT_IK, lx, ly, lz, yaw, side=np.array([0, 1]))
-        return res["goals"].reshape(12)
+        """Within a step the gait is open loop: its ticks up to the next step start are
+        generated and put through the IK in one go (the same codes, fewer numpy calls)."""
+        if not self._block:
+            samples = []
+            while len(samples) < _BLOCK_MAX:
+                sample = self.gait.tick_codes()
+                if sample is None:
+                    raise RuntimeError("the in-place gait ended (it walks until the run "
+                                       "stops)")
+                samples.append(sample)
+                if starts_step(self.gait):
+                    break
+            n = len(samples)
+            lx, ly, lz, yaw = gait_to_ik_codes([s.codes for s in samples], DEFAULT_IK)
+            res = ik_bittrue(DEFAULT_IK, lx, ly, lz, yaw, side=np.tile([0, 1], n))
+            goals = res["goals"].reshape(n, 12)
+            self._block = [(s.phase, g) for s, g in zip(samples, goals)]
+        self._phase, g = self._block.pop(0)
+        return g
 
+
+#: The longest block of gait ticks put through the IK at once.
+_BLOCK_MAX = 128
 
 #: The controllers by backend name.
 CONTROLLERS = {"float": FloatPushController, "fixed": BitTruePushController}

@@ -48,6 +48,10 @@ def configure(parser) -> None:
     parser.add_argument("--period", type=float, default=D.period,
                         help="the in-place gait's step period, s, [0.2, 0.6] (default "
                              "paper 000's 0.44)")
+    parser.add_argument("--backend", choices=("float", "fixed"), default=D.backend,
+                        help="the controller: the float models or the bit-true one (the "
+                             f"hardware's codes; no --g-floor, --recent-s) (default "
+                             f"{D.backend})")
     parser.add_argument("--untrained", action="store_true",
                         help="B_p stays 0 (no learning): how often each push fells the "
                              "robot (default off)")
@@ -74,7 +78,7 @@ def run(args) -> int:
     config = LoopConfig(duration=args.duration, push_times=tuple(args.push_times),
                         mass_scale=args.mass_scale, eta=args.eta, init_d=args.init_d,
                         g_floor=args.g_floor, recent_s=args.recent_s, period=args.period,
-                        learn=not args.untrained)
+                        learn=not args.untrained, backend=args.backend)
     out = Path(args.out)
     rows, summary, first = protocol(out, args.seeds, config, resume=args.resume,
                                     progress=not args.quiet)
