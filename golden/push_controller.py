@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -61,9 +62,10 @@ from gaitcore.golden.ik_bittrue import DEFAULT_IK, ik_bittrue
 from gaitcore.golden.lwpr import LwprConfig
 from gaitcore.golden.lwpr_bittrue import X, Y
 from gaitcore.golden.pitch import PitchConfig, PitchFloat
-from gaitcore.golden.pitch_bittrue import GYRO, PITCH, PitchBitTrue
+from gaitcore.golden.pitch_bittrue import ACCEL, GYRO, PITCH, PitchBitTrue
 
 __all__ = ["STATE_FRAC", "state_constants", "state_codes", "stride_code", "PushSettings",
+           "StepEnd", "PushCmd",
            "FloatPushController", "BitTruePushController", "FloatMapView", "CONTROLLERS", "starts_step"]
 
 #: Fraction bits of the state words' scale constants.
@@ -104,6 +106,36 @@ class PushSettings:
     balance: BalanceParams
     limit: float              # |A_p| bound, m
     s_cmd: float = 0.0        # commanded step size, m (paper 002: walking in place)
+    learn: bool = True        # False: B_p stays 0 (the untrained robot)
+    learn_falling_step: bool = True   # the step a fall ends is learnt from (else dropped)
+
+
+class StepEnd(NamedTuple):
+    """A step closed at this tick: eq. 4's gradient (rad), the states trained, the step's
+    states (n, 3: theta, dtheta, S_cmd in float units), the pitch at its end (rad), the
+    step size measured (m), whether it ended fallen (learns nothing)."""
+    gradient: float
+    learnt: int
+    states: np.ndarray
+    theta_end: float
+    size: float
+    fallen: bool
+
+
+class PushCmd(NamedTuple):
+    """One tick's answer.  ``goals``: twelve servo goals (None on a fall); ``theta``,
+    ``rate``: the estimate (rad, rad/s); ``a``: ``S_cmd + B_p(x)`` at this tick (m);
+    ``started``: this tick latched a step, of stride ``stride`` (m; the running step's
+    otherwise); ``closed``: the step this tick closed, or None; ``words``: the bit-true
+    controller's codes (pitch, rate, b, stride, grad), None for the float one."""
+    goals: np.ndarray | None
+    theta: float
+    rate: float
+    a: float
+    started: bool
+    stride: float
+    closed: StepEnd | None
+    words: dict | None = None
 
 
 class FloatMapView:
@@ -138,17 +170,65 @@ class FloatPushController:
         return self.learner.map
 
     def reset(self) -> None:
-        """The estimator and the gait restart (after a fall); the map keeps what it learnt."""
+        """The estimator and the gait restart (a walk starts: after a fall, the robot set
+        back standing); the map keeps what it learnt."""
         self.est.reset()
         self.gait = FloatGait(self.settings.gait)
         self.learner.step_states = []
         self.theta = self.rate = 0.0
-        self.pitch_code = self.rate_code = None
+        self.step_open = False
+        self.walking = True
+        self.stride = 0.0
 
-    def sense(self, imu, gyro_xyz, acc_xyz) -> tuple[float, float]:
-        """Read the IMU (:class:`gaitcore.sim.imu.Imu`) and estimate ``(theta, dtheta)``."""
-        self.theta, self.rate = self.est.step(*imu.read(gyro_xyz, acc_xyz))
-        return self.theta, self.rate
+    # --- the plant's readings, in this controller's units --------------------------------
+    def imu_reading(self, imu, gyro_xyz, acc_xyz):
+        """``(gyro, a_x, a_z)`` from the IMU (:class:`gaitcore.sim.imu.Imu`): floats."""
+        return imu.read(gyro_xyz, acc_xyz)
+
+    def lead_reading(self, lead: float):
+        """The feet's lead (m, module docstring): a float."""
+        return float(lead)
+
+    # --- one control tick ----------------------------------------------------------------
+    def tick(self, imu_words, lead, fell: bool) -> PushCmd:
+        """One control tick (module docstring).  ``imu_words`` and ``lead`` come from
+        :meth:`imu_reading` and :meth:`lead_reading`: ``lead = 2 (p_left - p_right) .
+        heading``, the step size is ``lead`` when the left foot swung and ``-lead`` when
+        the right did.  ``fell``: the plant saw a fall; the running step ends there and
+        the controller waits for :meth:`reset`."""
+        self._sense(*imu_words)
+        closed = None
+        if fell:
+            if self.step_open:
+                closed = self._close(lead, fallen=not self.settings.learn_falling_step)
+            self.drop_step()
+            self.step_open, self.walking = False, False
+            return self._cmd(None, 0.0, False, closed)
+        if not self.walking:
+            raise RuntimeError("the controller saw a fall: reset() before the next tick")
+        starts = self.starts_step()
+        if starts and self.step_open:
+            closed = self._close(lead, fallen=False)
+        a = self.query(self.settings.learn)
+        if starts:
+            self.stride = self.latch(a)
+            self.step_open = True
+        return self._cmd(self.goals(), a, starts, closed)
+
+    def _cmd(self, goals, a, started, closed) -> PushCmd:
+        return PushCmd(goals, self.theta, self.rate, a, started, self.stride, closed)
+
+    def _close(self, lead, fallen: bool) -> StepEnd:
+        size = lead if self.swing() == "L" else -lead
+        g, n, states = self.close_step(size, fallen, self.settings.learn)
+        return StepEnd(g, n, states, self.theta, self._size_float(size), fallen)
+
+    def _size_float(self, size) -> float:
+        return float(size)
+
+    # --- the parts of a tick -------------------------------------------------------------
+    def _sense(self, gyro, ax, az) -> None:
+        self.theta, self.rate = self.est.step(gyro, ax, az)
 
     def state(self) -> tuple[float, float, float]:
         return (self.theta, self.rate, self.settings.s_cmd)
@@ -159,7 +239,7 @@ class FloatPushController:
     def swing(self) -> str:
         return PHASES[self.gait._seq.phase].swing
 
-    def close_step(self, size: float, fallen: bool, learn: bool):
+    def close_step(self, size, fallen: bool, learn: bool):
         """End the running step at the pitch now with the measured step size ``size`` (m):
         ``(G, states trained, the step's states)``."""
         states = np.array(self.learner.step_states, float).reshape(-1, 3)
@@ -216,7 +296,6 @@ class BitTruePushController(FloatPushController):
         self.lift_code = int(POS.to_int(settings.gait.lift_gait))
         self.est = PitchBitTrue(PitchConfig(tick_hz=settings.gait.tick_rate))
         self._view = FloatMapView(self.balance.map)
-        self.words: tuple[int, int, int] | None = None
         self._states: list[tuple[float, float, float]] = []
         self.reset()
 
@@ -227,28 +306,61 @@ class BitTruePushController(FloatPushController):
     def reset(self) -> None:
         self.est.reset()
         self.gait = BitTrueGait(self.settings.gait)
-        self._block: list[np.ndarray] = []
+        self._block: list[tuple[int, np.ndarray]] = []
         self._phase = self.gait._seq.phase
         self.balance._states = []
         self._states = []
         self.theta = self.rate = 0.0
         self.pitch_code = self.rate_code = 0
+        self.b_code = 0
+        self.stride_code = 0
+        self.grad_code = None
+        self.step_open = False
+        self.walking = True
+        self.stride = 0.0
 
-    def sense(self, imu, gyro_xyz, acc_xyz) -> tuple[float, float]:
-        self.words = imu.words(gyro_xyz, acc_xyz)
-        self.pitch_code, self.rate_code = self.est.step(*self.words)
+    def imu_reading(self, imu, gyro_xyz, acc_xyz):
+        """The IMU's words (:meth:`gaitcore.sim.imu.Imu.words`)."""
+        return imu.words(gyro_xyz, acc_xyz)
+
+    def lead_reading(self, lead: float):
+        """The feet's lead as a ``gait_pos`` word (rounded half up, saturated)."""
+        return int(POS.to_int(lead))
+
+    def tick(self, imu_words, lead, fell: bool) -> PushCmd:
+        for name, v, f in zip(("gyro", "ax", "az"), imu_words, (GYRO, ACCEL, ACCEL)):
+            f.check_code(v, name)
+        POS.check_code(lead, "lead")
+        self.grad_code = None
+        return super().tick(imu_words, int(lead), fell)
+
+    def _cmd(self, goals, a, started, closed) -> PushCmd:
+        words = {"pitch": self.pitch_code, "rate": self.rate_code, "b": self.b_code,
+                 "stride": self.stride_code, "grad": self.grad_code}
+        return PushCmd(goals, self.theta, self.rate, a, started, self.stride, closed, words)
+
+    def _close(self, lead: int, fallen: bool) -> StepEnd:
+        # The right foot's step is the lead negated, saturated (the word's -min).
+        size = lead if self.swing() == "L" else int(POS.saturate(-lead))
+        g, n, states = self.close_step(size, fallen, self.settings.learn)
+        return StepEnd(g, n, states, self.theta, self._size_float(size), fallen)
+
+    def _size_float(self, size) -> float:
+        return float(POS.to_float(size))
+
+    def _sense(self, gyro, ax, az) -> None:
+        self.pitch_code, self.rate_code = self.est.step(gyro, ax, az)
         self.theta = float(PITCH.to_float(self.pitch_code))
         self.rate = float(GYRO.to_float(self.rate_code))
-        return self.theta, self.rate
 
     def state_words(self) -> list[int]:
         return state_codes(self.pitch_code, self.rate_code, self.s_cmd_code, self.k)
 
-    def close_step(self, size: float, fallen: bool, learn: bool):
+    def close_step(self, size: int, fallen: bool, learn: bool):
+        """``size``: the step size's ``gait_pos`` word."""
         states = np.array(self._states, float).reshape(-1, 3)
         self._states = []
-        s_e = int(POS.to_int(size))
-        s_err = int(STEP_ERR.saturate(s_e - self.s_cmd_code))
+        s_err = int(STEP_ERR.saturate(int(size) - self.s_cmd_code))
         if learn:
             g, _, targets = self.balance.end_step(self.pitch_code, s_err, fallen)
             self.balance.learn()        # the step's learning ends before the next query
@@ -257,6 +369,7 @@ class BitTruePushController(FloatPushController):
             g, _ = gradient_bittrue(self.pitch_code, s_err, self.balance.codes)
             self.balance._states = []
             n = 0
+        self.grad_code = int(g)
         return float(GRAD.to_float(g)), n, states
 
     def drop_step(self) -> None:
@@ -277,9 +390,9 @@ class BitTruePushController(FloatPushController):
         return PHASES[self._phase].swing
 
     def latch(self, a: float) -> float:
-        code = stride_code(self.b_code, self.s_cmd_code, self.limit_code)
-        self.gait.set_step_codes(code, self.lift_code)
-        return float(POS.to_float(code))
+        self.stride_code = stride_code(self.b_code, self.s_cmd_code, self.limit_code)
+        self.gait.set_step_codes(self.stride_code, self.lift_code)
+        return float(POS.to_float(self.stride_code))
 
     def goals(self) -> np.ndarray:
         """Within a step the gait is open loop: its ticks up to the next step start are

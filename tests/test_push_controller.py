@@ -114,3 +114,19 @@ def test_the_bit_true_loops_map_is_its_steps_replayed(pair):
         for key in vars(a):
             np.testing.assert_array_equal(np.asarray(getattr(a, key)),
                                           np.asarray(getattr(b, key)), err_msg=key)
+
+
+def test_the_tick_names_bad_words_and_waits_for_a_reset_after_a_fall():
+    ctl = L.make_controller(L.LoopConfig(backend="fixed"))
+    with pytest.raises(ValueError, match="gyro"):
+        ctl.tick((GYRO.max_int + 1, 0, 8192), 0, False)
+    with pytest.raises(ValueError, match="lead"):
+        ctl.tick((0, 0, 8192), POS.min_int - 1, False)
+    cmd = ctl.tick((0, 0, 8192), 0, False)
+    assert cmd.started and cmd.goals.shape == (12,) and cmd.words["stride"] == 0
+    cmd = ctl.tick((0, 0, 8192), 0, True)          # a fall: the running step ends
+    assert cmd.goals is None and cmd.closed is not None and cmd.closed.fallen is False
+    with pytest.raises(RuntimeError, match="reset"):
+        ctl.tick((0, 0, 8192), 0, False)
+    ctl.reset()
+    assert ctl.tick((0, 0, 8192), 0, False).started

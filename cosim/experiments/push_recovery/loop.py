@@ -311,13 +311,14 @@ def _scene(instance) -> str:
                        'xyaxes="1 0 0 0 0.2 1"/></worldbody>', 1)
 
 
-def _feet_lead(model, data, walker, swing: str) -> float:
-    """The swing foot's lead over the stance foot along the torso's heading, times 2: the
-    stride the step realised (a stride S ends the swing foot S/2 ahead of the stance foot)."""
+def feet_lead(model, data, walker) -> float:
+    """The left foot's lead over the right along the torso's heading, times 2: the stride a
+    step realised is this when the left foot swung, minus this when the right did (a
+    stride S ends the swing foot S/2 ahead of the stance foot)."""
     left = data.xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "left_foot")]
     right = data.xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "right_foot")]
     yaw = walker.torso_yaw()
-    d = (left - right) if swing == "L" else (right - left)
+    d = left - right
     return 2.0 * float(d[0] * math.cos(yaw) + d[1] * math.sin(yaw))
 
 
@@ -326,7 +327,8 @@ def make_controller(config: LoopConfig, learner=None):
     ``config.backend``."""
     gp = config.gait()
     settings = PushSettings(gp, config.lwpr(), config.balance(),
-                            config.max_stride_frac * gp.max_stride)
+                            config.max_stride_frac * gp.max_stride, learn=config.learn,
+                            learn_falling_step=config.learn_falling_step)
     return CONTROLLERS[config.backend](settings, learner)
 
 
@@ -368,11 +370,11 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
         if k is not None:
             impulses[k] += pusher.force_on_robot(data) * model.opt.timestep
 
-    def close(t_end, size, fallen):
+    def record(closed, t_end):
         t0, stride = step_open
-        g, n, states = ctl.close_step(size, fallen, config.learn)
-        run.steps.append(StepRecord(len(run.steps), t0, t_end, stride, ctl.theta, size, g,
-                                    fallen, n, states))
+        run.steps.append(StepRecord(len(run.steps), t0, t_end, stride, closed.theta_end,
+                                    closed.size, closed.gradient, closed.fallen,
+                                    closed.learnt, closed.states))
 
     n_ticks = round(config.duration / gp.dt)
     walker.reset()
@@ -383,17 +385,16 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
     while tick < n_ticks:
         t = tick * gp.dt
         pusher.before_tick(t, data)
-        theta, rate = ctl.sense(imu, walker.view.sensor(data, "imu_gyro"),
+        words = ctl.imu_reading(imu, walker.view.sensor(data, "imu_gyro"),
                                 walker.view.sensor(data, "imu_acc"))
-        if walker.fallen():
+        lead = ctl.lead_reading(feet_lead(model, data, walker))
+        fell = walker.fallen()
+        cmd = ctl.tick(words, lead, fell)
+        if cmd.closed is not None:
+            record(cmd.closed, t)
+        if fell:
             run.falls.append(t)
-            if step_open is not None:
-                # The step the robot fell in ends at the detection (our reading: the
-                # paper's robot learnt from the steps of its fall; ours falls within one).
-                close(t, _feet_lead(model, data, walker, ctl.swing()),
-                      fallen=not config.learn_falling_step)
             step_open = None
-            ctl.drop_step()
             lie = round(config.lie_s / gp.dt)
             for _ in range(lie):
                 pusher.before_tick(tick * gp.dt, data)
@@ -405,17 +406,13 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
             ctl.reset()
             stride_now = 0.0
             continue
-        starts = ctl.starts_step()
-        if starts and step_open is not None:
-            close(t, _feet_lead(model, data, walker, ctl.swing()), fallen=False)
-            if keep_maps:
-                run.maps.append((run.steps[-1].index, copy.deepcopy(ctl.map)))
-        a = ctl.query(config.learn)
-        if starts:
-            stride_now = ctl.latch(a)
+        if cmd.closed is not None and keep_maps:
+            run.maps.append((run.steps[-1].index, copy.deepcopy(ctl.map)))
+        if cmd.started:
+            stride_now = cmd.stride
             step_open = (t, stride_now)
-        walker.step_goals(ctl.goals(), rng, on_substep=substep)
-        rows.append((t, theta, rate, stride_now, a, _true_pitch(data, walker)))
+        walker.step_goals(cmd.goals, rng, on_substep=substep)
+        rows.append((t, cmd.theta, cmd.rate, stride_now, cmd.a, _true_pitch(data, walker)))
         if on_tick is not None:
             on_tick(model, data, t)
         tick += 1
