@@ -288,3 +288,11 @@ def test_without_forgetting_w_stops_at_its_rail_and_the_means_still_move():
     a = divide(1 << KERNEL_W.frac_bits, KERNEL_W.frac_bits, W_SUM.max_int, W_SUM.frac_bits,
                RATE)
     assert a > 0 and 0 < f.b0 < Y.max_int << (MEAN_Y.frac_bits - Y.frac_bits)
+
+
+def test_the_bench_config_takes_replacements():
+    from gaitcore.cosim.bench.lwpr import BALANCE_NORM
+    cfg = balance_config(max_fields=2, init_d=50.0)
+    assert (cfg.max_fields, cfg.init_d, cfg.n_in, tuple(cfg.norm_in)) == (2, 50.0, 3,
+                                                                           BALANCE_NORM)
+    assert balance_config().max_fields == 32

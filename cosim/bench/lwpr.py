@@ -36,8 +36,9 @@ CLOCK_HZ = 100e6
 
 
 def balance_config(**kw) -> LwprConfig:
-    """The balance map's settings: 3 inputs, the library's kernel, 32 fields."""
-    return LwprConfig(n_in=3, norm_in=BALANCE_NORM, max_fields=32, **kw)
+    """The balance map's settings: 3 inputs, the library's kernel, 32 fields; keywords
+    replace any of them (``max_fields=2``)."""
+    return LwprConfig(**{"n_in": 3, "norm_in": BALANCE_NORM, "max_fields": 32, **kw})
 
 
 def balance_trace(seed: int, n: int = 2500) -> np.ndarray:
