@@ -293,6 +293,6 @@ def test_without_forgetting_w_stops_at_its_rail_and_the_means_still_move():
 def test_the_bench_config_takes_replacements():
     from gaitcore.cosim.bench.lwpr import BALANCE_NORM
     cfg = balance_config(max_fields=2, init_d=50.0)
-    assert (cfg.max_fields, cfg.init_d, cfg.n_in, tuple(cfg.norm_in)) == (2, 50.0, 3,
-                                                                           BALANCE_NORM)
+    assert (cfg.max_fields, tuple(cfg.init_d), cfg.n_in, tuple(cfg.norm_in)) == (
+        2, (50.0,) * 3, 3, BALANCE_NORM)
     assert balance_config().max_fields == 32
