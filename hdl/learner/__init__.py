@@ -18,7 +18,10 @@ from amaranth.hdl import unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from gaitcore.golden.learner import Q_FMT, REWARD_FMT, TIMER_FMT, Algorithm, LearnerConfig
+from gaitcore.golden import lfsr as golden_lfsr
+from gaitcore.golden.fixedpoint import ceil_log2
+from gaitcore.golden.learner import (Q_FMT, REWARD_FMT, TIMER_FMT, Algorithm, LearnerConfig,
+                                     LearnerParams)
 
 from ..fixed import shape
 from . import pipelined, sequential
@@ -57,6 +60,19 @@ class Learner(wiring.Component):
         one (one value per table word, one comparator scanning the row, one shift-and-add
         multiplier for every product, the trace list in a memory walked entry by entry;
         :func:`cycles_per_update`).  Both compute the same, bit for bit, on the same ports.
+    tables : int
+        Sequential only: Q-tables served by the one datapath, each with its own trace list
+        and LFSR (``n`` agents time-sharing it, e.g. the hexapod's six legs,
+        :mod:`gaitcore.hdl.hexapod.learners`).  With more than one, every request stream
+        and ``dump`` carry a ``table`` field, a seed write goes to its table's LFSR, a
+        restart empties every trace list and a clear every table; a table out of range is
+        a bad state (``ERR_STATE``; for a seed write ``ERR_CONFIG``).  The parameters, the
+        timer and the error flags are shared.  1 (the default) builds the one-table core,
+        unchanged.
+    params : LearnerParams, optional
+        Reset values of the registers (default: the :class:`LearnerParams` defaults).
+    seeds : sequence of int, optional
+        Reset values of the LFSRs, one per table (default: the default seed).
 
     Members
     -------
@@ -94,27 +110,43 @@ class Learner(wiring.Component):
         Length of the trace list.
     """
 
-    def __init__(self, config: LearnerConfig = LearnerConfig(), arch: str = "pipelined"):
+    def __init__(self, config: LearnerConfig = LearnerConfig(), arch: str = "pipelined", *,
+                 tables: int = 1, params: LearnerParams | None = None, seeds=None):
         if not isinstance(config, LearnerConfig):
             raise TypeError(f"config must be a LearnerConfig, got {config!r}")
         self._arch = check_arch(arch)
         self._cfg = config
+        if isinstance(tables, bool) or not isinstance(tables, int) or tables < 1:
+            raise ValueError(f"tables must be an integer >= 1, got {tables!r}")
+        if tables > 1 and self._arch != "sequential":
+            raise ValueError(f"tables > 1 needs arch 'sequential', got {arch!r}")
+        if params is not None and not isinstance(params, LearnerParams):
+            raise TypeError(f"params must be a LearnerParams or None, got {params!r}")
+        if seeds is not None:
+            seeds = tuple(golden_lfsr.check_seed(s) for s in seeds)
+            if len(seeds) != tables:
+                raise ValueError(f"seeds must hold one seed per table ({tables}), "
+                                 f"got {len(seeds)}")
+        self._tables, self._params, self._seeds = tables, params, seeds
         sb, ab = config.state_bits, config.action_bits
         row = row_layout(config)
+        # The table a transaction is about (tables > 1 only, so the default ports stay).
+        tbl = {"table": unsigned(ceil_log2(tables))} if tables > 1 else {}
         super().__init__({
-            "action_req": In(stream.Signature(data.StructLayout({"s": unsigned(sb)}))),
+            "action_req": In(stream.Signature(data.StructLayout({"s": unsigned(sb), **tbl}))),
             "action": Out(stream.Signature(data.StructLayout({
                 "a": unsigned(ab), "explored": unsigned(1), "error": unsigned(1)}))),
             "exp": In(stream.Signature(data.StructLayout({
                 "s": unsigned(sb), "a": unsigned(ab), "kind": unsigned(2),
                 "s_next": unsigned(sb), "a_next": unsigned(ab), "r": shape(REWARD_FMT),
-                "terminal": unsigned(1)}))),
-            "load": In(stream.Signature(data.StructLayout({"s": unsigned(sb), "q": row}))),
-            "dump_req": In(stream.Signature(data.StructLayout({"s": unsigned(sb)}))),
+                "terminal": unsigned(1), **tbl}))),
+            "load": In(stream.Signature(data.StructLayout({"s": unsigned(sb), "q": row,
+                                                           **tbl}))),
+            "dump_req": In(stream.Signature(data.StructLayout({"s": unsigned(sb), **tbl}))),
             "dump": Out(stream.Signature(data.StructLayout({
-                "s": unsigned(sb), "q": row, "error": unsigned(1)}))),
+                "s": unsigned(sb), "q": row, "error": unsigned(1), **tbl}))),
             "cfg": In(stream.Signature(data.StructLayout({
-                "addr": unsigned(3), "data": unsigned(32)}))),
+                "addr": unsigned(3), "data": unsigned(32), **tbl}))),
             "clear": In(1),
             "restart": In(1),
             "tick": In(1),
@@ -131,6 +163,21 @@ class Learner(wiring.Component):
     @property
     def arch(self) -> str:
         return self._arch
+
+    @property
+    def tables(self) -> int:
+        """Q-tables (each with its own trace list and LFSR) served by the one datapath."""
+        return self._tables
+
+    @property
+    def params(self) -> LearnerParams | None:
+        """Reset values of the registers (None: the :class:`LearnerParams` defaults)."""
+        return self._params
+
+    @property
+    def seeds(self):
+        """Reset values of the LFSRs, one per table (None: the default seed)."""
+        return self._seeds
 
     @property
     def latency(self) -> str:
@@ -162,7 +209,11 @@ class Learner(wiring.Component):
         rows = {f"{port}.payload.q.{a}": {"format": Q_FMT, "unit": "reward",
                                           "meaning": f"Q(s, {a})"}
                 for port in ("load", "dump") for a in range(self._cfg.n_actions)}
-        return {**rows,
+        tbl = {f"{port}.payload.table": {**idx, "meaning": "which Q-table (zero-based); out "
+                                                         "of range: as a bad state"}
+               for port in ("action_req", "exp", "load", "dump_req", "dump", "cfg")
+               } if self._tables > 1 else {}
+        return {**rows, **tbl,
             "action_req.payload.s": {**idx, "meaning": "state, zero-based (paper's s - 1)"},
             "action.payload.a": {**idx, "meaning": "action index (ACTION_PHI gives phi)"},
             "action.payload.explored": {"format": None, "unit": "flag",

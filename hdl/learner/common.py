@@ -7,7 +7,7 @@ the learner's own API.
 
 from __future__ import annotations
 
-from amaranth.hdl import Cat, Const, Module, Mux, Signal, Value, signed
+from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal, Value, signed
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -60,10 +60,11 @@ class ArchBuild:
         with self.m.If(self.io.restart):
             self.m.d.sync += self.regs.flush_pending.eq(1)
 
-    def flush(self, n_tr) -> None:
+    def flush(self, *n_tr) -> None:
         """The idle state's branch for a pending restart, in its chain of transactions
-        after those of :meth:`higher` and before the experience: the trace list empties."""
-        self.m.d.sync += [n_tr.eq(0), self.regs.flush_pending.eq(0)]
+        after those of :meth:`higher` and before the experience: the trace list empties
+        (every table's, ``n_tr`` one length register per table)."""
+        self.m.d.sync += [*(n.eq(0) for n in n_tr), self.regs.flush_pending.eq(0)]
 
     def s_ok(self, s):
         """``s`` is a state of the table."""
@@ -72,10 +73,17 @@ class ArchBuild:
 
 class Registers:
     """The registers both architectures keep: the parameters (at their defaults), the LFSR,
-    the error flags, a pending clear and a pending trace flush (an episode began)."""
+    the error flags, a pending clear and a pending trace flush (an episode began).
 
-    def __init__(self):
-        defaults = LearnerParams()
+    ``params`` gives the reset values (the :class:`LearnerParams` defaults when None).
+    With ``n_tables`` > 1 (the sequential core's tables, :class:`~gaitcore.hdl.learner.Learner`
+    ``tables``) there is one LFSR per table, reset to ``seeds`` (one each; all the default
+    seed when None): :attr:`lfsr` is then the one of table ``select``, and a seed write
+    goes to the table its payload names.  The other registers are shared."""
+
+    def __init__(self, params: LearnerParams | None = None, n_tables: int = 1, select=None,
+                 seeds=None):
+        defaults = LearnerParams() if params is None else params
         codes = defaults.codes()
         self.alpha = Signal(shape(PARAM_FMT), init=codes["alpha"], name="alpha")
         self.gamma = Signal(shape(PARAM_FMT), init=codes["gamma"], name="gamma")
@@ -83,8 +91,16 @@ class Registers:
         self.epsilon = Signal(shape(PARAM_FMT), init=codes["epsilon"], name="epsilon")
         self.algorithm = Signal(2, init=int(defaults.algorithm), name="algorithm")
         self.trace_mode = Signal(1, init=int(defaults.trace_mode), name="trace_mode")
-        self.lfsr = Signal(golden_lfsr.LFSR_WIDTH, init=golden_lfsr.LFSR_DEFAULT_SEED,
-                           name="lfsr")
+        self.n_tables = n_tables
+        if n_tables == 1:
+            seed = golden_lfsr.LFSR_DEFAULT_SEED if seeds is None else seeds[0]
+            self.lfsr = Signal(golden_lfsr.LFSR_WIDTH, init=seed, name="lfsr")
+            self.lfsrs = [self.lfsr]
+        else:
+            seeds = [golden_lfsr.LFSR_DEFAULT_SEED] * n_tables if seeds is None else seeds
+            self.lfsrs = [Signal(golden_lfsr.LFSR_WIDTH, init=seeds[t], name=f"lfsr{t}")
+                          for t in range(n_tables)]
+            self.lfsr = Array(self.lfsrs)[select]
         self.error = Signal(3, name="error")
         self.clear_pending = Signal(name="clear_pending")
         self.flush_pending = Signal(name="flush_pending")
@@ -123,13 +139,18 @@ class Registers:
         param_ok = Signal()
         m.d.comb += param_ok.eq(below_pow2(2 * PARAM_ONE)
                                 & ~(value[FRAC] & value[:FRAC].any()))
+        seed_reg, seed_ok = self.lfsr, value.any()
+        if self.n_tables > 1:
+            # The seed of the table the write names; a table out of range is refused.
+            seed_reg = Array(self.lfsrs)[payload.table]
+            seed_ok = seed_ok & (payload.table < self.n_tables)
         regs = {Reg.ALPHA: self.alpha, Reg.GAMMA: self.gamma, Reg.LAMBDA: self.lam,
                 Reg.EPSILON: self.epsilon, Reg.ALGORITHM: self.algorithm,
-                Reg.TRACE_MODE: self.trace_mode, Reg.SEED: self.lfsr}
+                Reg.TRACE_MODE: self.trace_mode, Reg.SEED: seed_reg}
         checks = {
             Reg.ALPHA: param_ok, Reg.GAMMA: param_ok, Reg.LAMBDA: param_ok,
             Reg.EPSILON: param_ok, Reg.ALGORITHM: below_pow2(len(Algorithm)),
-            Reg.TRACE_MODE: below_pow2(len(TraceMode)), Reg.SEED: value.any(),
+            Reg.TRACE_MODE: below_pow2(len(TraceMode)), Reg.SEED: seed_ok,
         }
         with m.Switch(addr):
             for reg, ok in checks.items():
@@ -151,9 +172,12 @@ def is_terminal(p) -> Value:
         (p.kind == Kind.GIVEN) & p.terminal)
 
 
-def index_check(cfg: LearnerConfig, p):
-    """``(good, flags)`` of an experience's indices: all in range, else the error bits."""
+def index_check(cfg: LearnerConfig, p, n_tables: int = 1):
+    """``(good, flags)`` of an experience's indices: all in range, else the error bits
+    (a table index out of range, with ``n_tables`` > 1, counts as a bad state)."""
     s_ok = (p.s < cfg.n_states) & (p.s_next < cfg.n_states)
+    if n_tables > 1:
+        s_ok = s_ok & (p.table < n_tables)
     a_ok = (p.a < cfg.n_actions) & (p.a_next < cfg.n_actions)
     return s_ok & a_ok, Mux(s_ok, 0, ERR_STATE) | Mux(a_ok, 0, ERR_ACTION)
 

@@ -50,7 +50,7 @@ class _Build(ArchBuild):
         self.cfg = cfg = learner.config
         self.row = row_layout(cfg)
         self.m = m = Module()
-        self.regs = regs = Registers()
+        self.regs = regs = Registers(learner.params, seeds=learner.seeds)
         m.submodules.timer = self.timer = EpisodeTimer()
         m.submodules.divider = self.divider = RewardDivider(cfg)
         m.d.comb += [learner.error.eq(regs.error), learner.timer.eq(self.timer.count),

@@ -118,11 +118,17 @@ class _Build(ArchBuild):
         self.io = io = learner
         self.cfg = cfg = learner.config
         self.m = m = Module()
-        self.regs = regs = Registers()
+        # With more than one table (learner.tables), the one in service: every table word,
+        # trace-list entry, LFSR and list length of a table is selected by it.
+        self.nt = nt = learner.tables
+        self.cur_t = Signal(range(nt), name="cur_table")
+        self.regs = regs = Registers(learner.params, nt, self.cur_t, learner.seeds)
         m.submodules.timer = self.timer = EpisodeTimer()
         m.submodules.divider = self.divider = RewardDivider(cfg)
         m.submodules.mul = self.mul = ShiftAddMultiplier()
-        self.n_tr = Signal(range(cfg.max_traces + 1))
+        self.n_trs = [Signal(range(cfg.max_traces + 1), name="n_tr" if nt == 1 else f"n_tr{t}")
+                      for t in range(nt)]
+        self.n_tr = self.per_table(self.n_trs)
         m.d.comb += [io.error.eq(regs.error), io.timer.eq(self.timer.count),
                      io.n_traces.eq(self.n_tr),
                      self.timer.tick.eq(io.tick), self.timer.restart.eq(io.restart)]
@@ -133,6 +139,30 @@ class _Build(ArchBuild):
         self.trace_walk_datapath()
         self.control()
 
+    def per_table(self, signals):
+        """The one signal of the table in service."""
+        return signals[0] if self.nt == 1 else Array(signals)[self.cur_t]
+
+    def at(self, addr):
+        """A memory address in the table in service (its index in the top bits)."""
+        return addr if self.nt == 1 else Cat(addr, self.cur_t)
+
+    def t_ok(self, t):
+        """``t`` is a table of the core (always, with one)."""
+        return Const(1) if self.nt == 1 else t < self.nt
+
+    def row_ok(self, payload):
+        """A request's state (and table) are in range."""
+        ok = self.s_ok(payload.s)
+        return ok if self.nt == 1 else ok & self.t_ok(payload.table)
+
+    def take_table(self, payload):
+        """The request now taken names the table in service (table 0 for one out of range,
+        so that no address leaves the memories)."""
+        if self.nt > 1:
+            t = payload.table
+            self.m.d.sync += self.cur_t.eq(Mux(self.t_ok(t), t, 0))
+
     def memories(self):
         m, cfg = self.m, self.cfg
         sb, ab, qs = cfg.state_bits, cfg.action_bits, shape(Q_FMT)
@@ -142,14 +172,17 @@ class _Build(ArchBuild):
         # block for the default table, where one 24-bit memory of 960 words became two
         # 512 x 36 blocks and a multiplexer after their slow clock-to-out.
         depth = cfg.n_states << ab
+        if self.nt > 1:
+            depth = (self.nt - 1 << sb + ab) + depth
         m.submodules.table_lo = table_lo = memory.Memory(shape=18, depth=depth, init=[])
         m.submodules.table_hi = table_hi = memory.Memory(shape=Q_FMT.width - 18, depth=depth,
                                                          init=[])
         # Separate signals, not one struct: Yosys writes a struct assigned in parts as a
         # `reg` with a bare `always @*` per part, which Icarus never runs while its inputs
         # keep their initial values (the first write to word 0 went to address X).
-        self.wr = wr = SimpleNamespace(en=Signal(), addr=Signal(sb + ab), data=Signal(qs))
-        self.rd = rd = SimpleNamespace(addr=Signal(sb + ab), data=Signal(qs))
+        aw = sb + ab + (ceil_log2(self.nt) if self.nt > 1 else 0)
+        self.wr = wr = SimpleNamespace(en=Signal(), addr=Signal(aw), data=Signal(qs))
+        self.rd = rd = SimpleNamespace(addr=Signal(aw), data=Signal(qs))
         for mem, bits in ((table_lo, slice(0, 18)), (table_hi, slice(18, Q_FMT.width))):
             w, r = mem.write_port(), mem.read_port()
             m.d.comb += [w.en.eq(wr.en), w.addr.eq(wr.addr), w.data.eq(wr.data[bits]),
@@ -159,7 +192,8 @@ class _Build(ArchBuild):
         self.kb = kb = max(1, ceil_log2(cfg.max_traces))
         entry = data.StructLayout({"s": unsigned(sb), "a": unsigned(ab),
                                    "e": shape(TRACE_FMT)})
-        m.submodules.traces = traces = memory.Memory(shape=entry, depth=2 << kb, init=[])
+        m.submodules.traces = traces = memory.Memory(shape=entry, depth=self.nt * (2 << kb),
+                                                     init=[])
         self.twr = traces.write_port()
         self.trd = traces.read_port()
 
@@ -205,9 +239,9 @@ class _Build(ArchBuild):
         rows = Array(Signal(qs, name=f"dump_q{i}") for i in range(na))
         self.scan_last = Signal()
         m.d.comb += [
-            self.rd.addr.eq(Mux(scan_on, Mux(scan_k == 0, Cat(self.f_a, self.f_s),
-                                             Cat(order[scan_k], scan_row)),
-                                Cat(self.cur_a, self.cur_s))),
+            self.rd.addr.eq(self.at(Mux(scan_on, Mux(scan_k == 0, Cat(self.f_a, self.f_s),
+                                                     Cat(order[scan_k], scan_row)),
+                                        Cat(self.cur_a, self.cur_s)))),
             self.scan_last.eq(d2_ok & (d2_k == na)),
         ]
         m.d.sync += [d1_ok.eq(scan_on), d1_k.eq(scan_k), d1_col.eq(order[scan_k]),
@@ -281,15 +315,17 @@ class _Build(ArchBuild):
         self.skipped = Signal()
         self.e_old = Signal(shape(TRACE_FMT))
         self.last_nz = last_nz = Signal(range(nk + 1))
-        self.bank = bank = Signal()
+        self.banks = [Signal(name="bank" if self.nt == 1 else f"bank{t}")
+                      for t in range(self.nt)]
+        self.bank = bank = self.per_table(self.banks)
         self.e_visit = Signal(shape(TRACE_FMT))
         m.d.comb += [
             self.e_visit.eq(trace_visit(self.e_old, self.regs.uses_traces
                                         & self.regs.accumulating)),
-            self.trd.addr.eq(Cat(j, bank)),
-            self.wr.addr.eq(Cat(self.cur_a, self.cur_s)),
+            self.trd.addr.eq(self.at(Cat(j, bank))),
+            self.wr.addr.eq(self.at(Cat(self.cur_a, self.cur_s))),
             self.wr.data.eq(self.q_new),
-            self.twr.addr.eq(Cat(cur_p, ~bank)),
+            self.twr.addr.eq(self.at(Cat(cur_p, ~bank))),
             self.twr.data.s.eq(self.cur_s), self.twr.data.a.eq(self.cur_a),
             self.twr.data.e.eq(self.mul.product),
         ]
@@ -315,6 +351,8 @@ class _Build(ArchBuild):
         with m.If(io.clear):
             m.d.sync += self.regs.clear_pending.eq(1)
         # The answers' payloads are the registers themselves, valid or not (no gating).
+        if self.nt > 1:
+            m.d.comb += io.dump.payload.table.eq(self.cur_t)
         m.d.comb += [io.dump.payload.s.eq(self.act_s), io.dump.payload.error.eq(self.bad_s),
                      io.action.payload.a.eq(self.act_a),
                      io.action.payload.explored.eq(self.act_explored),
@@ -340,7 +378,7 @@ class _Build(ArchBuild):
             io.cfg.ready.eq(~regs.clear_pending),
             # A bad row is refused at once; a good one is taken after its last word.
             io.load.ready.eq(~regs.clear_pending & ~io.cfg.valid
-                             & ~self.s_ok(io.load.payload.s)),
+                             & ~self.row_ok(io.load.payload)),
             io.dump_req.ready.eq(~regs.clear_pending & ~io.cfg.valid & ~io.load.valid),
             io.exp.ready.eq(~self.higher()),
             io.action_req.ready.eq(~self.higher() & ~io.exp.valid),
@@ -348,28 +386,33 @@ class _Build(ArchBuild):
         with m.If(regs.clear_pending):
             m.d.comb += self.q_new_zero.eq(1)
             m.d.sync += [regs.clear_pending.eq(io.clear), self.cur_s.eq(0), self.cur_a.eq(0)]
+            if self.nt > 1:
+                m.d.sync += self.cur_t.eq(0)
             m.next = "CLEAR"
         with m.Elif(io.cfg.valid):
             regs.write(m, io.cfg.payload)
         with m.Elif(io.load.valid):
-            with m.If(self.s_ok(io.load.payload.s)):
+            with m.If(self.row_ok(io.load.payload)):
                 m.d.sync += [self.cur_s.eq(io.load.payload.s), self.cur_a.eq(0)]
+                self.take_table(io.load.payload)
                 m.next = "LOAD"
             with m.Else():
                 regs.flag(m, ERR_STATE)
         with m.Elif(io.dump_req.valid):
-            s = io.dump_req.payload.s
-            m.d.sync += [self.act_s.eq(s), self.bad_s.eq(~self.s_ok(s))]
-            self.start_scan(Mux(self.s_ok(s), s, 0))
+            s, ok = io.dump_req.payload.s, self.row_ok(io.dump_req.payload)
+            m.d.sync += [self.act_s.eq(s), self.bad_s.eq(~ok)]
+            self.take_table(io.dump_req.payload)
+            self.start_scan(Mux(ok, s, 0))
             m.next = "DUMP_SCAN"
         with m.Elif(regs.flush_pending):
-            self.flush(self.n_tr)
+            self.flush(*self.n_trs)
         with m.Elif(io.exp.valid):
             self.accept_experience()
         with m.Elif(io.action_req.valid):
-            s = io.action_req.payload.s
-            m.d.sync += [self.act_s.eq(s), self.bad_s.eq(~self.s_ok(s))]
-            with m.If(self.s_ok(s)):
+            s, ok = io.action_req.payload.s, self.row_ok(io.action_req.payload)
+            m.d.sync += [self.act_s.eq(s), self.bad_s.eq(~ok)]
+            self.take_table(io.action_req.payload)
+            with m.If(ok):
                 self.start_scan(s)
                 m.d.sync += self.leap_k.eq(0)
                 m.next = "ACT_SCAN"
@@ -381,7 +424,7 @@ class _Build(ArchBuild):
     def accept_experience(self):
         """The offered experience is taken: latched, or refused with an error flag."""
         m, p = self.m, self.io.exp.payload
-        good, flags = index_check(self.cfg, p)
+        good, flags = index_check(self.cfg, p, self.nt)
         with m.If(~good):
             self.regs.flag(m, flags)
         with m.Else():
@@ -390,6 +433,7 @@ class _Build(ArchBuild):
                          self.f_an.eq(p.a_next), self.f_term.eq(term), self.bad_s.eq(0),
                          self.visiting.eq(0)]
             load_reward(m, self.f_r, p)
+            self.take_table(p)
             with m.If(term):
                 m.d.comb += self.timer.start.eq(1)
             with m.If(p.kind == Kind.TARGET):
@@ -401,11 +445,15 @@ class _Build(ArchBuild):
     def table_states(self):
         """Clear the table word by word; load a row value by value."""
         m, io, na = self.m, self.io, self.cfg.n_actions
-        word = Cat(self.cur_a, self.cur_s)
+        word = self.at(Cat(self.cur_a, self.cur_s))
+        last = (self.cfg.n_states << self.cfg.action_bits) - 1
+        if self.nt > 1:
+            last += self.nt - 1 << self.cfg.state_bits + self.cfg.action_bits
         with m.State("CLEAR"):
             m.d.comb += [self.wr.en.eq(1), self.timer.zero.eq(1)]
-            m.d.sync += [word.eq(word + 1), self.n_tr.eq(0), self.regs.error.eq(0)]
-            with m.If(word == (self.cfg.n_states << self.cfg.action_bits) - 1):
+            m.d.sync += [word.eq(word + 1), *(n.eq(0) for n in self.n_trs),
+                         self.regs.error.eq(0)]
+            with m.If(word == last):
                 m.next = "IDLE"
         with m.State("LOAD"):
             m.d.comb += [self.wr.en.eq(1), self.wr.data.eq(io.load.payload.q[self.cur_a])]
