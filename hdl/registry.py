@@ -22,6 +22,7 @@ CORES: dict[str, str] = {
     "ik": "gaitcore.hdl.ik:default_core",
     "ik_iterative": "gaitcore.hdl.ik:iterative_core",
     "hexapod_leg_ik": "gaitcore.hdl.hexapod.leg_ik:default_core",
+    "hexapod_learners": "gaitcore.hdl.hexapod.learners:default_core",
     "learner": "gaitcore.hdl.learner:default_core",
     "learner_sequential": "gaitcore.hdl.learner:sequential_core",
     "pitch": "gaitcore.hdl.pitch:default_core",

@@ -16,10 +16,10 @@ from gaitcore.cosim.verify.payload import as_index_dicts
 from gaitcore.golden import lfsr
 from gaitcore.golden.hexapod.learning import (ALL_GROUND, LEG_PARAMS, LegLearners,
                                               leg_seeds)
-from gaitcore.golden.learner import (PARAM_ONE, REWARD_FMT, Algorithm, LearnerParams, Reg,
+from gaitcore.golden.learner import (PARAM_ONE, Q_FMT, REWARD_FMT, Algorithm, LearnerParams, Reg,
                                      TraceMode)
 from gaitcore.hdl.hexapod.learners import (OP_BEGIN, OP_CLEAR, OP_CONFIG, OP_ITERATE,
-                                           OP_READ, HexapodLearners, iteration_cycles)
+                                           OP_READ, OP_WRITE, HexapodLearners, iteration_cycles)
 from gaitcore.hdl.learner import Learner
 
 IDLE = 20_000   # clocks without a transfer: an iteration with full trace lists is ~5,500
@@ -54,6 +54,11 @@ class CommandModel:
                 out["error"] = 1
         elif op == OP_CONFIG:
             out["error"] = int(not self.config(c["addr"], c["data"], c["leg"]))
+        elif op == OP_WRITE:
+            if c["leg"] < 6:
+                legs.agents[c["leg"]].load_row(c["s"], [c["q"]["0"], c["q"]["1"]])
+            else:
+                out["error"] = 1
         elif op == OP_CLEAR:
             for ag in legs.agents:
                 ag.clear()
@@ -91,9 +96,9 @@ def word(actions) -> int:
     return sum(int(a) << j for j, a in enumerate(actions))
 
 
-def cmd(op, s=0, fell=0, r=(0,) * 6, leg=0, addr=0, data=0) -> dict:
+def cmd(op, s=0, fell=0, r=(0,) * 6, leg=0, addr=0, data=0, q=(0, 0)) -> dict:
     return {"op": op, "s": s, "fell": fell, "r": as_index_dicts([int(x) for x in r]),
-            "leg": leg, "addr": addr, "data": data}
+            "leg": leg, "addr": addr, "data": data, "q": as_index_dicts([int(x) for x in q])}
 
 
 def config_cmds(p: LearnerParams, seeds) -> list[dict]:
@@ -150,7 +155,7 @@ def scenario(algs, n_iter, seed, *, bad_words=True):
     if bad_words:
         add([cmd(OP_ITERATE, s=5, r=[7] * 6),             # before any begin
              cmd(OP_READ, s=3, leg=6), cmd(OP_READ, s=63, leg=7),
-             cmd(5), cmd(6, s=9), cmd(7),
+             cmd(6, s=9), cmd(7), cmd(OP_WRITE, s=4, leg=6, q=(5, 5)),
              cmd(OP_CONFIG, addr=Reg.ALPHA, data=PARAM_ONE + 1),
              cmd(OP_CONFIG, addr=Reg.ALGORITHM, data=4),
              cmd(OP_CONFIG, addr=Reg.TRACE_MODE, data=2),
@@ -163,6 +168,11 @@ def scenario(algs, n_iter, seed, *, bad_words=True):
                           trace_mode=mode)
         seeds = leg_seeds(int(rng.integers(1 << 30)))
         add([cmd(OP_CLEAR)] + config_cmds(p, seeds))
+        # A few rows loaded, rails included, for the first episode to start from.
+        add([cmd(OP_WRITE, s=int(rng.integers(64)), leg=int(rng.integers(6)),
+                 q=(int(rng.integers(Q_FMT.min_int, Q_FMT.max_int + 1)),
+                    int(rng.choice([Q_FMT.min_int, Q_FMT.max_int, 0]))))
+             for _ in range(6)])
         if bad_words:
             add([cmd(OP_ITERATE, s=1)])                   # cleared: no episode
         cmds = episode_cmds(model, n_iter, rng)

@@ -11,12 +11,15 @@ traces, rewards given as codes, a fall terminal for every agent.
 is short of; cycles are not.  ``gaitcore synth learner_sequential`` (docs/img/perf/
 synth.json, 60 x 9 table) places 1768 LUT4, 1007 FF, 2 DP16KD and 16 TRELLIS_DPR16X4 at
 116 MHz: six of them would take about 10,600 LUT4 (44 % of the part's 24,288), 6,000 FF
-and 12 DP16KD, each pair of block RAMs holding a 128-word table.  Six tables of 64 x 2
+and 12 DP16KD, each pair of block RAMs holding a 128-word table (a 64 x 2 core scans
+shorter rows and is somewhat smaller, but each of six would still hold the whole datapath,
+registers and state machine the shared core has once).  Six tables of 64 x 2
 values are 768 words, which fit the same two DP16KD one core has (1024 x 18 each), and the
-six trace lists (2 x 16 entries each, 192 words) one more memory; what is per leg in
-registers is the LFSR (32 bits), the list length and the list half, 38 FF a leg.  The
-shared core is then about the size of one learner plus this wrapper (the synthesis row in
-docs/performance.md gives the measured figures).  The price is time: an iteration serves
+six trace lists (2 x 16 entries each, 192 words of 24 bits) one distributed RAM; what is
+per leg in registers is the LFSR (32 bits), the list length and the list half, 38 FF a
+leg.  ``gaitcore synth hexapod_learners`` places 1528 LUT4 (1740 with the carry cells),
+960 FF, 2 DP16KD, 84 TRELLIS_DPR16X4 and no MULT18X18D at 116.95 MHz: one sixth of the
+LUT4 and FF of six 60 x 9 cores, a sixth of their block RAM.  The price is time: an iteration serves
 the legs one after another, per leg one action (41 clocks: the row scan, the 32 LFSR steps
 of a draw, the answer) and one update of :func:`~gaitcore.hdl.learner.cycles_per_update`
 (77 clocks for Q-learning or SARSA, ``74 + 50 n`` with ``n`` traces listed, at most 874 for
@@ -52,7 +55,9 @@ taken when its answer is: its payload is read while it waits, as the stream rule
   register and is answered ``error = 1``.
 * :data:`OP_CLEAR`: every Q-table to 0 and every trace list emptied (the LFSRs and
   registers stay); the next iteration needs an :data:`OP_BEGIN` again.
-* 5, 6, 7: nothing is done; answered ``error = 1``.
+* :data:`OP_WRITE`: row ``s`` of leg ``leg``'s Q-table <- ``q`` (``load_row``); ``leg`` 6
+  or 7: nothing written, ``error = 1``.
+* 6, 7: nothing is done; answered ``error = 1``.
 
 Answers other than those named carry ``a = 0``, ``q = 0``, ``error = 0``; ``op`` echoes
 the command's.  The reset values of the registers are ``params`` and the LFSRs ``seeds``
@@ -74,7 +79,8 @@ from ..fixed import shape
 from ..learner import Learner, cycles_per_update
 from ..learner.common import row_layout
 
-__all__ = ["OP_ITERATE", "OP_BEGIN", "OP_READ", "OP_CONFIG", "OP_CLEAR", "HexapodLearners",
+__all__ = ["OP_ITERATE", "OP_BEGIN", "OP_READ", "OP_CONFIG", "OP_CLEAR", "OP_WRITE",
+           "HexapodLearners",
            "iteration_cycles", "default_core"]
 
 OP_ITERATE = 0
@@ -82,6 +88,7 @@ OP_BEGIN = 1
 OP_READ = 2
 OP_CONFIG = 3
 OP_CLEAR = 4
+OP_WRITE = 5
 
 N_LEGS = len(LEGS)
 #: Clocks of one action on the sequential learner (scan, LFSR leap, decision, answer) and
@@ -110,7 +117,7 @@ class HexapodLearners(wiring.Component):
 
     Members
     -------
-    i : In(stream.Signature(StructLayout{op, s, fell, r, leg, addr, data}))
+    i : In(stream.Signature(StructLayout{op, s, fell, r, leg, addr, data, q}))
         A command (module docstring); fields a command does not use are ignored.
     o : Out(stream.Signature(StructLayout{op, a, q, error}))
         Its answer.
@@ -131,7 +138,7 @@ class HexapodLearners(wiring.Component):
             "i": In(stream.Signature(data.StructLayout({
                 "op": unsigned(3), "s": unsigned(cfg.state_bits), "fell": unsigned(1),
                 "r": data.ArrayLayout(shape(REWARD_FMT), N_LEGS), "leg": unsigned(3),
-                "addr": unsigned(3), "data": unsigned(32)}))),
+                "addr": unsigned(3), "data": unsigned(32), "q": row_layout(cfg)}))),
             "o": Out(stream.Signature(data.StructLayout({
                 "op": unsigned(3), "a": unsigned(N_LEGS), "q": row_layout(cfg),
                 "error": unsigned(1)}))),
@@ -161,14 +168,14 @@ class HexapodLearners(wiring.Component):
         idx = {"format": None, "unit": "index"}
         docs = {
             "i.payload.op": {"format": None, "unit": "enum",
-                             "meaning": "0 iterate, 1 begin, 2 read row, 3 config, 4 clear; "
-                                        "5-7 answered with error"},
+                             "meaning": "0 iterate, 1 begin, 2 read row, 3 config, 4 clear, "
+                                        "5 write row; 6-7 answered with error"},
             "i.payload.s": {**idx, "meaning": "air/ground state (bit j-1: leg j on the "
                                               "ground); the row to read"},
             "i.payload.fell": {"format": None, "unit": "flag",
                                "meaning": "the robot fell (terminal for every leg)"},
-            "i.payload.leg": {**idx, "meaning": "leg 0-5 (legs 1-6) of a read or a seed "
-                                                "write; 6-7 refused"},
+            "i.payload.leg": {**idx, "meaning": "leg 0-5 (legs 1-6) of a read, a write or "
+                                                "a seed write; 6-7 refused"},
             "i.payload.addr": {"format": None, "unit": "register",
                                "meaning": "learner register (Reg) of a config write"},
             "i.payload.data": {"format": None, "unit": "code",
@@ -188,6 +195,8 @@ class HexapodLearners(wiring.Component):
         for a in range(LEG_CONFIG.n_actions):
             docs[f"o.payload.q.{a}"] = {"format": Q_FMT, "unit": "reward",
                                         "meaning": f"Q(s, {a}) of the leg read"}
+            docs[f"i.payload.q.{a}"] = {"format": Q_FMT, "unit": "reward",
+                                        "meaning": f"Q(s, {a}) to write"}
         return docs
 
     def elaborate(self, platform):
@@ -229,6 +238,9 @@ class HexapodLearners(wiring.Component):
             core.exp.payload.table.eq(j),
             core.dump_req.payload.s.eq(p.s),
             core.dump_req.payload.table.eq(p.leg),
+            core.load.payload.s.eq(p.s),
+            core.load.payload.table.eq(p.leg),
+            core.load.payload.q.eq(p.q),
             core.cfg.payload.data.eq(p.data),
             core.cfg.payload.table.eq(p.leg),
         ]
@@ -258,6 +270,8 @@ class HexapodLearners(wiring.Component):
                             m.next = "READ"
                         with m.Case(OP_CONFIG):
                             m.next = "CFG_CLEAR"
+                        with m.Case(OP_WRITE):
+                            m.next = "WRITE"
                         with m.Case(OP_CLEAR):
                             m.d.comb += core.clear.eq(1)
                             m.next = "WAIT"
@@ -308,6 +322,12 @@ class HexapodLearners(wiring.Component):
                     m.d.sync += [out_q.eq(Mux(core.dump.payload.error, 0,
                                               core.dump.payload.q.as_value())),
                                  out_err.eq(core.dump.payload.error)]
+                    m.next = "ANSWER"
+            with m.State("WRITE"):
+                # A bad leg is refused at once, a good row taken after its last value.
+                m.d.comb += core.load.valid.eq(1)
+                with m.If(core.load.ready):
+                    m.d.sync += out_err.eq(p.leg >= N_LEGS)
                     m.next = "ANSWER"
             with m.State("CFG_CLEAR"):
                 # The core's flags cleared first, so that its ERR_CONFIG says whether this

@@ -192,8 +192,12 @@ class _Build(ArchBuild):
         self.kb = kb = max(1, ceil_log2(cfg.max_traces))
         entry = data.StructLayout({"s": unsigned(sb), "a": unsigned(ab),
                                    "e": shape(TRACE_FMT)})
+        # Several tables' lists (192 words for six) would go to a block RAM, whose slow
+        # clock-to-out ends in the walk's match test and the state machine (95 MHz):
+        # distributed RAM, as one table's 32 words are, ends in the read port's register.
+        attrs = {"ram_style": "distributed"} if self.nt > 1 else None
         m.submodules.traces = traces = memory.Memory(shape=entry, depth=self.nt * (2 << kb),
-                                                     init=[])
+                                                     init=[], attrs=attrs)
         self.twr = traces.write_port()
         self.trd = traces.read_port()
 
