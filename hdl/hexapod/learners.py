@@ -162,7 +162,7 @@ class HexapodLearners(wiring.Component):
 
     @property
     def interval(self) -> str:
-        return "i: one command at a time, taken with its answer"
+        return "i: one command at a time, taken in the clock its answer is (latency clocks)"
 
     def port_docs(self) -> dict:
         idx = {"format": None, "unit": "index"}
