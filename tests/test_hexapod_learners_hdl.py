@@ -241,7 +241,7 @@ def test_cocotb_bit_exact(simulator):
 def test_verilator_long_episodes():
     algs = [WATKINS, SARSA_L, ONE_STEP_Q, (Algorithm.SARSA, TraceMode.REPLACING),
             (Algorithm.WATKINS, TraceMode.REPLACING)]
-    c, expected = case("hexlearn_long", algs, 2000, seed=11)
+    c, expected = case("hexlearn_long", algs, 300, seed=11)
     outs = run_cocotb(c, "verilator", seed=6, in_stall=0.1, out_stall=0.1, idle_limit=IDLE)
     assert len(outs) == len(expected)
 

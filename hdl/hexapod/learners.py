@@ -24,7 +24,8 @@ the legs one after another, per leg one action (41 clocks: the row scan, the 32 
 of a draw, the answer) and one update of :func:`~gaitcore.hdl.learner.cycles_per_update`
 (77 clocks for Q-learning or SARSA, ``74 + 50 n`` with ``n`` traces listed, at most 874 for
 16), so at most ``6 x (874 + 41 + 6)`` = 5,526 clocks, 55 us at 100 MHz, against the 0.5 s
-of gait an iteration of the hexapod is (:func:`iteration_cycles`): 0.011 % of it.
+of gait an iteration of the hexapod is (:func:`iteration_cycles`): 0.011 % of it (measured
+in the Amaranth simulator: 5,457 clocks with all six lists at 16, 219 for a begin).
 
 The core is :class:`~gaitcore.hdl.learner.Learner` (``arch="sequential"``) with
 ``tables=6``, its generalisation to several Q-tables on one datapath (each table with its
@@ -157,8 +158,8 @@ class HexapodLearners(wiring.Component):
     def latency(self) -> str:
         """Clocks a command takes, in words (they depend on the trace lists)."""
         return (f"i: OP_ITERATE at most {iteration_cycles()} clocks (six legs, 16 traces "
-                f"each), OP_BEGIN about {N_LEGS * (_ACTION_CYCLES + _LEG_OVERHEAD)}, "
-                f"OP_READ about 10")
+                f"each), OP_BEGIN at most {N_LEGS * (_ACTION_CYCLES + _LEG_OVERHEAD)}, "
+                f"OP_READ about 10 clocks")
 
     @property
     def interval(self) -> str:
