@@ -142,6 +142,34 @@ def test_multiplier_products(width):
     sim.run()
 
 
+@pytest.mark.parametrize("width", [2, 18, 19, 35, 36, 42, 52])
+def test_signed_multiplier_products(width):
+    """The signed tiling (the LWPR core's 42 x 42 product): rails, -1 and random words."""
+    dut = TiledMultiplier(width, signed=True)
+    rng = random.Random(width)
+    lo, hi = -(1 << (width - 1)), (1 << (width - 1)) - 1
+    pairs = [(lo, lo), (lo, hi), (hi, hi), (0, lo), (-1, lo), (-1, -1), (hi, -1)]
+    pairs += [(rng.randint(lo, hi), rng.randint(lo, hi)) for _ in range(60)]
+
+    async def bench(ctx):
+        seen = []
+        for k in range(len(pairs) + dut.latency):
+            a, b = pairs[k] if k < len(pairs) else (0, 0)
+            ctx.set(dut.a, a)
+            ctx.set(dut.b, b)
+            await ctx.tick()
+            if k + 1 >= dut.latency:
+                seen.append(ctx.get(dut.p))
+        assert seen[:len(pairs)] == [a * b for a, b in pairs]
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    sim.run()
+    with pytest.raises(ValueError, match=r"width must be in \[2, 52\] \(signed\)"):
+        TiledMultiplier(53, signed=True)
+
+
 def test_constructor_errors_and_port_docs():
     with pytest.raises(ValueError, match="arch must be one of"):
         LegIK(arch="fast")
