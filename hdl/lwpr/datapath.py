@@ -1,17 +1,24 @@
-"""The LWPR core's datapath: a four-stage pipeline that executes :mod:`.program`'s routines.
+"""The LWPR core's datapath: a ten-stage pipeline that executes :mod:`.program`'s routines.
 
-Stages: fetch (the program ROM), read (the field and global memories, two read ports
-each), operate (the ``width x width`` signed product registered; the kernel table read;
-the divider's operands latched), store (the exact accumulator, the stores' rounding and
-saturation, the divisions and the square root).  A division or a root holds the whole
-pipeline in the store stage until its unit answers.  The program itself keeps a value's
-readers three instructions behind its store (:mod:`.program`), so the pipeline has no
-interlocks.
+Stages (numbered as :mod:`.program` numbers them, from the fetch): 0 fetch (the program
+ROM's address); 1 the instruction, the field and global memories' addresses (two read
+ports each); 2 the memories' words, the operands selected (the special operands from
+registers); 3 the operands registered, the kernel table's address; 4-7 the signed tiled
+``width x width`` product (:class:`gaitcore.hdl.hexapod.multiplier.TiledMultiplier`, 4
+clocks, every level registered; the table's words registered in 4); 7 the exact
+accumulator, a store's rounding constant added to it; 8 the store's shift; 9 its
+saturation and the write, the divisions and the square root.  Every path starts at a
+register or a block RAM's output and crosses at most one wide carry chain or one product.
+A division or a root holds the whole pipeline in stage 9 until its unit answers.  The
+program keeps a value's readers ``STORE_DISTANCE`` (9) instructions behind its store
+(:mod:`.program`), so the pipeline has no interlocks.
 """
 
 from __future__ import annotations
 
-from amaranth.hdl import Cat, Module, Mux, Signal, signed, unsigned
+from types import SimpleNamespace
+
+from amaranth.hdl import Cat, EnableInserter, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, memory, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -21,8 +28,10 @@ from gaitcore.golden.lwpr_bittrue import ACC_NUM, KERNEL_FRAC_BITS, KERNEL_W, X,
 
 from ..divider import Divider
 from ..fixed import saturate, shape
+from ..hexapod.multiplier import TiledMultiplier
 from ..isqrt import Isqrt
-from .program import DIVISIONS, Op, Program, Region
+from .program import (ACCUMULATE_STAGE, DIVISIONS, OPERAND_STAGE, PRODUCT_CLOCKS,
+                      STORE_STAGE, Op, Program, Region)
 
 __all__ = ["Datapath", "instr_layout"]
 
@@ -110,166 +119,218 @@ class Datapath(wiring.Component):
         m = Module()
         prog = self._prog
         dw = prog.width
-        layout = instr_layout(prog)
-        shifts = sorted({i.shift for i in prog.code})
-        sats = _sat_formats(prog)
-        fsb = ceil_log2(prog.field_slots)
-        acc_w = 2 * dw + 4
+        s = SimpleNamespace(prog=prog, dw=dw, layout=instr_layout(prog),
+                            shifts=sorted({i.shift for i in prog.code}),
+                            sats=_sat_formats(prog), fsb=ceil_log2(prog.field_slots),
+                            acc_w=2 * dw + 4, freeze=Signal(), run=Signal())
+        m.d.comb += s.run.eq(~s.freeze)
+        self._memories(m, s)
+        self._units(m, s)
+        self._fetch(m, s)
+        self._read(m, s)
+        self._operands(m, s)
+        self._product(m, s)
+        self._accumulate(m, s)
+        self._store(m, s)
+        return m
 
-        # --- submodules: program, memories, table, dividers, root
-        m.submodules.rom = rom = memory.Memory(shape=layout, depth=len(prog.code),
+    # --- the parts, in pipeline order -------------------------------------------------
+    def _memories(self, m, s):
+        """The program ROM, the field and global memories, the kernel table."""
+        prog = s.prog
+        m.submodules.rom = rom = memory.Memory(shape=s.layout, depth=len(prog.code),
                                                init=_encode(prog))
-        rom_rd = rom.read_port()
-        m.submodules.fields = fmem = memory.Memory(shape=signed(dw),
-                                                   depth=self._max_fields << fsb, init=[])
-        m.submodules.globals = gmem = memory.Memory(shape=signed(dw), depth=prog.global_slots,
+        s.rom_rd = rom.read_port()
+        m.submodules.fields = fmem = memory.Memory(shape=signed(s.dw),
+                                                   depth=self._max_fields << s.fsb, init=[])
+        m.submodules.globals = gmem = memory.Memory(shape=signed(s.dw),
+                                                    depth=prog.global_slots,
                                                     init=prog.global_init)
-        f_rd = [fmem.read_port() for _ in range(2)]
-        g_rd = [gmem.read_port() for _ in range(2)]
-        f_wr, g_wr = fmem.write_port(), gmem.write_port()
+        s.f_rd = [fmem.read_port() for _ in range(2)]
+        s.g_rd = [gmem.read_port() for _ in range(2)]
+        s.f_wr, s.g_wr = fmem.write_port(), gmem.write_port()
         table = kernel_table()
         entry = data.StructLayout({"e0": shape(KERNEL_W), "de": prog.de.fmt.width})
         m.submodules.table = tmem = memory.Memory(
             shape=entry, depth=len(table) - 1,
             init=[{"e0": int(table[i]), "de": int(table[i] - table[i + 1])}
                   for i in range(len(table) - 1)])
-        t_rd = tmem.read_port()
-        divs = {}
+        s.t_rd = tmem.read_port()
+
+    def _units(self, m, s):
+        """The dividers (one per division format) and the square root."""
+        prog = s.prog
+        s.divs = {}
         for unit, (num, den, out) in DIVISIONS.items():
-            divs[unit] = Divider(num, den, out)
-            m.submodules[f"div_{unit.name.lower()}"] = divs[unit]
+            s.divs[unit] = Divider(num, den, out)
+            m.submodules[f"div_{unit.name.lower()}"] = s.divs[unit]
         if 2 * (prog.u[0][0].fmt.width - 1) + ceil_log2(prog.n) > SQRT_WIDTH:
             raise ValueError(f"n_in = {prog.n}: u . u exceeds the root's {SQRT_WIDTH} bits")
-        m.submodules.sqrt = root = Isqrt(IsqrtConfig(SQRT_WIDTH), arch="iterative")
+        m.submodules.sqrt = s.root = Isqrt(IsqrtConfig(SQRT_WIDTH), arch="iterative")
 
-        # --- pipeline registers
-        pc = Signal(range(len(prog.code)))
+    def _fetch(self, m, s):
+        """Stages 0-1: the program counter, the instruction, its copies down the pipeline
+        (``s.ir[k]`` the instruction in stage k), all held while frozen."""
+        rom_rd, run = s.rom_rd, s.run
+        pc = Signal(range(len(s.prog.code)))
         fetching = Signal()
         ir1_valid = Signal()
-        ir1 = Signal(layout)
-        ir2 = Signal(layout)
-        ir3 = Signal(layout)
-        freeze = Signal()
-        issued = Signal()
-        unit_done = Signal()
-        unit_q = Signal(signed(dw))
-
-        m.d.comb += [rom_rd.addr.eq(pc), rom_rd.en.eq(~freeze),
+        s.ir = [None] + [Signal(s.layout, name=f"ir{k}") for k in range(1, STORE_STAGE + 1)]
+        ir1 = s.ir[1]
+        m.d.comb += [rom_rd.addr.eq(pc), rom_rd.en.eq(run),
                      ir1.eq(Mux(ir1_valid, rom_rd.data.as_value(), 0))]
         with m.If(self.start):
             m.d.sync += [pc.eq(self.entry), fetching.eq(1), ir1_valid.eq(0)]
-        with m.Elif(~freeze):
+        with m.Elif(run):
             m.d.sync += ir1_valid.eq(fetching & (ir1.op != Op.END))
             with m.If(fetching):
                 m.d.sync += pc.eq(pc + 1)
             with m.If(ir1.op == Op.END):
                 m.d.sync += fetching.eq(0)
-        with m.If(~freeze):
-            m.d.sync += [ir2.eq(ir1), ir3.eq(ir2)]
+        with m.If(run):
+            m.d.sync += [s.ir[k].eq(s.ir[k - 1]) for k in range(2, STORE_STAGE + 1)]
 
-        # --- read: addresses from stage 1
-        def addr_f(slot):
-            return Cat(slot[:fsb], self.field)
-        for port, slot in zip(f_rd, (ir1.a_slot, ir1.b_slot)):
-            m.d.comb += [port.addr.eq(addr_f(slot)), port.en.eq(~freeze)]
-        for port, slot in zip(g_rd, (ir1.a_slot, ir1.b_slot)):
-            m.d.comb += [port.addr.eq(slot), port.en.eq(~freeze)]
+    def _read(self, m, s):
+        """Stage 1: the memories' addresses from the instruction's operand slots."""
+        ir1 = s.ir[1]
+        for port, slot in zip(s.f_rd, (ir1.a_slot, ir1.b_slot)):
+            m.d.comb += [port.addr.eq(self._field_addr(s, slot)), port.en.eq(s.run)]
+        for port, slot in zip(s.g_rd, (ir1.a_slot, ir1.b_slot)):
+            m.d.comb += [port.addr.eq(slot), port.en.eq(s.run)]
 
-        # --- operate: operands in stage 2
+    def _field_addr(self, s, slot):
+        return Cat(slot[:s.fsb], self.field)
+
+    def _operands(self, m, s):
+        """Stage 2: each operand selected from its memory's word or a special register,
+        registered (``s.op_a``, ``s.op_b``, stage 3).  Stages 3-4: the kernel table read
+        at ``op_a``'s index, its words and ``op_a``'s fraction registered (the special
+        operands E0, DE, F)."""
+        prog, ir2, ir3 = s.prog, s.ir[2], s.ir[OPERAND_STAGE]
+        e0_reg = Signal(shape(KERNEL_W))
+        de_reg = Signal(prog.de.fmt.width)
         f_reg = Signal(prog.f.fmt.width)
-        special = [self.x[j] for j in range(prog.n)] + [self.y, t_rd.data.e0, t_rd.data.de,
-                                                        f_reg]
+        special = [self.x[j] for j in range(prog.n)] + [self.y, e0_reg, de_reg, f_reg]
+        s.op_a = Signal(signed(s.dw), name="op_a")
+        s.op_b = Signal(signed(s.dw), name="op_b")
+        for k, (region, slot, op) in enumerate(((ir2.a_region, ir2.a_slot, s.op_a),
+                                                (ir2.b_region, ir2.b_slot, s.op_b))):
+            spec = Signal(signed(s.dw), name=f"spec_{'ab'[k]}")
+            with m.Switch(slot):
+                for i, sig in enumerate(special):
+                    with m.Case(i):
+                        m.d.comb += spec.eq(sig)
+            v = Mux(region == Region.FIELD, s.f_rd[k].data,
+                    Mux(region == Region.GLOBAL, s.g_rd[k].data, spec))
+            with m.If(s.run):
+                m.d.sync += op.eq(v)
+        t_rd = s.t_rd
+        m.d.comb += [t_rd.addr.eq(s.op_a >> KERNEL_FRAC_BITS),
+                     t_rd.en.eq(s.run & (ir3.op == Op.TAB))]
+        with m.If(s.run & (ir3.op == Op.TAB)):
+            m.d.sync += f_reg.eq(s.op_a[:KERNEL_FRAC_BITS])
+        with m.If(s.run & (s.ir[OPERAND_STAGE + 1].op == Op.TAB)):
+            m.d.sync += [e0_reg.eq(t_rd.data.e0), de_reg.eq(t_rd.data.de)]
 
-        def operand(region, slot, k, name):
-            v = Signal(signed(dw), name=name)
-            with m.Switch(region):
-                with m.Case(Region.FIELD):
-                    m.d.comb += v.eq(f_rd[k].data)
-                with m.Case(Region.GLOBAL):
-                    m.d.comb += v.eq(g_rd[k].data)
-                with m.Default():
-                    with m.Switch(slot):
-                        for s, sig in enumerate(special):
-                            with m.Case(s):
-                                m.d.comb += v.eq(sig)
-            return v
-        op_a = operand(ir2.a_region, ir2.a_slot, 0, "op_a")
-        op_b = operand(ir2.b_region, ir2.b_slot, 1, "op_b")
-        prod = Signal(signed(2 * dw))
-        a3 = Signal(signed(dw))
-        b3 = Signal(signed(dw))
-        m.d.comb += [t_rd.addr.eq(op_a >> KERNEL_FRAC_BITS),
-                     t_rd.en.eq(~freeze & (ir2.op == Op.TAB))]
-        with m.If(~freeze):
-            m.d.sync += [prod.eq(op_a * op_b), a3.eq(op_a), b3.eq(op_b)]
-            with m.If(ir2.op == Op.TAB):
-                m.d.sync += f_reg.eq(op_a[:KERNEL_FRAC_BITS])
+    def _product(self, m, s):
+        """Stages 3-7: ``prod = op_a op_b`` on the tiled multiplier (held while frozen);
+        the operands carried beside it to the store stage for the dividers."""
+        mul = TiledMultiplier(s.dw, signed=True)
+        if mul.latency != PRODUCT_CLOCKS:
+            raise AssertionError(f"the program schedules {PRODUCT_CLOCKS} clocks a product, "
+                                 f"the multiplier takes {mul.latency}")
+        m.submodules.mul = EnableInserter(s.run)(mul)
+        m.d.comb += [mul.a.eq(s.op_a), mul.b.eq(s.op_b)]
+        s.prod = mul.p
+        a, b = s.op_a, s.op_b
+        for k in range(OPERAND_STAGE + 1, STORE_STAGE + 1):
+            a_k, b_k = Signal(signed(s.dw), name=f"a{k}"), Signal(signed(s.dw), name=f"b{k}")
+            with m.If(s.run):
+                m.d.sync += [a_k.eq(a), b_k.eq(b)]
+            a, b = a_k, b_k
+        s.div_a, s.div_b = a, b
 
-        # --- store stage
-        acc = Signal(signed(acc_w))
+    def _accumulate(self, m, s):
+        """Stage 7: the exact accumulator and the prediction's numerator; a store (or a
+        root) takes the accumulator plus its rounding constant (``2**(shift-1) - bias``,
+        registered a stage ahead) into ``s.rnd`` and clears it."""
+        ir_pre, ir = s.ir[ACCUMULATE_STAGE - 1], s.ir[ACCUMULATE_STAGE]
+        acc = Signal(signed(s.acc_w))
         num = Signal(shape(ACC_NUM))
-        m.d.comb += [self.num.eq(num), self.done.eq(ir3.op == Op.END)]
+        half = Signal(signed(max(s.shifts) + 1))
+        s.acc = acc
+        s.rnd = Signal(signed(s.acc_w + 1))
+        m.d.comb += self.num.eq(num)
         with m.If(self.clear):
             m.d.sync += num.eq(0)
+        with m.If(s.run):
+            with m.Switch(ir_pre.shift):
+                for k, sh in enumerate(s.shifts):
+                    with m.Case(k):
+                        m.d.sync += half.eq((1 << (sh - 1) if sh else 0) - ir_pre.bias)
+            with m.Switch(ir.op):
+                with m.Case(Op.MAC):
+                    m.d.sync += acc.eq(Mux(ir.neg, acc - s.prod, acc + s.prod))
+                with m.Case(Op.MACN):
+                    m.d.sync += num.eq(num + s.prod)
+                with m.Case(Op.STO, Op.SQRT):
+                    m.d.sync += [s.rnd.eq(acc + half), acc.eq(0)]
 
-        # divisions and the root: issued once, the pipeline held until the answer
-        is_div = ir3.op == Op.DIV
-        is_sqrt = ir3.op == Op.SQRT
-        for unit, div in divs.items():
-            num_f, den_f, _ = DIVISIONS[unit]
-            sel = is_div & (ir3.unit == unit)
-            m.d.comb += [div.i.valid.eq(sel & ~issued), div.i.payload.num.eq(a3),
-                         div.i.payload.den.eq(b3), div.o.ready.eq(1)]
+    def _store(self, m, s):
+        """Stages 8-9: the store's shift (round half up: the constant is in), its
+        saturation and the write; the divisions and the root, issued once, the pipeline
+        frozen until the answer."""
+        ir8, ir = s.ir[STORE_STAGE - 1], s.ir[STORE_STAGE]
+        dw = s.dw
+        shifted = Signal(signed(s.acc_w + 1))
+        with m.If(s.run):
+            with m.Switch(ir8.shift):
+                for k, sh in enumerate(s.shifts):
+                    with m.Case(k):
+                        m.d.sync += shifted.eq(s.rnd >> sh)
+        stored = Signal(signed(dw))
+        with m.Switch(ir.sat):
+            with m.Case(0):
+                m.d.comb += stored.eq(shifted[:dw].as_signed())
+            for k, fmt in enumerate(s.sats):
+                with m.Case(k + 1):
+                    m.d.comb += stored.eq(saturate(shifted, fmt))
+
+        issued = Signal()
+        unit_done = Signal()
+        unit_q = Signal(signed(dw))
+        is_div = ir.op == Op.DIV
+        is_sqrt = ir.op == Op.SQRT
+        for unit, div in s.divs.items():
+            sel = is_div & (ir.unit == unit)
+            m.d.comb += [div.i.valid.eq(sel & ~issued), div.i.payload.num.eq(s.div_a),
+                         div.i.payload.den.eq(s.div_b), div.o.ready.eq(1)]
             with m.If(sel & div.o.valid):
                 m.d.comb += [unit_done.eq(1), unit_q.eq(div.o.payload.q)]
-        m.d.comb += [root.i.valid.eq(is_sqrt & ~issued), root.i.payload.x.eq(acc[:SQRT_WIDTH]),
-                     root.o.ready.eq(1)]
+        root = s.root
+        m.d.comb += [root.i.valid.eq(is_sqrt & ~issued),
+                     root.i.payload.x.eq(shifted[:SQRT_WIDTH]), root.o.ready.eq(1)]
         with m.If(is_sqrt & root.o.valid):
             m.d.comb += [unit_done.eq(1), unit_q.eq(root.o.payload.r)]
-        m.d.comb += freeze.eq((is_div | is_sqrt) & ~unit_done)
+        m.d.comb += [s.freeze.eq((is_div | is_sqrt) & ~unit_done),
+                     self.done.eq(ir.op == Op.END)]
         with m.If((is_div | is_sqrt) & ~issued):
             m.d.sync += issued.eq(1)
         with m.If(unit_done):
             m.d.sync += issued.eq(0)
 
-        # the store's rounding (round half up by the instruction's shift) and saturation
-        biased = Signal(signed(acc_w + 1))
-        shifted = Signal(signed(acc_w + 1))
-        stored = Signal(signed(dw))
-        m.d.comb += biased.eq(acc - ir3.bias)
-        with m.Switch(ir3.shift):
-            for k, sh in enumerate(shifts):
-                with m.Case(k):
-                    m.d.comb += shifted.eq((biased + (1 << (sh - 1))) >> sh if sh else biased)
-        with m.Switch(ir3.sat):
-            with m.Case(0):
-                m.d.comb += stored.eq(shifted[:dw].as_signed())
-            for k, fmt in enumerate(sats):
-                with m.Case(k + 1):
-                    m.d.comb += stored.eq(saturate(shifted, fmt))
-
         write = Signal()
         value = Signal(signed(dw))
-        with m.Switch(ir3.op):
-            with m.Case(Op.MAC):
-                m.d.sync += acc.eq(Mux(ir3.neg, acc - prod, acc + prod))
-            with m.Case(Op.MACN):
-                m.d.sync += num.eq(num + prod)
+        with m.Switch(ir.op):
             with m.Case(Op.STO):
                 m.d.comb += [write.eq(1), value.eq(stored)]
-                m.d.sync += acc.eq(0)
-                with m.If(ir3.cap):
+                with m.If(ir.cap):
                     m.d.sync += self.w.eq(stored)
-            with m.Case(Op.DIV):
+            with m.Case(Op.DIV, Op.SQRT):
                 m.d.comb += [write.eq(unit_done), value.eq(unit_q)]
-            with m.Case(Op.SQRT):
-                m.d.comb += [write.eq(unit_done), value.eq(unit_q)]
-                with m.If(unit_done):
-                    m.d.sync += acc.eq(0)
         m.d.comb += [
-            f_wr.addr.eq(addr_f(ir3.d_slot)), f_wr.data.eq(value),
-            f_wr.en.eq(write & (ir3.d_region == Region.FIELD)),
-            g_wr.addr.eq(ir3.d_slot), g_wr.data.eq(value),
-            g_wr.en.eq(write & (ir3.d_region == Region.GLOBAL)),
+            s.f_wr.addr.eq(self._field_addr(s, ir.d_slot)), s.f_wr.data.eq(value),
+            s.f_wr.en.eq(write & (ir.d_region == Region.FIELD)),
+            s.g_wr.addr.eq(ir.d_slot), s.g_wr.data.eq(value),
+            s.g_wr.en.eq(write & (ir.d_region == Region.GLOBAL)),
         ]
-        return m

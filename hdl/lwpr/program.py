@@ -21,8 +21,9 @@ program is checked against the model on long traces without the simulator, and t
 is checked against the model with it.
 
 Timing (the builder inserts ``NOP``\\ s): a value stored by instruction ``i`` is read by
-instruction ``j >= i + 3`` (the memories are read two stages before the store stage);
-``TAB``'s outputs by ``j >= i + 1``.
+instruction ``j >= i + STORE_DISTANCE`` (9: the memories are read in stage 1, the store
+writes in stage 9 of the datapath's pipeline, :mod:`.datapath`); ``TAB``'s outputs by
+``j >= i + TABLE_DISTANCE`` (3).
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ from gaitcore.golden.lwpr_bittrue import (BETA, DX, D, FORGET, KERNEL_FRAC_BITS,
                                           LwprCodes, divide, kernel_table)
 
 __all__ = ["Op", "Unit", "Region", "Reg", "Instr", "Program", "RATE_NUM", "RATE_OUT",
-           "DIVISIONS", "execute", "Machine", "command"]
+           "DIVISIONS", "OPERAND_STAGE", "PRODUCT_CLOCKS", "ACCUMULATE_STAGE", "STORE_STAGE",
+           "STORE_DISTANCE", "TABLE_DISTANCE", "execute", "Machine", "command"]
 
 
 class Op(enum.IntEnum):
@@ -81,6 +83,25 @@ def _same(a: Fixed, b: Fixed) -> bool:
 if not (_same(SZ, SR) and _same(P, BETA)):
     raise ImportError("the LWPR core divides SZ / SS on the SR / SS divider: the formats "
                       "of lwpr_sz and lwpr_p must equal those of lwpr_sr and lwpr_beta")
+
+#: The datapath's pipeline (:mod:`.datapath`), stage k of an instruction k clocks after
+#: its fetch: 1 the instruction and the memories' addresses; 2 the memories' words and the
+#: operands' selection; 3 the operands registered (the kernel table's address); 3 +
+#: PRODUCT_CLOCKS the product (the accumulator; a store's rounding constant added);
+#: then the store's shift; then its saturation and the write (a division or a root held
+#: here until its unit answers).
+OPERAND_STAGE = 3
+#: Clocks of the signed tiled multiplier on the datapath's operand width (36-52 bits).
+PRODUCT_CLOCKS = 4
+ACCUMULATE_STAGE = OPERAND_STAGE + PRODUCT_CLOCKS
+STORE_STAGE = ACCUMULATE_STAGE + 2
+#: Instructions from a store to the first that may read its destination (read in stage 1,
+#: the memories not transparent).
+STORE_DISTANCE = STORE_STAGE
+#: Instructions from ``TAB`` to the first that may use its outputs: the table is read in
+#: the operand stage and its words registered in the next, valid from stage
+#: OPERAND_STAGE + 2 of the ``TAB``; a reader selects them in its stage 2.
+TABLE_DISTANCE = OPERAND_STAGE
 
 #: Special operands (Region.SPECIAL slots): x_0 .. x_{n-1}, then these.
 SPECIAL_Y, SPECIAL_E0, SPECIAL_DE, SPECIAL_F = range(4)
@@ -124,7 +145,7 @@ class _Builder:
         while len(self.code) < need:
             self.code.append(Instr(Op.NOP))
 
-    def _emit(self, ins: Instr, after: int = 3):
+    def _emit(self, ins: Instr, after: int = STORE_DISTANCE):
         self.code.append(ins)
         if ins.d is not None:
             self.ready[(ins.d.region, ins.d.slot)] = len(self.code) - 1 + after
@@ -149,7 +170,7 @@ class _Builder:
         self._wait(q)
         self.code.append(Instr(Op.TAB, a=q))
         for s in (SPECIAL_E0, SPECIAL_DE, SPECIAL_F):
-            self.ready[(Region.SPECIAL, self.p.n + s)] = len(self.code)
+            self.ready[(Region.SPECIAL, self.p.n + s)] = len(self.code) - 1 + TABLE_DISTANCE
 
     def end(self):
         self.code.append(Instr(Op.END))
