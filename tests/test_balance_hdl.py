@@ -2,7 +2,7 @@
 unit on rails and random words (Amaranth, Icarus, Verilator); the core on short traces of
 2-3 steps with queries during and after learning, a fallen step, states past capacity and
 output stalls; its Verilog on Icarus and Verilator at the same clocks; and the query's
-worst-case wait at 32 fields from the model's clock plan."""
+worst-case wait at 32 fields from the model's clock plan and the LWPR core's clocks."""
 
 import dataclasses
 import random
@@ -23,6 +23,7 @@ from gaitcore.golden.lwpr_bittrue import X, FieldCodes, LwprBitTrue, plan_clocks
 from gaitcore.golden.pitch_bittrue import PITCH
 from gaitcore.hdl.balance import Balance, Gradient, default_core
 from gaitcore.hdl.fixed import shape
+from gaitcore.hdl.lwpr import Lwpr
 
 IDLE = 200_000
 CLOCK_HZ = 100e6
@@ -65,15 +66,15 @@ def run_core(cfg, capacity, steps, *, seed=0, delay=1500):
     end three queries: at once (during the targets' predictions), ``delay`` clocks later
     (during an update) and once learning is done.  Checks every activation against the
     model, placed where the core answered it (its ``pending``), and each query's wait
-    against the clock plan: the LWPR command in progress and the query's own prediction
-    (plan_clocks of the model's operations), plus the LWPR core's overheads over the plan
-    (tests/test_lwpr_hdl.py: 16 + 2 F + 2 clocks a command, 70 for a new field) and 8 of
-    the sequencer.  Returns the pendings seen, the model and the waits."""
+    against the LWPR core's clocks (Lwpr.command_clocks, exact: tests/test_lwpr_hdl.py):
+    the longest command the map could be running (an update of every field, making one)
+    and the query's own prediction (Lwpr.clocks_of_ops of the model's operations), plus 8
+    of the sequencer.  Returns the pendings seen, the model and the waits."""
+    lwpr = Lwpr(cfg)
     dut = Balance(cfg, capacity=capacity)
     model = BalanceBitTrue(cfg, capacity=capacity)
     rng = random.Random(seed)
     seen, waits = [], []
-    step_plans = []          # plan clocks of the commands of the step being learnt
 
     async def put(ctx, s, payload):
         ctx.set(s.payload, payload)
@@ -101,14 +102,12 @@ def run_core(cfg, capacity, steps, *, seed=0, delay=1500):
         ctx.set(dut.query.valid, 0)
         ctx.set(dut.act.ready, 0)
         for _ in range(model.pending - pending):
-            before = model.map.ops.copy()
             model.learn(1)
-            step_plans.append(plan_clocks(model.map.ops - before))
         before = model.map.ops.copy()
         assert a == model.activation(x), (a, pending)
-        own = plan_clocks(model.map.ops - before)
+        own = lwpr.clocks_of_ops(model.map.ops - before, False)[0]
         f = len(model.map.fields)
-        assert wait <= max(step_plans) + own + 2 * (16 + 2 * f + 2) + 70 + 8, (wait, pending)
+        assert wait <= lwpr.command_clocks(True, f, f, made=True) + own + 8, (wait, pending)
         seen.append(pending)
         waits.append(wait)
 
@@ -119,9 +118,7 @@ def run_core(cfg, capacity, steps, *, seed=0, delay=1500):
                 model.record(x)
             await put(ctx, dut.step, {"theta_e": th, "s_err": se, "fallen": fallen})
             model.learn()
-            before = model.map.ops.copy()
             model.end_step(th, se, fallen)
-            step_plans[:] = [plan_clocks(model.map.ops - before)]
             await ask(ctx, states[0])
             await ctx.tick().repeat(delay)
             await ask(ctx, states[1])
@@ -249,12 +246,16 @@ def test_query_waits_far_less_than_12_ms_at_32_fields():
     assert int(np.sum(m.activations([0, 0, 0]) > m.codes.w_cutoff)) == 32
     predict, update = command_clocks(m, "predict"), command_clocks(m, "update")
     assert (predict, update) == (3383, 40503)        # the plan's figures (docs/balance.md)
+    # the LWPR core's own clocks for the same commands (Lwpr.command_clocks, exact)
+    core = Lwpr(balance_config())
+    predict, update = core.answer_clocks(32, 32), core.command_clocks(True, 32, 32)
+    assert (predict, update) == (5197, 45423)
     # a query behind a whole step's learning (targets, then updates) would wait
     step = STORE_CAPACITY * (predict + update)
-    assert step / CLOCK_HZ > 12e-3                    # 28 ms: it must not
+    assert step / CLOCK_HZ > 12e-3                    # 32 ms: it must not
     # going first between two commands, it waits for the one in progress, then its own
     worst = update + predict
-    assert worst / CLOCK_HZ < 0.5e-3
+    assert worst / CLOCK_HZ < 0.55e-3                 # 50,620 clocks, 0.51 ms
 
 
 def test_bad_settings_are_named_and_the_default_elaborates():

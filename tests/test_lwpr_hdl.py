@@ -2,7 +2,8 @@
 in Python on long traces (every field's words compared), the core on the Amaranth simulator
 (random commands over the whole code range with the rails, a balance trace to max_fields and
 refusals, the status outputs, output stalls), its Verilog on Icarus and Verilator at the
-same clocks; and its clocks against the plan of golden/lwpr_bittrue.py."""
+same clocks; and its clocks, command by command, against its own formula
+(Lwpr.command_clocks)."""
 
 import dataclasses
 
@@ -14,7 +15,7 @@ from amaranth.sim import Simulator
 from gaitcore.cosim.bench.lwpr import balance_config, balance_trace
 from gaitcore.cosim.verify.harness import StreamCase, run_amaranth, run_backends
 from gaitcore.golden.lwpr import LwprConfig
-from gaitcore.golden.lwpr_bittrue import X, Y, LwprBitTrue, plan_clocks
+from gaitcore.golden.lwpr_bittrue import X, Y, LwprBitTrue
 from gaitcore.hdl.lwpr import OP_PREDICT, OP_UPDATE, Lwpr, default_core
 from gaitcore.hdl.lwpr.program import Machine, Program, command
 
@@ -53,15 +54,15 @@ def balance_commands(seed, n, stride):
 
 
 def model_run(cfg, cmds):
-    """Expected outputs, and per command the plan's clocks and the state after it."""
+    """Expected outputs, and per command the model's operations and the state after it."""
     m = LwprBitTrue(cfg)
-    outs, plans, states = [], [], []
+    outs, opss, states = [], [], []
     for op, x, y in cmds:
         before = m.ops.copy()
         outs.append(m.update(x, y) if op == OP_UPDATE else m.predict(x))
-        plans.append(plan_clocks(m.ops - before))
+        opss.append(m.ops - before)
         states.append((len(m.fields), m.refused))
-    return outs, plans, states, m
+    return outs, opss, states, m
 
 
 def case_of(name, cfg, cmds):
@@ -159,30 +160,34 @@ def run_status(cfg, cmds):
 
 def test_core_on_a_balance_trace_to_max_fields_and_refusals():
     """(b): a balance trace's updates, fields made up to max_fields, then refused; the
-    status outputs after each command; and the clocks against the plan."""
+    status outputs after each command; and the clocks, exactly the core's formula."""
     cfg = dataclasses.replace(balance_config(), max_fields=2)
     cmds = balance_commands(1, 2500, 1)
     cmds = [cmds[i] for i in (0, 1, 667, 668, 675, 695)]
     cmds = near(np.random.default_rng(3), cmds, 2000)
-    outs, plans, states, m = model_run(cfg, cmds)
+    outs, opss, states, m = model_run(cfg, cmds)
     assert m.refused > 0 and len(m.fields) == cfg.max_fields
     got = run_status(cfg, cmds)
     assert [g[0] for g in got] == outs
     assert [g[1:3] for g in got] == states
-    # Clocks against the plan (plan_clocks of the model's operations for the command):
-    # the core spends a fixed prologue (the inputs aligned, 16 clocks with the handshake)
-    # and a clock per field the plan does not count, and resets a new field's words
-    # (its create routine) where the plan counts nothing; every product, division and
-    # root costs less than the plan's price, so a field taking part costs less.
-    fields_before = [0] + [s[0] for s in states[:-1]]
-    for (op, _, _), plan, g, f0, f1 in zip(cmds, plans, got, fields_before, states):
-        n_pred, n_all = g[3], g[4]
-        made = f1[0] > f0
-        assert n_pred <= plan + 16 + f0
-        assert n_all <= plan + 16 + 2 * f0 + 2 + 70 * made, (op, plan, g)
-    # with two fields taking part the core is under the plan, prediction and update
-    two = [k for k, g in enumerate(got) if g[3] > 200]
-    assert two and all(got[k][4] < plans[k] for k in two)
+    # Clocks: each command's exactly the core's formula (Lwpr.clocks_of_ops on the model's
+    # operations for the command: its fields, those taking part, a new field), the answer's
+    # and the whole command's.
+    dut = Lwpr(cfg)
+    for (op, _, _), ops, g in zip(cmds, opss, got):
+        assert g[3:5] == dut.clocks_of_ops(ops, op == OP_UPDATE), (op, dict(ops), g)
+    # both kinds of command, with one and two fields taking part and a field made, ran
+    assert {g[3] for g in got} >= {206, 260, 367} and max(g[4] for g in got) > 2800
+
+
+def test_latency_figures():
+    """The latency string and the worst case at 32 fields all taking part (docs/balance.md):
+    a prediction 5,197 clocks, an update 45,423."""
+    core = default_core()
+    assert core.latency.startswith("predict: 22 + 54 F + 107 A + 23 clocks")
+    assert "1257 A + (F - A) + 2 clocks, + 1330 when it makes a field" in core.latency
+    assert core.answer_clocks(32, 32) == 5197
+    assert core.command_clocks(True, 32, 32) == 45423
 
 
 def test_verilog_on_icarus_and_verilator_at_the_same_clocks():

@@ -13,13 +13,14 @@ from amaranth.hdl import Module, Signal, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
+from gaitcore.golden.isqrt import IsqrtConfig
 from gaitcore.golden.lwpr import LwprConfig
 from gaitcore.golden.lwpr_bittrue import ACC_DEN, ACC_NUM, MAX_FIELDS, X, Y
 
 from ..divider import Divider
 from ..fixed import shape
-from .datapath import Datapath
-from .program import Program
+from .datapath import SQRT_WIDTH, Datapath
+from .program import DIVISIONS, STORE_STAGE, Op, Program
 
 __all__ = ["Lwpr", "OP_PREDICT", "OP_UPDATE", "REFUSED_WIDTH"]
 
@@ -62,6 +63,9 @@ class Lwpr(wiring.Component):
                              f"{config.max_fields}")
         self._cfg = config
         self._prog = Program(config)
+        self._unit_latency = {unit: Divider(*fmts).latency for unit, fmts in DIVISIONS.items()}
+        self._unit_latency[None] = IsqrtConfig(SQRT_WIDTH).latency("iterative")
+        self._mean_latency = Divider(ACC_NUM, ACC_DEN, Y).latency
         super().__init__({
             "i": In(stream.Signature(data.StructLayout({
                 "op": unsigned(1), "x": data.ArrayLayout(shape(X), config.n_in),
@@ -79,12 +83,60 @@ class Lwpr(wiring.Component):
     def program(self) -> Program:
         return self._prog
 
+    def routine_clocks(self, name: str) -> int:
+        """Clocks from a routine's call to its ``done``: its instructions, the pipeline's
+        depth (STORE_STAGE) and the call's clock, plus every division's and root's latency
+        (the pipeline is held for them)."""
+        code = self._prog.routines[name]
+        units = sum(self._unit_latency[i.unit if i.op == Op.DIV else None]
+                    for i in code if i.op in (Op.DIV, Op.SQRT))
+        return len(code) + STORE_STAGE + 1 + units
+
+    def answer_clocks(self, fields: int, active: int) -> int:
+        """Clocks from a command's acceptance to its answer's ``valid``: the prologue (and
+        the handshake), each field's kernel, each taking part's share of the prediction,
+        and the final division when one does."""
+        c = self.routine_clocks
+        return (c("prologue") + 3 + fields * c("kernel") + active * c("predict")
+                + (self._mean_latency if active else 0))
+
+    def command_clocks(self, update: bool, fields: int, active: int,
+                       made: bool = False) -> int:
+        """Clocks from a command's acceptance to the core's ``i.ready`` for the next (the
+        answer taken at once): an update adds each taking part's update, a clock per field
+        not taking part, 2, and for a new field its reset and first update."""
+        n = self.answer_clocks(fields, active) + 1
+        if update:
+            c = self.routine_clocks
+            n += active * c("update") + (fields - active) + 1
+            n += (c("create") + c("update") - 1) if made else 0
+        return n
+
+    def clocks_of_ops(self, ops, update: bool) -> tuple[int, int]:
+        """``(answer_clocks, command_clocks)`` of the command whose model operations are
+        ``ops`` (:attr:`gaitcore.golden.lwpr_bittrue.LwprBitTrue.ops` counted over it):
+        ``F`` its kernels (table reads), ``U`` its field updates (rate divisions), ``A``
+        the fields taking part from its products (7 a kernel, 19 a prediction, 84 an
+        update; the model's, checked for ``n_in`` 3 only)."""
+        if self._cfg.n_in != 3:
+            raise ValueError("clocks_of_ops counts products for n_in = 3")
+        fields, updated = ops.get("table", 0), ops.get("div_rate", 0)
+        active, rest = divmod(ops.get("mul", 0) - 7 * fields - 84 * updated, 19)
+        if rest or (update and updated < active):
+            raise ValueError(f"ops {dict(ops)} are not one command's")
+        return (self.answer_clocks(fields, active),
+                self.command_clocks(update, fields, active, update and updated > active))
+
     @property
     def latency(self) -> str:
-        """The measured clocks in words (docs/balance.md): they depend on the fields."""
-        return ("predict: 16 + 30 F + 61 A + 23 clocks (16 + 30 F with no field taking "
-                "part) for F fields of which A take part; update: the same, then "
-                "1116 A + (F - A) + 2 clocks, + 1185 when it makes a field")
+        """The clocks in words (docs/balance.md), from :meth:`command_clocks`: they depend
+        on the fields."""
+        c = self.routine_clocks
+        pro, mean = c("prologue") + 3, self._mean_latency
+        return (f"predict: {pro} + {c('kernel')} F + {c('predict')} A + {mean} clocks "
+                f"({pro} + {c('kernel')} F with no field taking part) for F fields of "
+                f"which A take part; update: the same, then {c('update')} A + (F - A) + 2 "
+                f"clocks, + {c('create') + c('update') - 1} when it makes a field")
 
     @property
     def interval(self) -> str:
