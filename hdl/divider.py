@@ -11,7 +11,9 @@ of the formats ``num`` and ``den``) rounded half up to ``out``'s fraction bits, 
   remainder shifted left by one, the next bit of ``A`` brought in, ``B`` subtracted where it
   fits).  ``A >= B << (out.width + 1)`` is found at the load and saturates.
 * The sign: ``F = Q`` for ``num >= 0``, else ``-Q - (remainder != 0)`` (the floor of the
-  negative quotient); ``q = sat((F + 1) >> 1)``, the half-up rounding.
+  negative quotient); ``q = sat((F + 1) >> 1)``, the half-up rounding, computed as one
+  sum of ``Q`` and the rails as comparisons of ``Q`` with constants (every path from the
+  registers crosses one carry chain).
 
 One load clock, ``out.width + 1`` quotient clocks, one clock for sign, rounding and
 saturation: ``latency = interval = out.width + 3`` (``divide_clocks``).
@@ -135,13 +137,20 @@ class Divider(wiring.Component):
             with m.If(count == qb - 1):
                 m.d.sync += finish.eq(1)
 
-        # Sign, half-up rounding, saturation.
-        f = Signal(signed(qb + 2), name="f")
-        half = Signal(signed(qb + 2), name="half")
+        # Sign, half-up rounding, saturation, each from the registers by one carry chain:
+        # with nz = (rem != 0), F = Q or -Q - nz and q = (F + 1) >> 1 is
+        # (Q + 1) >> 1 (above the rail iff Q >= 2 max + 1) or ((1 - nz) - Q) >> 1 (below
+        # the rail iff Q >= 2 - 2 min - nz).
+        nz = Signal(name="nz")
+        pos = Signal(signed(qb + 2), name="pos")
+        neg_q = Signal(signed(qb + 2), name="neg_q")
         m.d.comb += [
-            f.eq(Mux(neg, -q - (rem != 0), q)),
-            half.eq((f + 1) >> 1),
+            nz.eq(rem != 0),
+            pos.eq((q + 1) >> 1),
+            neg_q.eq(((~nz).as_unsigned() - q) >> 1),
         ]
+        pos_over = q >= 2 * out.max_int + 1
+        neg_under = Mux(nz, q >= 1 - 2 * out.min_int, q >= 2 - 2 * out.min_int)
         lo, hi = Const(out.min_int, shape(out)), Const(out.max_int, shape(out))
         with m.If(finish):
             m.d.sync += [busy.eq(0), finish.eq(0), self.o.valid.eq(1)]
@@ -149,10 +158,8 @@ class Divider(wiring.Component):
                 m.d.sync += self.o.payload.q.eq(0)
             with m.Elif(over):
                 m.d.sync += self.o.payload.q.eq(Mux(neg, lo, hi))
-            with m.Elif(half > out.max_int):
-                m.d.sync += self.o.payload.q.eq(hi)
-            with m.Elif(half < out.min_int):
-                m.d.sync += self.o.payload.q.eq(lo)
+            with m.Elif(neg):
+                m.d.sync += self.o.payload.q.eq(Mux(neg_under, lo, neg_q))
             with m.Else():
-                m.d.sync += self.o.payload.q.eq(half)
+                m.d.sync += self.o.payload.q.eq(Mux(pos_over, hi, pos))
         return m

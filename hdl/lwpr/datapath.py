@@ -27,7 +27,7 @@ from gaitcore.golden.isqrt import IsqrtConfig
 from gaitcore.golden.lwpr_bittrue import ACC_NUM, KERNEL_FRAC_BITS, KERNEL_W, X, Y, kernel_table
 
 from ..divider import Divider
-from ..fixed import saturate, shape
+from ..fixed import shape
 from ..hexapod.multiplier import TiledMultiplier
 from ..isqrt import Isqrt
 from .program import (ACCUMULATE_STAGE, DIVISIONS, OPERAND_STAGE, PRODUCT_CLOCKS,
@@ -277,24 +277,42 @@ class Datapath(wiring.Component):
                     m.d.sync += [s.rnd.eq(acc + half), acc.eq(0)]
 
     def _store(self, m, s):
-        """Stages 8-9: the store's shift (round half up: the constant is in), its
-        saturation and the write; the divisions and the root, issued once, the pipeline
+        """Stages 7-9: the store's rails for its shift (registered in 7), its shift (round
+        half up: the constant is in) and the rails' comparisons on the unshifted sum
+        (``rs(v) > max`` iff ``v >= (max + 1) << shift``, registered in 8), the saturated
+        word and the write (9); the divisions and the root, issued once, the pipeline
         frozen until the answer."""
-        ir8, ir = s.ir[STORE_STAGE - 1], s.ir[STORE_STAGE]
-        dw = s.dw
-        shifted = Signal(signed(s.acc_w + 1))
+        ir7, ir8, ir = s.ir[ACCUMULATE_STAGE], s.ir[STORE_STAGE - 1], s.ir[STORE_STAGE]
+        dw, w = s.dw, s.acc_w + 1
+        combos = sorted({(s.sats.index(i.d.fmt) + 1, s.shifts.index(i.shift))
+                         for i in s.prog.code if i.op == Op.STO and i.sat})
+        hi_lim, lo_lim = Signal(signed(w + 1), name="hi_lim"), Signal(signed(w + 1),
+                                                                      name="lo_lim")
+        sat_en, rail_hi, rail_lo = Signal(), Signal(signed(dw)), Signal(signed(dw))
         with m.If(s.run):
+            m.d.sync += [sat_en.eq(0), hi_lim.eq(0), lo_lim.eq(0)]
+            with m.Switch(Cat(ir7.shift, ir7.sat)):
+                for k, sh in combos:
+                    fmt = s.sats[k - 1]
+                    with m.Case(sh | (k << len(ir7.shift))):
+                        m.d.sync += [sat_en.eq(1),
+                                     hi_lim.eq((fmt.max_int + 1) << s.shifts[sh]),
+                                     lo_lim.eq(fmt.min_int << s.shifts[sh])]
+        shifted = Signal(signed(w))
+        over, under = Signal(), Signal()
+        with m.If(s.run):
+            m.d.sync += [over.eq(sat_en & (s.rnd >= hi_lim)),
+                         under.eq(sat_en & (s.rnd < lo_lim))]
             with m.Switch(ir8.shift):
                 for k, sh in enumerate(s.shifts):
                     with m.Case(k):
                         m.d.sync += shifted.eq(s.rnd >> sh)
+            with m.Switch(ir8.sat):
+                for k, fmt in enumerate(s.sats):
+                    with m.Case(k + 1):
+                        m.d.sync += [rail_hi.eq(fmt.max_int), rail_lo.eq(fmt.min_int)]
         stored = Signal(signed(dw))
-        with m.Switch(ir.sat):
-            with m.Case(0):
-                m.d.comb += stored.eq(shifted[:dw].as_signed())
-            for k, fmt in enumerate(s.sats):
-                with m.Case(k + 1):
-                    m.d.comb += stored.eq(saturate(shifted, fmt))
+        m.d.comb += stored.eq(Mux(over, rail_hi, Mux(under, rail_lo, shifted[:dw].as_signed())))
 
         issued = Signal()
         unit_done = Signal()
