@@ -177,17 +177,17 @@ def test_core_on_a_balance_trace_to_max_fields_and_refusals():
     for (op, _, _), ops, g in zip(cmds, opss, got):
         assert g[3:5] == dut.clocks_of_ops(ops, op == OP_UPDATE), (op, dict(ops), g)
     # both kinds of command, with one and two fields taking part and a field made, ran
-    assert {g[3] for g in got} >= {206, 260, 367} and max(g[4] for g in got) > 2800
+    assert {g[3] for g in got} >= {209, 264, 372} and max(g[4] for g in got) > 2800
 
 
 def test_latency_figures():
     """The latency string and the worst case at 32 fields all taking part (docs/balance.md):
-    a prediction 5,197 clocks, an update 45,423."""
+    a prediction 5,262 clocks, an update 45,520."""
     core = default_core()
-    assert core.latency.startswith("predict: 22 + 54 F + 107 A + 23 clocks")
-    assert "1257 A + (F - A) + 2 clocks, + 1330 when it makes a field" in core.latency
-    assert core.answer_clocks(32, 32) == 5197
-    assert core.command_clocks(True, 32, 32) == 45423
+    assert core.latency.startswith("predict: 23 + 55 F + 108 A + 23 clocks")
+    assert "1258 A + (F - A) + 2 clocks, + 1332 when it makes a field" in core.latency
+    assert core.answer_clocks(32, 32) == 5262
+    assert core.command_clocks(True, 32, 32) == 45520
 
 
 def test_verilog_on_icarus_and_verilator_at_the_same_clocks():

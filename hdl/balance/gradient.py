@@ -1,10 +1,12 @@
 """Eq. 4's gradient unit: ``(theta_E, S~) -> (G, eta G)``, bit for bit
 :func:`gaitcore.golden.balance_bittrue.gradient_bittrue`.
 
-Five clocks from acceptance to the result, one item at a time: ``u = sat(round(p_S S~))``;
-the tanh table read at ``|u|``'s index (one block RAM of ``(e0, e1 - e0)`` entries, as the
-LWPR kernel's); the interpolation and the sign; ``G = sat(theta_E - round(p_theta t))``;
-``eta G``.  The three constants are products by constants.
+Ten clocks from acceptance to the result, one item at a time: ``p_S S~``, then ``u =
+sat(round(p_S S~))``; the tanh table read at ``|u|``'s index (one block RAM of ``(e0, e1 -
+e0)`` entries, as the LWPR kernel's) and its words registered; the slope's product, then
+the interpolation and the sign; ``p_theta t``, then ``G = sat(theta_E - round(p_theta
+t))``; ``eta G``, then its rounding.  The three constants are products by constants, each
+registered before its rounding (for 100 MHz).
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ class Gradient(wiring.Component):
     """
 
     #: Clocks from an input's acceptance to its result's ``valid``.
-    latency = 5
+    latency = 10
 
     def __init__(self, params: BalanceParams = BalanceParams()):
         self._codes = BalanceCodes.of(params)
@@ -84,28 +86,51 @@ class Gradient(wiring.Component):
         with m.If(self.o.valid & self.o.ready):
             m.d.sync += self.o.valid.eq(0)
 
+        # Every product is registered before its rounding and saturation, and the table's
+        # words before their product (100 MHz: no block RAM output or DSP feeds an adder
+        # in the same clock).
+        ps_prod = Signal(signed(P_S.width + 1 + STEP_ERR.width), name="ps_prod")
+        e0 = Signal(shape(TANH))
+        de = Signal(shape(TANH))
+        de_frac = Signal(signed(TANH.width + TANH_FRAC_BITS + 1), name="de_frac")
+        pt_prod = Signal(signed(P_THETA.width + 1 + TANH.width), name="pt_prod")
+        eta_prod = Signal(signed(ETA.width + 1 + GRAD.width), name="eta_prod")
         with m.FSM():
             with m.State("IDLE"):
                 m.d.comb += self.i.ready.eq(~self.o.valid)
                 with m.If(self.i.valid & ~self.o.valid):
                     m.d.sync += [theta.eq(self.i.payload.theta_e),
-                                 u.eq(saturate(round_shift(p_s * self.i.payload.s_err,
-                                                           u_shift), TANH_ARG))]
-                    m.next = "READ"
+                                 ps_prod.eq(p_s * self.i.payload.s_err)]
+                    m.next = "ARG"
+            with m.State("ARG"):
+                m.d.sync += u.eq(saturate(round_shift(ps_prod, u_shift), TANH_ARG))
+                m.next = "READ"
             with m.State("READ"):
                 m.d.sync += [frac.eq(mag[:TANH_FRAC_BITS]), neg.eq(u < 0)]
+                m.next = "TABLE"
+            with m.State("TABLE"):
+                m.d.sync += [e0.eq(rd.data.e0), de.eq(rd.data.de)]
+                m.next = "SLOPE"
+            with m.State("SLOPE"):
+                m.d.sync += de_frac.eq(de * frac)
                 m.next = "TANH"
             with m.State("TANH"):
-                t_mag = rd.data.e0 + round_shift(rd.data.de * frac, TANH_FRAC_BITS)
+                t_mag = e0 + round_shift(de_frac, TANH_FRAC_BITS)
                 m.d.sync += t.eq(Mux(neg, -t_mag, t_mag))
+                m.next = "PRODUCT"
+            with m.State("PRODUCT"):
+                m.d.sync += pt_prod.eq(p_theta * t)
                 m.next = "GRAD"
             with m.State("GRAD"):
                 m.d.sync += g.eq(saturate((theta << theta_up)
-                                          - round_shift(p_theta * t, pt_shift), GRAD))
+                                          - round_shift(pt_prod, pt_shift), GRAD))
+                m.next = "ETA_PRODUCT"
+            with m.State("ETA_PRODUCT"):
+                m.d.sync += eta_prod.eq(eta * g)
                 m.next = "ETA"
             with m.State("ETA"):
                 m.d.sync += [self.o.payload.g.eq(g),
-                             self.o.payload.eta_g.eq(saturate(round_shift(eta * g, eta_shift),
+                             self.o.payload.eta_g.eq(saturate(round_shift(eta_prod, eta_shift),
                                                               ETA_G)),
                              self.o.valid.eq(1)]
                 m.next = "IDLE"

@@ -85,12 +85,12 @@ class Lwpr(wiring.Component):
 
     def routine_clocks(self, name: str) -> int:
         """Clocks from a routine's call to its ``done``: its instructions, the pipeline's
-        depth (STORE_STAGE) and the call's clock, plus every division's and root's latency
-        (the pipeline is held for them)."""
+        depth (STORE_STAGE and the ROM's registered word) and the call's clock, plus every
+        division's and root's latency (the pipeline is held for them)."""
         code = self._prog.routines[name]
         units = sum(self._unit_latency[i.unit if i.op == Op.DIV else None]
                     for i in code if i.op in (Op.DIV, Op.SQRT))
-        return len(code) + STORE_STAGE + 1 + units
+        return len(code) + STORE_STAGE + 2 + units
 
     def answer_clocks(self, fields: int, active: int) -> int:
         """Clocks from a command's acceptance to its answer's ``valid``: the prologue (and

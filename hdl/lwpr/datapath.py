@@ -1,8 +1,8 @@
 """The LWPR core's datapath: a ten-stage pipeline that executes :mod:`.program`'s routines.
 
-Stages (numbered as :mod:`.program` numbers them, from the fetch): 0 fetch (the program
-ROM's address); 1 the instruction, the field and global memories' addresses (two read
-ports each); 2 the memories' words, the operands selected (the special operands from
+Stages (numbered as :mod:`.program` numbers them): 0 fetch (the program ROM's address,
+then its word, registered: one clock more); 1 the instruction registered, the field and
+global memories' addresses (two read ports each); 2 the memories' words, the operands selected (the special operands from
 registers); 3 the operands registered, the kernel table's address; 4-7 the signed tiled
 ``width x width`` product (:class:`gaitcore.hdl.hexapod.multiplier.TiledMultiplier`, 4
 clocks, every level registered; the table's words registered in 4); 7 the exact
@@ -169,26 +169,27 @@ class Datapath(wiring.Component):
         m.submodules.sqrt = s.root = Isqrt(IsqrtConfig(SQRT_WIDTH), arch="iterative")
 
     def _fetch(self, m, s):
-        """Stages 0-1: the program counter, the instruction, its copies down the pipeline
-        (``s.ir[k]`` the instruction in stage k), all held while frozen."""
+        """Stages 0-1: the program counter, the ROM's word (``s.ir[0]``, a clock before
+        stage 1), the instruction registered and its copies down the pipeline (``s.ir[k]``
+        the instruction in stage k), all held while frozen."""
         rom_rd, run = s.rom_rd, s.run
         pc = Signal(range(len(s.prog.code)))
         fetching = Signal()
         ir1_valid = Signal()
-        s.ir = [None] + [Signal(s.layout, name=f"ir{k}") for k in range(1, STORE_STAGE + 1)]
-        ir1 = s.ir[1]
+        s.ir = [Signal(s.layout, name=f"ir{k}") for k in range(STORE_STAGE + 1)]
+        ir0 = s.ir[0]            # the ROM's word (a block RAM's output): registered first
         m.d.comb += [rom_rd.addr.eq(pc), rom_rd.en.eq(run),
-                     ir1.eq(Mux(ir1_valid, rom_rd.data.as_value(), 0))]
+                     ir0.eq(Mux(ir1_valid, rom_rd.data.as_value(), 0))]
         with m.If(self.start):
             m.d.sync += [pc.eq(self.entry), fetching.eq(1), ir1_valid.eq(0)]
         with m.Elif(run):
-            m.d.sync += ir1_valid.eq(fetching & (ir1.op != Op.END))
+            m.d.sync += ir1_valid.eq(fetching & (ir0.op != Op.END))
             with m.If(fetching):
                 m.d.sync += pc.eq(pc + 1)
-            with m.If(ir1.op == Op.END):
+            with m.If(ir0.op == Op.END):
                 m.d.sync += fetching.eq(0)
         with m.If(run):
-            m.d.sync += [s.ir[k].eq(s.ir[k - 1]) for k in range(2, STORE_STAGE + 1)]
+            m.d.sync += [s.ir[k].eq(s.ir[k - 1]) for k in range(1, STORE_STAGE + 1)]
 
     def _read(self, m, s):
         """Stage 1: the memories' addresses from the instruction's operand slots."""

@@ -85,7 +85,8 @@ if not (_same(SZ, SR) and _same(P, BETA)):
                       "of lwpr_sz and lwpr_p must equal those of lwpr_sr and lwpr_beta")
 
 #: The datapath's pipeline (:mod:`.datapath`), stage k of an instruction k clocks after
-#: its fetch: 1 the instruction and the memories' addresses; 2 the memories' words and the
+#: its fetch (the ROM's word registered, one clock more): 1 the instruction and the
+#: memories' addresses; 2 the memories' words and the
 #: operands' selection; 3 the operands registered (the kernel table's address); 3 +
 #: PRODUCT_CLOCKS the product (the accumulator; a store's rounding constant added);
 #: then the store's shift; then its saturation and the write (a division or a root held
