@@ -249,13 +249,13 @@ def test_query_waits_far_less_than_12_ms_at_32_fields():
     # the LWPR core's own clocks for the same commands (Lwpr.command_clocks, exact)
     core = Lwpr(balance_config())
     predict, update = core.answer_clocks(32, 32), core.command_clocks(True, 32, 32)
-    assert (predict, update) == (5262, 45520)
+    assert (predict, update) == (5262, 46320)
     # a query behind a whole step's learning (targets, then updates) would wait
     step = STORE_CAPACITY * (predict + update)
     assert step / CLOCK_HZ > 12e-3                    # 32 ms: it must not
     # going first between two commands, it waits for the one in progress, then its own
     worst = update + predict
-    assert worst / CLOCK_HZ < 0.55e-3                 # 50,782 clocks, 0.51 ms
+    assert worst / CLOCK_HZ < 0.55e-3                 # 51,582 clocks, 0.52 ms
 
 
 def test_bad_settings_are_named_and_the_default_elaborates():

@@ -182,12 +182,12 @@ def test_core_on_a_balance_trace_to_max_fields_and_refusals():
 
 def test_latency_figures():
     """The latency string and the worst case at 32 fields all taking part (docs/balance.md):
-    a prediction 5,262 clocks, an update 45,520."""
+    a prediction 5,262 clocks, an update 46,320."""
     core = default_core()
     assert core.latency.startswith("predict: 23 + 55 F + 108 A + 23 clocks")
-    assert "1258 A + (F - A) + 2 clocks, + 1332 when it makes a field" in core.latency
+    assert "1283 A + (F - A) + 2 clocks, + 1357 when it makes a field" in core.latency
     assert core.answer_clocks(32, 32) == 5262
-    assert core.command_clocks(True, 32, 32) == 45520
+    assert core.command_clocks(True, 32, 32) == 46320
 
 
 def test_verilog_on_icarus_and_verilator_at_the_same_clocks():

@@ -86,9 +86,9 @@ class Lwpr(wiring.Component):
     def routine_clocks(self, name: str) -> int:
         """Clocks from a routine's call to its ``done``: its instructions, the pipeline's
         depth (STORE_STAGE and the ROM's registered word) and the call's clock, plus every
-        division's and root's latency (the pipeline is held for them)."""
+        division's and root's latency and a clock (the pipeline is held for them)."""
         code = self._prog.routines[name]
-        units = sum(self._unit_latency[i.unit if i.op == Op.DIV else None]
+        units = sum(self._unit_latency[i.unit if i.op == Op.DIV else None] + 1
                     for i in code if i.op in (Op.DIV, Op.SQRT))
         return len(code) + STORE_STAGE + 2 + units
 

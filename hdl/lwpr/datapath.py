@@ -9,7 +9,8 @@ clocks, every level registered; the table's words registered in 4); 7 the exact
 accumulator, a store's rounding constant added to it; 8 the store's shift; 9 its
 saturation and the write, the divisions and the square root.  Every path starts at a
 register or a block RAM's output and crosses at most one wide carry chain or one product.
-A division or a root holds the whole pipeline in stage 9 until its unit answers.  The
+A division or a root holds the whole pipeline in stage 9 until its unit answers, and a
+clock more (the hold is a register).  The
 program keeps a value's readers ``STORE_DISTANCE`` (9) instructions behind its store
 (:mod:`.program`), so the pipeline has no interlocks.
 """
@@ -315,11 +316,19 @@ class Datapath(wiring.Component):
         stored = Signal(signed(dw))
         m.d.comb += stored.eq(Mux(over, rail_hi, Mux(under, rail_lo, shifted[:dw].as_signed())))
 
+        # The freeze is a register (it enables every pipeline register and block RAM):
+        # set as a division or root enters stage 9, cleared the clock its unit answers,
+        # the pipeline moving on the clock after (one clock more a unit operation).
         issued = Signal()
         unit_done = Signal()
         unit_q = Signal(signed(dw))
-        is_div = ir.op == Op.DIV
-        is_sqrt = ir.op == Op.SQRT
+        waiting = Signal()
+        with m.If(s.run):
+            m.d.sync += waiting.eq((ir8.op == Op.DIV) | (ir8.op == Op.SQRT))
+        with m.Elif(unit_done):
+            m.d.sync += waiting.eq(0)
+        is_div = waiting & (ir.op == Op.DIV)
+        is_sqrt = waiting & (ir.op == Op.SQRT)
         for unit, div in s.divs.items():
             sel = is_div & (ir.unit == unit)
             m.d.comb += [div.i.valid.eq(sel & ~issued), div.i.payload.num.eq(s.div_a),
@@ -331,8 +340,7 @@ class Datapath(wiring.Component):
                      root.i.payload.x.eq(shifted[:SQRT_WIDTH]), root.o.ready.eq(1)]
         with m.If(is_sqrt & root.o.valid):
             m.d.comb += [unit_done.eq(1), unit_q.eq(root.o.payload.r)]
-        m.d.comb += [s.freeze.eq((is_div | is_sqrt) & ~unit_done),
-                     self.done.eq(ir.op == Op.END)]
+        m.d.comb += [s.freeze.eq(waiting), self.done.eq(ir.op == Op.END)]
         with m.If((is_div | is_sqrt) & ~issued):
             m.d.sync += issued.eq(1)
         with m.If(unit_done):
