@@ -106,7 +106,7 @@ learns in at most 16.2 ms, well inside the next step.  The LWPR core (``hdl/lwpr
 one command at a time, so a query that arrives mid-update waits for that update (at most
 0.41 ms); the balance core (``hdl/balance``) puts a waiting query before its next LWPR
 command, so the activation query waits at most one prediction and one update (43,886
-clocks of this plan, 0.44 ms of the 12 ms budget; 50,782 of the core's own, 0.51 ms at
+clocks of this plan, 0.44 ms of the 12 ms budget; 51,582 of the core's own, 0.52 ms at
 100 MHz: ``Lwpr.command_clocks``).  The measured number of fields taking part on the
 balance data, and the cores' own clocks, are in docs/balance.md.
 """

@@ -8,8 +8,8 @@ commands to the LWPR core (:class:`gaitcore.hdl.lwpr.Lwpr`, instantiated): at a 
 the prediction at every stored state (the targets ``sat(B(x_i) + eta G)``, from the map
 before the step's first update), then an update per state.  Between any two of these
 commands a waiting query goes first, so a query waits at most for the LWPR command in
-progress (one update: 45,520 clocks at 32 fields all taking part) and its own prediction
-(5,262: 0.51 ms at 100 MHz in all), never for the rest of the step's learning.
+progress (one update: 46,320 clocks at 32 fields all taking part) and its own prediction
+(5,262: 0.52 ms at 100 MHz in all), never for the rest of the step's learning.
 """
 
 from __future__ import annotations
