@@ -346,6 +346,13 @@ class Datapath(wiring.Component):
         with m.If(unit_done):
             m.d.sync += issued.eq(0)
 
+        # A unit's answer is written from a register on the clock after (the pipeline's
+        # hold lasts that clock): no path from the units' valid to the memories' enables.
+        unit_wr = Signal()
+        unit_word = Signal(signed(dw))
+        m.d.sync += unit_wr.eq(unit_done)
+        with m.If(unit_done):
+            m.d.sync += unit_word.eq(unit_q)
         write = Signal()
         value = Signal(signed(dw))
         with m.Switch(ir.op):
@@ -354,7 +361,7 @@ class Datapath(wiring.Component):
                 with m.If(ir.cap):
                     m.d.sync += self.w.eq(stored)
             with m.Case(Op.DIV, Op.SQRT):
-                m.d.comb += [write.eq(unit_done), value.eq(unit_q)]
+                m.d.comb += [write.eq(unit_wr), value.eq(unit_word)]
         m.d.comb += [
             s.f_wr.addr.eq(self._field_addr(s, ir.d_slot)), s.f_wr.data.eq(value),
             s.f_wr.en.eq(write & (ir.d_region == Region.FIELD)),
