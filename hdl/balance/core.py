@@ -8,8 +8,8 @@ commands to the LWPR core (:class:`gaitcore.hdl.lwpr.Lwpr`, instantiated): at a 
 the prediction at every stored state (the targets ``sat(B(x_i) + eta G)``, from the map
 before the step's first update), then an update per state.  Between any two of these
 commands a waiting query goes first, so a query waits at most for the LWPR command in
-progress (one update: 38,665 clocks at 32 fields all taking part) and its own prediction,
-never for the rest of the step's learning.
+progress (one update: 46,320 clocks at 32 fields all taking part) and its own prediction
+(5,262: 0.52 ms at 100 MHz in all), never for the rest of the step's learning.
 """
 
 from __future__ import annotations
@@ -103,7 +103,7 @@ class Balance(wiring.Component):
     def latency(self) -> str:
         """The clocks in words (docs/balance.md): they depend on the map."""
         return ("query: the LWPR command in progress (at most one update), then the LWPR "
-                "core's prediction plus 4 clocks; step end: 5 clocks for the gradient, then "
+                "core's prediction plus 4 clocks; step end: 10 clocks for the gradient, then "
                 "per stored state one LWPR prediction and one update, plus 3 clocks each")
 
     @property
