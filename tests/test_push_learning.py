@@ -200,3 +200,14 @@ def test_a_push_that_never_arrived_is_not_counted_absorbed():
             {**base, "second_push_fell": True, "impulse_second_ns": 1.5}]
     s = summarise(rows, 14.0)
     assert s["second_absorbed_after_first_fell"] == 1 and s["pushes_missed"] == 1
+
+
+def test_a_fall_before_the_first_push_touched_is_not_a_felling_push():
+    from gaitcore.cosim.experiments.push_recovery.protocol import summarise
+
+    base = {"first_push_fell": True, "impulse_first_ns": 1.6, "fall_times_s": [14.3],
+            "return_to_zero_s": None, "second_push_fell": False, "impulse_second_ns": 1.5}
+    rows = [base, {**base, "impulse_first_ns": 0.0}]
+    s = summarise(rows, 14.0)
+    assert s["first_push_fell"] == 1 and s["first_push_window_falls_unpushed"] == 1
+    assert s["second_absorbed_after_first_fell"] == 1

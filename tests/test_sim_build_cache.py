@@ -55,3 +55,28 @@ def test_clocked_top_wraps_the_core(tmp_path):
     assert f"always #{simulators.CLOCK_NS / 2:g} clk = ~clk;" in wrapper
     for port in ("step", "count", "rst"):
         assert f".{port}({port})" in wrapper
+
+
+def test_verilator_compiles_under_ccache_when_there(monkeypatch):
+    # The Makefile's OBJCACHE hook: set inside the build environment when ccache is on the
+    # PATH, kept when the user set one, off with GAITCORE_CCACHE=0, and restored after.
+    monkeypatch.delenv("OBJCACHE", raising=False)
+    monkeypatch.delenv("GAITCORE_CCACHE", raising=False)
+    monkeypatch.setattr(simulators.shutil, "which",
+                        lambda name: "/usr/bin/ccache" if name == "ccache" else None)
+    with simulators.verilator_make_env():
+        assert os.environ["OBJCACHE"] == "ccache"
+        assert "CFG_CXXFLAGS_PCH_I=-include" in os.environ["MAKEFLAGS"]
+    assert "OBJCACHE" not in os.environ
+    monkeypatch.setenv("GAITCORE_CCACHE", "0")
+    with simulators.verilator_make_env():
+        assert "OBJCACHE" not in os.environ
+    monkeypatch.delenv("GAITCORE_CCACHE")
+    monkeypatch.setenv("OBJCACHE", "sccache")
+    with simulators.verilator_make_env():
+        assert os.environ["OBJCACHE"] == "sccache"
+    assert os.environ["OBJCACHE"] == "sccache"
+    monkeypatch.delenv("OBJCACHE")
+    monkeypatch.setattr(simulators.shutil, "which", lambda name: None)
+    with simulators.verilator_make_env():
+        assert "OBJCACHE" not in os.environ

@@ -39,7 +39,9 @@ def run_row(run: BalanceRun) -> dict:
 def summarise(rows: list[dict], first_push: float) -> dict:
     """The protocol's figures: how often the second push was absorbed where the first one
     felled the robot (the paper's outcome), and the pushes' impulses."""
-    felled = [r for r in rows if r["first_push_fell"]]
+    # A fall inside the first push's window whose push never touched the robot (it fell
+    # unpushed as the sphere swung in) is not a push that felled it.
+    felled = [r for r in rows if r["first_push_fell"] and (r["impulse_first_ns"] or 0) > 0]
     # A push that never arrived (the robot had fallen and been set back; the swing is
     # ended then) is not absorbed.
     absorbed = [r for r in felled if r["second_push_fell"] is False
@@ -49,6 +51,8 @@ def summarise(rows: list[dict], first_push: float) -> dict:
     rz = [r["return_to_zero_s"] for r in rows if r["return_to_zero_s"] is not None]
     return {"runs": len(rows),
             "first_push_fell": len(felled),
+            "first_push_window_falls_unpushed": sum(
+                1 for r in rows if r["first_push_fell"] and not (r["impulse_first_ns"] or 0) > 0),
             "second_push_fell": sum(1 for r in rows if r["second_push_fell"]),
             "pushes_missed": sum(1 for r in rows for k in ("impulse_first_ns",
                                  "impulse_second_ns") if r[k] is not None and r[k] <= 0),
