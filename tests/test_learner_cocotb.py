@@ -50,8 +50,10 @@ def check(cfg, ops, name, simulator, arch="pipelined"):
 
 
 @pytest.mark.parametrize("simulator,n_per,arch", [
-    ("icarus", 500, "pipelined"), ("verilator", 10_000, "pipelined"),
-    ("verilator", 1500, "sequential")])
+    ("icarus", 500, "pipelined"), ("verilator", 2000, "pipelined"),
+    ("verilator", 1500, "sequential"),
+    # The long one (40,000 experiences through cocotb, minutes): make test-slow.
+    pytest.param("verilator", 10_000, "pipelined", marks=pytest.mark.slow)])
 def test_bit_exact_all_algorithms(simulator, n_per, arch):
     out = check(SMALL, all_algorithms(SMALL, n_per, seed=11), f"mixed_{n_per}", simulator,
                 arch)
