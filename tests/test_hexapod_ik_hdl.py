@@ -117,14 +117,8 @@ def test_amaranth_sweep():
     run_amaranth(stream_case(codes, "hexik_sweep"), seed=10, in_stall=0.05, out_stall=0.2)
 
 
-@pytest.mark.parametrize("width", [5, 17, 24, 29, 34])
-def test_multiplier_products(width):
-    dut = TiledMultiplier(width)
-    rng = random.Random(width)
-    top = (1 << width) - 1
-    pairs = [(top, top), (0, top), (top, 1), (1 << (width - 1), top)]
-    pairs += [(rng.getrandbits(width), rng.getrandbits(width)) for _ in range(60)]
-
+def check_products(dut, pairs):
+    """One pair a clock into ``dut``; each product ``latency`` clocks later equals a * b."""
     async def bench(ctx):
         seen = []
         for k in range(len(pairs) + dut.latency):
@@ -140,6 +134,17 @@ def test_multiplier_products(width):
     sim.add_clock(1e-8)
     sim.add_testbench(bench)
     sim.run()
+
+
+@pytest.mark.parametrize("width", [5, 17, 24, 29, 34])
+def test_multiplier_products(width):
+    dut = TiledMultiplier(width)
+    rng = random.Random(width)
+    top = (1 << width) - 1
+    pairs = [(top, top), (0, top), (top, 1), (1 << (width - 1), top)]
+    pairs += [(rng.getrandbits(width), rng.getrandbits(width)) for _ in range(60)]
+
+    check_products(dut, pairs)
 
 
 @pytest.mark.parametrize("width", [2, 18, 19, 35, 36, 42, 52])
@@ -151,21 +156,7 @@ def test_signed_multiplier_products(width):
     pairs = [(lo, lo), (lo, hi), (hi, hi), (0, lo), (-1, lo), (-1, -1), (hi, -1)]
     pairs += [(rng.randint(lo, hi), rng.randint(lo, hi)) for _ in range(60)]
 
-    async def bench(ctx):
-        seen = []
-        for k in range(len(pairs) + dut.latency):
-            a, b = pairs[k] if k < len(pairs) else (0, 0)
-            ctx.set(dut.a, a)
-            ctx.set(dut.b, b)
-            await ctx.tick()
-            if k + 1 >= dut.latency:
-                seen.append(ctx.get(dut.p))
-        assert seen[:len(pairs)] == [a * b for a, b in pairs]
-
-    sim = Simulator(dut)
-    sim.add_clock(1e-8)
-    sim.add_testbench(bench)
-    sim.run()
+    check_products(dut, pairs)
     with pytest.raises(ValueError, match=r"width must be in \[2, 52\] \(signed\)"):
         TiledMultiplier(53, signed=True)
 
