@@ -8,7 +8,10 @@ cocotb test, which runs inside the simulator's process, can find it.  A job modu
 * ``controller_config(job) -> ControllerConfig``: the controller it runs, and
 * ``async run(port, job) -> dict``: the job itself, on any port
   (:mod:`gaitcore.cosim.loop.ports`), returning its result
-  (:mod:`gaitcore.cosim.loop.results`).
+  (:mod:`gaitcore.cosim.loop.results`);
+* or, for a job on a core of its own (:mod:`gaitcore.cosim.loop.cores`): ``CORE_NAME``,
+  ``core(job)``, ``port(bus, job)`` and ``model_port(backend, job)`` (its ``float`` and
+  ``fixed`` models) in place of ``controller_config``.
 
 :func:`run_backend` runs it on a model (synchronously), in the Amaranth simulator, on the
 Verilog compiled by Verilator and called from this process
@@ -19,19 +22,13 @@ coroutine runs inside the cocotb test.
 
 from __future__ import annotations
 
-import importlib
-
 from gaitcore.cosim.loop.cocotb_run import run_job
-from gaitcore.cosim.loop.hardware import run_in_amaranth
+from gaitcore.cosim.loop.cores import job_core, job_module, job_port
+from gaitcore.cosim.loop.hardware import run_core_in_amaranth
 from gaitcore.cosim.loop.ports import BACKENDS, MODEL_BACKENDS, ModelPort, run_sync
 from gaitcore.cosim.loop.verilated_run import HARNESSES, run_verilated
 
 __all__ = ["run_backend", "job_module"]
-
-
-def job_module(job: dict):
-    """The job module that ``job["module"]`` names."""
-    return importlib.import_module(job["module"])
 
 
 def run_backend(backend: str, job: dict) -> dict:
@@ -39,12 +36,14 @@ def run_backend(backend: str, job: dict) -> dict:
     if backend not in BACKENDS:
         raise ValueError(f"--backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     module = job_module(job)
-    config = module.controller_config(job)
     if backend in MODEL_BACKENDS:
-        return run_sync(module.run(ModelPort(backend, config), job))
+        if hasattr(module, "model_port"):
+            return run_sync(module.run(module.model_port(backend, job), job))
+        return run_sync(module.run(ModelPort(backend, module.controller_config(job)), job))
     if backend == "amaranth":
-        return run_in_amaranth(config, lambda port: module.run(port, job),
-                               ik_arch=job.get("ik_arch", "pipelined"), configure=False)
+        return run_core_in_amaranth(job_core(module, job),
+                                    lambda bus: job_port(module, bus, job),
+                                    lambda port: module.run(port, job))
     harness = job.get("harness", "verilated" if backend == "verilator" else "cocotb")
     if backend == "verilator" and harness not in HARNESSES:
         raise ValueError(f"harness must be one of {', '.join(HARNESSES)}, got {harness!r}")

@@ -16,10 +16,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from gaitcore.cosim.loop.cores import core_name, job_core, job_module
 from gaitcore.cosim.loop.progress import with_progress
 from gaitcore.cosim.loop.results import load_result
 from gaitcore.cosim.verify import simulators
-from gaitcore.hdl.controller import Controller
 
 __all__ = ["run_job", "build_controller", "JOB_ENV", "VERILATOR_ARGS"]
 
@@ -29,13 +29,21 @@ JOB_ENV = "GAITCORE_HIL_JOB"
 VERILATOR_ARGS = ("-O3",)
 
 
+def _folder(simulator: str, job: dict, folder: Path | None) -> Path:
+    name = core_name(job_module(job)) if "module" in job else "controller"
+    return Path(folder or simulators.build_root() / name / simulator)
+
+
 def build_controller(simulator: str, job: dict, folder: Path | None = None):
-    """Convert and build the controller a job runs (cached: an unchanged Verilog is not
-    built again); return the :class:`gaitcore.cosim.verify.simulators.Build`."""
-    folder = Path(folder or simulators.build_root() / "controller" / simulator)
+    """Convert and build the core a job runs (the straight walk's controller unless the
+    job's module names its own, :mod:`gaitcore.cosim.loop.cores`; cached: an unchanged
+    Verilog is not built again); return the :class:`gaitcore.cosim.verify.simulators.
+    Build`."""
+    folder = _folder(simulator, job, folder)
     folder.mkdir(parents=True, exist_ok=True)
-    return simulators.build(Controller(ik_arch=job.get("ik_arch", "pipelined")),
-                            simulator, folder, verilator_args=VERILATOR_ARGS,
+    core = (job_core(job_module(job), job) if "module" in job
+            else job_core(None, job))
+    return simulators.build(core, simulator, folder, verilator_args=VERILATOR_ARGS,
                             ports_only=True, own_clock=bool(job.get("own_clock", True)))
 
 
@@ -45,7 +53,7 @@ def run_job(simulator: str, job: dict, folder: Path | None = None) -> dict:
         simulators.require(simulator)
     except ValueError as exc:
         raise ValueError(f"--backend: {exc}") from None
-    folder = Path(folder or simulators.build_root() / "controller" / simulator)
+    folder = _folder(simulator, job, folder)
     folder.mkdir(parents=True, exist_ok=True)
     with simulators.folder_lock(folder):
         own_clock = bool(job.get("own_clock", True))

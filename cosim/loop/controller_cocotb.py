@@ -14,18 +14,17 @@ import time
 import traceback
 
 import cocotb
+from amaranth.lib import wiring
 from cocotb.clock import Clock
 from cocotb.triggers import RisingEdge
 from cocotb.utils import get_sim_time
 
-from gaitcore.cosim.loop.backends import job_module
 from gaitcore.cosim.loop.cocotb_bus import CocotbBus
 from gaitcore.cosim.loop.cocotb_run import JOB_ENV
-from gaitcore.cosim.loop.hardware import HardwarePort
+from gaitcore.cosim.loop.cores import job_core, job_module, job_port
 from gaitcore.cosim.loop.results import save_result
 from gaitcore.cosim.rtl.verilog import stream_members
 from gaitcore.cosim.verify.simulators import CLOCK_NS, RESET_CYCLES
-from gaitcore.hdl.controller import Controller
 
 
 def exit_when_orphaned(poll_s: float = 0.5) -> None:
@@ -49,9 +48,12 @@ async def closed_loop(dut):
     if not job.get("own_clock"):
         # Otherwise the toplevel runs its own clock (simulators.clocked_top).
         Clock(dut.clk, CLOCK_NS, unit="ns", impl="gpi").start()
-    component = Controller(ik_arch=job.get("ik_arch", "pipelined"))
-    for name in ("start", "clear"):
-        getattr(dut, name).value = 0
+    component = job_core(module, job)
+    streams = stream_members(component)
+    for name, member in component.signature.members.items():
+        # The strobes and host-held inputs start low (the port sets what it holds).
+        if member.is_port and member.flow == wiring.In and name not in streams:
+            getattr(dut, name).value = 0
     for name, role in stream_members(component).items():
         getattr(dut, f"{name}__{'valid' if role == 'sink' else 'ready'}").value = 0
     dut.rst.value = 1
@@ -60,7 +62,7 @@ async def closed_loop(dut):
     dut.rst.value = 0
     await RisingEdge(dut.clk)
     bus = CocotbBus(dut, component)
-    port = HardwarePort(bus, module.controller_config(job))
+    port = job_port(module, bus, job)
     t0 = get_sim_time("ns")
     try:
         result = await module.run(port, job)

@@ -21,7 +21,7 @@ from gaitcore.golden.learner import PARAM_FMT, Q_FMT, Kind
 from gaitcore.hdl.controller import Controller
 from gaitcore.hdl.learner import Reg
 
-__all__ = ["HardwarePort", "AmaranthBus", "run_in_amaranth"]
+__all__ = ["HardwarePort", "AmaranthBus", "run_in_amaranth", "run_core_in_amaranth"]
 
 # Clocks the learner's clear may take: one table word each (the sequential learner has one
 # value per word), with room to spare.
@@ -169,12 +169,11 @@ def _plain(value):
     return int(value)
 
 
-def run_in_amaranth(config: ControllerConfig, body, *, ik_arch: str = "pipelined",
-                    vcd: str | None = None, configure: bool = True):
-    """Elaborate the controller, configure it (unless ``body`` does), and run
-    ``await body(port)`` in the Amaranth simulator; return its result."""
-    dut = Controller(ik_arch=ik_arch, learner_config=config.learner_config,
-                     ik_config=config.ik)
+def run_core_in_amaranth(dut, make_port, body, *, vcd: str | None = None,
+                         configure: bool = False):
+    """Run ``await body(port)`` in the Amaranth simulator on the core ``dut``, the port
+    ``make_port(bus)`` over an :class:`AmaranthBus` (configured first if ``configure``);
+    return its result."""
     top = Module()
     top.submodules.dut = dut
     cycle = Signal(48, name="cycle")
@@ -182,10 +181,20 @@ def run_in_amaranth(config: ControllerConfig, body, *, ik_arch: str = "pipelined
     out = {}
 
     async def testbench(ctx):
-        port = HardwarePort(AmaranthBus(ctx, dut, cycle), config)
+        port = make_port(AmaranthBus(ctx, dut, cycle))
         if configure:
             await port.configure()
         out["result"] = await body(port)
 
     simulate(top, testbench, vcd=vcd or None)
     return out["result"]
+
+
+def run_in_amaranth(config: ControllerConfig, body, *, ik_arch: str = "pipelined",
+                    vcd: str | None = None, configure: bool = True):
+    """Elaborate the controller, configure it (unless ``body`` does), and run
+    ``await body(port)`` in the Amaranth simulator; return its result."""
+    dut = Controller(ik_arch=ik_arch, learner_config=config.learner_config,
+                     ik_config=config.ik)
+    return run_core_in_amaranth(dut, lambda bus: HardwarePort(bus, config), body, vcd=vcd,
+                                configure=configure)

@@ -14,14 +14,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from gaitcore.cosim.loop.hardware import HardwarePort
+from gaitcore.cosim.loop.cores import core_name, job_core, job_module, job_port
 from gaitcore.cosim.loop.ports import run_sync
 from gaitcore.cosim.loop.progress import with_progress
 from gaitcore.cosim.rtl.verilog import stream_members
 from gaitcore.cosim.verify import simulators
 from gaitcore.cosim.verify.payload import PayloadCodec, as_index_dicts, as_lists
 from gaitcore.cosim.verify.verilated import Library, VerilatedCore, build_library
-from gaitcore.hdl.controller import Controller
 
 __all__ = ["VerilatedBus", "run_verilated", "build_verilated", "HARNESSES"]
 
@@ -73,18 +72,24 @@ class VerilatedBus:
         self.wakeups += 1
 
 
-def _folder(folder: Path | None) -> Path:
-    return Path(folder or simulators.build_root() / "controller" / "verilated")
+def _module(job: dict):
+    return job_module(job) if "module" in job else None
 
 
-def build_verilated(job: dict, folder: Path | None = None,
-                    component: Controller | None = None) -> Library:
-    """Convert and build the controller a job runs (``component``, else a new one;
-    cached); return the library."""
-    folder = _folder(folder)
+def _folder(folder: Path | None, module=None) -> Path:
+    name = core_name(module) if module is not None else "controller"
+    return Path(folder or simulators.build_root() / name / "verilated")
+
+
+def build_verilated(job: dict, folder: Path | None = None, component=None) -> Library:
+    """Convert and build the core a job runs (``component``, else a new one: the straight
+    walk's controller unless the job's module names its own; cached); return the
+    library."""
+    module = _module(job)
+    folder = _folder(folder, module)
     folder.mkdir(parents=True, exist_ok=True)
     if component is None:
-        component = Controller(ik_arch=job.get("ik_arch", "pipelined"))
+        component = job_core(module, job)
     with simulators.folder_lock(folder):
         return build_library(component, folder, what="closed loop: ")
 
@@ -97,8 +102,8 @@ def run_verilated(job: dict, module, folder: Path | None = None) -> dict:
         simulators.require("verilator")
     except ValueError as exc:
         raise ValueError(f"--backend: {exc}") from None
-    folder = _folder(folder)
-    component = Controller(ik_arch=job.get("ik_arch", "pipelined"))
+    folder = _folder(folder, module)
+    component = job_core(module, job)
     library = build_verilated(job, folder, component)
     progress = None
     if job.get("show_progress", True):
@@ -111,7 +116,7 @@ def run_verilated(job: dict, module, folder: Path | None = None) -> dict:
         with VerilatedCore(library) as core:
             core.reset(simulators.RESET_CYCLES)
             bus = VerilatedBus(core, component)
-            port = HardwarePort(bus, module.controller_config(job))
+            port = job_port(module, bus, job)
             t0 = core.now()
             result = run_sync(module.run(port, job))
             out["result"] = dict(result, sim_clocks=core.now() - t0, wakeups=bus.wakeups)

@@ -4,12 +4,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shlex
 import sys
 from pathlib import Path
 
 from gaitcore.cosim.experiments.push_recovery.figures import fig7, fig8
+from gaitcore.cosim.loop.ports import BACKENDS, HARDWARE_BACKENDS
 from gaitcore.cosim.experiments.push_recovery.loop import LoopConfig
 from gaitcore.cosim.experiments.push_recovery.protocol import protocol
 from gaitcore.cosim.experiments.push_recovery.report import write_report
@@ -48,10 +50,12 @@ def configure(parser) -> None:
     parser.add_argument("--period", type=float, default=D.period,
                         help="the in-place gait's step period, s, [0.2, 0.6] (default "
                              "paper 000's 0.44)")
-    parser.add_argument("--backend", choices=("float", "fixed"), default=D.backend,
-                        help="the controller: the float models or the bit-true one (the "
-                             f"hardware's codes; no --g-floor, --recent-s) (default "
-                             f"{D.backend})")
+    parser.add_argument("--backend", choices=BACKENDS, default=D.backend,
+                        help="the controller: the float models, the bit-true one (the "
+                             "hardware's codes; no --g-floor, --recent-s), or the push "
+                             "controller's core on the Amaranth simulator, Icarus or "
+                             "Verilator, every tick checked against the bit-true model "
+                             f"(default {D.backend})")
     parser.add_argument("--untrained", action="store_true",
                         help="B_p stays 0 (no learning): how often each push fells the "
                              "robot (default off)")
@@ -93,8 +97,14 @@ def run(args) -> int:
                   "pushes_to_learn", "return_to_zero_s"):
             result[k] = result["sweep"][k]
     if not args.no_video:
-        result["video"] = film_push(out / "push.mp4", config, 0,
+        # The film's frames are drawn in this process: a hardware backend's run is filmed
+        # on the bit-true model, which its every tick equals (``equal_bittrue``).
+        film = (dataclasses.replace(config, backend="fixed")
+                if config.backend in HARDWARE_BACKENDS else config)
+        result["video"] = film_push(out / "push.mp4", film, 0,
                                     push=len(config.push_times) - 1)
+        result["video_backend"] = film.backend
+    result["equal_bittrue"] = summary["equal_bittrue"]
     atomic_write_json(out / "push.json", result)
     if args.json:
         atomic_write_json(args.json, result)

@@ -35,6 +35,7 @@ import numpy as np
 from gaitcore.golden.balance import BalanceParams
 from gaitcore.golden.checks import check_range
 from gaitcore.golden.lwpr import LwprConfig
+from gaitcore.cosim.loop.ports import HARDWARE_BACKENDS, run_sync
 from gaitcore.golden.push_controller import CONTROLLERS, PushSettings
 from gaitcore.sim.humanoid.instances import default_instance
 from gaitcore.sim.humanoid.robot import add_floor, build_robot_mjcf
@@ -45,7 +46,8 @@ from gaitcore.sim.push import PAPER_PENDULUM, Pendulum, add_pendulum
 from .scene import back_point
 
 __all__ = ["LoopConfig", "Pusher", "BalanceRun", "StepRecord", "run_balance",
-           "IN_PLACE_GAIT", "robot_mass"]
+           "run_balance_async", "ModelPort", "make_controller", "feet_lead", "IN_PLACE_GAIT",
+           "robot_mass"]
 
 #: Where the pendulum's anchor waits between pushes (world, m).
 PARK = (-5.0, 0.0, 2.0)
@@ -96,9 +98,14 @@ class LoopConfig:
         The in-place gait's step period T, s, [0.2, 0.6]; None: paper 000's (0.44 s).  An
         experiment-level setting: a shorter step lands the step after a hit sooner
         (docs/push-recovery.md, the feasibility search).
-    backend : {"float", "fixed"}
-        The controller model (:mod:`gaitcore.golden.push_controller`): float, or bit-true
-        (the hardware's codes; g_floor and recent_s unset).
+    capacity : int
+        States the balance core stores a step, [1, 1024] (the bit-true model and the core;
+        default 64, balance_bittrue.py says why): a step longer than that learns its first
+        ``capacity`` states.  The float model keeps every state (only 64 is allowed there).
+    backend : {"float", "fixed", "amaranth", "icarus", "verilator"}
+        The controller: a model (:mod:`gaitcore.golden.push_controller`), float or bit-true
+        (the hardware's codes; g_floor and recent_s unset), or the push controller's core
+        in a simulator, every tick checked against the bit-true model (:mod:`.jobs`).
     """
     duration: float = 30.0
     push_times: tuple[float, ...] = (14.0, 24.0)
@@ -116,11 +123,20 @@ class LoopConfig:
     g_floor: float = 0.0
     recent_s: float | None = None
     period: float | None = None
+    capacity: int = 64
     backend: str = "float"
 
     def __post_init__(self):
-        if self.backend not in CONTROLLERS:
-            raise ValueError(f"backend must be one of {', '.join(CONTROLLERS)}, "
+        if isinstance(self.capacity, bool) or not isinstance(self.capacity, int) \
+                or not 1 <= self.capacity <= 1024:
+            raise ValueError(f"capacity must be an integer in [1, 1024], got "
+                             f"{self.capacity!r}")
+        if self.backend == "float" and self.capacity != 64:
+            raise ValueError("capacity is the balance core's store: the float model keeps "
+                             "every state (capacity 64 only)")
+        if self.backend not in (*CONTROLLERS, *HARDWARE_BACKENDS):
+            raise ValueError(f"backend must be one of "
+                             f"{', '.join((*CONTROLLERS, *HARDWARE_BACKENDS))}, "
                              f"got {self.backend!r}")
         if self.recent_s is not None:
             check_range("recent_s", self.recent_s, 0.0, 1.0, lo_open=True, unit="s")
@@ -279,6 +295,8 @@ class BalanceRun:
     impulses: list = field(default_factory=list)   # per push: (x, y, z) N s on the robot
     maps: list = field(default_factory=list)       # (step index, map copy) after each step
     robot_mass: float = 0.0
+    n_fields: int = 0                              # the map's fields at the end
+    equal_bittrue: bool | None = None              # hardware: every cmd the model's
 
     def push_fell(self, k: int, window: float = 3.0) -> bool:
         """A fall within ``window`` s after push ``k``'s hit."""
@@ -328,8 +346,37 @@ def make_controller(config: LoopConfig, learner=None):
     gp = config.gait()
     settings = PushSettings(gp, config.lwpr(), config.balance(),
                             config.max_stride_frac * gp.max_stride, learn=config.learn,
-                            learn_falling_step=config.learn_falling_step)
+                            learn_falling_step=config.learn_falling_step,
+                            capacity=config.capacity)
     return CONTROLLERS[config.backend](settings, learner)
+
+
+class ModelPort:
+    """A controller model (:mod:`gaitcore.golden.push_controller`) behind the awaitable
+    interface the loop drives, which a hardware port (:mod:`.jobs`) shares."""
+
+    def __init__(self, controller):
+        self.controller = controller
+        self.kind = controller.kind
+
+    @property
+    def map(self):
+        return self.controller.map
+
+    def imu_reading(self, imu, gyro_xyz, acc_xyz):
+        return self.controller.imu_reading(imu, gyro_xyz, acc_xyz)
+
+    def lead_reading(self, lead: float):
+        return self.controller.lead_reading(lead)
+
+    async def configure(self) -> None:
+        """A model is configured when made."""
+
+    async def reset(self) -> None:
+        self.controller.reset()
+
+    async def tick(self, imu_words, lead, fell: bool):
+        return self.controller.tick(imu_words, lead, fell)
 
 
 def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=None,
@@ -341,8 +388,28 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
     ``learner`` continues a :class:`~gaitcore.golden.balance.BalanceLearner` (float backend;
     default: a new one, B_p = 0); ``controller`` continues a controller of
     :func:`make_controller`.  ``on_tick(model, data, t)`` is called after every tick
-    (filming).
+    (filming).  A hardware ``config.backend`` runs the push controller's core in its
+    simulator (:func:`.jobs.run_on_hardware`; no ``learner``, ``controller`` or
+    ``on_tick`` there).
     """
+    if config.backend in HARDWARE_BACKENDS:
+        if learner is not None or controller is not None or on_tick is not None:
+            raise ValueError("learner, controller and on_tick are for the float and fixed "
+                             f"backends, not {config.backend}")
+        from .jobs import run_on_hardware
+        return run_on_hardware(config, seed, instance=instance)
+    ctl = controller or make_controller(config, learner)
+    run = run_sync(run_balance_async(config, seed, ModelPort(ctl), instance=instance,
+                                     on_tick=on_tick, keep_maps=keep_maps))
+    run.controller = ctl
+    run.learner = getattr(ctl, "learner", None) or ctl
+    return run
+
+
+async def run_balance_async(config: LoopConfig, seed: int, port, *, instance=None,
+                            on_tick=None, keep_maps: bool = True) -> BalanceRun:
+    """:func:`run_balance` on a port (:class:`ModelPort`, or a hardware port of
+    :mod:`.jobs`): the same loop, each controller tick awaited."""
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
     instance = instance or default_instance()
@@ -359,7 +426,7 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
     pusher = Pusher(model, pendulum, config.push_times, cycle_s=2 * gp.ticks_gait * gp.dt,
                     dt=gp.dt)
     imu = Imu(config.imu_noise, seed=seed)
-    ctl = controller or make_controller(config, learner)
+    ctl = port
     rng = np.random.default_rng(seed + 1_000_003)
     run = BalanceRun(config, seed, robot_mass=mass)
     impulses = [np.zeros(3) for _ in config.push_times]
@@ -378,7 +445,7 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
 
     n_ticks = round(config.duration / gp.dt)
     walker.reset()
-    ctl.reset()
+    await ctl.reset()
     step_open = None          # (t_start, stride) of the running step
     stride_now = 0.0
     tick = 0
@@ -389,7 +456,7 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
                                 walker.view.sensor(data, "imu_acc"))
         lead = ctl.lead_reading(feet_lead(model, data, walker))
         fell = walker.fallen()
-        cmd = ctl.tick(words, lead, fell)
+        cmd = await ctl.tick(words, lead, fell)
         if cmd.closed is not None:
             record(cmd.closed, t)
         if fell:
@@ -403,7 +470,7 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
                 tick += 1
             pusher.park(data)
             walker.reset()
-            ctl.reset()
+            await ctl.reset()
             stride_now = 0.0
             continue
         if cmd.closed is not None and keep_maps:
@@ -419,8 +486,7 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
     arr = np.array(rows)
     run.t, run.theta, run.rate, run.activation, run.query, run.theta_true = arr.T
     run.impulses = [tuple(float(v) for v in imp) for imp in impulses]
-    run.controller = ctl
-    run.learner = getattr(ctl, "learner", None) or ctl
+    run.n_fields = len(ctl.map.fields)
     run.aims = [tuple(float(v) for v in a) for a in pusher.aims]
     return run
 

@@ -32,8 +32,9 @@ def run_row(run: BalanceRun) -> dict:
             "return_to_zero_s": rz[-1], "return_to_zero_each_s": rz,
             "impulses_xyz_ns": [list(map(float, i)) for i in run.impulses],
             "falls": len(run.falls), "fall_times_s": [round(f, 2) for f in run.falls],
-            "fields": len(run.learner.map.fields),
-            "steps_learnt": sum(1 for s in run.steps if s.learnt)}
+            "fields": run.n_fields,
+            "steps_learnt": sum(1 for s in run.steps if s.learnt),
+            "equal_bittrue": run.equal_bittrue}
 
 
 def summarise(rows: list[dict], first_push: float) -> dict:
@@ -61,7 +62,11 @@ def summarise(rows: list[dict], first_push: float) -> dict:
                 1 for r in rows for f in r["fall_times_s"] if f < first_push),
             "impulse_ns": {"min": min(imps, default=None), "max": max(imps, default=None),
                            "mean": sum(imps) / len(imps) if imps else None},
-            "return_to_zero_s": {"n": len(rz), "mean": sum(rz) / len(rz) if rz else None}}
+            "return_to_zero_s": {"n": len(rz), "mean": sum(rz) / len(rz) if rz else None},
+            # Hardware backends: every tick's cmd equal to the bit-true model's, in every
+            # run (None on the models).
+            "equal_bittrue": (None if any(r.get("equal_bittrue") is None for r in rows)
+                              else all(r["equal_bittrue"] for r in rows))}
 
 
 def protocol(out: Path, seeds: int, config: LoopConfig, *, resume: bool = False,

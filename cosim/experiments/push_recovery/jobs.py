@@ -1,0 +1,189 @@
+"""The push-recovery loop with its controller in hardware: a closed-loop job of
+:mod:`gaitcore.cosim.loop.backends` on the push controller's core
+(:class:`gaitcore.hdl.push.PushController`).
+
+The loop is :func:`.loop.run_balance_async`, the same coroutine the models run; here its
+controller is :class:`PushPort`, which puts each tick's words (the IMU's, the feet's lead,
+fell) into the core's ``obs`` stream, takes its ``cmd``, and runs the bit-true model
+(:class:`~gaitcore.golden.push_controller.BitTruePushController`) on the same words beside
+it: every cmd word (the twelve goals, pitch, rate, ``b``, the stride, started, closed) is
+compared with the model's, and the robot walks on the core's goals.  The run's result says
+whether every one was equal (``equal_bittrue``), where the first difference was, and the
+clocks each tick took.  The balance core does not expose eq. 4's gradient: the steps'
+gradients come from the model (equal while every ``b`` is).
+
+A job is plain data: ``{"module": this module, "config": <LoopConfig as a dict>, "seed": s,
+"ik_arch": ...}``; :func:`run_on_hardware` runs one on a backend and gives back a
+:class:`~.loop.BalanceRun`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from gaitcore.cosim.loop.backends import run_backend
+from gaitcore.golden.controller import osc_image
+from gaitcore.golden.push_controller import BitTruePushController, PushCmd
+from gaitcore.sim.imu import ImuNoise
+
+from .loop import BalanceRun, LoopConfig, ModelPort, StepRecord, make_controller
+from .loop import run_balance_async
+
+__all__ = ["CORE_NAME", "job_of", "config_of", "core", "port", "model_port", "run",
+           "run_on_hardware", "PushPort"]
+
+#: Build folders: build/cosim/push_controller/<simulator>.
+CORE_NAME = "push_controller"
+#: The cmd words compared with the model's, besides the goals.
+WORDS = ("pitch", "rate", "b", "stride")
+
+
+def job_of(config: LoopConfig, seed: int, **extra) -> dict:
+    """The job running ``config`` (its backend aside) with ``seed``."""
+    cfg = dataclasses.asdict(config)
+    cfg["push_times"] = list(cfg["push_times"])
+    cfg["norm_in"] = list(cfg["norm_in"])
+    return {"module": __name__, "config": cfg, "seed": int(seed), **extra}
+
+
+def config_of(job: dict) -> LoopConfig:
+    cfg = dict(job["config"])
+    cfg["push_times"] = tuple(cfg["push_times"])
+    cfg["norm_in"] = tuple(cfg["norm_in"])
+    cfg["imu_noise"] = ImuNoise(**cfg["imu_noise"])
+    return LoopConfig(**cfg)
+
+
+def _settings(job: dict):
+    return make_controller(dataclasses.replace(config_of(job), backend="fixed")).settings
+
+
+def core(job: dict):
+    """The push controller's core for the job's settings."""
+    from gaitcore.hdl.push import PushController
+    s = _settings(job)
+    return PushController(s.lwpr, s.balance, capacity=s.capacity,
+                          tick_hz=s.gait.tick_rate, ik_arch=job.get("ik_arch", "iterative"))
+
+
+def port(bus, job: dict) -> PushPort:
+    return PushPort(bus, BitTruePushController(_settings(job)))
+
+
+def model_port(backend: str, job: dict) -> ModelPort:
+    return ModelPort(make_controller(dataclasses.replace(config_of(job), backend=backend)))
+
+
+class PushPort:
+    """The core behind the loop's controller interface (:class:`.loop.ModelPort`'s), each
+    cmd checked against ``shadow``, the bit-true model fed the same words."""
+
+    def __init__(self, bus, shadow: BitTruePushController):
+        self.bus, self.shadow = bus, shadow
+        self.kind = "hardware"
+        self.ticks = 0
+        self.mismatches = 0
+        self.first_mismatch: dict | None = None
+        #: Clocks from obs taken to cmd taken, per tick.
+        self.tick_cycles: list[int] = []
+
+    @property
+    def map(self):
+        return self.shadow.map
+
+    def imu_reading(self, imu, gyro_xyz, acc_xyz):
+        return self.shadow.imu_reading(imu, gyro_xyz, acc_xyz)
+
+    def lead_reading(self, lead: float):
+        return self.shadow.lead_reading(lead)
+
+    async def configure(self) -> None:
+        from gaitcore.hdl.push import settings_words
+        for name, value in settings_words(self.shadow.settings).items():
+            self.bus.set(name, value)
+        await self.bus.put("osc_cfg", osc_image(self.shadow.settings.gait))
+
+    async def reset(self) -> None:
+        """A walk starts (the ``start`` strobe; the model's ``reset()``)."""
+        self.shadow.reset()
+        await self.bus.pulse("start")
+
+    async def tick(self, imu_words, lead, fell: bool) -> PushCmd:
+        want = self.shadow.tick(imu_words, lead, fell)
+        gyro, ax, az = (int(v) for v in imu_words)
+        await self.bus.put("obs", {"gyro": gyro, "ax": ax, "az": az, "lead": int(lead),
+                                   "fell": int(bool(fell))})
+        taken = self.bus.now()
+        got = await self.bus.get("cmd")
+        self.tick_cycles.append(self.bus.now() - taken)
+        goals = np.array(list(got["goals"]), dtype=np.int64)
+        self._check(want, got, goals)
+        self.ticks += 1
+        # The robot walks on the core's goals; the floats the loop logs are the core's
+        # words (the model's where they are equal).
+        return want._replace(goals=None if fell else goals)
+
+    def _check(self, want: PushCmd, got: dict, goals) -> None:
+        diff = {}
+        if want.goals is not None and not np.array_equal(goals, want.goals):
+            diff["goals"] = (goals.tolist(), [int(v) for v in want.goals])
+        for key in WORDS:
+            if int(got[key]) != int(want.words[key]):
+                diff[key] = (int(got[key]), int(want.words[key]))
+        for key, ref in (("started", want.started), ("closed", want.closed is not None)):
+            if bool(got[key]) != bool(ref):
+                diff[key] = (bool(got[key]), bool(ref))
+        if diff:
+            self.mismatches += 1
+            if self.first_mismatch is None:
+                self.first_mismatch = {"tick": self.ticks, **{k: list(v) for k, v in
+                                                              diff.items()}}
+
+
+def _steps(run: BalanceRun) -> list[dict]:
+    return [{"index": s.index, "t_start": s.t_start, "t_end": s.t_end, "stride": s.stride,
+             "theta_end": s.theta_end, "step_size": s.step_size, "gradient": s.gradient,
+             "fallen": bool(s.fallen), "learnt": int(s.learnt)} for s in run.steps]
+
+
+async def run(port, job: dict) -> dict:
+    """The job on ``port`` (a model's or :class:`PushPort`): one run of the loop."""
+    await port.configure()
+    config = config_of(job)
+    result = await run_balance_async(config, int(job["seed"]), port, keep_maps=False)
+    out = {"t": result.t, "theta": result.theta, "theta_true": result.theta_true,
+           "rate": result.rate, "activation": result.activation, "query": result.query,
+           "steps": _steps(result), "falls": list(result.falls),
+           "impulses": [list(i) for i in result.impulses], "aims": list(result.aims),
+           "robot_mass": result.robot_mass, "n_fields": result.n_fields}
+    if isinstance(port, PushPort):
+        out.update(equal_bittrue=port.mismatches == 0 and port.ticks > 0,
+                   mismatches=port.mismatches, first_mismatch=port.first_mismatch,
+                   ticks=port.ticks, tick_cycles=np.array(port.tick_cycles, np.int64))
+    return out
+
+
+def run_on_hardware(config: LoopConfig, seed: int, *, instance=None,
+                    ik_arch: str = "iterative") -> BalanceRun:
+    """One run of the loop with the core on ``config.backend`` (amaranth, icarus,
+    verilator); the result as a :class:`~.loop.BalanceRun` (no maps), with
+    ``equal_bittrue`` and the core's ``tick_cycles``."""
+    if instance is not None:
+        raise ValueError("the hardware backends run the default robot")
+    res = run_backend(config.backend, job_of(config, seed, ik_arch=ik_arch))
+    run = BalanceRun(config, seed, robot_mass=float(res["robot_mass"]))
+    for key in ("t", "theta", "theta_true", "rate", "activation", "query"):
+        setattr(run, key, np.asarray(res[key], float))
+    run.steps = [StepRecord(d["index"], d["t_start"], d["t_end"], d["stride"],
+                            d["theta_end"], d["step_size"], d["gradient"], d["fallen"],
+                            d["learnt"], np.zeros((0, 3))) for d in res["steps"]]
+    run.falls = [float(f) for f in res["falls"]]
+    run.impulses = [tuple(float(v) for v in i) for i in res["impulses"]]
+    run.aims = [tuple(a) for a in res["aims"]]
+    run.n_fields = int(res["n_fields"])
+    run.equal_bittrue = bool(res["equal_bittrue"])
+    run.mismatches, run.first_mismatch = int(res["mismatches"]), res["first_mismatch"]
+    run.tick_cycles = np.asarray(res["tick_cycles"])
+    return run
