@@ -53,7 +53,8 @@ from typing import NamedTuple
 import numpy as np
 
 from gaitcore.golden.balance import BalanceLearner, BalanceParams, gradient
-from gaitcore.golden.balance_bittrue import GRAD, STEP_ERR, BalanceBitTrue, gradient_bittrue
+from gaitcore.golden.balance_bittrue import (GRAD, STEP_ERR, STORE_CAPACITY, BalanceBitTrue,
+                                             gradient_bittrue)
 from gaitcore.golden.controller import float_leg_goals, gait_to_ik_codes
 from gaitcore.golden.fixedpoint import round_shift
 from gaitcore.golden.gait import PHASES, FloatGait, GaitParams
@@ -108,6 +109,7 @@ class PushSettings:
     s_cmd: float = 0.0        # commanded step size, m (paper 002: walking in place)
     learn: bool = True        # False: B_p stays 0 (the untrained robot)
     learn_falling_step: bool = True   # the step a fall ends is learnt from (else dropped)
+    capacity: int = STORE_CAPACITY   # states the bit-true balance store keeps a step
 
 
 class StepEnd(NamedTuple):
@@ -289,7 +291,7 @@ class BitTruePushController(FloatPushController):
                              "does not have (the paper's rule only): leave them unset "
                              "for the bit-true controller")
         self.settings = settings
-        self.balance = BalanceBitTrue(settings.lwpr, b)
+        self.balance = BalanceBitTrue(settings.lwpr, b, capacity=settings.capacity)
         self.k = state_constants(settings.lwpr.norm_in)
         self.s_cmd_code = int(POS.to_int(settings.s_cmd))
         self.limit_code = int(POS.to_int(settings.limit))

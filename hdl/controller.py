@@ -41,19 +41,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from amaranth.hdl import Array, Const, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Array, Const, Module, Mux, Signal, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from gaitcore.golden.controller import (OBS_EVENT_BITS, OBS_STATE_BITS, OSC_MIN_TICKS_HALF,
-                                        YAW_TO_ANGLE, YAW_TO_ANGLE_FMT, ControllerError)
-from gaitcore.golden.gait_bittrue import PHI, POS, TICK_BITS, YAW
+from gaitcore.golden.controller import OBS_EVENT_BITS, OBS_STATE_BITS, ControllerError
+from gaitcore.golden.gait_bittrue import PHI, POS, TICK_BITS
 from gaitcore.golden.ik_bittrue import DEFAULT_IK, GOAL, IKConfig
 from gaitcore.golden.learner import Algorithm, Kind, LearnerConfig
 from gaitcore.golden.shared.actions import ACTION_PHI
-from gaitcore.golden.shared.geometry import DEFAULT_LEG, JOINTS
+from gaitcore.golden.shared.geometry import JOINTS
 
-from .fixed import saturate, shape
+from .fixed import shape
+from .gait_ik import leg_target, osc_cfg_gate, yaw_to_angle
 from .ik import LegIK
 from .learner import Learner, Reg
 from .oscillator import Oscillator
@@ -280,19 +280,9 @@ class Controller(wiring.Component):
         return m
 
     def _osc_cfg_gate(self, m):
-        """``osc_cfg`` to the oscillator, an image the controller cannot run (too short a
-        phase for the stride counter, or the oscillator's own tick divider) consumed at
-        once instead.  Returns the comb "image good" signal."""
-        osc, port = self.osc, self.osc_cfg
-        ok = Signal(name="osc_cfg_ok")
-        m.d.comb += [
-            ok.eq((port.payload.ticks_half >= OSC_MIN_TICKS_HALF)
-                  & (port.payload.tick_div == 0)),
-            osc.cfg.payload.eq(port.payload),
-            osc.cfg.valid.eq(port.valid & ok),
-            port.ready.eq(Mux(ok, osc.cfg.ready, 1)),
-        ]
-        return ok
+        """``osc_cfg`` to the oscillator through the shared gate (:func:`.gait_ik.
+        osc_cfg_gate`).  Returns the comb "image good" signal."""
+        return osc_cfg_gate(m, self.osc, self.osc_cfg)
 
     def _error_flags(self, m, osc_ok):
         """The controller's sticky flags beside the learner's: set by a bad image (here) or
@@ -327,72 +317,14 @@ class Controller(wiring.Component):
         return ticks_half, act_first
 
     # --- from the sample to the IK's input ---------------------------------------------------
-    # The tick's sample and the IK inputs derived from it, in registered stages that run
-    # freely from (sample, side): the leg picked by side, the hip-relative differences,
-    # their saturation to the IK's length format, and the yaw's constant product.  The IK
-    # input is valid once every stage has settled (``prep == prep_done``).
+    # The glue is shared with the push controller (hdl/gait_ik.py): registered stages that
+    # run freely from (sample, side); the IK input is valid once every stage has settled
+    # (``prep == prep_done``).
     def _leg_target(self, m, sample, side):
-        """The ``side`` leg's ankle relative to its hip, in the IK's length format (three
-        registered stages), and its yaw (one).  Returns (lx, ly, lz, yaw)."""
-        cfg = self._ik_cfg
-        hip = POS.to_int(DEFAULT_LEG.hip_spacing / 2)
-        shift = cfg.length.frac_bits - POS.frac_bits
-        foot = [sample.left, sample.right]
-        w = sample.waist
-        fx = Signal(shape(POS))
-        fy = Signal(shape(POS))
-        fz = Signal(shape(POS))
-        fyaw = Signal(shape(YAW))
-        hy = Signal(signed(POS.width))
-        m.d.sync += [
-            fx.eq(Mux(side, foot[1].x, foot[0].x)), fy.eq(Mux(side, foot[1].y, foot[0].y)),
-            fz.eq(Mux(side, foot[1].z, foot[0].z)),
-            fyaw.eq(Mux(side, foot[1].yaw, foot[0].yaw)),
-            hy.eq(Mux(side, -hip, hip)),
-        ]
-        dx = Signal(signed(POS.width + 1))
-        dy = Signal(signed(POS.width + 2))
-        dz = Signal(signed(POS.width + 1))
-        m.d.sync += [dx.eq(fx - w.x), dy.eq(fy - w.y - hy), dz.eq(w.z - fz)]
-        lx = Signal(shape(cfg.length))
-        ly = Signal(shape(cfg.length))
-        lz = Signal(shape(cfg.length))
-        m.d.sync += [lx.eq(saturate(dx << shift, cfg.length)),
-                     ly.eq(saturate(dy << shift, cfg.length)),
-                     lz.eq(saturate(dz << shift, cfg.length))]
-        return lx, ly, lz, fyaw
+        return leg_target(m, sample, side, self._ik_cfg)
 
     def _yaw_to_angle(self, m, fyaw):
-        """``fyaw`` times YAW_TO_ANGLE, bit-serial: shift-and-add, one multiplier bit a clock
-        (Horner: acc = 2 acc + bit * yaw, the rounding half as the carry in at its bit),
-        modulo 2**(frac + angle width): the binary angle wraps, so only those bits matter.
-
-        ``prep`` counts the clocks since sample or side last changed (the caller sets it to
-        0 then); the product, and every stage of :meth:`_leg_target`, has settled at
-        ``prep_done``.  Returns (yaw, prep, prep_done).
-        """
-        cfg = self._ik_cfg
-        frac = YAW_TO_ANGLE_FMT.frac_bits
-        steps = max(YAW_TO_ANGLE.bit_length(), frac)
-        acc = Signal(frac + cfg.angle.width, name="yaw_acc")
-        prep_done = max(3, steps + 1)
-        prep = Signal(range(prep_done + 1))
-        with m.If(prep != prep_done):
-            m.d.sync += prep.eq(prep + 1)
-        # Step k (prep = k + 1) takes multiplier bit steps - 1 - k; the carry in adds
-        # 2**(frac - 1) once every later doubling is counted.
-        bit_rom = Array(Const((YAW_TO_ANGLE >> (steps - p)) & 1 if 1 <= p <= steps else 0, 1)
-                        for p in range(prep_done + 1))
-        cin_rom = Array(Const(int(frac > 0 and steps - p == frac - 1), 1)
-                        for p in range(prep_done + 1))
-        with m.If(prep == 0):
-            m.d.sync += acc.eq(0)
-        with m.Elif(prep <= steps):
-            addend = Mux(bit_rom[prep], fyaw, 0)
-            m.d.sync += acc.eq((acc << 1) + addend + cin_rom[prep])
-        yaw = Signal(shape(cfg.angle))
-        m.d.comb += yaw.eq(acc[frac:])
-        return yaw, prep, prep_done
+        return yaw_to_angle(m, fyaw, self._ik_cfg)
 
     # --- the control tick ------------------------------------------------------------------
     def _decide(self, m, ep, exp, resp, phi, ticks_half, act_first, bad_obs):

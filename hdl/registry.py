@@ -27,6 +27,7 @@ CORES: dict[str, str] = {
     "pitch": "gaitcore.hdl.pitch:default_core",
     "lwpr": "gaitcore.hdl.lwpr:default_core",
     "balance": "gaitcore.hdl.balance:default_core",
+    "push_controller": "gaitcore.hdl.push:default_core",
 }
 
 

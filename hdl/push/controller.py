@@ -1,0 +1,465 @@
+"""Paper 002's push-recovery controller as one core: IMU words to servo goals, bit for bit
+:class:`gaitcore.golden.push_controller.BitTruePushController`.
+
+One ``obs`` transaction per control tick in (gyro, a_x, a_z, the feet's lead, fell), one
+``cmd`` out, with the model's sequence:
+
+1. the pitch core (:class:`gaitcore.hdl.pitch.Pitch`) takes the IMU words: pitch, rate;
+2. at a step start (the tick on which the oscillator latches its stride: the walk's first
+   tick, then every ``2 ticks_half`` ticks), if a step is open it is closed: the step end
+   ``(theta_E, S~, fallen)`` goes to the balance core (:class:`gaitcore.hdl.balance.
+   Balance`) with ``theta_E`` this tick's pitch and ``S~ = sat(S_E - S_cmd)``, ``S_E`` the
+   lead when the last sample's swing foot was the left one (the model's ``swing()``: the
+   phase of the sample the previous tick made), ``sat(-lead)`` otherwise; the core waits
+   until the balance core's ``learning`` drops (all of the step is learnt, as the model
+   learns at once);
+3. this tick's state words ``x = (theta, dtheta, S_cmd) / norm_in`` go to the balance
+   core's store, then to its query: ``b = B(x)`` (``lwpr_y``; 0 without a query when
+   ``learn`` is 0);
+4. at a step start the stride ``A_p = sat_limit(S_cmd + (b << 4))`` is latched into the
+   oscillator's ``stride`` input (the oscillator takes it at this tick's step);
+5. the oscillator's tick and sample, the gait-to-IK glue (:mod:`gaitcore.hdl.gait_ik`,
+   shared with :mod:`gaitcore.hdl.controller`), the IK left leg then right;
+6. ``cmd``: the twelve goals and the tick's words.
+
+A ``fell`` obs: pitch and rate as any tick; the running step (if any) ends there, with
+``fallen = ~learn_falling_step`` (always fallen, i.e. nothing learnt, when ``learn`` is
+0); the goals are held; ``walking`` drops.  Until the next ``start`` strobe every obs is
+consumed and answered with the held words, ``walking`` 0, and changes nothing (the model
+refuses such a tick).  ``start`` (the model's ``reset()``): the pitch core is reset (its
+next sample is a first one), the oscillator begins a new walk, the balance core keeps its
+map.
+
+Configuration: ``osc_cfg`` (the oscillator's register image on the external tick,
+``tick_div = 0``, as :mod:`gaitcore.hdl.controller` takes it; an image it cannot run is
+consumed and raises ``osc_cfg_error``), and the host-held inputs ``learn``,
+``learn_falling_step``, ``s_cmd``, ``limit`` and ``lift`` (:func:`settings_words` gives
+their codes for a :class:`~gaitcore.golden.push_controller.PushSettings`).  The balance
+map's build-time settings (LWPR configuration, eq. 4 and 5's constants, the store's
+capacity) and the tick rate (the pitch core's constant) are constructor parameters.
+
+The balance core does not expose eq. 4's gradient: the model's ``grad`` word is not in
+``cmd`` (its effect is, through ``b``).
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Module, Mux, ResetInserter, Signal, signed, unsigned
+from amaranth.lib import data, stream, wiring
+from amaranth.lib.wiring import In, Out
+
+from gaitcore.golden.balance import BalanceParams
+from gaitcore.golden.balance_bittrue import MAX_CAPACITY, STEP_ERR, STORE_CAPACITY
+from gaitcore.golden.gait_bittrue import POS, TICK_BITS
+from gaitcore.golden.ik_bittrue import DEFAULT_IK, GOAL, IKConfig
+from gaitcore.golden.lwpr import LwprConfig
+from gaitcore.golden.lwpr_bittrue import X, Y
+from gaitcore.golden.pitch import PitchConfig
+from gaitcore.golden.pitch_bittrue import ACCEL, GYRO, PITCH
+from gaitcore.golden.push_controller import STATE_FRAC, PushSettings, state_constants
+from gaitcore.golden.shared.geometry import JOINTS
+
+from ..balance import Balance
+from ..fixed import round_shift, saturate, shape
+from ..gait_ik import leg_target, osc_cfg_gate, yaw_to_angle
+from ..ik import LegIK
+from ..oscillator import SWING_CODES, Oscillator
+from ..pitch import Pitch
+
+__all__ = ["PushController", "OBS_LAYOUT", "CMD_LAYOUT", "settings_words", "default_core"]
+
+OBS_LAYOUT = data.StructLayout({
+    "gyro": shape(GYRO), "ax": shape(ACCEL), "az": shape(ACCEL),
+    "lead": shape(POS), "fell": unsigned(1)})
+
+CMD_LAYOUT = data.StructLayout({
+    "goals": data.ArrayLayout(shape(GOAL), 12),
+    "pitch": shape(PITCH),
+    "rate": shape(GYRO),
+    "b": shape(Y),
+    "stride": shape(POS),
+    "started": unsigned(1),
+    "closed": unsigned(1),
+    "walking": unsigned(1),
+})
+
+#: ``lwpr_y`` to ``gait_pos``: a left shift (exact; the model checks it at import).
+_Y_TO_POS = POS.frac_bits - Y.frac_bits
+
+
+def settings_words(settings: PushSettings) -> dict:
+    """The host-held input codes of ``settings``: ``learn``, ``learn_falling_step``,
+    ``s_cmd``, ``limit``, ``lift`` (as :class:`BitTruePushController` encodes them)."""
+    return {"learn": int(settings.learn),
+            "learn_falling_step": int(settings.learn_falling_step),
+            "s_cmd": int(POS.to_int(settings.s_cmd)),
+            "limit": int(POS.to_int(settings.limit)),
+            "lift": int(POS.to_int(settings.gait.lift_gait))}
+
+
+def _scaled(m, code, k: int, name: str):
+    """``sat(round_shift(code * k, STATE_FRAC))`` in ``lwpr_x`` (the model's state word),
+    the product registered: ``k = odd 2**t``, so a power of two is a shift and otherwise
+    the multiplier is ``odd`` only."""
+    t = (k & -k).bit_length() - 1 if k else 0
+    odd = k >> t if k else 0
+    prod = Signal(signed(len(code) + max(odd.bit_length(), 1) + 1), name=f"{name}_prod")
+    m.d.sync += prod.eq(code * odd if odd != 1 else code)
+    out = Signal(shape(X), name=name)
+    m.d.comb += out.eq(saturate(round_shift(prod, STATE_FRAC - t), X))
+    return out
+
+
+class PushController(wiring.Component):
+    """Pitch estimator -> balance map (step-end learning) -> stride -> oscillator -> IK.
+
+    Parameters
+    ----------
+    lwpr : LwprConfig
+        The balance map (``n_in`` 3: pitch, rate, S_cmd over ``norm_in``).
+    balance : BalanceParams, optional
+        Eq. 4 and 5's constants (default: the paper's).
+    capacity : int, optional
+        States the balance core stores per step (default 64).
+    tick_hz : float, optional
+        The control tick rate (the pitch core's constants).
+    ik_arch : str
+        The IK's CORDIC and square root (``"iterative"``, ``"pipelined"``: bit-identical).
+    ik_config : IKConfig
+
+    Members
+    -------
+    obs : In(stream.Signature(OBS_LAYOUT))
+        One per control tick: ``gyro`` (imu_gyro), ``ax``, ``az`` (imu_accel), ``lead``
+        (gait_pos: 2 (p_left - p_right) . heading), ``fell``.
+    cmd : Out(stream.Signature(CMD_LAYOUT))
+        One per obs: twelve goals (left hip yaw .. ankle roll, then right), ``pitch``,
+        ``rate``, ``b`` (the tick's B(x), lwpr_y), ``stride`` (the running step's A_p,
+        gait_pos), ``started`` (this tick latched a step), ``closed`` (this tick closed a
+        step), ``walking`` (0 on a fall and until ``start``).
+    start : In(1)
+        Strobe between ticks: a walk starts (the model's ``reset()``).
+    osc_cfg : In
+        The oscillator's register image (``tick_div`` 0); taken while it is idle.
+    learn, learn_falling_step : In(1)
+    s_cmd, limit, lift : In(gait_pos)
+        Held by the host (:func:`settings_words`).
+    walking, learning, osc_cfg_error : Out(1)
+    n_fields, refused, dropped : Out
+        The balance core's status.
+    """
+
+    def __init__(self, lwpr: LwprConfig, balance: BalanceParams | None = None,
+                 capacity: int = STORE_CAPACITY, tick_hz: float = 100.0,
+                 ik_arch: str = "iterative", ik_config: IKConfig = DEFAULT_IK):
+        if not isinstance(lwpr, LwprConfig) or lwpr.n_in != 3:
+            raise ValueError(f"lwpr must be an LwprConfig with n_in 3 (pitch, rate, S_cmd), "
+                             f"got {lwpr!r}")
+        if lwpr.norm_in is None:
+            raise ValueError("lwpr.norm_in must be set (the state words' scales)")
+        if not isinstance(capacity, int) or not 1 <= capacity <= MAX_CAPACITY:
+            raise ValueError(f"capacity must be an integer in [1, {MAX_CAPACITY}], "
+                             f"got {capacity!r}")
+        self._k = state_constants(lwpr.norm_in)
+        self._ik_cfg = ik_config
+        self.pitch = Pitch(PitchConfig(tick_hz=tick_hz))
+        self.balance = Balance(lwpr, balance, capacity=capacity)
+        self.osc = Oscillator()
+        self.ik = LegIK(ik_config, arch=ik_arch)
+        bal = self.balance.signature.members
+        super().__init__({
+            "obs": In(stream.Signature(OBS_LAYOUT)),
+            "cmd": Out(stream.Signature(CMD_LAYOUT)),
+            "start": In(1),
+            "osc_cfg": In(self.osc.cfg.signature.flip()),
+            "learn": In(1),
+            "learn_falling_step": In(1),
+            "s_cmd": In(shape(POS)),
+            "limit": In(shape(POS)),
+            "lift": In(shape(POS)),
+            "walking": Out(1),
+            "learning": Out(1),
+            "osc_cfg_error": Out(1),
+            "n_fields": Out(bal["n_fields"].shape),
+            "refused": Out(bal["refused"].shape),
+            "dropped": Out(bal["dropped"].shape),
+        })
+
+    @classmethod
+    def from_settings(cls, settings: PushSettings, capacity: int = STORE_CAPACITY,
+                      **kw) -> PushController:
+        """The core of a model's settings (the host-held words: :func:`settings_words`)."""
+        return cls(settings.lwpr, settings.balance, capacity=capacity,
+                   tick_hz=settings.gait.tick_rate, **kw)
+
+    @property
+    def latency(self) -> str:
+        return (f"per tick, obs to cmd: the pitch core ({self.pitch.latency} clocks), a few "
+                f"FSM clocks, the balance core's state and query (its LWPR prediction), the "
+                f"oscillator's sample ({self.osc.max_cycles_per_sample} clocks), the IK "
+                f"input's settling and the IK ({self.ik.latency}) per leg; at a step start "
+                f"also the whole step's learning (per stored state one LWPR prediction and "
+                f"one update: docs/balance.md)")
+
+    @property
+    def interval(self) -> str:
+        return "one obs per tick: the next is taken the clock after cmd is taken"
+
+    def port_docs(self) -> dict:
+        docs = {
+            "obs.payload.gyro": {"format": GYRO, "unit": "rad/s",
+                                 "meaning": "pitch rate, positive pitching forward"},
+            "obs.payload.ax": {"format": ACCEL, "unit": "g",
+                               "meaning": "specific force, body x"},
+            "obs.payload.az": {"format": ACCEL, "unit": "g",
+                               "meaning": "specific force, body z"},
+            "obs.payload.lead": {"format": POS, "unit": "m",
+                                 "meaning": "feet's lead 2 (p_left - p_right) . heading"},
+            "obs.payload.fell": {"format": None, "unit": "flag",
+                                 "meaning": "the plant saw a fall: the step ends here"},
+            **{f"cmd.payload.goals.{k}": {
+                "format": GOAL, "unit": "tick",
+                "meaning": f"servo goal position, {('left', 'right')[k // 6]} "
+                           f"{JOINTS[k % 6]}"} for k in range(12)},
+            "cmd.payload.pitch": {"format": PITCH, "unit": "rad",
+                                  "meaning": "estimated trunk pitch"},
+            "cmd.payload.rate": {"format": GYRO, "unit": "rad/s",
+                                 "meaning": "estimated pitch rate"},
+            "cmd.payload.b": {"format": Y, "unit": "1",
+                              "meaning": "B(x) at this tick's state (0 without learning)"},
+            "cmd.payload.stride": {"format": POS, "unit": "m",
+                                   "meaning": "stride A_p of the running step"},
+            "cmd.payload.started": {"format": None, "unit": "flag",
+                                    "meaning": "this tick latched a step"},
+            "cmd.payload.closed": {"format": None, "unit": "flag",
+                                   "meaning": "this tick closed a step"},
+            "cmd.payload.walking": {"format": None, "unit": "flag",
+                                    "meaning": "0 on a fall and until start"},
+            "start": {"format": None, "unit": "",
+                      "meaning": "strobe: a walk starts (estimator and gait restart)"},
+            "learn": {"format": None, "unit": "flag",
+                      "meaning": "0: B forced to 0, nothing learnt"},
+            "learn_falling_step": {"format": None, "unit": "flag",
+                                   "meaning": "the step a fall ends is learnt from"},
+            "s_cmd": {"format": POS, "unit": "m", "meaning": "commanded step size S_cmd"},
+            "limit": {"format": POS, "unit": "m", "meaning": "|A_p| bound, >= 0"},
+            "lift": {"format": POS, "unit": "m", "meaning": "gait lift H^G of every step"},
+            "walking": {"format": None, "unit": "flag", "meaning": "a walk goes on"},
+            "learning": {"format": None, "unit": "flag",
+                         "meaning": "the balance core learns a step"},
+            "osc_cfg_error": {"format": None, "unit": "flag",
+                              "meaning": "sticky: an osc_cfg image was refused"},
+        }
+        for key, doc in self.osc.port_docs().items():
+            if key == "cfg" or key.startswith("cfg."):
+                docs["osc_cfg" + key[3:]] = doc
+        for key in ("n_fields", "refused", "dropped"):
+            docs[key] = self.balance.port_docs()[key]
+        return docs
+
+    def elaborate(self, platform):
+        m = Module()
+        # start resets the pitch core: its next sample is a first one (the model's reset)
+        m.submodules.pitch = ResetInserter(self.start)(self.pitch)
+        pitch = self.pitch
+        m.submodules.balance = bal = self.balance
+        m.submodules.osc = osc = self.osc
+        m.submodules.ik = ik = self.ik
+
+        # --- configuration
+        ok = osc_cfg_gate(m, osc, self.osc_cfg)
+        ticks_half = Signal(TICK_BITS - 1)
+        with m.If(osc.cfg.valid & osc.cfg.ready):
+            m.d.sync += [ticks_half.eq(self.osc_cfg.payload.ticks_half),
+                         self.osc_cfg_error.eq(0)]
+        with m.If(self.osc_cfg.valid & ~ok):
+            m.d.sync += self.osc_cfg_error.eq(1)
+        m.d.comb += [self.n_fields.eq(bal.n_fields), self.refused.eq(bal.refused),
+                     self.dropped.eq(bal.dropped), self.learning.eq(bal.learning)]
+
+        # --- what the controller keeps between ticks
+        walking = Signal(name="walking_r")
+        step_open = Signal()
+        until = Signal(TICK_BITS + 1)       # ticks to the next step start (0: this one)
+        last_left = Signal()                # the last sample's swing foot was the left
+        stride = Signal(shape(POS), name="stride_r")
+        m.d.comb += [self.walking.eq(walking), osc.start.eq(self.start),
+                     osc.stride.eq(stride), osc.lift.eq(self.lift), osc.phi.eq(0)]
+        with m.If(self.start):
+            m.d.sync += [walking.eq(1), step_open.eq(0), until.eq(0), last_left.eq(0)]
+
+        resp = Signal(CMD_LAYOUT)
+        m.d.comb += self.cmd.payload.eq(resp)
+
+        # --- the tick's words
+        obs = Signal(OBS_LAYOUT, name="obs_r")
+        theta = Signal(shape(PITCH), name="theta_r")
+        rate = Signal(shape(GYRO), name="rate_r")
+        m.d.comb += [pitch.i.payload.gyro.eq(obs.gyro), pitch.i.payload.ax.eq(obs.ax),
+                     pitch.i.payload.az.eq(obs.az)]
+        # State words: the products registered (free running) from theta, rate, S_cmd;
+        # settled one clock after the estimate is taken (DECIDE comes in between).
+        xs = [_scaled(m, v, k, f"x{j}") for j, (v, k) in
+              enumerate(zip((theta, rate, self.s_cmd), self._k))]
+        m.d.comb += [bal.state.payload.x[j].eq(x) for j, x in enumerate(xs)]
+        m.d.comb += [bal.query.payload.x[j].eq(x) for j, x in enumerate(xs)]
+        neg_lead = Signal(shape(POS))
+        m.d.comb += neg_lead.eq(saturate(-obs.lead, POS))
+        s_err = Signal(shape(STEP_ERR))
+        fallen = Signal()
+        m.d.comb += [bal.step.payload.theta_e.eq(theta), bal.step.payload.s_err.eq(s_err),
+                     bal.step.payload.fallen.eq(fallen)]
+
+        # --- the IK's input from the sample
+        sample = Signal(osc.o.payload.shape())
+        side = Signal()
+        lx, ly, lz, fyaw = leg_target(m, sample, side, self._ik_cfg)
+        yaw, prep, prep_done = yaw_to_angle(m, fyaw, self._ik_cfg)
+        m.d.comb += [ik.i.payload.side.eq(side), ik.i.payload.lx.eq(lx),
+                     ik.i.payload.ly.eq(ly), ik.i.payload.lz.eq(lz),
+                     ik.i.payload.yaw.eq(yaw)]
+
+        with m.FSM(name="push"):
+            with m.State("IDLE"):
+                m.d.comb += self.obs.ready.eq(1)
+                with m.If(self.obs.valid):
+                    m.d.sync += [obs.eq(self.obs.payload), resp.started.eq(0),
+                                 resp.closed.eq(0)]
+                    with m.If(walking & ~self.start):
+                        m.next = "PITCH"
+                    with m.Else():
+                        m.d.sync += resp.walking.eq(0)
+                        m.next = "RESPOND"
+
+            with m.State("PITCH"):
+                m.d.comb += pitch.i.valid.eq(1)
+                with m.If(pitch.i.ready):
+                    m.next = "PITCH_WAIT"
+
+            with m.State("PITCH_WAIT"):
+                m.d.comb += pitch.o.ready.eq(1)
+                with m.If(pitch.o.valid):
+                    m.d.sync += [theta.eq(pitch.o.payload.pitch), rate.eq(pitch.o.payload.rate),
+                                 resp.pitch.eq(pitch.o.payload.pitch),
+                                 resp.rate.eq(pitch.o.payload.rate)]
+                    m.next = "DECIDE"
+
+            with m.State("DECIDE"):
+                size = Mux(last_left, obs.lead, neg_lead)
+                m.d.sync += [s_err.eq(saturate(size - self.s_cmd, STEP_ERR)),
+                             fallen.eq(~self.learn | (obs.fell & ~self.learn_falling_step))]
+                with m.If(obs.fell):
+                    with m.If(step_open):
+                        m.next = "STEP_FELL"
+                    with m.Else():
+                        m.next = "FELL"
+                with m.Elif(until == 0):
+                    with m.If(step_open):
+                        m.next = "STEP"
+                    with m.Else():
+                        m.next = "STATE"
+                with m.Else():
+                    m.next = "STATE"
+
+            with m.State("STEP_FELL"):
+                m.d.comb += bal.step.valid.eq(1)
+                with m.If(bal.step.ready):
+                    m.d.sync += resp.closed.eq(1)
+                    m.next = "FELL"
+
+            with m.State("FELL"):
+                m.d.sync += [walking.eq(0), step_open.eq(0), resp.walking.eq(0)]
+                m.next = "RESPOND"
+
+            with m.State("STEP"):
+                m.d.comb += bal.step.valid.eq(1)
+                with m.If(bal.step.ready):
+                    m.d.sync += resp.closed.eq(1)
+                    m.next = "LEARN_WAIT"
+
+            with m.State("LEARN_WAIT"):
+                # learning rises the clock after the step end is taken (when anything is
+                # to be learnt) and drops once the last update is answered
+                with m.If(~bal.learning):
+                    m.next = "STATE"
+
+            with m.State("STATE"):
+                m.d.comb += bal.state.valid.eq(1)
+                with m.If(bal.state.ready):
+                    with m.If(self.learn):
+                        m.next = "QUERY"
+                    with m.Else():
+                        m.d.sync += resp.b.eq(0)
+                        m.next = "LATCH"
+
+            with m.State("QUERY"):
+                m.d.comb += bal.query.valid.eq(1)
+                with m.If(bal.query.ready):
+                    m.next = "ACT"
+
+            with m.State("ACT"):
+                m.d.comb += bal.act.ready.eq(1)
+                with m.If(bal.act.valid):
+                    m.d.sync += resp.b.eq(bal.act.payload.a)
+                    m.next = "LATCH"
+
+            with m.State("LATCH"):
+                with m.If(until == 0):
+                    b = resp.b
+                    a = Signal(signed(POS.width + 2), name="a_p")
+                    m.d.comb += a.eq(self.s_cmd + (b << _Y_TO_POS))
+                    lim = self.limit
+                    clamped = Mux(a > lim, lim, Mux(a < -lim, -lim, a))
+                    m.d.sync += [stride.eq(clamped), resp.stride.eq(clamped),
+                                 resp.started.eq(1), step_open.eq(1),
+                                 until.eq((ticks_half << 1) - 1)]
+                with m.Else():
+                    m.d.sync += until.eq(until - 1)
+                m.next = "TICK"
+
+            with m.State("TICK"):
+                m.d.comb += osc.tick.eq(1)
+                m.next = "SAMPLE"
+
+            with m.State("SAMPLE"):
+                m.d.comb += osc.o.ready.eq(1)
+                with m.If(osc.o.valid):
+                    m.d.sync += [sample.eq(osc.o.payload), side.eq(0), prep.eq(0),
+                                 last_left.eq(osc.o.payload.swing == SWING_CODES["L"]),
+                                 resp.walking.eq(1)]
+                    m.next = "IK_LEFT"
+
+            with m.State("IK_LEFT"):
+                m.d.comb += ik.i.valid.eq(prep == prep_done)
+                with m.If(ik.i.valid & ik.i.ready):
+                    m.d.sync += [side.eq(1), prep.eq(0)]
+                    m.next = "IK_RIGHT"
+
+            with m.State("IK_RIGHT"):
+                m.d.comb += ik.i.valid.eq(prep == prep_done)
+                with m.If(ik.i.valid & ik.i.ready):
+                    m.next = "IK_COLLECT_LEFT"
+
+            for name, base, nxt in (("IK_COLLECT_LEFT", 0, "IK_COLLECT_RIGHT"),
+                                    ("IK_COLLECT_RIGHT", 6, "RESPOND")):
+                with m.State(name):
+                    m.d.comb += ik.o.ready.eq(1)
+                    with m.If(ik.o.valid):
+                        goals = ik.o.payload.goals
+                        m.d.sync += [resp.goals[base + k].eq(getattr(goals, j))
+                                     for k, j in enumerate(JOINTS)]
+                        m.next = nxt
+
+            with m.State("RESPOND"):
+                m.d.comb += self.cmd.valid.eq(1)
+                with m.If(self.cmd.ready):
+                    m.next = "IDLE"
+        return m
+
+
+def default_core() -> PushController:
+    """The closed loop's controller (cosim/experiments/push_recovery/loop.py's defaults:
+    3 inputs, ``norm_in`` (0.5 rad, 2 rad/s, 0.1 m), ``init_d`` 100, 32 fields, 64 states a
+    step, the paper's constants, 100 Hz), the IK iterative (as the straight-walk
+    controller's deployable core)."""
+    return PushController(LwprConfig(n_in=3, init_d=100.0, norm_in=(0.5, 2.0, 0.1)))
