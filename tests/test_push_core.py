@@ -148,13 +148,17 @@ def short_settings(**kw) -> PushSettings:
                         0.9 * gait.max_stride, capacity=3, **kw)
 
 
-def synthetic_ops(n_first=14, n_second=8, fall_at=10, ignored=2, seed=3):
+def synthetic_ops(n_first=14, n_second=8, fall_at=10, ignored=2, seed=3, t_restart=8):
     """A pushed robot rocking forward and back: pitch theta(t) with its rate on the gyro,
     gravity's direction on the accelerometer (with noise), the feet's lead swinging step
-    by step; a fall at ``fall_at``, ``ignored`` obs before the restart."""
+    by step; a fall at ``fall_at``, ``ignored`` obs before the restart, which replays the
+    motion from ``t_restart`` (near learnt states: the first query after the restart must
+    see the falling step's learning done)."""
     rng = np.random.default_rng(seed)
     ops, t = [("start",)], 0
     for n, fall in ((n_first, fall_at), (n_second, None)):
+        if fall is None:
+            t = t_restart
         for k in range(n):
             th = 0.08 * np.sin(2 * np.pi * t / 9) + 0.02 * k / n
             dth = 0.08 * 2 * np.pi / 9 / 0.01 * np.cos(2 * np.pi * t / 9)
@@ -176,7 +180,11 @@ def test_synthetic_walk_with_learning_a_fall_and_a_restart_equals_the_model():
     c, summary, model = case("push_core_synthetic", settings, synthetic_ops())
     assert summary["learnt"] >= 2 and summary["falls"] == 1 and summary["ignored"] == 2
     assert model.balance.dropped > 0 and model.balance.map.fields
-    assert any(o["cmd"]["b"] != 0 for o in c.expected)
+    cmds = [o["cmd"] for o in c.expected]
+    fell = next(k for k, o in enumerate(cmds) if o["closed"] and not o["walking"])
+    restart = next(k for k in range(fell + 1, len(cmds)) if cmds[k]["walking"])
+    # the restart's first query reads the falling step's map: the core must wait for it
+    assert cmds[restart]["started"] and cmds[restart]["b"] != 0
     res = run_amaranth(c, seed=1, in_stall=0.2, out_stall=0.3, idle_limit=100_000)
     assert res.stats["out_backpressure"] > 0
 
@@ -251,8 +259,6 @@ def test_verilog_on_icarus_and_verilator_at_the_same_clocks():
 def test_bad_settings_are_named_and_the_default_elaborates():
     with pytest.raises(ValueError, match="n_in 3"):
         PushController(LwprConfig(n_in=2, norm_in=(1.0, 1.0)))
-    with pytest.raises(ValueError, match="norm_in must be set"):
-        PushController(LwprConfig(n_in=3))
     with pytest.raises(ValueError, match="capacity"):
         PushController(LoopConfig().lwpr(), capacity=0)
     Fragment.get(default_core(), None)

@@ -13,8 +13,10 @@ One ``obs`` transaction per control tick in (gyro, a_x, a_z, the feet's lead, fe
    phase of the sample the previous tick made), ``sat(-lead)`` otherwise; the core waits
    until the balance core's ``learning`` drops (all of the step is learnt, as the model
    learns at once);
-3. this tick's state words ``x = (theta, dtheta, S_cmd) / norm_in`` go to the balance
-   core's store, then to its query: ``b = B(x)`` (``lwpr_y``; 0 without a query when
+3. once the balance core's ``learning`` is low (it is, but on the first tick after a
+   fall whose step is still learnt: that tick waits too), this tick's state words
+   ``x = (theta, dtheta, S_cmd) / norm_in`` go to the balance core's store, then to its
+   query: ``b = B(x)`` (``lwpr_y``; 0 without a query when
    ``learn`` is 0);
 4. at a step start the stride ``A_p = sat_limit(S_cmd + (b << 4))`` is latched into the
    oscillator's ``stride`` input (the oscillator takes it at this tick's step);
@@ -155,8 +157,6 @@ class PushController(wiring.Component):
         if not isinstance(lwpr, LwprConfig) or lwpr.n_in != 3:
             raise ValueError(f"lwpr must be an LwprConfig with n_in 3 (pitch, rate, S_cmd), "
                              f"got {lwpr!r}")
-        if lwpr.norm_in is None:
-            raise ValueError("lwpr.norm_in must be set (the state words' scales)")
         if not isinstance(capacity, int) or not 1 <= capacity <= MAX_CAPACITY:
             raise ValueError(f"capacity must be an integer in [1, {MAX_CAPACITY}], "
                              f"got {capacity!r}")
@@ -353,13 +353,11 @@ class PushController(wiring.Component):
                         m.next = "STEP_FELL"
                     with m.Else():
                         m.next = "FELL"
-                with m.Elif(until == 0):
-                    with m.If(step_open):
-                        m.next = "STEP"
-                    with m.Else():
-                        m.next = "STATE"
+                with m.Elif((until == 0) & step_open):
+                    m.next = "STEP"
                 with m.Else():
-                    m.next = "STATE"
+                    # the first tick after a fall's step end waits for its learning too
+                    m.next = "LEARN_WAIT"
 
             with m.State("STEP_FELL"):
                 m.d.comb += bal.step.valid.eq(1)
@@ -379,7 +377,8 @@ class PushController(wiring.Component):
 
             with m.State("LEARN_WAIT"):
                 # learning rises the clock after the step end is taken (when anything is
-                # to be learnt) and drops once the last update is answered
+                # to be learnt) and drops once the last update is answered: the map is the
+                # whole step's, as the model's (it learns at once) before any query
                 with m.If(~bal.learning):
                     m.next = "STATE"
 
