@@ -102,11 +102,13 @@ def settings_words(settings: PushSettings) -> dict:
 def _scaled(m, code, k: int, name: str):
     """``sat(round_shift(code * k, STATE_FRAC))`` in ``lwpr_x`` (the model's state word),
     the product registered: ``k = odd 2**t``, so a power of two is a shift and otherwise
-    the multiplier is ``odd`` only."""
+    the product by ``odd`` is a sum of shifted copies of ``code``, one per set bit (the
+    defaults' 0.1 m scale gives ``odd`` = 5: one adder, no multiplier block)."""
     t = (k & -k).bit_length() - 1 if k else 0
     odd = k >> t if k else 0
     prod = Signal(signed(len(code) + max(odd.bit_length(), 1) + 1), name=f"{name}_prod")
-    m.d.sync += prod.eq(code * odd if odd != 1 else code)
+    terms = [code << i for i in range(odd.bit_length()) if (odd >> i) & 1]
+    m.d.sync += prod.eq(sum(terms[1:], terms[0]) if terms else 0)
     out = Signal(shape(X), name=name)
     m.d.comb += out.eq(saturate(round_shift(prod, STATE_FRAC - t), X))
     return out
