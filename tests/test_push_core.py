@@ -21,7 +21,7 @@ from amaranth.lib.wiring import In, Out
 
 from gaitcore.cosim.experiments.push_recovery.loop import (IN_PLACE_GAIT, LoopConfig,
                                                            make_controller, run_balance)
-from gaitcore.cosim.verify.harness import StreamCase, run_amaranth, run_backends
+from gaitcore.cosim.verify.harness import StreamCase, run_amaranth, run_backends, run_cocotb
 from gaitcore.golden.balance import BalanceParams
 from gaitcore.golden.controller import osc_image
 from gaitcore.golden.gait_bittrue import POS
@@ -234,17 +234,23 @@ def recorded_ops(config: LoopConfig, settings: PushSettings, seed=0):
     return ops, ctl
 
 
-@pytest.mark.slow       # a MuJoCo run, then about 2 min of Amaranth simulation
+@pytest.mark.slow       # a MuJoCo run, a Verilator build and ~300k clocks
 def test_words_of_a_closed_loop_run_with_a_push_and_a_fall():
-    config = LoopConfig(duration=6.0, push_times=(2.2,), mass_scale=2.0, backend="fixed",
+    """4 s of the closed loop (the real gait, T = 0.44 s) with a push heavy enough to
+    fell the robot: 393 ticks, 9 learnt step ends, the fall, the restart; 3 fields, 8
+    states a step (the rest dropped, as the store does)."""
+    config = LoopConfig(duration=4.0, push_times=(2.0,), mass_scale=2.0, backend="fixed",
                         lie_s=0.1)
     base = make_controller(config).settings
     settings = dataclasses.replace(base, lwpr=dataclasses.replace(base.lwpr, max_fields=3),
                                    capacity=8)
     ops, ctl = recorded_ops(config, settings)
-    c, summary, _ = case("push_core_loop", settings, ops)
-    assert summary["learnt"] >= 2
-    run_amaranth(c, seed=4, in_stall=0.1, out_stall=0.1, idle_limit=400_000)
+    c, summary, model = case("push_core_loop", settings, ops)
+    assert summary["learnt"] >= 2 and summary["falls"] == 1
+    assert ops.count(("start",)) == 2 and model.balance.map.fields
+    # the loop's own controller saw the same words and gave the same map
+    assert len(ctl.balance.map.fields) == len(model.balance.map.fields)
+    run_cocotb(c, "verilator", seed=4, in_stall=0.1, out_stall=0.1, idle_limit=400_000)
 
 
 @pytest.mark.slow       # Verilator builds the LWPR core: minutes of CPU

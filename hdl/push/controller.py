@@ -26,7 +26,8 @@ One ``obs`` transaction per control tick in (gyro, a_x, a_z, the feet's lead, fe
 
 A ``fell`` obs: pitch and rate as any tick; the running step (if any) ends there, with
 ``fallen = ~learn_falling_step`` (always fallen, i.e. nothing learnt, when ``learn`` is
-0); the goals are held; ``walking`` drops.  Until the next ``start`` strobe every obs is
+0), and its learning ends before the cmd; the goals are held; ``walking`` drops.  Every
+cmd is thus given with the map the model has after the same tick.  Until the next ``start`` strobe every obs is
 consumed and answered with the held words, ``walking`` 0, and changes nothing (the model
 refuses such a tick).  ``start`` (the model's ``reset()``): the pitch core is reset (its
 next sample is a first one), the oscillator begins a new walk, the balance core keeps its
@@ -365,6 +366,11 @@ class PushController(wiring.Component):
                 m.d.comb += bal.step.valid.eq(1)
                 with m.If(bal.step.ready):
                     m.d.sync += resp.closed.eq(1)
+                    m.next = "FELL_LEARN"
+
+            with m.State("FELL_LEARN"):
+                # the falling step is learnt before the fall's cmd, as at a step start
+                with m.If(~bal.learning):
                     m.next = "FELL"
 
             with m.State("FELL"):
