@@ -189,6 +189,15 @@ def test_synthetic_walk_with_learning_a_fall_and_a_restart_equals_the_model():
     assert res.stats["out_backpressure"] > 0
 
 
+def test_the_iterative_ik_one_leg_at_a_time():
+    """The deployable core's IK (iterative, one lane: it takes the right leg once the left
+    one's result is taken): two learnt step ends."""
+    ops = synthetic_ops(n_first=9, n_second=0, fall_at=None, ignored=0)
+    c, summary, _ = case("push_core_iterative", short_settings(), ops, ik_arch="iterative")
+    assert summary["learnt"] == 2
+    run_amaranth(c, seed=6, idle_limit=100_000)
+
+
 def test_no_learning_keeps_b_zero_and_the_map_empty():
     settings = short_settings(learn=False)
     ops = synthetic_ops(n_first=9, n_second=0, fall_at=6, ignored=1)

@@ -21,7 +21,9 @@ One ``obs`` transaction per control tick in (gyro, a_x, a_z, the feet's lead, fe
 4. at a step start the stride ``A_p = sat_limit(S_cmd + (b << 4))`` is latched into the
    oscillator's ``stride`` input (the oscillator takes it at this tick's step);
 5. the oscillator's tick and sample, the gait-to-IK glue (:mod:`gaitcore.hdl.gait_ik`,
-   shared with :mod:`gaitcore.hdl.controller`), the IK left leg then right;
+   shared with :mod:`gaitcore.hdl.controller`), the IK left leg then right (both in
+   flight with the pipelined IK's two lanes; one after the other with the iterative IK's
+   one lane);
 6. ``cmd``: the twelve goals and the tick's words.
 
 A ``fell`` obs: pitch and rate as any tick; the running step (if any) ends there, with
@@ -436,25 +438,33 @@ class PushController(wiring.Component):
                                  resp.walking.eq(1)]
                     m.next = "IK_LEFT"
 
+            # Two IK lanes (pipelined): both legs in flight, then both collected.  One
+            # lane (iterative): it takes the right leg only once the left one's result is
+            # taken, so each leg is solved and collected in turn.
+            overlap = ik.lanes >= 2
             with m.State("IK_LEFT"):
                 m.d.comb += ik.i.valid.eq(prep == prep_done)
                 with m.If(ik.i.valid & ik.i.ready):
-                    m.d.sync += [side.eq(1), prep.eq(0)]
-                    m.next = "IK_RIGHT"
+                    if overlap:
+                        m.d.sync += [side.eq(1), prep.eq(0)]
+                    m.next = "IK_RIGHT" if overlap else "IK_COLLECT_LEFT"
 
             with m.State("IK_RIGHT"):
                 m.d.comb += ik.i.valid.eq(prep == prep_done)
                 with m.If(ik.i.valid & ik.i.ready):
-                    m.next = "IK_COLLECT_LEFT"
+                    m.next = "IK_COLLECT_LEFT" if overlap else "IK_COLLECT_RIGHT"
 
-            for name, base, nxt in (("IK_COLLECT_LEFT", 0, "IK_COLLECT_RIGHT"),
-                                    ("IK_COLLECT_RIGHT", 6, "RESPOND")):
+            for name, base, nxt in (
+                    ("IK_COLLECT_LEFT", 0, "IK_COLLECT_RIGHT" if overlap else "IK_RIGHT"),
+                    ("IK_COLLECT_RIGHT", 6, "RESPOND")):
                 with m.State(name):
                     m.d.comb += ik.o.ready.eq(1)
                     with m.If(ik.o.valid):
                         goals = ik.o.payload.goals
                         m.d.sync += [resp.goals[base + k].eq(getattr(goals, j))
                                      for k, j in enumerate(JOINTS)]
+                        if not overlap and base == 0:
+                            m.d.sync += [side.eq(1), prep.eq(0)]
                         m.next = nxt
 
             with m.State("RESPOND"):
