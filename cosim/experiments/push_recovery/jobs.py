@@ -45,7 +45,9 @@ def job_of(config: LoopConfig, seed: int, **extra) -> dict:
     cfg = dataclasses.asdict(config)
     cfg["push_times"] = list(cfg["push_times"])
     cfg["norm_in"] = list(cfg["norm_in"])
-    return {"module": __name__, "config": cfg, "seed": int(seed), **extra}
+    ticks = round(config.duration / config.gait().dt)
+    return {"module": __name__, "config": cfg, "seed": int(seed), "progress_total": ticks,
+            **extra}
 
 
 def config_of(job: dict) -> LoopConfig:
@@ -152,7 +154,17 @@ async def run(port, job: dict) -> dict:
     """The job on ``port`` (a model's or :class:`PushPort`): one run of the loop."""
     await port.configure()
     config = config_of(job)
-    result = await run_balance_async(config, int(job["seed"]), port, keep_maps=False)
+    progress, dt = job.get("progress"), config.gait().dt
+
+    def report(_model, _data, t):
+        # How far the run is, for the launching process's bar (cosim/loop/progress.py).
+        k = round(t / dt) + 1
+        if progress and k % 50 == 0:
+            with open(progress, "w") as f:
+                f.write(str(k))
+
+    result = await run_balance_async(config, int(job["seed"]), port, keep_maps=False,
+                                     on_tick=report)
     out = {"t": result.t, "theta": result.theta, "theta_true": result.theta_true,
            "rate": result.rate, "activation": result.activation, "query": result.query,
            "steps": _steps(result), "falls": list(result.falls),
