@@ -15,7 +15,7 @@ from amaranth.lib.wiring import In, Out
 
 from gaitcore.golden.isqrt import IsqrtConfig
 from gaitcore.golden.lwpr import LwprConfig
-from gaitcore.golden.lwpr_bittrue import ACC_DEN, ACC_NUM, MAX_FIELDS, X, Y
+from gaitcore.golden.lwpr_bittrue import ACC_DEN, ACC_NUM, MAX_FIELDS, X, Y, divide_clocks
 
 from ..divider import Divider
 from ..fixed import shape
@@ -63,9 +63,10 @@ class Lwpr(wiring.Component):
                              f"{config.max_fields}")
         self._cfg = config
         self._prog = Program(config)
-        self._unit_latency = {unit: Divider(*fmts).latency for unit, fmts in DIVISIONS.items()}
+        # The dividers' clocks (Divider.latency) without building throwaway cores.
+        self._unit_latency = {unit: divide_clocks(fmts[2]) for unit, fmts in DIVISIONS.items()}
         self._unit_latency[None] = IsqrtConfig(SQRT_WIDTH).latency("iterative")
-        self._mean_latency = Divider(ACC_NUM, ACC_DEN, Y).latency
+        self._mean_latency = divide_clocks(Y)
         super().__init__({
             "i": In(stream.Signature(data.StructLayout({
                 "op": unsigned(1), "x": data.ArrayLayout(shape(X), config.n_in),
