@@ -2,8 +2,9 @@
 BitTruePushController bit for bit: every cmd (goals, pitch, rate, b, stride, started,
 closed, walking) and the balance map's size at every cmd, on a synthetic walk with a
 short gait (two learnt step ends at least, a fall, ignored ticks, a restart) on the
-Amaranth simulator; on the words recorded from a closed-loop run (the real gait, a push,
-a fall) and on Icarus and Verilator at the same clocks (slow).
+Amaranth simulator; the deployable core on the words recorded from a closed-loop run (the
+real gait, a push, a fall) on Verilator, and the synthetic walk on Icarus and Verilator at
+the same clocks (slow).
 
 The core is driven through :class:`Bench` (one tagged input stream: the oscillator's image,
 ``start`` strobes and ``obs``; the host-held words constant), so the stream harness
@@ -243,23 +244,32 @@ def recorded_ops(config: LoopConfig, settings: PushSettings, seed=0):
     return ops, ctl
 
 
-@pytest.mark.slow       # a MuJoCo run, a Verilator build and ~300k clocks
-def test_words_of_a_closed_loop_run_with_a_push_and_a_fall():
+@pytest.mark.slow       # a MuJoCo run, a Verilator build and ~200k clocks: ~3 min
+def test_the_deployable_core_on_the_words_of_a_closed_loop_run():
     """4 s of the closed loop (the real gait, T = 0.44 s) with a push heavy enough to
-    fell the robot: 393 ticks, 9 learnt step ends, the fall, the restart; 3 fields, 8
-    states a step (the rest dropped, as the store does)."""
+    fell the robot: 393 ticks, 9 learnt step ends, the fall, the restart, on the deployable
+    core (the loop's settings: 64 states a step, 32 fields; the iterative IK), every cmd
+    equal to the model's.  Clocks obs to cmd: a plain tick well under 2,000; a step end
+    (44 states learnt at up to 15 fields) under the 10 ms tick even at the core's
+    39 MHz fmax (docs/performance.md)."""
     config = LoopConfig(duration=4.0, push_times=(2.0,), mass_scale=2.0, backend="fixed",
                         lie_s=0.1)
-    base = make_controller(config).settings
-    settings = dataclasses.replace(base, lwpr=dataclasses.replace(base.lwpr, max_fields=3),
-                                   capacity=8)
+    settings = make_controller(config).settings
     ops, ctl = recorded_ops(config, settings)
-    c, summary, model = case("push_core_loop", settings, ops)
+    c, summary, model = case("push_core_loop", settings, ops, ik_arch="iterative")
     assert summary["learnt"] >= 2 and summary["falls"] == 1
-    assert ops.count(("start",)) == 2 and model.balance.map.fields
-    # the loop's own controller saw the same words and gave the same map
+    assert ops.count(("start",)) == 2 and len(model.balance.map.fields) > 2
+    # the loop's own controller saw the same words and learnt the same map
     assert len(ctl.balance.map.fields) == len(model.balance.map.fields)
-    run_cocotb(c, "verilator", seed=4, in_stall=0.1, out_stall=0.1, idle_limit=400_000)
+    res = run_cocotb(c, "verilator", seed=0, in_stall=0.0, out_stall=0.0,
+                     idle_limit=2_000_000)
+    kinds = [i["kind"] for i in c.inputs]
+    taken = [cyc for cyc, k in zip(res.stats["in_cycles"], kinds) if k == KIND_OBS]
+    clocks = np.array(res.stats["out_cycles"]) - np.array(taken)
+    cmds = [o["cmd"] for o in c.expected]
+    plain = [n for n, o in zip(clocks, cmds) if o["walking"] and not o["closed"]]
+    ends = [n for n, o in zip(clocks, cmds) if o["closed"]]
+    assert max(plain) < 2_000 and max(ends) < 0.01 * 39e6, (max(plain), max(ends))
 
 
 @pytest.mark.slow       # Verilator builds the LWPR core: minutes of CPU
