@@ -11,6 +11,7 @@ import pytest
 from gaitcore.cli import main
 from gaitcore.cosim.experiments.push_recovery import loop as L
 from gaitcore.cosim.experiments.push_recovery.jobs import PushPort
+from gaitcore.cosim.experiments.push_recovery.runner import run_config
 from gaitcore.golden.push_controller import BitTruePushController
 
 
@@ -27,7 +28,7 @@ def test_verilator_runs_the_push_and_its_fall_as_the_bit_true_controller():
     # 6 s walking in place, a push at 5 s that fells the robot: 13 steps learnt from,
     # the fall's step among them, the map's full store of 64 states a step.
     cfg = dict(duration=6.0, push_times=(5.0,))
-    hw = L.run_balance(L.LoopConfig(**cfg, backend="verilator"), 0)
+    hw = run_config(L.LoopConfig(**cfg, backend="verilator"), 0)
     assert hw.equal_bittrue, hw.first_mismatch
     fx = L.run_balance(L.LoopConfig(**cfg, backend="fixed"), 0, keep_maps=False)
     same_run(hw, fx)
@@ -41,7 +42,7 @@ def test_verilator_runs_the_push_and_its_fall_as_the_bit_true_controller():
 
 def test_icarus_runs_a_short_walk_as_the_bit_true_controller():
     cfg = dict(duration=3.0, push_times=(2.0,), capacity=4)
-    hw = L.run_balance(L.LoopConfig(**cfg, backend="icarus"), 0)
+    hw = run_config(L.LoopConfig(**cfg, backend="icarus"), 0)
     assert hw.equal_bittrue, hw.first_mismatch
     same_run(hw, L.run_balance(L.LoopConfig(**cfg, backend="fixed"), 0, keep_maps=False))
     assert [s.learnt for s in hw.steps if s.learnt] and max(s.learnt for s in hw.steps) == 4
@@ -115,6 +116,6 @@ def test_the_port_catches_a_word_that_differs():
 @pytest.mark.slow      # the Amaranth simulator: minutes for 2 s of walking
 def test_amaranth_runs_a_short_walk_as_the_bit_true_controller():
     cfg = dict(duration=2.1, push_times=(2.0,), capacity=4)
-    hw = L.run_balance(L.LoopConfig(**cfg, backend="amaranth"), 0)
+    hw = run_config(L.LoopConfig(**cfg, backend="amaranth"), 0)
     assert hw.equal_bittrue, hw.first_mismatch
     same_run(hw, L.run_balance(L.LoopConfig(**cfg, backend="fixed"), 0, keep_maps=False))

@@ -26,6 +26,7 @@ import numpy as np
 from gaitcore.cosim.loop.backends import run_backend
 from gaitcore.golden.controller import osc_image
 from gaitcore.golden.push_controller import BitTruePushController, PushCmd
+from gaitcore.hdl.push import PushController, settings_words
 from gaitcore.sim.imu import ImuNoise
 
 from .loop import BalanceRun, LoopConfig, ModelPort, StepRecord, make_controller
@@ -64,7 +65,6 @@ def _settings(job: dict):
 
 def core(job: dict):
     """The push controller's core for the job's settings."""
-    from gaitcore.hdl.push import PushController
     s = _settings(job)
     return PushController(s.lwpr, s.balance, capacity=s.capacity,
                           tick_hz=s.gait.tick_rate, ik_arch=job.get("ik_arch", "iterative"))
@@ -102,7 +102,6 @@ class PushPort:
         return self.shadow.lead_reading(lead)
 
     async def configure(self) -> None:
-        from gaitcore.hdl.push import settings_words
         for name, value in settings_words(self.shadow.settings).items():
             self.bus.set(name, value)
         await self.bus.put("osc_cfg", osc_image(self.shadow.settings.gait))

@@ -388,16 +388,11 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
     ``learner`` continues a :class:`~gaitcore.golden.balance.BalanceLearner` (float backend;
     default: a new one, B_p = 0); ``controller`` continues a controller of
     :func:`make_controller`.  ``on_tick(model, data, t)`` is called after every tick
-    (filming).  A hardware ``config.backend`` runs the push controller's core in its
-    simulator (:func:`.jobs.run_on_hardware`; no ``learner``, ``controller`` or
-    ``on_tick`` there).
+    (filming).  The models only: :func:`.runner.run_config` runs any backend.
     """
     if config.backend in HARDWARE_BACKENDS:
-        if learner is not None or controller is not None or on_tick is not None:
-            raise ValueError("learner, controller and on_tick are for the float and fixed "
-                             f"backends, not {config.backend}")
-        from .jobs import run_on_hardware
-        return run_on_hardware(config, seed, instance=instance)
+        raise ValueError(f"run_balance runs the float and fixed models; backend "
+                         f"{config.backend} runs through push_recovery.runner.run_config")
     ctl = controller or make_controller(config, learner)
     run = run_sync(run_balance_async(config, seed, ModelPort(ctl), instance=instance,
                                      on_tick=on_tick, keep_maps=keep_maps))

@@ -13,7 +13,8 @@ from tqdm import tqdm
 from gaitcore.cosim.experiments.runfolder import (has_checkpoint, load_checkpoint, prepare,
                                                   save_checkpoint, write_rows)
 
-from .loop import BalanceRun, LoopConfig, run_balance
+from .loop import BalanceRun, LoopConfig
+from .runner import run_config
 
 __all__ = ["run_row", "summarise", "protocol", "ROW_KEYS"]
 
@@ -84,7 +85,7 @@ def protocol(out: Path, seeds: int, config: LoopConfig, *, resume: bool = False,
     bar = tqdm(total=seeds, initial=len(rows), desc="push protocol", unit="run",
                disable=not progress)
     for seed in range(len(rows), seeds):
-        run = run_balance(config, seed, keep_maps=seed == 0 and keep_first)
+        run = run_config(config, seed, keep_maps=seed == 0 and keep_first)
         if seed == 0:
             first = run
         rows.append(run_row(run))
@@ -93,5 +94,5 @@ def protocol(out: Path, seeds: int, config: LoopConfig, *, resume: bool = False,
         bar.update(1)
     bar.close()
     if first is None and keep_first:
-        first = run_balance(config, 0)
+        first = run_config(config, 0)
     return rows, summarise(rows, config.push_times[0]), first

@@ -15,7 +15,8 @@ import dataclasses
 
 from tqdm import tqdm
 
-from .loop import IN_PLACE_GAIT, LoopConfig, run_balance
+from .loop import IN_PLACE_GAIT, LoopConfig
+from .runner import run_config
 
 __all__ = ["sweep"]
 
@@ -34,12 +35,12 @@ def sweep(config: LoopConfig, sizes, phases, seed: int = 0, progress: bool = Tru
         for ph in phases:
             one = dataclasses.replace(config, mass_scale=m, learn=False, duration=9.0,
                                       push_times=(_hit(6.0, ph),))
-            r0 = run_balance(one, seed, keep_maps=False)
+            r0 = run_config(one, seed, keep_maps=False)
             bar.update(1)
             hits = tuple(_hit(6.0 + 4.0 * k, ph) for k in range(5))
             five = dataclasses.replace(config, mass_scale=m, learn=True,
                                        duration=hits[-1] + 3.0, push_times=hits)
-            r1 = run_balance(five, seed, keep_maps=False)
+            r1 = run_config(five, seed, keep_maps=False)
             bar.update(1)
             fell = [r1.push_fell(k) for k in range(5)]
             absorbed = [k for k, f in enumerate(fell) if not f and r1.impulses[k][0] > 0]
