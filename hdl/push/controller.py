@@ -49,6 +49,8 @@ The balance core does not expose eq. 4's gradient: the model's ``grad`` word is 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from amaranth.hdl import Module, Mux, ResetInserter, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
@@ -115,6 +117,43 @@ def _scaled(m, code, k: int, name: str):
     out = Signal(shape(X), name=name)
     m.d.comb += out.eq(saturate(round_shift(prod, STATE_FRAC - t), X))
     return out
+
+
+@dataclass
+class _Regs:
+    """The controller's registers and the signals its parts share."""
+    walking: Signal
+    step_open: Signal
+    until: Signal        # ticks to the next step start (0: this one)
+    last_left: Signal    # the last sample's swing foot was the left
+    stride: Signal
+    resp: Signal
+    obs: Signal
+    theta: Signal
+    rate: Signal
+    neg_lead: Signal
+    s_err: Signal
+    fallen: Signal
+    sample: Signal
+    side: Signal
+    prep: Signal | None = None
+    prep_done: int | None = None
+
+    @classmethod
+    def create(cls, osc_sample_shape) -> _Regs:
+        return cls(walking=Signal(name="walking_r"), step_open=Signal(name="step_open"),
+                   until=Signal(TICK_BITS + 1, name="until"),
+                   last_left=Signal(name="last_left"),
+                   stride=Signal(shape(POS), name="stride_r"),
+                   resp=Signal(CMD_LAYOUT, name="resp"),
+                   obs=Signal(OBS_LAYOUT, name="obs_r"),
+                   theta=Signal(shape(PITCH), name="theta_r"),
+                   rate=Signal(shape(GYRO), name="rate_r"),
+                   neg_lead=Signal(shape(POS), name="neg_lead"),
+                   s_err=Signal(shape(STEP_ERR), name="s_err"),
+                   fallen=Signal(name="fallen"),
+                   sample=Signal(osc_sample_shape, name="sample"),
+                   side=Signal(name="side"))
 
 
 class PushController(wiring.Component):
@@ -266,12 +305,25 @@ class PushController(wiring.Component):
         m = Module()
         # start resets the pitch core: its next sample is a first one (the model's reset)
         m.submodules.pitch = ResetInserter(self.start)(self.pitch)
-        pitch = self.pitch
-        m.submodules.balance = bal = self.balance
-        m.submodules.osc = osc = self.osc
-        m.submodules.ik = ik = self.ik
+        m.submodules.balance = self.balance
+        m.submodules.osc = self.osc
+        m.submodules.ik = self.ik
+        r = _Regs.create(self.osc.o.payload.shape())
+        ticks_half = self._configuration(m)
+        self._held(m, r)
+        self._words(m, r)
+        self._ik_input(m, r)
+        with m.FSM(name="push"):
+            self._sense_and_decide(m, r)
+            self._balance_states(m, r)
+            self._latch(m, r, ticks_half)
+            self._sample_and_solve(m, r)
+        return m
 
-        # --- configuration
+    def _configuration(self, m):
+        """``osc_cfg`` through the shared gate; the step length in ticks snooped from the
+        image taken; the status outputs.  Returns ``ticks_half``."""
+        osc, bal = self.osc, self.balance
         ok = osc_cfg_gate(m, osc, self.osc_cfg)
         ticks_half = Signal(TICK_BITS - 1)
         with m.If(osc.cfg.valid & osc.cfg.ready):
@@ -281,197 +333,198 @@ class PushController(wiring.Component):
             m.d.sync += self.osc_cfg_error.eq(1)
         m.d.comb += [self.n_fields.eq(bal.n_fields), self.refused.eq(bal.refused),
                      self.dropped.eq(bal.dropped), self.learning.eq(bal.learning)]
+        return ticks_half
 
-        # --- what the controller keeps between ticks
-        walking = Signal(name="walking_r")
-        step_open = Signal()
-        until = Signal(TICK_BITS + 1)       # ticks to the next step start (0: this one)
-        last_left = Signal()                # the last sample's swing foot was the left
-        stride = Signal(shape(POS), name="stride_r")
-        m.d.comb += [self.walking.eq(walking), osc.start.eq(self.start),
-                     osc.stride.eq(stride), osc.lift.eq(self.lift), osc.phi.eq(0)]
+    def _held(self, m, r):
+        """What the controller keeps between ticks, and the oscillator's held inputs."""
+        osc = self.osc
+        m.d.comb += [self.walking.eq(r.walking), osc.start.eq(self.start),
+                     osc.stride.eq(r.stride), osc.lift.eq(self.lift), osc.phi.eq(0),
+                     self.cmd.payload.eq(r.resp)]
         with m.If(self.start):
-            m.d.sync += [walking.eq(1), step_open.eq(0), until.eq(0), last_left.eq(0)]
+            m.d.sync += [r.walking.eq(1), r.step_open.eq(0), r.until.eq(0),
+                         r.last_left.eq(0)]
 
-        resp = Signal(CMD_LAYOUT)
-        m.d.comb += self.cmd.payload.eq(resp)
-
-        # --- the tick's words
-        obs = Signal(OBS_LAYOUT, name="obs_r")
-        theta = Signal(shape(PITCH), name="theta_r")
-        rate = Signal(shape(GYRO), name="rate_r")
-        m.d.comb += [pitch.i.payload.gyro.eq(obs.gyro), pitch.i.payload.ax.eq(obs.ax),
-                     pitch.i.payload.az.eq(obs.az)]
+    def _words(self, m, r):
+        """The tick's words into the pitch and balance cores: the IMU words, the state
+        words, the step end's."""
+        pitch, bal = self.pitch, self.balance
+        m.d.comb += [pitch.i.payload.gyro.eq(r.obs.gyro), pitch.i.payload.ax.eq(r.obs.ax),
+                     pitch.i.payload.az.eq(r.obs.az)]
         # State words: the products registered (free running) from theta, rate, S_cmd;
         # settled one clock after the estimate is taken (DECIDE comes in between).
         xs = [_scaled(m, v, k, f"x{j}") for j, (v, k) in
-              enumerate(zip((theta, rate, self.s_cmd), self._k))]
+              enumerate(zip((r.theta, r.rate, self.s_cmd), self._k))]
         m.d.comb += [bal.state.payload.x[j].eq(x) for j, x in enumerate(xs)]
         m.d.comb += [bal.query.payload.x[j].eq(x) for j, x in enumerate(xs)]
-        neg_lead = Signal(shape(POS))
-        m.d.comb += neg_lead.eq(saturate(-obs.lead, POS))
-        s_err = Signal(shape(STEP_ERR))
-        fallen = Signal()
-        m.d.comb += [bal.step.payload.theta_e.eq(theta), bal.step.payload.s_err.eq(s_err),
-                     bal.step.payload.fallen.eq(fallen)]
+        m.d.comb += r.neg_lead.eq(saturate(-r.obs.lead, POS))
+        m.d.comb += [bal.step.payload.theta_e.eq(r.theta), bal.step.payload.s_err.eq(r.s_err),
+                     bal.step.payload.fallen.eq(r.fallen)]
 
-        # --- the IK's input from the sample
-        sample = Signal(osc.o.payload.shape())
-        side = Signal()
-        lx, ly, lz, fyaw = leg_target(m, sample, side, self._ik_cfg)
-        yaw, prep, prep_done = yaw_to_angle(m, fyaw, self._ik_cfg)
-        m.d.comb += [ik.i.payload.side.eq(side), ik.i.payload.lx.eq(lx),
+    def _ik_input(self, m, r):
+        """The IK's input from the sample (the glue shared with hdl/controller.py)."""
+        ik = self.ik
+        lx, ly, lz, fyaw = leg_target(m, r.sample, r.side, self._ik_cfg)
+        yaw, r.prep, r.prep_done = yaw_to_angle(m, fyaw, self._ik_cfg)
+        m.d.comb += [ik.i.payload.side.eq(r.side), ik.i.payload.lx.eq(lx),
                      ik.i.payload.ly.eq(ly), ik.i.payload.lz.eq(lz),
                      ik.i.payload.yaw.eq(yaw)]
 
-        with m.FSM(name="push"):
-            with m.State("IDLE"):
-                m.d.comb += self.obs.ready.eq(1)
-                with m.If(self.obs.valid):
-                    m.d.sync += [obs.eq(self.obs.payload), resp.started.eq(0),
-                                 resp.closed.eq(0)]
-                    with m.If(walking & ~self.start):
-                        m.next = "PITCH"
-                    with m.Else():
-                        m.d.sync += resp.walking.eq(0)
-                        m.next = "RESPOND"
-
-            with m.State("PITCH"):
-                m.d.comb += pitch.i.valid.eq(1)
-                with m.If(pitch.i.ready):
-                    m.next = "PITCH_WAIT"
-
-            with m.State("PITCH_WAIT"):
-                m.d.comb += pitch.o.ready.eq(1)
-                with m.If(pitch.o.valid):
-                    m.d.sync += [theta.eq(pitch.o.payload.pitch), rate.eq(pitch.o.payload.rate),
-                                 resp.pitch.eq(pitch.o.payload.pitch),
-                                 resp.rate.eq(pitch.o.payload.rate)]
-                    m.next = "DECIDE"
-
-            with m.State("DECIDE"):
-                size = Mux(last_left, obs.lead, neg_lead)
-                m.d.sync += [s_err.eq(saturate(size - self.s_cmd, STEP_ERR)),
-                             fallen.eq(~self.learn | (obs.fell & ~self.learn_falling_step))]
-                with m.If(obs.fell):
-                    with m.If(step_open):
-                        m.next = "STEP_FELL"
-                    with m.Else():
-                        m.next = "FELL"
-                with m.Elif((until == 0) & step_open):
-                    m.next = "STEP"
+    def _sense_and_decide(self, m, r):
+        """IDLE to DECIDE: take obs, the pitch core's estimate, then where the tick goes."""
+        pitch, resp, obs = self.pitch, r.resp, r.obs
+        with m.State("IDLE"):
+            m.d.comb += self.obs.ready.eq(1)
+            with m.If(self.obs.valid):
+                m.d.sync += [obs.eq(self.obs.payload), resp.started.eq(0),
+                             resp.closed.eq(0)]
+                with m.If(r.walking & ~self.start):
+                    m.next = "PITCH"
                 with m.Else():
-                    # the first tick after a fall's step end waits for its learning too
-                    m.next = "LEARN_WAIT"
+                    m.d.sync += resp.walking.eq(0)
+                    m.next = "RESPOND"
 
-            with m.State("STEP_FELL"):
-                m.d.comb += bal.step.valid.eq(1)
-                with m.If(bal.step.ready):
-                    m.d.sync += resp.closed.eq(1)
-                    m.next = "FELL_LEARN"
+        with m.State("PITCH"):
+            m.d.comb += pitch.i.valid.eq(1)
+            with m.If(pitch.i.ready):
+                m.next = "PITCH_WAIT"
 
-            with m.State("FELL_LEARN"):
-                # the falling step is learnt before the fall's cmd, as at a step start
-                with m.If(~bal.learning):
+        with m.State("PITCH_WAIT"):
+            m.d.comb += pitch.o.ready.eq(1)
+            with m.If(pitch.o.valid):
+                m.d.sync += [r.theta.eq(pitch.o.payload.pitch),
+                             r.rate.eq(pitch.o.payload.rate),
+                             resp.pitch.eq(pitch.o.payload.pitch),
+                             resp.rate.eq(pitch.o.payload.rate)]
+                m.next = "DECIDE"
+
+        with m.State("DECIDE"):
+            size = Mux(r.last_left, obs.lead, r.neg_lead)
+            m.d.sync += [r.s_err.eq(saturate(size - self.s_cmd, STEP_ERR)),
+                         r.fallen.eq(~self.learn | (obs.fell & ~self.learn_falling_step))]
+            with m.If(obs.fell):
+                with m.If(r.step_open):
+                    m.next = "STEP_FELL"
+                with m.Else():
                     m.next = "FELL"
+            with m.Elif((r.until == 0) & r.step_open):
+                m.next = "STEP"
+            with m.Else():
+                # the first tick after a fall's step end waits for its learning too
+                m.next = "LEARN_WAIT"
 
-            with m.State("FELL"):
-                m.d.sync += [walking.eq(0), step_open.eq(0), resp.walking.eq(0)]
-                m.next = "RESPOND"
-
-            with m.State("STEP"):
+    def _balance_states(self, m, r):
+        """The step end (a fall's, or a step start's) and its learning; the state and the
+        query."""
+        bal, resp = self.balance, r.resp
+        # A fall's step and a step start's step end the same way; the fall's is learnt
+        # before the fall's cmd, as at a step start.
+        for name, nxt in (("STEP_FELL", "FELL_LEARN"), ("STEP", "LEARN_WAIT")):
+            with m.State(name):
                 m.d.comb += bal.step.valid.eq(1)
                 with m.If(bal.step.ready):
                     m.d.sync += resp.closed.eq(1)
-                    m.next = "LEARN_WAIT"
+                    m.next = nxt
 
-            with m.State("LEARN_WAIT"):
-                # learning rises the clock after the step end is taken (when anything is
-                # to be learnt) and drops once the last update is answered: the map is the
-                # whole step's, as the model's (it learns at once) before any query
-                with m.If(~bal.learning):
-                    m.next = "STATE"
+        with m.State("FELL_LEARN"):
+            with m.If(~bal.learning):
+                m.next = "FELL"
 
-            with m.State("STATE"):
-                m.d.comb += bal.state.valid.eq(1)
-                with m.If(bal.state.ready):
-                    with m.If(self.learn):
-                        m.next = "QUERY"
-                    with m.Else():
-                        m.d.sync += resp.b.eq(0)
-                        m.next = "LATCH"
+        with m.State("FELL"):
+            m.d.sync += [r.walking.eq(0), r.step_open.eq(0), resp.walking.eq(0)]
+            m.next = "RESPOND"
 
-            with m.State("QUERY"):
-                m.d.comb += bal.query.valid.eq(1)
-                with m.If(bal.query.ready):
-                    m.next = "ACT"
+        with m.State("LEARN_WAIT"):
+            # learning rises the clock after the step end is taken (when anything is
+            # to be learnt) and drops once the last update is answered: the map is the
+            # whole step's, as the model's (it learns at once) before any query
+            with m.If(~bal.learning):
+                m.next = "STATE"
 
-            with m.State("ACT"):
-                m.d.comb += bal.act.ready.eq(1)
-                with m.If(bal.act.valid):
-                    m.d.sync += resp.b.eq(bal.act.payload.a)
+        with m.State("STATE"):
+            m.d.comb += bal.state.valid.eq(1)
+            with m.If(bal.state.ready):
+                with m.If(self.learn):
+                    m.next = "QUERY"
+                with m.Else():
+                    m.d.sync += resp.b.eq(0)
                     m.next = "LATCH"
 
-            with m.State("LATCH"):
-                with m.If(until == 0):
-                    b = resp.b
-                    a = Signal(signed(POS.width + 2), name="a_p")
-                    m.d.comb += a.eq(self.s_cmd + (b << _Y_TO_POS))
-                    lim = self.limit
-                    clamped = Mux(a > lim, lim, Mux(a < -lim, -lim, a))
-                    m.d.sync += [stride.eq(clamped), resp.stride.eq(clamped),
-                                 resp.started.eq(1), step_open.eq(1),
-                                 until.eq((ticks_half << 1) - 1)]
-                with m.Else():
-                    m.d.sync += until.eq(until - 1)
-                m.next = "TICK"
+        with m.State("QUERY"):
+            m.d.comb += bal.query.valid.eq(1)
+            with m.If(bal.query.ready):
+                m.next = "ACT"
 
-            with m.State("TICK"):
-                m.d.comb += osc.tick.eq(1)
-                m.next = "SAMPLE"
+        with m.State("ACT"):
+            m.d.comb += bal.act.ready.eq(1)
+            with m.If(bal.act.valid):
+                m.d.sync += resp.b.eq(bal.act.payload.a)
+                m.next = "LATCH"
 
-            with m.State("SAMPLE"):
-                m.d.comb += osc.o.ready.eq(1)
-                with m.If(osc.o.valid):
-                    m.d.sync += [sample.eq(osc.o.payload), side.eq(0), prep.eq(0),
-                                 last_left.eq(osc.o.payload.swing == SWING_CODES["L"]),
-                                 resp.walking.eq(1)]
-                    m.next = "IK_LEFT"
+    def _latch(self, m, r, ticks_half):
+        """At a step start ``A_p = sat_limit(S_cmd + (b << 4))`` becomes the stride."""
+        resp = r.resp
+        with m.State("LATCH"):
+            with m.If(r.until == 0):
+                a = Signal(signed(POS.width + 2), name="a_p")
+                m.d.comb += a.eq(self.s_cmd + (resp.b << _Y_TO_POS))
+                lim = self.limit
+                clamped = Mux(a > lim, lim, Mux(a < -lim, -lim, a))
+                m.d.sync += [r.stride.eq(clamped), resp.stride.eq(clamped),
+                             resp.started.eq(1), r.step_open.eq(1),
+                             r.until.eq((ticks_half << 1) - 1)]
+            with m.Else():
+                m.d.sync += r.until.eq(r.until - 1)
+            m.next = "TICK"
 
-            # Two IK lanes (pipelined): both legs in flight, then both collected.  One
-            # lane (iterative): it takes the right leg only once the left one's result is
-            # taken, so each leg is solved and collected in turn.
-            overlap = ik.lanes >= 2
-            with m.State("IK_LEFT"):
-                m.d.comb += ik.i.valid.eq(prep == prep_done)
-                with m.If(ik.i.valid & ik.i.ready):
-                    if overlap:
-                        m.d.sync += [side.eq(1), prep.eq(0)]
-                    m.next = "IK_RIGHT" if overlap else "IK_COLLECT_LEFT"
+    def _sample_and_solve(self, m, r):
+        """The oscillator's tick and sample, the IK left leg then right, the cmd."""
+        osc, ik, resp = self.osc, self.ik, r.resp
+        with m.State("TICK"):
+            m.d.comb += osc.tick.eq(1)
+            m.next = "SAMPLE"
 
-            with m.State("IK_RIGHT"):
-                m.d.comb += ik.i.valid.eq(prep == prep_done)
-                with m.If(ik.i.valid & ik.i.ready):
-                    m.next = "IK_COLLECT_LEFT" if overlap else "IK_COLLECT_RIGHT"
+        with m.State("SAMPLE"):
+            m.d.comb += osc.o.ready.eq(1)
+            with m.If(osc.o.valid):
+                m.d.sync += [r.sample.eq(osc.o.payload), r.side.eq(0), r.prep.eq(0),
+                             r.last_left.eq(osc.o.payload.swing == SWING_CODES["L"]),
+                             resp.walking.eq(1)]
+                m.next = "IK_LEFT"
 
-            for name, base, nxt in (
-                    ("IK_COLLECT_LEFT", 0, "IK_COLLECT_RIGHT" if overlap else "IK_RIGHT"),
-                    ("IK_COLLECT_RIGHT", 6, "RESPOND")):
-                with m.State(name):
-                    m.d.comb += ik.o.ready.eq(1)
-                    with m.If(ik.o.valid):
-                        goals = ik.o.payload.goals
-                        m.d.sync += [resp.goals[base + k].eq(getattr(goals, j))
-                                     for k, j in enumerate(JOINTS)]
-                        if not overlap and base == 0:
-                            m.d.sync += [side.eq(1), prep.eq(0)]
-                        m.next = nxt
+        # Two IK lanes (pipelined): both legs in flight, then both collected.  One
+        # lane (iterative): it takes the right leg only once the left one's result is
+        # taken, so each leg is solved and collected in turn.
+        overlap = ik.lanes >= 2
+        with m.State("IK_LEFT"):
+            m.d.comb += ik.i.valid.eq(r.prep == r.prep_done)
+            with m.If(ik.i.valid & ik.i.ready):
+                if overlap:
+                    m.d.sync += [r.side.eq(1), r.prep.eq(0)]
+                m.next = "IK_RIGHT" if overlap else "IK_COLLECT_LEFT"
 
-            with m.State("RESPOND"):
-                m.d.comb += self.cmd.valid.eq(1)
-                with m.If(self.cmd.ready):
-                    m.next = "IDLE"
-        return m
+        with m.State("IK_RIGHT"):
+            m.d.comb += ik.i.valid.eq(r.prep == r.prep_done)
+            with m.If(ik.i.valid & ik.i.ready):
+                m.next = "IK_COLLECT_LEFT" if overlap else "IK_COLLECT_RIGHT"
+
+        for name, base, nxt in (
+                ("IK_COLLECT_LEFT", 0, "IK_COLLECT_RIGHT" if overlap else "IK_RIGHT"),
+                ("IK_COLLECT_RIGHT", 6, "RESPOND")):
+            with m.State(name):
+                m.d.comb += ik.o.ready.eq(1)
+                with m.If(ik.o.valid):
+                    goals = ik.o.payload.goals
+                    m.d.sync += [resp.goals[base + k].eq(getattr(goals, j))
+                                 for k, j in enumerate(JOINTS)]
+                    if not overlap and base == 0:
+                        m.d.sync += [r.side.eq(1), r.prep.eq(0)]
+                    m.next = nxt
+
+        with m.State("RESPOND"):
+            m.d.comb += self.cmd.valid.eq(1)
+            with m.If(self.cmd.ready):
+                m.next = "IDLE"
 
 
 def default_core() -> PushController:
