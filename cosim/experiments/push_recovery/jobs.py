@@ -29,7 +29,7 @@ from gaitcore.golden.push_controller import BitTruePushController, PushCmd
 from gaitcore.hdl.push import PushController, settings_words
 from gaitcore.sim.imu import ImuNoise
 
-from .loop import BalanceRun, LoopConfig, ModelPort, StepRecord, make_controller
+from .loop import BalanceRun, LoopConfig, ModelPort, StepRecord, make_controller, push_settings
 from .loop import run_balance_async
 
 __all__ = ["CORE_NAME", "job_of", "config_of", "core", "port", "model_port", "run",
@@ -60,7 +60,7 @@ def config_of(job: dict) -> LoopConfig:
 
 
 def _settings(job: dict):
-    return make_controller(dataclasses.replace(config_of(job), backend="fixed")).settings
+    return push_settings(config_of(job))
 
 
 def core(job: dict):

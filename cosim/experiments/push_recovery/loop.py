@@ -46,8 +46,8 @@ from gaitcore.sim.push import PAPER_PENDULUM, Pendulum, add_pendulum
 from .scene import back_point
 
 __all__ = ["LoopConfig", "Pusher", "BalanceRun", "StepRecord", "run_balance",
-           "run_balance_async", "ModelPort", "make_controller", "feet_lead", "IN_PLACE_GAIT",
-           "robot_mass"]
+           "run_balance_async", "ModelPort", "make_controller", "push_settings", "feet_lead",
+           "IN_PLACE_GAIT", "robot_mass"]
 
 #: Where the pendulum's anchor waits between pushes (world, m).
 PARK = (-5.0, 0.0, 2.0)
@@ -340,15 +340,19 @@ def feet_lead(model, data, walker) -> float:
     return 2.0 * float(d[0] * math.cos(yaw) + d[1] * math.sin(yaw))
 
 
+def push_settings(config: LoopConfig) -> PushSettings:
+    """What the run's controller (a model or the core) is built from."""
+    gp = config.gait()
+    return PushSettings(gp, config.lwpr(), config.balance(),
+                        config.max_stride_frac * gp.max_stride, learn=config.learn,
+                        learn_falling_step=config.learn_falling_step,
+                        capacity=config.capacity)
+
+
 def make_controller(config: LoopConfig, learner=None):
     """The run's controller model (:mod:`gaitcore.golden.push_controller`) on
     ``config.backend``."""
-    gp = config.gait()
-    settings = PushSettings(gp, config.lwpr(), config.balance(),
-                            config.max_stride_frac * gp.max_stride, learn=config.learn,
-                            learn_falling_step=config.learn_falling_step,
-                            capacity=config.capacity)
-    return CONTROLLERS[config.backend](settings, learner)
+    return CONTROLLERS[config.backend](push_settings(config), learner)
 
 
 class ModelPort:
