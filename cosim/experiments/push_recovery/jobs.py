@@ -29,7 +29,8 @@ from gaitcore.golden.push_controller import BitTruePushController, PushCmd
 from gaitcore.hdl.push import PushController, settings_words
 from gaitcore.sim.imu import ImuNoise
 
-from .loop import BalanceRun, LoopConfig, ModelPort, StepRecord, make_controller, push_settings
+from .loop import (BalanceRun, LoopConfig, PushModelPort, StepRecord, make_controller,
+                   push_settings)
 from .loop import run_balance_async
 
 __all__ = ["CORE_NAME", "job_of", "config_of", "core", "port", "model_port", "run",
@@ -74,12 +75,12 @@ def port(bus, job: dict) -> PushPort:
     return PushPort(bus, BitTruePushController(_settings(job)))
 
 
-def model_port(backend: str, job: dict) -> ModelPort:
-    return ModelPort(make_controller(dataclasses.replace(config_of(job), backend=backend)))
+def model_port(backend: str, job: dict) -> PushModelPort:
+    return PushModelPort(make_controller(dataclasses.replace(config_of(job), backend=backend)))
 
 
 class PushPort:
-    """The core behind the loop's controller interface (:class:`.loop.ModelPort`'s), each
+    """The core behind the loop's controller interface (:class:`.loop.PushModelPort`'s), each
     cmd checked against ``shadow``, the bit-true model fed the same words."""
 
     def __init__(self, bus, shadow: BitTruePushController):

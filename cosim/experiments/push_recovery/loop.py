@@ -46,7 +46,7 @@ from gaitcore.sim.push import PAPER_PENDULUM, Pendulum, add_pendulum
 from .scene import back_point
 
 __all__ = ["LoopConfig", "Pusher", "BalanceRun", "StepRecord", "run_balance",
-           "run_balance_async", "ModelPort", "make_controller", "push_settings", "feet_lead",
+           "run_balance_async", "PushModelPort", "make_controller", "push_settings", "feet_lead",
            "IN_PLACE_GAIT", "robot_mass"]
 
 #: Where the pendulum's anchor waits between pushes (world, m).
@@ -355,7 +355,7 @@ def make_controller(config: LoopConfig, learner=None):
     return CONTROLLERS[config.backend](push_settings(config), learner)
 
 
-class ModelPort:
+class PushModelPort:
     """A controller model (:mod:`gaitcore.golden.push_controller`) behind the awaitable
     interface the loop drives, which a hardware port (:mod:`.jobs`) shares."""
 
@@ -398,7 +398,7 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
         raise ValueError(f"run_balance runs the float and fixed models; backend "
                          f"{config.backend} runs through push_recovery.runner.run_config")
     ctl = controller or make_controller(config, learner)
-    run = run_sync(run_balance_async(config, seed, ModelPort(ctl), instance=instance,
+    run = run_sync(run_balance_async(config, seed, PushModelPort(ctl), instance=instance,
                                      on_tick=on_tick, keep_maps=keep_maps))
     run.controller = ctl
     run.learner = getattr(ctl, "learner", None) or ctl
@@ -407,7 +407,7 @@ def run_balance(config: LoopConfig = LoopConfig(), seed: int = 0, *, learner=Non
 
 async def run_balance_async(config: LoopConfig, seed: int, port, *, instance=None,
                             on_tick=None, keep_maps: bool = True) -> BalanceRun:
-    """:func:`run_balance` on a port (:class:`ModelPort`, or a hardware port of
+    """:func:`run_balance` on a port (:class:`PushModelPort`, or a hardware port of
     :mod:`.jobs`): the same loop, each controller tick awaited."""
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
