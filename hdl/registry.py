@@ -23,6 +23,8 @@ CORES: dict[str, str] = {
     "ik_iterative": "gaitcore.hdl.ik:iterative_core",
     "hexapod_leg_ik": "gaitcore.hdl.hexapod.leg_ik:default_core",
     "hexapod_learners": "gaitcore.hdl.hexapod.learners:default_core",
+    "hexapod_nav": "gaitcore.hdl.hexapod.navigation:default_core",
+    "hexapod_gait": "gaitcore.hdl.hexapod.gait:default_core",
     "learner": "gaitcore.hdl.learner:default_core",
     "learner_sequential": "gaitcore.hdl.learner:sequential_core",
     "pitch": "gaitcore.hdl.pitch:default_core",

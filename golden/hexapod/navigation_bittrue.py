@@ -36,8 +36,8 @@ from gaitcore.golden.hexapod.navigation import DEFAULT_NAVIGATION, NavigationPar
 from gaitcore.golden.hexapod.stability import neutral_feet_xy
 from gaitcore.golden.hexapod.steering import max_foot_radius
 
-__all__ = ["NAV_Y", "NAV_STEP", "NAV_TURN", "ANGLE", "NavConstants", "nav_command_bittrue",
-           "foot_strokes_bittrue", "STROKE_BOUND_M"]
+__all__ = ["NAV_Y", "NAV_STEP", "NAV_TURN", "ANGLE", "K_FRAC", "CORDIC_SHIFT", "NavConstants",
+           "nav_command_bittrue", "foot_strokes_bittrue", "STROKE_BOUND_M"]
 
 #: Lateral offset and E_y; also the neutral feet's body coordinates.
 NAV_Y = register(Fixed(True, 5, 16, name="hexnav_y", unit="m",
@@ -50,9 +50,10 @@ NAV_TURN = register(Fixed(True, 1, 17, name="hexnav_turn", unit="rad",
                           meaning="turn command per stance, +-1 rad"))
 #: Heading, E_theta and the approach angle: the CORDIC's binary angle.
 ANGLE = DEFAULT_CONFIG.angle
-_K_FRAC = 24
+#: Fraction bits of the gains ``k_turn`` and ``k_phi``.
+K_FRAC = 24
 #: ``cordic24_in`` full scale is 0.25 m: a NAV_STEP code shifted left by this.
-_CORDIC_SHIFT = DEFAULT_CONFIG.data_in.frac_bits - NAV_STEP.frac_bits + 2
+CORDIC_SHIFT = DEFAULT_CONFIG.data_in.frac_bits - NAV_STEP.frac_bits + 2
 #: The float model's strokes and the bit-true ones differ by less than this (m): a few
 #: NAV_STEP LSBs of rounding plus the CORDIC's error on a 0.1 m vector.
 STROKE_BOUND_M = 2e-5
@@ -66,9 +67,9 @@ def _rad_per_angle_code() -> float:
 class NavConstants:
     """The navigation law's constants as codes (from a float parameter set)."""
 
-    k_turn: int          # NAV_TURN codes per angle code, _K_FRAC fraction bits
+    k_turn: int          # NAV_TURN codes per angle code, K_FRAC fraction bits
     turn_max: int        # NAV_TURN code
-    k_phi: int           # angle codes per NAV_Y code, _K_FRAC fraction bits
+    k_phi: int           # angle codes per NAV_Y code, K_FRAC fraction bits
     approach_max: int    # angle code
     stroke: int          # NAV_STEP code of lambda
     r_max: int           # NAV_Y code of the turn's lever
@@ -82,9 +83,9 @@ class NavConstants:
         a = _rad_per_angle_code()
         feet = neutral_feet_xy(geom)
         return cls(
-            k_turn=round(params.k_theta * a * (1 << NAV_TURN.frac_bits) * (1 << _K_FRAC)),
+            k_turn=round(params.k_theta * a * (1 << NAV_TURN.frac_bits) * (1 << K_FRAC)),
             turn_max=int(NAV_TURN.to_int(params.turn_max)),
-            k_phi=round(params.k_y / (1 << NAV_Y.frac_bits) / a * (1 << _K_FRAC)),
+            k_phi=round(params.k_y / (1 << NAV_Y.frac_bits) / a * (1 << K_FRAC)),
             approach_max=round(params.approach_max / a),
             stroke=int(NAV_STEP.to_int(gait.stroke)),
             r_max=int(NAV_Y.to_int(max_foot_radius(geom))),
@@ -104,22 +105,24 @@ def nav_command_bittrue(y_code: int, theta_code: int, const: NavConstants
     ANGLE.check_code(theta_code, "theta_code")
     e_y = int(NAV_Y.saturate(-int(y_code)))
     e_th = _wrap_angle(-int(theta_code))
-    turn = max(-const.turn_max, min(const.turn_max, round_shift(const.k_turn * e_th, _K_FRAC)))
+    turn = max(-const.turn_max, min(const.turn_max, round_shift(const.k_turn * e_th, K_FRAC)))
     length = const.stroke - round_shift(abs(turn) * const.r_max, NAV_Y.frac_bits)
     phi = max(-const.approach_max, min(const.approach_max,
-                                       round_shift(const.k_phi * e_y, _K_FRAC)))
-    x, y, _ = cordic_bittrue(DEFAULT_CONFIG, Mode.ROTATE, length << _CORDIC_SHIFT, 0,
+                                       round_shift(const.k_phi * e_y, K_FRAC)))
+    x, y, _ = cordic_bittrue(DEFAULT_CONFIG, Mode.ROTATE, length << CORDIC_SHIFT, 0,
                              _wrap_angle(phi + e_th))
-    return (int(round_shift(int(x), _CORDIC_SHIFT)), int(round_shift(int(y), _CORDIC_SHIFT)),
+    return (int(round_shift(int(x), CORDIC_SHIFT)), int(round_shift(int(y), CORDIC_SHIFT)),
             int(turn))
 
 
 def foot_strokes_bittrue(forward: int, lateral: int, turn: int, const: NavConstants
                          ) -> np.ndarray:
-    """Each leg's stroke vector (6, 2) in NAV_STEP codes."""
+    """Each leg's stroke vector (6, 2) in NAV_STEP codes, saturated (it never acts on the
+    law's commands with the default feet; it keeps every input word defined)."""
     for name, v, fmt in (("forward", forward, NAV_STEP), ("lateral", lateral, NAV_STEP),
                          ("turn", turn, NAV_TURN)):
         fmt.check_code(v, name)
     f = NAV_Y.frac_bits + NAV_TURN.frac_bits - NAV_STEP.frac_bits
-    return np.array([[forward - round_shift(turn * yj, f), lateral + round_shift(turn * xj, f)]
-                     for xj, yj in const.feet], dtype=np.int64)
+    return NAV_STEP.saturate(np.array(
+        [[forward - round_shift(turn * yj, f), lateral + round_shift(turn * xj, f)]
+         for xj, yj in const.feet], dtype=np.int64))

@@ -13,7 +13,8 @@ from amaranth.hdl import signed as signed_shape
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
-__all__ = ["TiledMultiplier", "TILE", "MAX_WIDTH", "MAX_SIGNED_WIDTH", "multiplier_latency"]
+__all__ = ["TiledMultiplier", "TILE", "MAX_WIDTH", "MAX_SIGNED_WIDTH", "multiplier_latency",
+           "ProductStep"]
 
 #: Operand bits per tile: an unsigned 17-bit chunk fits an 18 x 18 signed multiplier
 #: block whatever signedness the synthesis tool gives it.
@@ -163,3 +164,46 @@ class TiledMultiplier(wiring.Component):
         m.d.sync += [e0.eq(Cat(d0[:2 * TILE], d0[2 * TILE:] + m02)), e1.eq(d1 + d2)]
         m.d.sync += self.p.eq(Cat(e0[:TILE], e0[TILE:] + e1))
         return m
+
+
+class ProductStep:
+    """FSM states that run one product through a shared :class:`TiledMultiplier`.
+
+    A sequencer that uses one multiplier for a list of products (the hexapod's navigation
+    and gait cores) calls :meth:`states` inside its ``m.FSM()`` once per product: state
+    ``name`` loads the operand registers, ``name_WAIT`` counts the multiplier's latency
+    and hands the product to ``done``, ``latency + 2`` clocks in all.
+
+    Parameters
+    ----------
+    m : Module
+    mul : TiledMultiplier
+        The shared multiplier; its operands are driven from registers made here.
+    """
+
+    def __init__(self, m, mul: TiledMultiplier):
+        shape = signed_shape(mul.width) if mul.signed else unsigned(mul.width)
+        self._m = m
+        self._mul = mul
+        self._a = Signal(shape, name="mul_a")
+        self._b = Signal(shape, name="mul_b")
+        self._count = Signal(range(mul.latency + 1), name="mul_count")
+        m.d.comb += [mul.a.eq(self._a), mul.b.eq(self._b)]
+
+    @property
+    def clocks(self) -> int:
+        """Clocks from entering state ``name`` to the state after ``name_WAIT``."""
+        return self._mul.latency + 2
+
+    def states(self, name: str, a, b, done, then: str) -> None:
+        """``done(product)`` (a list of statements for ``m.d.sync``) once ``a * b`` is
+        ready, then state ``then``."""
+        m = self._m
+        with m.State(name):
+            m.d.sync += [self._a.eq(a), self._b.eq(b), self._count.eq(self._mul.latency)]
+            m.next = f"{name}_WAIT"
+        with m.State(f"{name}_WAIT"):
+            m.d.sync += self._count.eq(self._count - 1)
+            with m.If(self._count == 0):
+                m.d.sync += done(self._mul.p)
+                m.next = then
