@@ -11,7 +11,7 @@ command with ``restart``.
 One iterative :class:`~gaitcore.hdl.cordic.Cordic` (ROTATE) gives ``sin(pi u)`` and
 ``sin(2 pi u)`` per sample; one signed :class:`~gaitcore.hdl.hexapod.multiplier.
 TiledMultiplier` does every product in turn (two a sample, three per leg and axis).  Time
-is no constraint: a sample takes :attr:`SteeredGait.sample_clocks` (343 by default) clocks with the
+is no constraint: a sample takes :attr:`SteeredGait.sample_clocks` (393 by default) clocks with the
 output always ready, and the leg IK core behind it needs 301 a leg.
 """
 
@@ -27,9 +27,9 @@ from gaitcore.golden.hexapod.navigation_bittrue import NAV_STEP
 from gaitcore.golden.hexapod.steering_bittrue import DEFAULT_STEERED_GAIT, SteeredGaitConfig
 
 from ..cordic import Cordic
-from ..fixed import round_shift, saturate, shape
+from ..fixed import saturate, shape
 from .leg_ik import input_layout as target_layout
-from .multiplier import ProductStep, TiledMultiplier, multiplier_latency
+from .multiplier import ProductStep, TiledMultiplier, product_clocks
 from .navigation import stroke_layout
 
 __all__ = ["SteeredGait", "command_layout", "default_core"]
@@ -87,8 +87,8 @@ class SteeredGait(wiring.Component):
     @property
     def sample_clocks(self) -> int:
         lc = self._cfg.ik.cordic.latency("iterative")
-        product = multiplier_latency(self.mul_width, signed=True) + 2
-        return 1 + 2 * (lc + 2) + 2 * product + len(LEGS) * (2 * (3 * product + 1) + 2)
+        product = product_clocks(self.mul_width, signed=True)
+        return 1 + 2 * (lc + 2) + 2 * product + len(LEGS) * (2 * (3 * product + 2) + 2)
 
     def elaborate(self, platform):
         cfg = self._cfg
@@ -137,6 +137,9 @@ class SteeredGait(wiring.Component):
             "dz": Signal(signed(cfg.length.width), name="dz"),
             "leg": Signal(range(n), name="leg"),
             "ax": Signal(1, name="ax"),
+            "s_sel": Signal(shape(NAV_STEP), name="s_sel"),
+            "p0_sel": Signal(off, name="p0_sel"),
+            "swing": Signal(name="swing"),
             "b": Signal(signed(cfg.offset.width + 1), name="b"),
             "t1": Signal(signed(self.mul_width + 2), name="t1"),
             "out": Signal(target_layout(cfg.ik), name="out"),
@@ -188,33 +191,36 @@ class SteeredGait(wiring.Component):
 
     def _shared_products(self, m, w, prod):
         cfg = self._cfg
-        prod.states("CYC", w["s2"], cfg.inv2pi,
-                    lambda p: [w["cyc"].eq(w["u"] - round_shift(p, cfg.inv2pi_frac))], "LIFT")
-        prod.states("LIFT", w["s1"], cfg.clearance,
-                    lambda p: [w["dz"].eq(round_shift(p, cfg.phase.frac_bits))], "B")
+        prod.states("CYC", w["s2"], cfg.inv2pi, cfg.inv2pi_frac,
+                    lambda p: [w["cyc"].eq(w["u"] - p)], "LIFT")
+        prod.states("LIFT", w["s1"], cfg.clearance, cfg.phase.frac_bits,
+                    lambda p: [w["dz"].eq(p)], "SELECT")
 
     def _leg_products(self, m, w, prod):
-        """``b``, ``A w`` and ``B u`` of the leg and axis; the offset into ``pn``."""
+        """The leg and axis's words selected into registers, then ``b``, ``A w`` and
+        ``B u``; the offset into ``pn``."""
         cfg = self._cfg
         f = cfg.phase.frac_bits
-        idx = w["leg"] * 2 + w["ax"]
-        s, p0 = w["s"][idx], w["p0"][idx]
-        swing = w["protract"].bit_select(w["leg"], 1)
+        s, p0, swing = w["s_sel"], w["p0_sel"], w["swing"]
+        with m.State("SELECT"):
+            idx = w["leg"] * 2 + w["ax"]
+            m.d.sync += [s.eq(w["s"][idx]), p0.eq(w["p0"][idx]),
+                         swing.eq(w["protract"].bit_select(w["leg"], 1))]
+            m.next = "B"
         h = s << (cfg.step_shift - 1)
-        prod.states("B", s, cfg.ratio,
-                    lambda p: [w["b"].eq(round_shift(p, cfg.ratio_frac - cfg.step_shift))],
-                    "AW")
+        prod.states("B", s, cfg.ratio, cfg.ratio_frac - cfg.step_shift,
+                    lambda p: [w["b"].eq(p)], "AW")
         prod.states("AW", Mux(swing, h - p0 + w["b"], -h - p0),
-                    Mux(swing, w["cyc"], w["u"]),
-                    lambda p: [w["t1"].eq(round_shift(p, f))], "BU")
+                    Mux(swing, w["cyc"], w["u"]), f, lambda p: [w["t1"].eq(p)], "BU")
+
         def offset(p):
-            return [w["pn"][w["ax"]].eq(saturate(p0 + w["t1"] - round_shift(p, f), cfg.offset)),
+            return [w["pn"][w["ax"]].eq(saturate(p0 + w["t1"] - p, cfg.offset)),
                     w["ax"].eq(~w["ax"])]
-        prod.states("BU", Mux(swing, w["b"], 0), w["u"], offset, "AXIS")
+        prod.states("BU", Mux(swing, w["b"], 0), w["u"], f, offset, "AXIS")
         with m.State("AXIS"):
             # ax was toggled: 1 after the first axis.
             with m.If(w["ax"]):
-                m.next = "B"
+                m.next = "SELECT"
             with m.Else():
                 m.next = "TARGET"
 
@@ -243,7 +249,7 @@ class SteeredGait(wiring.Component):
             with m.If(self.o.ready):
                 with m.If(leg != len(LEGS) - 1):
                     m.d.sync += w["leg"].eq(leg + 1)
-                    m.next = "B"
+                    m.next = "SELECT"
                 with m.Elif(last):
                     m.next = "IDLE"
                 with m.Else():

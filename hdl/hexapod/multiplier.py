@@ -13,8 +13,10 @@ from amaranth.hdl import signed as signed_shape
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
+from ..fixed import round_shift
+
 __all__ = ["TiledMultiplier", "TILE", "MAX_WIDTH", "MAX_SIGNED_WIDTH", "multiplier_latency",
-           "ProductStep"]
+           "ProductStep", "product_clocks"]
 
 #: Operand bits per tile: an unsigned 17-bit chunk fits an 18 x 18 signed multiplier
 #: block whatever signedness the synthesis tool gives it.
@@ -166,13 +168,21 @@ class TiledMultiplier(wiring.Component):
         return m
 
 
+def product_clocks(width: int, signed: bool = False) -> int:
+    """Clocks a :class:`ProductStep` takes on a ``width``-bit multiplier: the operand load,
+    the multiplier's latency and its last clock, the rounding register, the consumer."""
+    return multiplier_latency(width, signed) + 3
+
+
 class ProductStep:
     """FSM states that run one product through a shared :class:`TiledMultiplier`.
 
     A sequencer that uses one multiplier for a list of products (the hexapod's navigation
     and gait cores) calls :meth:`states` inside its ``m.FSM()`` once per product: state
     ``name`` loads the operand registers, ``name_WAIT`` counts the multiplier's latency
-    and hands the product to ``done``, ``latency + 2`` clocks in all.
+    and registers the product rounded half up by ``shift`` bits, ``name_DONE`` hands that
+    register to ``done``: :func:`product_clocks` clocks in all.  The rounding register
+    keeps the product's wide rounding adder and the consumer's logic in separate clocks.
 
     Parameters
     ----------
@@ -188,16 +198,12 @@ class ProductStep:
         self._a = Signal(shape, name="mul_a")
         self._b = Signal(shape, name="mul_b")
         self._count = Signal(range(mul.latency + 1), name="mul_count")
+        self._rounded = Signal(signed_shape(2 * mul.width + 2), name="mul_rounded")
         m.d.comb += [mul.a.eq(self._a), mul.b.eq(self._b)]
 
-    @property
-    def clocks(self) -> int:
-        """Clocks from entering state ``name`` to the state after ``name_WAIT``."""
-        return self._mul.latency + 2
-
-    def states(self, name: str, a, b, done, then: str) -> None:
-        """``done(product)`` (a list of statements for ``m.d.sync``) once ``a * b`` is
-        ready, then state ``then``."""
+    def states(self, name: str, a, b, shift: int, done, then: str) -> None:
+        """``done(round(a * b / 2**shift))`` (a list of statements for ``m.d.sync``), then
+        state ``then``."""
         m = self._m
         with m.State(name):
             m.d.sync += [self._a.eq(a), self._b.eq(b), self._count.eq(self._mul.latency)]
@@ -205,5 +211,8 @@ class ProductStep:
         with m.State(f"{name}_WAIT"):
             m.d.sync += self._count.eq(self._count - 1)
             with m.If(self._count == 0):
-                m.d.sync += done(self._mul.p)
-                m.next = then
+                m.d.sync += self._rounded.eq(round_shift(self._mul.p, shift))
+                m.next = f"{name}_DONE"
+        with m.State(f"{name}_DONE"):
+            m.d.sync += done(self._rounded)
+            m.next = then

@@ -17,7 +17,7 @@ one signed :class:`~gaitcore.hdl.hexapod.multiplier.TiledMultiplier`:
 
 Every input word has a defined result: ``y`` = the format's most negative code saturates
 ``E_y``, any heading is an angle.  Once an iteration (0.25 s) time is no constraint:
-:attr:`Navigation.latency` is 100 clocks.
+:attr:`Navigation.latency` is 108 clocks.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ from gaitcore.golden.hexapod.navigation_bittrue import (ANGLE, CORDIC_SHIFT, K_F
 
 from ..cordic import Cordic
 from ..fixed import round_shift, saturate, shape
-from .multiplier import ProductStep, TiledMultiplier, multiplier_latency
+from .multiplier import ProductStep, TiledMultiplier, product_clocks
 
 __all__ = ["Navigation", "input_layout", "output_layout", "stroke_layout", "default_core"]
 
@@ -85,7 +85,7 @@ class Navigation(wiring.Component):
     Attributes
     ----------
     latency : int
-        Clocks from taking a pose to its result: 100 by default.
+        Clocks from taking a pose to its result: 108 by default.
     interval : int
         Clocks between taken poses with the output always ready: ``latency + 1``.
     """
@@ -124,8 +124,8 @@ class Navigation(wiring.Component):
 
     @property
     def latency(self) -> int:
-        product = multiplier_latency(self.mul_width, signed=True) + 2
-        return 1 + (3 + len(self.foot_codes)) * product + NAV_CORDIC.latency("iterative") + 2
+        product = product_clocks(self.mul_width, signed=True)
+        return 2 + (3 + len(self.foot_codes)) * product + NAV_CORDIC.latency("iterative") + 2
 
     @property
     def interval(self) -> int:
@@ -162,6 +162,7 @@ class Navigation(wiring.Component):
             "turn": Signal(shape(NAV_TURN), name="turn"),
             "length": Signal(step, name="length"),
             "cx": Signal(shape(NAV_CORDIC.data_in), name="cx"),
+            "phi": Signal(shape(ANGLE), name="phi"),
             "cz": Signal(shape(ANGLE), name="cz"),
             "forward": Signal(step, name="forward"),
             "lateral": Signal(step, name="lateral"),
@@ -180,19 +181,17 @@ class Navigation(wiring.Component):
                 m.d.sync += [w["e_y"].eq(saturate(-self.i.payload.y, NAV_Y)),
                              w["e_th"].eq((-self.i.payload.theta)[:ANGLE.width].as_signed())]
                 m.next = "TURN"
-        prod.states("TURN", w["e_th"], c.k_turn,
-                    lambda p: [w["turn"].eq(_clamp(round_shift(p, K_FRAC), c.turn_max))],
-                    "LENGTH")
+        prod.states("TURN", w["e_th"], c.k_turn, K_FRAC,
+                    lambda p: [w["turn"].eq(_clamp(p, c.turn_max))], "LENGTH")
         magnitude = Mux(w["turn"] < 0, -w["turn"], w["turn"])
-        prod.states("LENGTH", magnitude, c.r_max,
-                    lambda p: [w["length"].eq(c.stroke - round_shift(p, NAV_Y.frac_bits))],
-                    "PHI")
-
-        def direction(p):
-            phi = _clamp(round_shift(p, K_FRAC), c.approach_max)
-            return [w["cz"].eq((phi + w["e_th"])[:ANGLE.width].as_signed()),
-                    w["cx"].eq(w["length"] << CORDIC_SHIFT)]
-        prod.states("PHI", w["e_y"], c.k_phi, direction, "ROTATE")
+        prod.states("LENGTH", magnitude, c.r_max, NAV_Y.frac_bits,
+                    lambda p: [w["length"].eq(c.stroke - p)], "PHI")
+        prod.states("PHI", w["e_y"], c.k_phi, K_FRAC,
+                    lambda p: [w["phi"].eq(_clamp(p, c.approach_max))], "ANGLE")
+        with m.State("ANGLE"):
+            m.d.sync += [w["cz"].eq((w["phi"] + w["e_th"])[:ANGLE.width].as_signed()),
+                         w["cx"].eq(w["length"] << CORDIC_SHIFT)]
+            m.next = "ROTATE"
 
     def _rotation(self, m, w, cordic):
         """Step 3: eq. 11 on the CORDIC."""
@@ -214,8 +213,8 @@ class Navigation(wiring.Component):
         codes = self.foot_codes
         for k, code in enumerate(codes):
             then = f"FOOT_{k + 1}" if k + 1 < len(codes) else "OUT"
-            prod.states(f"FOOT_{k}", w["turn"], code,
-                        lambda p, code=code: [w["rs"][code].eq(round_shift(p, f))], then)
+            prod.states(f"FOOT_{k}", w["turn"], code, f,
+                        lambda p, code=code: [w["rs"][code].eq(p)], then)
         out = w["out"]
         with m.State("OUT"):
             m.d.sync += [out.forward.eq(w["forward"]), out.lateral.eq(w["lateral"]),
