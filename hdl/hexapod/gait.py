@@ -142,6 +142,7 @@ class SteeredGait(wiring.Component):
             "swing": Signal(name="swing"),
             "b": Signal(signed(cfg.offset.width + 1), name="b"),
             "t1": Signal(signed(self.mul_width + 2), name="t1"),
+            "acc": Signal(signed(self.mul_width + 4), name="acc"),
             "out": Signal(target_layout(cfg.ik), name="out"),
             "full": Signal(name="full"),
         }
@@ -213,16 +214,15 @@ class SteeredGait(wiring.Component):
         prod.states("AW", Mux(swing, h - p0 + w["b"], -h - p0),
                     Mux(swing, w["cyc"], w["u"]), f, lambda p: [w["t1"].eq(p)], "BU")
 
-        def offset(p):
-            return [w["pn"][w["ax"]].eq(saturate(p0 + w["t1"] - p, cfg.offset)),
-                    w["ax"].eq(~w["ax"])]
-        prod.states("BU", Mux(swing, w["b"], 0), w["u"], f, offset, "AXIS")
+        prod.states("BU", Mux(swing, w["b"], 0), w["u"], f,
+                    lambda p: [w["acc"].eq(p0 + w["t1"] - p)], "AXIS")
         with m.State("AXIS"):
-            # ax was toggled: 1 after the first axis.
+            m.d.sync += [w["pn"][w["ax"]].eq(saturate(w["acc"], cfg.offset)),
+                         w["ax"].eq(~w["ax"])]
             with m.If(w["ax"]):
-                m.next = "SELECT"
-            with m.Else():
                 m.next = "TARGET"
+            with m.Else():
+                m.next = "SELECT"
 
     def _target(self, m, w):
         """The leg's target into the output register; at the last sample the offsets
