@@ -90,6 +90,25 @@ class SteeredGait(wiring.Component):
         product = product_clocks(self.mul_width, signed=True)
         return 1 + 2 * (lc + 2) + 2 * product + len(LEGS) * (2 * (3 * product + 2) + 2)
 
+    def port_docs(self) -> dict:
+        cfg = self._cfg
+        docs = {
+            "i.payload.restart": {"format": None, "unit": "",
+                                  "meaning": "start from every foot at neutral"},
+            "i.payload.protract": {"format": None, "unit": "",
+                                   "meaning": "bit j-1: leg j swings this iteration"},
+            "o.payload.tag": {"format": None, "unit": "", "meaning": "leg number - 1"},
+        }
+        for j in range(len(LEGS)):
+            for a in "xy":
+                docs[f"i.payload.strokes.{j}.{a}"] = {
+                    "format": NAV_STEP, "unit": "m",
+                    "meaning": f"leg {j + 1}'s stroke vector, body {a}"}
+        for a in "xyz":
+            docs[f"o.payload.{a}"] = {"format": cfg.length, "unit": "m",
+                                      "meaning": f"foot target {a} in the leg frame"}
+        return docs
+
     def elaborate(self, platform):
         cfg = self._cfg
         m = Module()

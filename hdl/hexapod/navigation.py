@@ -132,6 +132,26 @@ class Navigation(wiring.Component):
         """Clocks between taken poses with the output always ready."""
         return self.latency + 1
 
+    def port_docs(self) -> dict:
+        docs = {
+            "i.payload.y": {"format": NAV_Y, "unit": "m",
+                            "meaning": "the robot's lateral offset from the path"},
+            "i.payload.theta": {"format": ANGLE, "unit": "pi rad",
+                                "meaning": "the robot's heading (binary angle)"},
+            "o.payload.forward": {"format": NAV_STEP, "unit": "m",
+                                  "meaning": "step command: translation along the body's +x"},
+            "o.payload.lateral": {"format": NAV_STEP, "unit": "m",
+                                  "meaning": "step command: translation along the body's +y"},
+            "o.payload.turn": {"format": NAV_TURN, "unit": "rad",
+                               "meaning": "step command: turn about +z per stance"},
+        }
+        for j in range(len(LEGS)):
+            for a in "xy":
+                docs[f"o.payload.strokes.{j}.{a}"] = {
+                    "format": NAV_STEP, "unit": "m",
+                    "meaning": f"leg {j + 1}'s stroke vector, body {a}"}
+        return docs
+
     def elaborate(self, platform):
         m = Module()
         m.submodules.cordic = cordic = Cordic(NAV_CORDIC, arch="iterative", modes=_MODES)
