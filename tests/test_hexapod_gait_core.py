@@ -153,8 +153,19 @@ def test_amaranth_default_iteration_and_sample_clocks():
     outs = run_amaranth(gait_case(SHORT, 1, seed=9, name="hexgait_timing"), in_stall=0.0,
                         out_stall=0.0)
     got = np.array(outs.stats["out_cycles"]).reshape(3, 6)
-    assert np.diff(got[:, 0]).tolist() == [SteeredGait(SHORT).sample_clocks] * 2
+    core = SteeredGait(SHORT)
+    assert np.diff(got[:, 0]).tolist() == [core.sample_clocks] * 2
+    assert np.diff(got, axis=1).ravel().tolist() == [core.leg_clocks] * 15
+    assert got[0, 0] - outs.stats["in_cycles"][0] == core.latency
     assert SteeredGait(CFG).sample_clocks == 393
+
+
+def test_amaranth_interval_between_commands():
+    """Two commands back to back, the output always ready: the second is taken
+    ``interval`` clocks after the first."""
+    outs = run_amaranth(gait_case(SHORT, 2, seed=12, name="hexgait_interval"), in_stall=0.0,
+                        out_stall=0.0)
+    assert np.diff(outs.stats["in_cycles"]).tolist() == [SteeredGait(SHORT).interval]
 
 
 def test_verilog_on_icarus_and_verilator_same_bits_same_clocks():

@@ -85,10 +85,26 @@ class SteeredGait(wiring.Component):
         return self._cfg.offset.width + 2
 
     @property
+    def leg_clocks(self) -> int:
+        """Clocks between two legs' targets of one sample, with the output always ready."""
+        return 2 * (3 * product_clocks(self.mul_width, signed=True) + 2) + 2
+
+    @property
     def sample_clocks(self) -> int:
         lc = self._cfg.ik.cordic.latency("iterative")
         product = product_clocks(self.mul_width, signed=True)
-        return 1 + 2 * (lc + 2) + 2 * product + len(LEGS) * (2 * (3 * product + 2) + 2)
+        return 1 + 2 * (lc + 2) + 2 * product + len(LEGS) * self.leg_clocks
+
+    @property
+    def latency(self) -> int:
+        """Clocks from a taken command to its first foot target (leg 1 of sample 1)."""
+        return self.sample_clocks - (len(LEGS) - 1) * self.leg_clocks
+
+    @property
+    def interval(self) -> int:
+        """Clocks between taken commands with the output always ready: every sample's six
+        targets, then one clock to take the next command."""
+        return self._cfg.samples * self.sample_clocks + 1
 
     def port_docs(self) -> dict:
         cfg = self._cfg
