@@ -12,12 +12,14 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 import tomllib
 from pathlib import Path
 
+import dask
 import pytest
-from distributed import LocalCluster
+from distributed import Client, LocalCluster
 
 from gaitcore.cli import main
 from gaitcore.cosim.experiments import runfolder
@@ -66,7 +68,7 @@ def scheduler():
     """A two-worker LocalCluster the sweeps of this module share through its address (as
     ``--scheduler`` does), so its workers start once; the killed sweep makes its own."""
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+                           dashboard_address=":0", silence_logs=logging.ERROR)
     yield cluster.scheduler_address
     cluster.close()
 
@@ -179,6 +181,58 @@ def test_a_failing_point_is_recorded_and_the_others_run(scheduler, tmp_path):
     assert rows[points[1].name]["status"] == "failed"
     assert rows[points[0].name]["status"] == "done"
     assert (out / points[0].name / DONE_FILE).is_file()
+
+
+def test_a_point_whose_worker_dies_is_recorded_and_the_others_run(reference, scheduler,
+                                                                  tmp_path):
+    """The worker running a point is killed (as a crash or the kernel's OOM killer would):
+    Dask's nanny restarts it, and with ``allowed-failures`` 0 the scheduler gives the point
+    up at once with ``KilledWorker``; the sweep records it as failed and the other points
+    run on the new worker.  Points the scheduler had already sent to the dead worker die
+    with it (Dask counts them as running there); a resumed sweep runs the failed points
+    again and ends as the uninterrupted one."""
+    spec = write_spec(tmp_path)
+    out = tmp_path / "out"
+    summary = {}
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=logging.CRITICAL)
+        try:
+            client = Client(cluster)
+            sweep = threading.Thread(target=lambda: summary.update(run_sweep(
+                spec, out, scheduler=cluster.scheduler_address, progress=False)))
+            sweep.start()
+            victim = in_flight_point(out, sweep)
+            for pid in client.run(os.getpid).values():
+                os.kill(pid, signal.SIGKILL)
+            sweep.join(timeout=300)
+            assert not sweep.is_alive()
+            client.close()
+        finally:
+            cluster.close()
+    failed = {f["name"]: f["error"] for f in summary["failed_points"]}
+    assert victim.name in failed
+    assert all(e.startswith("KilledWorker") for e in failed.values()), failed
+    assert summary["done"] >= 1 and summary["done"] + summary["failed"] == 4
+    rows = {r["name"]: r for r in json.loads((out / "results.json").read_text())}
+    assert {n for n, r in rows.items() if r["status"] == "failed"} == set(failed)
+    assert not any((out / n / DONE_FILE).exists() for n in failed)
+    assert all((out / n / DONE_FILE).is_file() for n in rows if n not in failed)
+    again = run_sweep(spec, out, scheduler=scheduler, resume=True, progress=False)
+    assert (again["done"], again["failed"]) == (4, 0)
+    assert figures_by_point(out) == figures_by_point(reference[1])
+
+
+def in_flight_point(out: Path, sweep: threading.Thread, timeout: float = 150) -> Path:
+    """The first point folder seen with a checkpointed episode but not finished."""
+    deadline = time.time() + timeout
+    while time.time() < deadline and sweep.is_alive():
+        for p in (out.glob("*__*") if out.is_dir() else ()):
+            if (runfolder.has_checkpoint(p) and not (p / DONE_FILE).exists()
+                    and runfolder.load_checkpoint(p)[0]["episodes_done"] >= 1):
+                return p
+        time.sleep(0.05)
+    raise AssertionError("no point was seen in flight")
 
 
 def points_of(text: str, folder: Path) -> dict:
