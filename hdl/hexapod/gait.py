@@ -21,7 +21,6 @@ from amaranth.hdl import Array, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from gaitcore.golden.cordic import Mode
 from gaitcore.golden.hexapod.geometry import LEGS
 from gaitcore.golden.hexapod.navigation_bittrue import NAV_STEP
 from gaitcore.golden.hexapod.steering_bittrue import DEFAULT_STEERED_GAIT, SteeredGaitConfig
@@ -30,7 +29,7 @@ from ..cordic import Cordic
 from ..fixed import saturate, shape
 from .leg_ik import input_layout as target_layout
 from .multiplier import ProductStep, TiledMultiplier, product_clocks
-from .navigation import stroke_layout
+from .navigation import rotate_and_hold, stroke_layout
 
 __all__ = ["SteeredGait", "command_layout", "default_core"]
 
@@ -133,16 +132,7 @@ class SteeredGait(wiring.Component):
         m.submodules.mul = mul = TiledMultiplier(self.mul_width, signed=True)
         prod = ProductStep(m, mul)
         w = self._words()
-        m.d.comb += [
-            cordic.i.payload.mode.eq(int(Mode.ROTATE)),
-            cordic.i.payload.x.eq(cfg.amplitude), cordic.i.payload.y.eq(0),
-            cordic.i.payload.z.eq(w["cz"]),
-            cordic.o.ready.eq(1),
-            self.o.valid.eq(w["full"]),
-            self.o.payload.eq(w["out"]),
-        ]
-        with m.If(self.o.valid & self.o.ready):
-            m.d.sync += w["full"].eq(0)
+        rotate_and_hold(m, cordic, cfg.amplitude, w, self.o)
         with m.FSM():
             self._command(m, w)
             self._sines(m, w, cordic)

@@ -38,7 +38,8 @@ from ..cordic import Cordic
 from ..fixed import round_shift, saturate, shape
 from .multiplier import ProductStep, TiledMultiplier, product_clocks
 
-__all__ = ["Navigation", "input_layout", "output_layout", "stroke_layout", "default_core"]
+__all__ = ["Navigation", "input_layout", "output_layout", "stroke_layout", "rotate_and_hold",
+           "default_core"]
 
 #: The engine's modes: ROTATE is used; VECTOR beside it keeps the mode register from
 #: being a constant (see LegIKConfig.cordic_modes).
@@ -158,16 +159,7 @@ class Navigation(wiring.Component):
         m.submodules.mul = mul = TiledMultiplier(self.mul_width, signed=True)
         prod = ProductStep(m, mul)
         w = self._words()
-        m.d.comb += [
-            cordic.i.payload.mode.eq(int(Mode.ROTATE)),
-            cordic.i.payload.x.eq(w["cx"]), cordic.i.payload.y.eq(0),
-            cordic.i.payload.z.eq(w["cz"]),
-            cordic.o.ready.eq(1),
-            self.o.valid.eq(w["full"]),
-            self.o.payload.eq(w["out"]),
-        ]
-        with m.If(self.o.valid & self.o.ready):
-            m.d.sync += w["full"].eq(0)
+        rotate_and_hold(m, cordic, w["cx"], w, self.o)
         with m.FSM():
             self._law(m, w, prod)
             self._rotation(m, w, cordic)
@@ -251,3 +243,19 @@ def default_core() -> Navigation:
     """The default law (NavigationParams' defaults, Table 11's gait), as ``gaitcore
     verilog`` emits it."""
     return Navigation(NavConstants.of(DEFAULT_GAIT, DEFAULT_NAVIGATION))
+
+
+def rotate_and_hold(m: Module, cordic, x, w: dict, o) -> None:
+    """The wiring the navigation and gait cores share: the iterative CORDIC rotates
+    ``(x, 0)`` by ``w["cz"]`` (its answer always taken), and the core's answer
+    ``w["out"]`` stands on the stream ``o`` while ``w["full"]``, cleared when taken."""
+    m.d.comb += [
+        cordic.i.payload.mode.eq(int(Mode.ROTATE)),
+        cordic.i.payload.x.eq(x), cordic.i.payload.y.eq(0),
+        cordic.i.payload.z.eq(w["cz"]),
+        cordic.o.ready.eq(1),
+        o.valid.eq(w["full"]),
+        o.payload.eq(w["out"]),
+    ]
+    with m.If(o.valid & o.ready):
+        m.d.sync += w["full"].eq(0)
