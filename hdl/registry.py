@@ -25,6 +25,7 @@ CORES: dict[str, str] = {
     "hexapod_learners": "gaitcore.hdl.hexapod.learners:default_core",
     "hexapod_nav": "gaitcore.hdl.hexapod.navigation:default_core",
     "hexapod_gait": "gaitcore.hdl.hexapod.gait:default_core",
+    "hexapod_controller": "gaitcore.hdl.hexapod.controller:default_core",
     "learner": "gaitcore.hdl.learner:default_core",
     "learner_sequential": "gaitcore.hdl.learner:sequential_core",
     "pitch": "gaitcore.hdl.pitch:default_core",
