@@ -8,7 +8,9 @@ float and bit-true, on :mod:`gaitcore.golden.learner`), :mod:`.leg_motion` (a le
 path for a protraction or retraction), :mod:`.stability` (the support polygon, Fig. 8),
 :mod:`.steering` (the gait's turn and translation commands, float), :mod:`.navigation` and
 :mod:`.navigation_bittrue` (the navigation level of Sect. 4.3, eq. 9-11, float and
-bit-true).
+bit-true), :mod:`.steering_bittrue` (the steered gait, bit-true), :mod:`.ik_bittrue` (the
+leg IK, bit-true) and :mod:`.controller` (the controller core's model per control tick,
+composing the bit-true models).
 Our reading of the paper: docs/hexapod.md.
 """
 
