@@ -248,7 +248,8 @@ class SteeredGait(wiring.Component):
         become the next iteration's start."""
         cfg = self._cfg
         leg, pn = w["leg"], w["pn"]
-        dz = Mux(w["protract"].bit_select(leg, 1), w["dz"], 0)
+        # The leg's swing bit as SELECT registered it (not the state word's bit select).
+        dz = Mux(w["swing"], w["dz"], 0)
         per_leg = []
         for neutral, fwd, left in cfg.mounts:
             t = [Const(c, signed(cfg.length.width)) for c in neutral]
