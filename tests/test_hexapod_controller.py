@@ -31,13 +31,15 @@ from gaitcore.golden.learner import REWARD_FMT
 from gaitcore.hdl.hexapod.controller import (OBS_LAYOUT, HexapodController, cmd_layout,
                                              default_core)
 from gaitcore.hdl.hexapod.learners import iteration_cycles
+from gaitcore.hdl.hexapod.leg_ik import LegIK
 from gaitcore.sim.hexapod.steered import KinematicLegPlant
 
 SHORT = HexapodControllerConfig(gait=SteeredGaitConfig(samples=3))
 IDLE = 20_000
-#: Clocks obs to cmd: a sample is six leg IK solutions (301 each) and the glue; a step
-#: adds the learners' iteration (at most iteration_cycles()) and the gait's command.
-SAMPLE_CLOCKS = 6 * 301 + 40
+#: Clocks obs to cmd: a sample is six leg IK solutions (301 each) and a few of glue; a
+#: step adds the learners' iteration (at most iteration_cycles()), the gait's command and
+#: its first target.
+SAMPLE_CLOCKS = 6 * LegIK().latency + 10
 STEP_CLOCKS = SAMPLE_CLOCKS + iteration_cycles() + 450
 
 
