@@ -101,3 +101,23 @@ def test_paper_state_summary_is_its_runs():
         assert row["meets_goals"] == summ.meets_goals(final)
         met += row["meets_goals"]
     assert summary["strong_drift_share_meeting_goals_paper_state"] == met / len(summary["robots"])
+
+
+def test_constant_phi_record_reruns_and_judges_by_its_rule():
+    """``constant_phi.json`` (which robots the paper's action set can hold at all): one
+    robot's nine walks re-run to the recorded turn rates and falls, and every robot's
+    ``bracketed`` recomputed from its rows by the script's rule."""
+    spec = importlib.util.spec_from_file_location(
+        "strong_drift_constant_phi", ROOT / "scripts" / "strong_drift_constant_phi.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    rec = json.loads((RECORD.parent / "constant_phi.json").read_text())
+    tol = rec["tol_deg_per_cycle"]
+    by_name = {r["robot"]: r for r in rec["robots"]}
+    assert sorted(by_name) == sorted(mod.ROBOTS)
+    assert mod.measure("s0", rec["cycles"], rec["seed"], tol) == by_name["s0"]
+    for r in rec["robots"]:
+        rates = [x["turn_deg_per_cycle"] for x in r["by_phi"] if not x["fell"]]
+        assert r["bracketed"] == (min(rates) <= tol and max(rates) >= -tol)
+    assert not by_name["s0"]["bracketed"] and not by_name["s16"]["bracketed"]
+    assert rec["bracketed"] == 8
