@@ -93,6 +93,15 @@ CMD_LAYOUT = data.StructLayout({
 #: ``lwpr_y`` to ``gait_pos``: a left shift (exact; the model checks it at import).
 _Y_TO_POS = POS.frac_bits - Y.frac_bits
 
+#: Clocks from theta_r and rate_r (taken as PITCH_WAIT ends) to the state words: the
+#: product, then its rounding.  DECIDE and at least one state (LEARN_WAIT) come between.
+STATE_WORD_CLOCKS = 2
+
+#: Clocks from obs_r (taken as IDLE ends) to the step end's size error before its
+#: saturation: sat(-lead), the swing foot's choice, the difference with S_cmd.  PITCH and
+#: the pitch core's latency (PITCH_WAIT) come between; DECIDE saturates it into s_err.
+S_ERR_CLOCKS = 3
+
 
 def settings_words(settings: PushSettings) -> dict:
     """The host-held input codes of ``settings``: ``learn``, ``learn_falling_step``,
@@ -108,14 +117,17 @@ def _scaled(m, code, k: int, name: str):
     """``sat(round_shift(code * k, STATE_FRAC))`` in ``lwpr_x`` (the model's state word),
     the product registered: ``k = odd 2**t``, so a power of two is a shift and otherwise
     the product by ``odd`` is a sum of shifted copies of ``code``, one per set bit (the
-    defaults' 0.1 m scale gives ``odd`` = 5: one adder, no multiplier block)."""
+    defaults' 0.1 m scale gives ``odd`` = 5: one adder, no multiplier block).  Free
+    running, two clocks from ``code`` to the word (:data:`STATE_WORD_CLOCKS`)."""
     t = (k & -k).bit_length() - 1 if k else 0
     odd = k >> t if k else 0
     prod = Signal(signed(len(code) + max(odd.bit_length(), 1) + 1), name=f"{name}_prod")
     terms = [code << i for i in range(odd.bit_length()) if (odd >> i) & 1]
     m.d.sync += prod.eq(sum(terms[1:], terms[0]) if terms else 0)
+    # the rounding and saturation registered too (timing: no adder chain from the
+    # product into the store's block RAM or the LWPR core's input)
     out = Signal(shape(X), name=name)
-    m.d.comb += out.eq(saturate(round_shift(prod, STATE_FRAC - t), X))
+    m.d.sync += out.eq(saturate(round_shift(prod, STATE_FRAC - t), X))
     return out
 
 
@@ -132,6 +144,8 @@ class _Regs:
     theta: Signal
     rate: Signal
     neg_lead: Signal
+    size: Signal
+    size_err: Signal
     s_err: Signal
     fallen: Signal
     sample: Signal
@@ -150,6 +164,8 @@ class _Regs:
                    theta=Signal(shape(PITCH), name="theta_r"),
                    rate=Signal(shape(GYRO), name="rate_r"),
                    neg_lead=Signal(shape(POS), name="neg_lead"),
+                   size=Signal(shape(POS), name="step_size"),
+                   size_err=Signal(signed(POS.width + 1), name="step_size_err"),
                    s_err=Signal(shape(STEP_ERR), name="s_err"),
                    fallen=Signal(name="fallen"),
                    sample=Signal(osc_sample_shape, name="sample"),
@@ -207,6 +223,9 @@ class PushController(wiring.Component):
         self._k = state_constants(lwpr.norm_in)
         self._ik_cfg = ik_config
         self.pitch = Pitch(PitchConfig(tick_hz=tick_hz))
+        # the step end's registered stages settle while the pitch core runs (PITCH is one
+        # clock, PITCH_WAIT at least the pitch core's latency)
+        assert 1 + self.pitch.latency >= S_ERR_CLOCKS, self.pitch.latency
         self.balance = Balance(lwpr, balance, capacity=capacity)
         self.osc = Oscillator()
         self.ik = LegIK(ik_config, arch=ik_arch)
@@ -351,13 +370,19 @@ class PushController(wiring.Component):
         pitch, bal = self.pitch, self.balance
         m.d.comb += [pitch.i.payload.gyro.eq(r.obs.gyro), pitch.i.payload.ax.eq(r.obs.ax),
                      pitch.i.payload.az.eq(r.obs.az)]
-        # State words: the products registered (free running) from theta, rate, S_cmd;
-        # settled one clock after the estimate is taken (DECIDE comes in between).
+        # State words: the products and their rounding registered (free running) from
+        # theta, rate, S_cmd; settled STATE_WORD_CLOCKS after the estimate is taken
+        # (DECIDE and LEARN_WAIT come in between).
         xs = [_scaled(m, v, k, f"x{j}") for j, (v, k) in
               enumerate(zip((r.theta, r.rate, self.s_cmd), self._k))]
         m.d.comb += [bal.state.payload.x[j].eq(x) for j, x in enumerate(xs)]
         m.d.comb += [bal.query.payload.x[j].eq(x) for j, x in enumerate(xs)]
-        m.d.comb += r.neg_lead.eq(saturate(-r.obs.lead, POS))
+        # The step end's size error in registered stages from obs_r (timing), free
+        # running: sat(-lead), the last swing foot's choice, the difference with S_cmd;
+        # settled long before DECIDE saturates it into s_err (the pitch core runs between).
+        m.d.sync += [r.neg_lead.eq(saturate(-r.obs.lead, POS)),
+                     r.size.eq(Mux(r.last_left, r.obs.lead, r.neg_lead)),
+                     r.size_err.eq(r.size - self.s_cmd)]
         m.d.comb += [bal.step.payload.theta_e.eq(r.theta), bal.step.payload.s_err.eq(r.s_err),
                      bal.step.payload.fallen.eq(r.fallen)]
 
@@ -399,8 +424,7 @@ class PushController(wiring.Component):
                 m.next = "DECIDE"
 
         with m.State("DECIDE"):
-            size = Mux(r.last_left, obs.lead, r.neg_lead)
-            m.d.sync += [r.s_err.eq(saturate(size - self.s_cmd, STEP_ERR)),
+            m.d.sync += [r.s_err.eq(saturate(r.size_err, STEP_ERR)),
                          r.fallen.eq(~self.learn | (obs.fell & ~self.learn_falling_step))]
             with m.If(obs.fell):
                 with m.If(r.step_open):
