@@ -123,13 +123,20 @@ class Divider(wiring.Component):
                 count.eq(0), busy.eq(1),
             ]
 
-        # One quotient bit a clock.
+        # One quotient bit a clock.  nz = (rem != 0) is registered beside the remainder
+        # (timing: no wide OR in front of the rounding's carry chain): the new remainder
+        # is x - b (fits) or x, so it is non-zero iff x != b or x != 0, comparisons of
+        # registers beside the subtraction (exact while rem < b, i.e. unless ``over``,
+        # whose result does not read nz).
+        x = Cat(low[-1], rem)
         trial = Signal(unsigned(b_width + 2), name="trial")
         fits = Signal()
-        m.d.comb += [trial.eq(Cat(low[-1], rem) - b), fits.eq(~trial[-1])]
+        nz = Signal(name="nz")
+        m.d.comb += [trial.eq(x - b), fits.eq(~trial[-1])]
         with m.If(busy & ~finish):
             m.d.sync += [
-                rem.eq(Mux(fits, trial, Cat(low[-1], rem))),
+                rem.eq(Mux(fits, trial, x)),
+                nz.eq(Mux(fits, x != b, x != 0)),
                 low.eq(low << 1),
                 q.eq(Cat(fits, q)),
                 count.eq(count + 1),
@@ -138,14 +145,12 @@ class Divider(wiring.Component):
                 m.d.sync += finish.eq(1)
 
         # Sign, half-up rounding, saturation, each from the registers by one carry chain:
-        # with nz = (rem != 0), F = Q or -Q - nz and q = (F + 1) >> 1 is
+        # with nz = (rem != 0) (registered above), F = Q or -Q - nz and q = (F + 1) >> 1 is
         # (Q + 1) >> 1 (above the rail iff Q >= 2 max + 1) or ((1 - nz) - Q) >> 1 (below
         # the rail iff Q >= 2 - 2 min - nz).
-        nz = Signal(name="nz")
         pos = Signal(signed(qb + 2), name="pos")
         neg_q = Signal(signed(qb + 2), name="neg_q")
         m.d.comb += [
-            nz.eq(rem != 0),
             pos.eq((q + 1) >> 1),
             neg_q.eq(((~nz).as_unsigned() - q) >> 1),
         ]
