@@ -215,3 +215,49 @@ def test_default_core_is_the_balance_learner():
     Fragment.get(core, None)        # it elaborates
     with pytest.raises(TypeError, match="config must be an LwprConfig"):
         Lwpr("3")
+
+
+def test_the_read_out_port_gives_the_models_field_words():
+    """The map's read-out port (dump_req -> dump): after each update every field's stored
+    words equal the model's state (Program.field_image), read with the output stalled; the
+    reads change nothing (the next command's answer is the model's)."""
+    cfg = dataclasses.replace(balance_config(), max_fields=3)
+    cmds = balance_commands(2, 2500, 1)
+    cmds = [cmds[i] for i in (0, 1, 2, 667, 668)]
+    prog, m, dut = Program(cfg), LwprBitTrue(cfg), Lwpr(cfg)
+    rng = np.random.default_rng(4)
+    checked = []
+
+    async def bench(ctx):
+        for op, x, y in cmds:
+            want = m.update(x, y)
+            ctx.set(dut.i.payload, {"op": op, "x": x, "y": y})
+            ctx.set(dut.i.valid, 1)
+            await ctx.tick().until(dut.i.ready)
+            ctx.set(dut.i.valid, 0)
+            ctx.set(dut.o.ready, 1)
+            y_out, = await ctx.tick().sample(dut.o.payload.y).until(dut.o.valid)
+            ctx.set(dut.o.ready, 0)
+            assert y_out == want
+            await ctx.tick().until(dut.i.ready)
+            assert ctx.get(dut.n_fields) == len(m.fields)
+            for k, fc in enumerate(m.fields):
+                for slot, word in prog.field_image(fc).items():
+                    ctx.set(dut.dump_req.payload, {"field": k, "slot": slot})
+                    ctx.set(dut.dump_req.valid, 1)
+                    await ctx.tick().until(dut.dump_req.ready)
+                    ctx.set(dut.dump_req.valid, 0)
+                    for _ in range(int(rng.integers(0, 3))):   # the answer stalled
+                        await ctx.tick()
+                    ctx.set(dut.dump.ready, 1)
+                    got, = await ctx.tick().sample(dut.dump.payload.word).until(dut.dump.valid)
+                    ctx.set(dut.dump.ready, 0)
+                    assert got == word, (k, prog.slot_names[slot])
+                    checked.append(slot)
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(bench)
+    sim.run()
+    # 5 updates, the second field made at the fourth: 1 + 1 + 1 + 2 + 2 field dumps
+    assert len(m.fields) == 2 and len(checked) == 7 * (prog.field_slots - 1)

@@ -13,6 +13,7 @@ from gaitcore.cosim.experiments.push_recovery import loop as L
 from gaitcore.cosim.experiments.push_recovery.jobs import PushPort
 from gaitcore.cosim.experiments.push_recovery.runner import run_config
 from gaitcore.golden.push_controller import BitTruePushController
+from gaitcore.hdl.lwpr.program import Program
 
 
 def same_run(a, b):
@@ -38,6 +39,19 @@ def test_verilator_runs_the_push_and_its_fall_as_the_bit_true_controller():
     c = hw.tick_cycles
     assert len(c) == np.count_nonzero(~np.isnan(hw.theta)) + len(hw.falls)
     assert np.median(c) < 2000 < c.max() < 1_000_000
+
+
+def test_the_learnt_map_read_back_after_two_pushes_is_the_models():
+    # 6 s, pushes at 2 s (it fells the robot) and 5 s (absorbed); at the run's end the job
+    # reads every field's words back through the core's read-out port (dump_req/dump) and
+    # compares them with the bit-true model's state (Program.field_image): map_equal, part
+    # of equal_bittrue.
+    cfg = dict(duration=6.0, push_times=(2.0, 5.0))
+    hw = run_config(L.LoopConfig(**cfg, backend="verilator"), 0)
+    assert hw.map_equal is True, hw.map_mismatch
+    assert hw.equal_bittrue, hw.first_mismatch
+    assert len(hw.impulses) == 2 and all(i[0] > 0.5 for i in hw.impulses)
+    assert hw.n_fields > 10 and sum(1 for s in hw.steps if s.learnt) >= 10
 
 
 def test_icarus_runs_a_short_walk_as_the_bit_true_controller():
@@ -111,6 +125,37 @@ def test_the_port_catches_a_word_that_differs():
     assert set(port.first_mismatch) == {"tick", "goals"}
     # The robot walks on the core's goals, not the model's.
     assert cmd.goals.tolist() == sent[0]
+
+
+class MapBus(FakeBus):
+    """A bus whose core's map is ``fields`` (slot -> word dicts): n_fields and dump."""
+
+    def __init__(self, fields):
+        super().__init__(lambda req: {"word": fields[req["field"]][req["slot"]]})
+        self.fields = fields
+
+    async def read(self, name):
+        assert name == "n_fields"
+        return len(self.fields)
+
+
+def test_the_port_catches_a_map_word_that_differs():
+    settings = L.make_controller(L.LoopConfig(backend="fixed")).settings
+    shadow = BitTruePushController(settings)
+    shadow.balance.map.update([6000, -2000, 0], 300)
+    shadow.balance.map.update([-30000, 20000, 0], -200)
+    prog = Program(settings.lwpr)
+    fields = [prog.field_image(fc) for fc in shadow.balance.map.fields]
+    assert len(fields) == 2
+    port = PushPort(MapBus(fields), shadow)
+    assert L.run_sync(port.check_map()) and port.map_mismatch is None
+    beta0 = prog.slot_names.index("beta0")
+    fields[1][beta0] += 1
+    assert not L.run_sync(port.check_map())
+    assert port.map_mismatch == {"field": 1, "slot": "beta0",
+                                 "words": [fields[1][beta0], fields[1][beta0] - 1]}
+    port.bus = MapBus(fields[:1])
+    assert not L.run_sync(port.check_map()) and port.map_mismatch == {"n_fields": [1, 2]}
 
 
 @pytest.mark.slow      # the Amaranth simulator: minutes for 2 s of walking

@@ -27,6 +27,7 @@ from gaitcore.golden.pitch_bittrue import PITCH
 
 from ..fixed import saturate, shape
 from ..lwpr import OP_PREDICT, OP_UPDATE, REFUSED_WIDTH, Lwpr
+from ..lwpr.core import dump_docs, dump_members
 from .gradient import Gradient
 
 __all__ = ["Balance", "DROPPED_WIDTH"]
@@ -64,6 +65,9 @@ class Balance(wiring.Component):
         A step's targets or updates are running.
     dropped, n_fields, refused : Out
         States dropped past capacity (saturating); the LWPR core's status.
+    dump_req, dump : In, Out
+        The LWPR core's read-out port (:class:`gaitcore.hdl.lwpr.Lwpr`): a field's stored
+        word per request, no effect on the learning.
     """
 
     def __init__(self, lwpr: LwprConfig, params: BalanceParams | None = None,
@@ -89,6 +93,7 @@ class Balance(wiring.Component):
             "dropped": Out(DROPPED_WIDTH),
             "n_fields": Out(range(lwpr.max_fields + 1)),
             "refused": Out(REFUSED_WIDTH),
+            **dump_members(self._lwpr.program),
         })
 
     @property
@@ -131,7 +136,8 @@ class Balance(wiring.Component):
                             "meaning": "states dropped past capacity (saturating)"},
                 "n_fields": {"format": None, "unit": "count", "meaning": "fields in use"},
                 "refused": {"format": None, "unit": "count",
-                            "meaning": "inputs refused a field (saturating)"}}
+                            "meaning": "inputs refused a field (saturating)"},
+                **dump_docs()}
 
     def elaborate(self, platform):
         m = Module()
@@ -146,6 +152,8 @@ class Balance(wiring.Component):
         t_wr, t_rd = tmem.write_port(), tmem.read_port()
 
         m.d.comb += [self.n_fields.eq(lwpr.n_fields), self.refused.eq(lwpr.refused)]
+        wiring.connect(m, wiring.flipped(self.dump_req), lwpr.dump_req)
+        wiring.connect(m, lwpr.dump, wiring.flipped(self.dump))
 
         # --- recording: the current step's states into bank rec
         rec = Signal()

@@ -9,10 +9,11 @@ input refused and counted).
 
 from __future__ import annotations
 
-from amaranth.hdl import Module, Signal, unsigned
+from amaranth.hdl import Cat, Module, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
+from gaitcore.golden.fixedpoint import ceil_log2
 from gaitcore.golden.isqrt import IsqrtConfig
 from gaitcore.golden.lwpr import LwprConfig
 from gaitcore.golden.lwpr_bittrue import ACC_DEN, ACC_NUM, MAX_FIELDS, X, Y, divide_clocks
@@ -22,7 +23,7 @@ from ..fixed import shape
 from .datapath import SQRT_WIDTH, Datapath
 from .program import DIVISIONS, STORE_STAGE, Op, Program
 
-__all__ = ["Lwpr", "OP_PREDICT", "OP_UPDATE", "REFUSED_WIDTH"]
+__all__ = ["Lwpr", "OP_PREDICT", "OP_UPDATE", "REFUSED_WIDTH", "dump_members", "dump_docs"]
 
 OP_PREDICT = 0
 OP_UPDATE = 1
@@ -50,6 +51,13 @@ class Lwpr(wiring.Component):
         Fields in use.
     refused : Out(REFUSED_WIDTH)
         Inputs that would have made a field with all in use (saturating).
+    dump_req : In(stream.Signature(StructLayout{field, slot}))
+        The read-out port: one stored word of a field (``slot`` as
+        :attr:`.program.Program.slot_names` names them; a field at or past ``n_fields``
+        holds no model state), read through a port of its own (no effect on the commands
+        or the learning; read between commands to see one command's whole result).
+    dump : Out(stream.Signature(StructLayout{word}))
+        Per request, the word (signed, the program's width), three clocks after it.
     """
 
     def __init__(self, config: LwprConfig = LwprConfig()):
@@ -74,6 +82,7 @@ class Lwpr(wiring.Component):
             "o": Out(stream.Signature(data.StructLayout({"y": shape(Y)}))),
             "n_fields": Out(range(config.max_fields + 1)),
             "refused": Out(REFUSED_WIDTH),
+            **dump_members(self._prog),
         })
 
     @property
@@ -158,6 +167,7 @@ class Lwpr(wiring.Component):
             "n_fields": {"format": None, "unit": "count", "meaning": "receptive fields in use"},
             "refused": {"format": None, "unit": "count",
                         "meaning": "inputs refused a field with all in use (saturating)"},
+            **dump_docs(),
         }
 
     def elaborate(self, platform):
@@ -180,6 +190,7 @@ class Lwpr(wiring.Component):
 
         with m.If(self.o.valid & self.o.ready):
             m.d.sync += self.o.valid.eq(0)
+        self._dump(m, dp)
 
         def call(routine, then):
             m.d.comb += [dp.start.eq(1), dp.entry.eq(prog.entry[routine])]
@@ -269,3 +280,46 @@ class Lwpr(wiring.Component):
                     m.d.sync += n_fields.eq(n_fields + 1)
                     m.next = "IDLE"
         return m
+
+    def _dump(self, m, dp):
+        """The read-out port: the request's address registered, the field memory's word
+        read on the clock after, registered into ``dump``."""
+        fsb = ceil_log2(self._prog.field_slots)
+        addr = Signal.like(dp.peek_addr, name="dump_addr")
+        phase = Signal(2, name="dump_phase")
+        m.d.comb += dp.peek_addr.eq(addr)
+        with m.If(self.dump.valid & self.dump.ready):
+            m.d.sync += self.dump.valid.eq(0)
+        with m.Switch(phase):
+            with m.Case(0):
+                m.d.comb += self.dump_req.ready.eq(~self.dump.valid)
+                with m.If(self.dump_req.valid & ~self.dump.valid):
+                    req = self.dump_req.payload
+                    m.d.sync += [addr.eq(Cat(req.slot[:fsb], req.field)), phase.eq(1)]
+            with m.Case(1):      # the read port takes the address
+                m.d.sync += phase.eq(2)
+            with m.Case(2):
+                m.d.sync += [self.dump.payload.word.eq(dp.peek_data),
+                             self.dump.valid.eq(1), phase.eq(0)]
+
+
+def dump_members(prog: Program) -> dict:
+    """The read-out port's members (``dump_req``, ``dump``) for ``prog``'s field memory."""
+    return {
+        "dump_req": In(stream.Signature(data.StructLayout({
+            "field": unsigned(max(ceil_log2(prog.config.max_fields), 1)),
+            "slot": unsigned(max(ceil_log2(prog.field_slots), 1))}))),
+        "dump": Out(stream.Signature(data.StructLayout({"word": signed(prog.width)}))),
+    }
+
+
+def dump_docs() -> dict:
+    """The read-out port's entries of ``port_docs``."""
+    return {
+        "dump_req.payload.field": {"format": None, "unit": "index",
+                                   "meaning": "receptive field to read (< n_fields)"},
+        "dump_req.payload.slot": {"format": None, "unit": "index",
+                                  "meaning": "word of the field (Program.slot_names)"},
+        "dump.payload.word": {"format": None, "unit": "code",
+                              "meaning": "the field's stored word (its slot's format)"},
+    }

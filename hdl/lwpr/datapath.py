@@ -103,6 +103,11 @@ class Datapath(wiring.Component):
         The activation the kernel routine stored last.
     num : Out(ACC_NUM)
         The prediction's numerator, ``sum w y_k`` (exact).
+    peek_addr : In(range(max_fields << field bits))
+        A field memory word's address (``Cat(slot, field)``) for the read-out port.
+    peek_data : Out(width)
+        That word, the clock after its address (a read port of its own: no effect on
+        the routines).
     """
 
     def __init__(self, program: Program, max_fields: int):
@@ -114,6 +119,8 @@ class Datapath(wiring.Component):
             "field": In(range(max_fields)),
             "x": In(data.ArrayLayout(shape(X), n)), "y": In(shape(Y)), "clear": In(1),
             "done": Out(1), "w": Out(shape(KERNEL_W)), "num": Out(shape(ACC_NUM)),
+            "peek_addr": In(range(max_fields << ceil_log2(program.field_slots))),
+            "peek_data": Out(signed(program.width)),
         })
 
     def elaborate(self, platform):
@@ -148,6 +155,9 @@ class Datapath(wiring.Component):
                                                     depth=prog.global_slots,
                                                     init=prog.global_init)
         s.f_rd = [fmem.read_port() for _ in range(2)]
+        # the read-out port (the map's dump): a read port of its own, always enabled
+        peek = fmem.read_port()
+        m.d.comb += [peek.addr.eq(self.peek_addr), self.peek_data.eq(peek.data)]
         s.g_rd = [gmem.read_port() for _ in range(2)]
         s.f_wr, s.g_wr = fmem.write_port(), gmem.write_port()
         table = kernel_table()

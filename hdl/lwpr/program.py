@@ -288,6 +288,33 @@ class Program:
             + [i.b for i in self.code if i.b]
         self.width = max(r.fmt.width + (0 if r.fmt.signed else 1) for r in regs)
 
+    def _state_regs(self) -> list[tuple[str, object]]:
+        """The field memory's model state: (FieldCodes attribute, its Reg or nested lists
+        of Regs as the attribute nests its codes)."""
+        return [("c", self.c), ("g", self.g), ("W", self.W), ("x0", self.x0),
+                ("b0", self.b0), ("u", self.u), ("ss", self.ss), ("sr", self.sr),
+                ("sz", self.sz), ("u_hat", self.uh), ("beta", self.beta), ("p", self.p)]
+
+    @property
+    def slot_names(self) -> list[str]:
+        """Each field memory slot's name (``c0``, ``g``, ``u1_2``, ...; ``w`` is the
+        kernel's last activation, scratch, not the model's state)."""
+        names = [""] * self.field_slots
+        for r in [self.w] + [r for _, regs in self._state_regs() for r in _flat(regs)]:
+            names[r.slot] = r.name
+        return names
+
+    def field_image(self, fc) -> dict[int, int]:
+        """The words a field's memory slots hold for the model's field ``fc``
+        (:class:`~gaitcore.golden.lwpr_bittrue.FieldCodes`): slot -> code, every slot
+        of the model's state (all but the scratch ``w``); the bit-true counterpart of
+        the core's read-out port (``dump_req``/``dump``)."""
+        out = {}
+        for attr, regs in self._state_regs():
+            for r, v in zip(_flat(regs), _flat(getattr(fc, attr))):
+                out[r.slot] = int(v)
+        return out
+
     def _reg(self, region, fmt, name, init=0) -> Reg:
         r = Reg(region, self._slots[region], fmt, name)
         self._slots[region] += 1
@@ -428,6 +455,13 @@ class Program:
         for r in zero:
             b.sto(r)
         return b.end()
+
+
+def _flat(v) -> list:
+    """A Reg, a code or nested lists of them, flattened (row by row)."""
+    if isinstance(v, (list, tuple)):
+        return [x for item in v for x in _flat(item)]
+    return [v]
 
 
 class Machine:

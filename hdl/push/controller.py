@@ -209,6 +209,10 @@ class PushController(wiring.Component):
     walking, learning, osc_cfg_error : Out(1)
     n_fields, refused, dropped : Out
         The balance core's status.
+    dump_req, dump : In, Out
+        The balance map's read-out port (:class:`gaitcore.hdl.lwpr.Lwpr`'s): one stored
+        word of a receptive field per request (``field``, ``slot``), no effect on the
+        learning; :meth:`gaitcore.hdl.lwpr.program.Program.field_image` gives the model's.
     """
 
     def __init__(self, lwpr: LwprConfig, balance: BalanceParams | None = None,
@@ -246,6 +250,8 @@ class PushController(wiring.Component):
             "n_fields": Out(bal["n_fields"].shape),
             "refused": Out(bal["refused"].shape),
             "dropped": Out(bal["dropped"].shape),
+            "dump_req": In(bal["dump_req"].signature.flip()),
+            "dump": Out(bal["dump"].signature),
         })
 
     @classmethod
@@ -316,8 +322,9 @@ class PushController(wiring.Component):
         for key, doc in self.osc.port_docs().items():
             if key == "cfg" or key.startswith("cfg."):
                 docs["osc_cfg" + key[3:]] = doc
-        for key in ("n_fields", "refused", "dropped"):
-            docs[key] = self.balance.port_docs()[key]
+        for key, doc in self.balance.port_docs().items():
+            if key in ("n_fields", "refused", "dropped") or key.startswith("dump"):
+                docs[key] = doc
         return docs
 
     def elaborate(self, platform):
@@ -352,6 +359,8 @@ class PushController(wiring.Component):
             m.d.sync += self.osc_cfg_error.eq(1)
         m.d.comb += [self.n_fields.eq(bal.n_fields), self.refused.eq(bal.refused),
                      self.dropped.eq(bal.dropped), self.learning.eq(bal.learning)]
+        wiring.connect(m, wiring.flipped(self.dump_req), bal.dump_req)
+        wiring.connect(m, bal.dump, wiring.flipped(self.dump))
         return ticks_half
 
     def _held(self, m, r):

@@ -25,7 +25,9 @@ import numpy as np
 
 from gaitcore.cosim.loop.backends import run_backend
 from gaitcore.golden.controller import osc_image
+from gaitcore.golden.lwpr_bittrue import FieldCodes
 from gaitcore.golden.push_controller import BitTruePushController, PushCmd
+from gaitcore.hdl.lwpr.program import Program
 from gaitcore.hdl.push import PushController, settings_words
 from gaitcore.sim.imu import ImuNoise
 
@@ -89,6 +91,9 @@ class PushPort:
         self.ticks = 0
         self.mismatches = 0
         self.first_mismatch: dict | None = None
+        #: After :meth:`check_map`: the dumped map equals the model's; its first difference.
+        self.map_equal: bool | None = None
+        self.map_mismatch: dict | None = None
         #: Clocks from obs taken to cmd taken, per tick.
         self.tick_cycles: list[int] = []
 
@@ -106,6 +111,42 @@ class PushPort:
         for name, value in settings_words(self.shadow.settings).items():
             self.bus.set(name, value)
         await self.bus.put("osc_cfg", osc_image(self.shadow.settings.gait))
+
+    async def dump_map(self) -> list[dict[int, int]]:
+        """The core's map through its read-out port (``dump_req``/``dump``): per field in
+        use (the core's ``n_fields``), slot -> stored word for every slot of the model's
+        state (:meth:`Program.field_image`'s slots)."""
+        prog = Program(self.shadow.settings.lwpr)
+        n = int(await self.bus.read("n_fields"))
+        slots = sorted(prog.field_image(FieldCodes.new([0] * prog.n, 0)))
+        out = []
+        for k in range(n):
+            words = {}
+            for slot in slots:
+                await self.bus.put("dump_req", {"field": k, "slot": slot})
+                words[slot] = int((await self.bus.get("dump"))["word"])
+            out.append(words)
+        return out
+
+    async def check_map(self) -> bool:
+        """The core's map (:meth:`dump_map`) against the model's, word for word; the first
+        difference is kept in ``map_mismatch``."""
+        prog = Program(self.shadow.settings.lwpr)
+        want = [prog.field_image(fc) for fc in self.shadow.balance.map.fields]
+        got = await self.dump_map()
+        self.map_mismatch = None
+        if len(got) != len(want):
+            self.map_mismatch = {"n_fields": [len(got), len(want)]}
+        else:
+            names = prog.slot_names
+            for k, (g, w) in enumerate(zip(got, want)):
+                bad = [slot for slot in w if g[slot] != w[slot]]
+                if bad:
+                    self.map_mismatch = {"field": k, "slot": names[bad[0]],
+                                         "words": [g[bad[0]], w[bad[0]]]}
+                    break
+        self.map_equal = self.map_mismatch is None
+        return self.map_equal
 
     async def reset(self) -> None:
         """A walk starts (the ``start`` strobe; the model's ``reset()``)."""
@@ -171,8 +212,11 @@ async def run(port, job: dict) -> dict:
            "impulses": [list(i) for i in result.impulses], "aims": list(result.aims),
            "robot_mass": result.robot_mass, "n_fields": result.n_fields}
     if isinstance(port, PushPort):
-        out.update(equal_bittrue=port.mismatches == 0 and port.ticks > 0,
+        # the learnt map, read back through the core's read-out port, word for word
+        await port.check_map()
+        out.update(equal_bittrue=port.mismatches == 0 and port.ticks > 0 and port.map_equal,
                    mismatches=port.mismatches, first_mismatch=port.first_mismatch,
+                   map_equal=port.map_equal, map_mismatch=port.map_mismatch,
                    ticks=port.ticks, tick_cycles=np.array(port.tick_cycles, np.int64))
     return out
 
@@ -196,6 +240,7 @@ def run_on_hardware(config: LoopConfig, seed: int, *, instance=None,
     run.aims = [tuple(a) for a in res["aims"]]
     run.n_fields = int(res["n_fields"])
     run.equal_bittrue = bool(res["equal_bittrue"])
+    run.map_equal, run.map_mismatch = res.get("map_equal"), res.get("map_mismatch")
     run.mismatches, run.first_mismatch = int(res["mismatches"]), res["first_mismatch"]
     run.tick_cycles = np.asarray(res["tick_cycles"])
     return run

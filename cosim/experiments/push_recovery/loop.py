@@ -297,6 +297,7 @@ class BalanceRun:
     robot_mass: float = 0.0
     n_fields: int = 0                              # the map's fields at the end
     equal_bittrue: bool | None = None              # hardware: every cmd the model's
+    map_equal: bool | None = None                  # hardware: the dumped map the model's
 
     def push_fell(self, k: int, window: float = 3.0) -> bool:
         """A fall within ``window`` s after push ``k``'s hit."""
