@@ -261,3 +261,72 @@ def test_the_read_out_port_gives_the_models_field_words():
     sim.run()
     # 5 updates, the second field made at the fourth: 1 + 1 + 1 + 2 + 2 field dumps
     assert len(m.fields) == 2 and len(checked) == 7 * (prog.field_slots - 1)
+
+
+def test_reads_during_commands_change_nothing():
+    """Read-out requests issued back to back while updates run (the port borrows the
+    datapath's second field-memory read port in its NOP clocks): every answer, the clocks
+    of each command and the map after it are the model's, as without the reads."""
+    cfg = dataclasses.replace(balance_config(), max_fields=3)
+    cmds = balance_commands(2, 2500, 1)
+    cmds = [cmds[i] for i in (0, 1, 667, 668)]
+    prog, m, dut = Program(cfg), LwprBitTrue(cfg), Lwpr(cfg)
+    quiet = [g[3:] for g in run_status(cfg, cmds)]   # clocks with no read requested
+    reads = []
+    got = []
+    done = []
+
+    async def reader(ctx):
+        ctx.set(dut.dump.ready, 1)
+        ctx.set(dut.dump_req.valid, 1)
+        k = 0
+        while not done:
+            ctx.set(dut.dump_req.payload, {"field": 0, "slot": k % prog.field_slots})
+            _, _, valid = await ctx.tick().sample(dut.dump.valid)
+            k += 1
+            if valid:
+                reads.append(k)
+        ctx.set(dut.dump_req.valid, 0)
+
+    async def bench(ctx):
+        for op, x, y in cmds:
+            want = m.update(x, y)
+            ctx.set(dut.i.payload, {"op": op, "x": x, "y": y})
+            ctx.set(dut.i.valid, 1)
+            await ctx.tick().until(dut.i.ready)
+            ctx.set(dut.i.valid, 0)
+            ctx.set(dut.o.ready, 1)
+            n_pred = 0
+            while not ctx.get(dut.o.valid):
+                await ctx.tick()
+                n_pred += 1
+            y_out = ctx.get(dut.o.payload.y)
+            await ctx.tick()
+            ctx.set(dut.o.ready, 0)
+            n_all = n_pred + 1
+            while not ctx.get(dut.i.ready):
+                await ctx.tick()
+                n_all += 1
+            got.append((n_pred, n_all))
+            assert y_out == want and ctx.get(dut.n_fields) == len(m.fields)
+        done.append(True)
+        await ctx.tick().repeat(8)       # the last read drained (dump.ready still 1)
+        ctx.set(dut.dump.ready, 0)
+        for k, fc in enumerate(m.fields):
+            for slot, word in prog.field_image(fc).items():
+                ctx.set(dut.dump_req.payload, {"field": k, "slot": slot})
+                ctx.set(dut.dump_req.valid, 1)
+                await ctx.tick().until(dut.dump_req.ready)
+                ctx.set(dut.dump_req.valid, 0)
+                ctx.set(dut.dump.ready, 1)
+                w, = await ctx.tick().sample(dut.dump.payload.word).until(dut.dump.valid)
+                ctx.set(dut.dump.ready, 0)
+                assert w == word, (k, prog.slot_names[slot])
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    sim.add_testbench(reader, background=True)
+    sim.add_testbench(bench)
+    sim.run()
+    assert got == quiet
+    assert len(reads) > 100       # words read while the commands ran

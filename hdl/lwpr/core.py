@@ -55,9 +55,12 @@ class Lwpr(wiring.Component):
         The read-out port: one stored word of a field (``slot`` as
         :attr:`.program.Program.slot_names` names them; a field at or past ``n_fields``
         holds no model state), read through a port of its own (no effect on the commands
-        or the learning; read between commands to see one command's whole result).
+        or the learning; read between commands to see one command's whole result): the
+        datapath's second field-memory read port, in a clock its routine does not use
+        it (every clock when no command runs; a NOP's during one), so no block RAM more.
     dump : Out(stream.Signature(StructLayout{word}))
-        Per request, the word (signed, the program's width), three clocks after it.
+        Per request, the word (signed, the program's width), three clocks after it when
+        no command runs.
     """
 
     def __init__(self, config: LwprConfig = LwprConfig()):
@@ -283,7 +286,8 @@ class Lwpr(wiring.Component):
 
     def _dump(self, m, dp):
         """The read-out port: the request's address registered, the field memory's word
-        read on the clock after, registered into ``dump``."""
+        read through the datapath's borrowed port (:attr:`Datapath.peek_taken`), then
+        registered into ``dump``."""
         fsb = ceil_log2(self._prog.field_slots)
         addr = Signal.like(dp.peek_addr, name="dump_addr")
         phase = Signal(2, name="dump_phase")
@@ -296,8 +300,10 @@ class Lwpr(wiring.Component):
                 with m.If(self.dump_req.valid & ~self.dump.valid):
                     req = self.dump_req.payload
                     m.d.sync += [addr.eq(Cat(req.slot[:fsb], req.field)), phase.eq(1)]
-            with m.Case(1):      # the read port takes the address
-                m.d.sync += phase.eq(2)
+            with m.Case(1):      # the read port takes the address when it is free
+                m.d.comb += dp.peek.eq(1)
+                with m.If(dp.peek_taken):
+                    m.d.sync += phase.eq(2)
             with m.Case(2):
                 m.d.sync += [self.dump.payload.word.eq(dp.peek_data),
                              self.dump.valid.eq(1), phase.eq(0)]

@@ -103,11 +103,17 @@ class Datapath(wiring.Component):
         The activation the kernel routine stored last.
     num : Out(ACC_NUM)
         The prediction's numerator, ``sum w y_k`` (exact).
+    peek : In(1)
+        The read-out port asks for the field memory word at ``peek_addr``
+        (``Cat(slot, field)``).
     peek_addr : In(range(max_fields << field bits))
-        A field memory word's address (``Cat(slot, field)``) for the read-out port.
+    peek_taken : Out(1)
+        This clock the second read port reads ``peek_addr`` instead of the instruction's
+        operand b: it does when the instruction in stage 1 reads no operand b from the
+        field memory (a NOP or END: always when no routine runs), so the routines see
+        nothing of it.
     peek_data : Out(width)
-        That word, the clock after its address (a read port of its own: no effect on
-        the routines).
+        The word, the clock after ``peek_taken`` (hold it then: the port reads on).
     """
 
     def __init__(self, program: Program, max_fields: int):
@@ -119,7 +125,9 @@ class Datapath(wiring.Component):
             "field": In(range(max_fields)),
             "x": In(data.ArrayLayout(shape(X), n)), "y": In(shape(Y)), "clear": In(1),
             "done": Out(1), "w": Out(shape(KERNEL_W)), "num": Out(shape(ACC_NUM)),
+            "peek": In(1),
             "peek_addr": In(range(max_fields << ceil_log2(program.field_slots))),
+            "peek_taken": Out(1),
             "peek_data": Out(signed(program.width)),
         })
 
@@ -155,9 +163,6 @@ class Datapath(wiring.Component):
                                                     depth=prog.global_slots,
                                                     init=prog.global_init)
         s.f_rd = [fmem.read_port() for _ in range(2)]
-        # the read-out port (the map's dump): a read port of its own, always enabled
-        peek = fmem.read_port()
-        m.d.comb += [peek.addr.eq(self.peek_addr), self.peek_data.eq(peek.data)]
         s.g_rd = [gmem.read_port() for _ in range(2)]
         s.f_wr, s.g_wr = fmem.write_port(), gmem.write_port()
         table = kernel_table()
@@ -207,6 +212,15 @@ class Datapath(wiring.Component):
         ir1 = s.ir[1]
         for port, slot in zip(s.f_rd, (ir1.a_slot, ir1.b_slot)):
             m.d.comb += [port.addr.eq(self._field_addr(s, slot)), port.en.eq(s.run)]
+        # The read-out port borrows the second read port in a clock whose stage-1
+        # instruction is a NOP or END (its operand b is read by nothing); the word, in
+        # the port's data register the clock after, is overwritten at the next read.
+        port = s.f_rd[1]
+        m.d.comb += [self.peek_taken.eq(self.peek & s.run
+                                        & ((ir1.op == Op.NOP) | (ir1.op == Op.END))),
+                     self.peek_data.eq(port.data)]
+        with m.If(self.peek_taken):
+            m.d.comb += port.addr.eq(self.peek_addr)
         for port, slot in zip(s.g_rd, (ir1.a_slot, ir1.b_slot)):
             m.d.comb += [port.addr.eq(slot), port.en.eq(s.run)]
 
