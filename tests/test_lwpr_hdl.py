@@ -125,6 +125,28 @@ def test_core_on_rails_and_random_words_with_stalls():
     assert res.stats["out_backpressure"] > 0
 
 
+async def one_command(ctx, dut, op, x, y):
+    """One command through the core: its answer, the clocks to it, and the clocks until
+    the core takes the next command."""
+    ctx.set(dut.i.payload, {"op": op, "x": x, "y": y})
+    ctx.set(dut.i.valid, 1)
+    await ctx.tick().until(dut.i.ready)
+    ctx.set(dut.i.valid, 0)
+    ctx.set(dut.o.ready, 1)
+    n_pred = 0
+    while not ctx.get(dut.o.valid):
+        await ctx.tick()
+        n_pred += 1
+    y_out = ctx.get(dut.o.payload.y)
+    await ctx.tick()
+    ctx.set(dut.o.ready, 0)
+    n_all = n_pred + 1
+    while not ctx.get(dut.i.ready):
+        await ctx.tick()
+        n_all += 1
+    return y_out, n_pred, n_all
+
+
 def run_status(cfg, cmds):
     """Run ``cmds`` on the core; per command the output, n_fields and refused as they stand
     when the core is ready for the next command, and the clocks of each command."""
@@ -133,22 +155,7 @@ def run_status(cfg, cmds):
 
     async def bench(ctx):
         for op, x, y in cmds:
-            ctx.set(dut.i.payload, {"op": op, "x": x, "y": y})
-            ctx.set(dut.i.valid, 1)
-            await ctx.tick().until(dut.i.ready)
-            ctx.set(dut.i.valid, 0)
-            ctx.set(dut.o.ready, 1)
-            n_pred = 0
-            while not ctx.get(dut.o.valid):
-                await ctx.tick()
-                n_pred += 1
-            y_out = ctx.get(dut.o.payload.y)
-            await ctx.tick()
-            ctx.set(dut.o.ready, 0)
-            n_all = n_pred + 1
-            while not ctx.get(dut.i.ready):
-                await ctx.tick()
-                n_all += 1
+            y_out, n_pred, n_all = await one_command(ctx, dut, op, x, y)
             got.append((y_out, ctx.get(dut.n_fields), ctx.get(dut.refused), n_pred, n_all))
 
     sim = Simulator(dut)
@@ -291,22 +298,7 @@ def test_reads_during_commands_change_nothing():
     async def bench(ctx):
         for op, x, y in cmds:
             want = m.update(x, y)
-            ctx.set(dut.i.payload, {"op": op, "x": x, "y": y})
-            ctx.set(dut.i.valid, 1)
-            await ctx.tick().until(dut.i.ready)
-            ctx.set(dut.i.valid, 0)
-            ctx.set(dut.o.ready, 1)
-            n_pred = 0
-            while not ctx.get(dut.o.valid):
-                await ctx.tick()
-                n_pred += 1
-            y_out = ctx.get(dut.o.payload.y)
-            await ctx.tick()
-            ctx.set(dut.o.ready, 0)
-            n_all = n_pred + 1
-            while not ctx.get(dut.i.ready):
-                await ctx.tick()
-                n_all += 1
+            y_out, n_pred, n_all = await one_command(ctx, dut, op, x, y)
             got.append((n_pred, n_all))
             assert y_out == want and ctx.get(dut.n_fields) == len(m.fields)
         done.append(True)
