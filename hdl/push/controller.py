@@ -481,7 +481,7 @@ class PushController(wiring.Component):
                     m.next = "QUERY"
                 with m.Else():
                     m.d.sync += resp.b.eq(0)
-                    m.next = "LATCH"
+                    m.next = "SETTLE_SUM"
 
         with m.State("QUERY"):
             m.d.comb += bal.query.valid.eq(1)
@@ -492,17 +492,25 @@ class PushController(wiring.Component):
             m.d.comb += bal.act.ready.eq(1)
             with m.If(bal.act.valid):
                 m.d.sync += resp.b.eq(bal.act.payload.a)
-                m.next = "LATCH"
+                m.next = "SETTLE_SUM"
 
     def _latch(self, m, r, ticks_half):
-        """At a step start ``A_p = sat_limit(S_cmd + (b << 4))`` becomes the stride."""
-        resp = r.resp
+        """At a step start ``A_p = sat_limit(S_cmd + (b << 4))`` becomes the stride.
+
+        The sum and the limit run freely in a register each (timing: in one clock from
+        the FSM they were the critical path); the two states before ``LATCH`` let them
+        settle on the tick's ``b``, which STATE or ACT has just written."""
+        resp, lim = r.resp, self.limit
+        a = Signal(signed(POS.width + 2), name="a_p")
+        clamped = Signal(shape(POS), name="a_p_limited")
+        m.d.sync += [a.eq(self.s_cmd + (resp.b << _Y_TO_POS)),
+                     clamped.eq(Mux(a > lim, lim, Mux(a < -lim, -lim, a)))]
+        with m.State("SETTLE_SUM"):
+            m.next = "SETTLE_LIMIT"
+        with m.State("SETTLE_LIMIT"):
+            m.next = "LATCH"
         with m.State("LATCH"):
             with m.If(r.until == 0):
-                a = Signal(signed(POS.width + 2), name="a_p")
-                m.d.comb += a.eq(self.s_cmd + (resp.b << _Y_TO_POS))
-                lim = self.limit
-                clamped = Mux(a > lim, lim, Mux(a < -lim, -lim, a))
                 m.d.sync += [r.stride.eq(clamped), resp.stride.eq(clamped),
                              resp.started.eq(1), r.step_open.eq(1),
                              r.until.eq((ticks_half << 1) - 1)]
