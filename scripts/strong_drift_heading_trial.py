@@ -33,6 +33,7 @@ from gaitcore.cosim.experiments.straight_walk import plant as plant_module
 from gaitcore.cosim.experiments.straight_walk import settings as settings_module
 from gaitcore.cosim.experiments.straight_walk import train as train_module
 from gaitcore.cosim.experiments.straight_walk.plant import Observation
+from gaitcore.cosim.experiments.straight_walk.report import stage_figures
 from gaitcore.files import atomic_write_json
 from gaitcore.golden import learner_bittrue
 from gaitcore.golden.controller import ControllerConfig
@@ -76,18 +77,6 @@ def patch(edges: list[float], path_reward: float) -> int:
     train_module.write_qtable = lambda out, q: np.save(Path(out) / "qtable.npy", q)
     train_module.write_report = lambda *a, **k: None
     return n_states
-
-
-def stage_figures(rows: list[dict]) -> dict:
-    return {
-        "episodes": len(rows),
-        "walking_distance_cm": 100 * float(np.mean([r["walking_distance_m"] for r in rows])),
-        "lateral_offset_cm": 100 * float(np.mean([r["lateral_offset_m"] for r in rows])),
-        "mean_path_deviation_cm": 100 * float(np.mean([r["mean_path_deviation_m"]
-                                                       for r in rows])),
-        "target_fraction": float(np.mean([r["outcome"] == "target" for r in rows])),
-        "fell_fraction": float(np.mean([r["outcome"] == "fall" for r in rows])),
-    }
 
 
 def main(argv=None) -> int:

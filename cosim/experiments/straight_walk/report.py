@@ -13,8 +13,8 @@ from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.plots import pyplot, save_png
 from gaitcore.sim.platform.field import DEFAULT_FIELD
 
-__all__ = ["stages", "stage_table", "write_report", "plot_paths", "plot_curves", "plot_qtable",
-           "draw_field"]
+__all__ = ["stages", "stage_figures", "stage_table", "write_report", "plot_paths",
+           "plot_curves", "plot_qtable", "draw_field"]
 
 STAGES = ("initial", "middle", "final")
 
@@ -25,23 +25,27 @@ def stages(n: int) -> list[tuple[str, int, int]]:
     return [(name, edges[k], edges[k + 1]) for k, name in enumerate(STAGES)]
 
 
+def stage_figures(part: list[dict]) -> dict:
+    """The figures of a stage's episodes (docs/results.md's tables)."""
+    dist = np.array([r["walking_distance_m"] for r in part]) * 100
+    off = np.array([r["lateral_offset_m"] for r in part]) * 100
+    dev = np.array([r["mean_path_deviation_m"] for r in part]) * 100
+    return {
+        "walking_distance_cm": float(dist.mean()), "lateral_offset_cm": float(off.mean()),
+        "mean_path_deviation_cm": float(dev.mean()),
+        "target_fraction": float(np.mean([r["outcome"] == "target" for r in part])),
+        "fall_fraction": float(np.mean([r["outcome"] == "fall" for r in part])),
+        "mean_reward": float(np.mean([r["reward"] for r in part])),
+    }
+
+
 def stage_table(rows: list[dict]) -> list[dict]:
     out = []
     for name, lo, hi in stages(len(rows)):
         part = rows[lo:hi]
-        if not part:
-            continue
-        dist = np.array([r["walking_distance_m"] for r in part]) * 100
-        off = np.array([r["lateral_offset_m"] for r in part]) * 100
-        dev = np.array([r["mean_path_deviation_m"] for r in part]) * 100
-        out.append({
-            "stage": name, "episodes": f"{lo}-{hi - 1}", "count": len(part),
-            "walking_distance_cm": float(dist.mean()), "lateral_offset_cm": float(off.mean()),
-            "mean_path_deviation_cm": float(dev.mean()),
-            "target_fraction": float(np.mean([r["outcome"] == "target" for r in part])),
-            "fall_fraction": float(np.mean([r["outcome"] == "fall" for r in part])),
-            "mean_reward": float(np.mean([r["reward"] for r in part])),
-        })
+        if part:
+            out.append({"stage": name, "episodes": f"{lo}-{hi - 1}", "count": len(part),
+                        **stage_figures(part)})
     return out
 
 
