@@ -1,6 +1,6 @@
-"""The humanoid's MJCF as Menagerie models are: the legs collide with each other, every
-actuator has its servo's control range, and the shipped file is the nominal robot with an
-instance's mechanism error applied at load."""
+"""The humanoid's MJCF as Menagerie models are: the legs collide with each other, qpos0 stands
+on the floor, every actuator has its servo's control range, and the shipped file is the
+nominal robot with an instance's mechanism error applied at load."""
 
 from __future__ import annotations
 
@@ -138,6 +138,38 @@ def test_what_collides_with_what():
     expected |= {frozenset((a, b)) for a in LEG_GEOMS["left"] for b in LEG_GEOMS["right"]}
     expected.remove(frozenset(("left_sole", "right_sole")))
     assert pairs == expected
+
+
+# --- qpos0 -----------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["perfect", "default"])
+def test_qpos0_stands_on_the_floor_and_home_control_holds_it(name):
+    inst = load_instance(name)
+    m, d = _on_floor(inst)
+    v = RobotView(m)
+    mujoco.mj_resetData(m, d)
+    mujoco.mj_forward(m, d)
+    for side in SIDES:                                     # the soles just touch the floor
+        assert d.site_xpos[m.site(f"{side}_sole").id][2] == pytest.approx(0.0, abs=1e-9)
+    assert all(c[2] >= -1e-3 for c in _contacts(m, d))
+    mujoco.mj_step(m, d, nstep=5)                          # 10 ms: it settles onto them
+    contacts = _contacts(m, d)
+    assert len(contacts) >= 8                              # four corners under each sole
+    assert {frozenset(c[:2]) for c in contacts} == {frozenset(("floor", f"{s}_sole"))
+                                                    for s in SIDES}
+    assert min(c[2] for c in contacts) >= -1e-3
+    # The home keyframe's controls, 2 s: the robot bends its knees into the home pose and
+    # stands there.
+    home = m.key("home")
+    d.ctrl[:] = home.ctrl
+    lowest = 1.0
+    for _ in range(round(2.0 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+        lowest = min(lowest, v.torso_pos(d)[2])
+    assert v.torso_up(d) > 0.99
+    assert v.torso_pos(d)[2] == pytest.approx(home.qpos[2], abs=0.005)
+    assert lowest > home.qpos[2] - 0.01
+    # Where it was set down: the sudden knee bend only shuffles the feet back about 1 cm.
+    assert np.hypot(*v.torso_pos(d)[:2]) < 0.02
 
 
 # --- control ranges --------------------------------------------------------------------------

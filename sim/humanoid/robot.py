@@ -5,7 +5,8 @@ instance's mechanism error applied to it.
 and 5 kg.  Primitive geoms only.  The two legs collide with each other (thighs and calves
 with the other leg's thigh, calf and sole; the soles not with each other), every robot geom
 with the floor; nothing else of the robot collides with itself.
-The ``home`` keyframe stands with the knees bent.
+The model's own pose (``qpos0``) stands on the floor with straight legs; the ``home``
+keyframe stands with the knees bent.
 
 Frames: +x forward, +y left, +z up.  The root body ``torso`` has its origin midway between
 the two hip joints; every leg's hip yaw, roll and pitch axes meet at the hip joint centre
@@ -232,8 +233,8 @@ def nominal_robot_mjcf(*, geometry: LegGeometry = DEFAULT_LEG,
     Returns
     -------
     str
-        A ``<mujoco>`` document whose worldbody holds one free body, ``torso``, with the
-        default classes, actuators
+        A ``<mujoco>`` document whose worldbody holds one free body, ``torso``, standing
+        on the floor with straight legs at ``qpos0``, with the default classes, actuators
         (one per joint, same name, control range the servo's), sensors and keyframe
         ``home``; angles in radians.
     """
@@ -244,11 +245,9 @@ def nominal_robot_mjcf(*, geometry: LegGeometry = DEFAULT_LEG,
     _sub(root, "option", timestep=_fmt(SIM_DT), integrator="implicitfast")
     _defaults(root)
     world = _sub(root, "worldbody")
-    # qpos0 keeps the torso at the home height, straight legs 3 cm into the floor: MuJoCo
-    # computes dof_invweight0 (constraint softness) at qpos0, so standing it on the floor
-    # moves every documented walk at round-off (docs/robot.md, Limits).
+    # Straight legs, soles on the floor: the pose of mj_resetData.
     torso = _sub(world, "body", name="torso", childclass="robot",
-                 pos=_fmt(0, 0, stand_height + geometry.ankle_to_sole))
+                 pos=_fmt(0, 0, geometry.reach + geometry.ankle_to_sole))
     _sub(torso, "freejoint", name="root")
     _sub(torso, "geom", name="pelvis", type="box", size=_fmt(*_PELVIS_HALF),
          pos=_fmt(0, 0, _PELVIS_HALF[2] + 0.005), mass=_MASS["pelvis"], rgba=_COLOURS["body"])

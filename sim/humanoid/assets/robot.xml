@@ -31,7 +31,7 @@
     </default>
   </default>
   <worldbody>
-    <body name="torso" childclass="robot" pos="0 0 0.22">
+    <body name="torso" childclass="robot" pos="0 0 0.25">
       <freejoint name="root" />
       <geom name="pelvis" type="box" size="0.045 0.065 0.035" pos="0 0 0.04" mass="0.9" rgba="0.25 0.27 0.30 1" />
       <site name="imu" pos="0 0 0.035" />
