@@ -4,7 +4,8 @@ Two models share one sequence of operations per control tick, the sequence the t
 core (:mod:`gaitcore.hdl.controller`) performs:
 
 1. The tick brings the platform's observation: the state ``s`` of the robot's cell
-   (0..59, ``12 * dy + dx``) and the event (``Kind.NORMAL``, ``TARGET`` or ``DANGER``; a
+   (0..59, ``12 * dy + dx``; with the heading in the state, ``cell + 60 * bin``, any
+   ``0..n_states - 1``) and the event (``Kind.NORMAL``, ``TARGET`` or ``DANGER``; a
    fall is reported as ``DANGER``).  The episode timer counts the tick.
 2. A terminal event ends the episode: the last decision ``(s, a)`` is updated with the
    reward of eq. 21 (60/t at the target, -1 in danger) and nothing walks any more.
@@ -17,7 +18,8 @@ core (:mod:`gaitcore.hdl.controller`) performs:
    IK; the IK gives six goal positions per leg.
 
 Every input word is defined, as in the core.  :meth:`~BitTrueController.tick` takes the
-raw ``obs`` fields (state 0..63, event 0..3): an observation out of range (state beyond
+raw ``obs`` fields (state 0..2**w - 1, :func:`obs_state_bits` ``w``, 6 for the paper's
+60 states; event 0..3): an observation out of range (state beyond
 the table, event 3) is consumed and changes nothing (no timer tick, no update, no
 oscillator step); it sets :attr:`ControllerError.OBS` in ``error`` and answers the last
 goals with ``walking`` unchanged and nothing decided.  :meth:`~BitTrueController.
@@ -61,13 +63,23 @@ from .shared.servo import angle_to_goal
 __all__ = ["ControllerConfig", "TickOut", "BitTrueController", "FloatController",
            "GoalBlock", "FloatGoalSource", "float_leg_goals", "gait_to_ik_codes",
            "YAW_TO_ANGLE", "YAW_TO_ANGLE_FMT", "ticks_in_stride", "ControllerError",
-           "OBS_STATE_BITS", "OBS_EVENT_BITS", "LEARNER_REGISTERS", "OSC_IMAGE_FIELDS",
-           "OSC_MIN_TICKS_HALF", "osc_image", "osc_image_taken"]
+           "OBS_STATE_BITS", "obs_state_bits", "OBS_EVENT_BITS", "LEARNER_REGISTERS",
+           "OSC_IMAGE_FIELDS",           "OSC_MIN_TICKS_HALF", "osc_image", "osc_image_taken"]
 
-#: Width of the ``obs`` fields: a state 0..63 (the table has ``n_states`` of them) and an
-#: event 0..3 (``Kind.NORMAL``, ``TARGET``, ``DANGER``; 3 is out of range).
+#: Width of the ``obs`` fields: the state field's least width, the paper's 6 bits (states
+#: 0..63, the table has ``n_states`` of them; :func:`obs_state_bits` is the width of a given
+#: table), and the event, 0..3 (``Kind.NORMAL``, ``TARGET``, ``DANGER``; 3 is out of range).
 OBS_STATE_BITS = 6
 OBS_EVENT_BITS = 2
+
+
+def obs_state_bits(config: LearnerConfig) -> int:
+    """Width of the ``obs`` state field for a table of ``config.n_states`` states: the
+    table's own state width (``ceil_log2(n_states)``), but never less than the paper's
+    6 bits, so that every table up to 64 states keeps the word of paper 000 (60 states:
+    6 bits; the 180 states of the cell and three heading bins: 8 bits, 0..255).  A state
+    ``>= n_states`` in the field is refused (:attr:`ControllerError.OBS`)."""
+    return max(OBS_STATE_BITS, config.state_bits)
 
 #: The learner's register names by address (``learner_cfg.payload.addr``, :class:`Reg`),
 #: as the parameters name them.
@@ -319,14 +331,15 @@ class _ControllerBase:
         self.decisions = 0
 
     def tick(self, state: int, event: int = Kind.NORMAL) -> TickOut:
-        """One control tick with the raw ``obs`` fields: ``state`` 0..63, ``event`` 0..3
+        """One control tick with the raw ``obs`` fields: ``state`` 0..2**w - 1 (``w`` =
+        :func:`obs_state_bits`, 6 for 60 states), ``event`` 0..3
         (or a :class:`Kind` other than ``GIVEN``).  An observation out of range (state
         beyond the table, event 3) changes nothing, sets :attr:`ControllerError.OBS` and
         answers the last goals, ``walking`` as it was, nothing decided."""
         if isinstance(event, Kind) and event == Kind.GIVEN:
             raise ValueError("event must be NORMAL, TARGET or DANGER, got Kind.GIVEN (the "
                              "learner's kind for a given reward, never an observation)")
-        state = _field(state, False, OBS_STATE_BITS, "state")
+        state = _field(state, False, obs_state_bits(self.config.learner_config), "state")
         event = _field(event, False, OBS_EVENT_BITS, "event")
         if state >= self.config.learner_config.n_states or event > Kind.DANGER:
             self.error |= ControllerError.OBS

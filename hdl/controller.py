@@ -45,7 +45,7 @@ from amaranth.hdl import Array, Const, Module, Mux, Signal, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from gaitcore.golden.controller import OBS_EVENT_BITS, OBS_STATE_BITS, ControllerError
+from gaitcore.golden.controller import OBS_EVENT_BITS, ControllerError, obs_state_bits
 from gaitcore.golden.gait_bittrue import PHI, POS, TICK_BITS
 from gaitcore.golden.ik_bittrue import DEFAULT_IK, GOAL, IKConfig
 from gaitcore.golden.learner import Algorithm, Kind, LearnerConfig
@@ -58,10 +58,20 @@ from .ik import LegIK
 from .learner import Learner, Reg
 from .oscillator import Oscillator
 
-__all__ = ["Controller", "OBS_LAYOUT", "cmd_layout", "default_core", "ERROR_BITS"]
+__all__ = ["Controller", "OBS_LAYOUT", "obs_layout", "cmd_layout", "default_core",
+           "ERROR_BITS"]
 
-OBS_LAYOUT = data.StructLayout({"state": unsigned(OBS_STATE_BITS),
-                                "event": unsigned(OBS_EVENT_BITS)})
+
+def obs_layout(config: LearnerConfig) -> data.StructLayout:
+    """The ``obs`` word of a table of ``config.n_states`` states: the state field
+    :func:`gaitcore.golden.controller.obs_state_bits` wide (the models check the same
+    width), then the event."""
+    return data.StructLayout({"state": unsigned(obs_state_bits(config)),
+                              "event": unsigned(OBS_EVENT_BITS)})
+
+
+#: The ``obs`` word of paper 000's 60 states (a 6-bit state).
+OBS_LAYOUT = obs_layout(LearnerConfig())
 #: Width of the ``error`` output (every :class:`ControllerError` flag).
 ERROR_BITS = max(ControllerError).bit_length()
 
@@ -94,7 +104,7 @@ class _Episode:
                    s_prev=Signal(lc.state_bits, name="s_prev"),
                    a_prev=Signal(lc.action_bits, name="a_prev"),
                    until=Signal(TICK_BITS + 2, name="until"),
-                   obs_s=Signal(OBS_STATE_BITS, name="obs_s"))
+                   obs_s=Signal(obs_state_bits(lc), name="obs_s"))
 
 
 class Controller(wiring.Component):
@@ -105,15 +115,19 @@ class Controller(wiring.Component):
     ik_arch : str
         Architecture of the IK's CORDIC and square root (``"pipelined"``, ``"iterative"``).
     learner_config : LearnerConfig
-        Q-table size (60 x 9) and timer rate.
+        Q-table size (60 x 9 by default; any ``n_states`` of :class:`LearnerConfig`, the
+        ``obs`` state field then :func:`~gaitcore.golden.controller.obs_state_bits` wide)
+        and timer rate.
     ik_config : IKConfig
 
     Members
     -------
     obs : In(stream.Signature(StructLayout{state, event}))
-        One per control tick: the robot's state (0..59) and ``Kind`` (0 normal, 1 target,
-        2 danger or fall).  Out of range (state 60..63, event 3): consumed, nothing
-        changes, ``ControllerError.OBS`` (module docstring).
+        One per control tick: the robot's state (0..``n_states - 1``: the cell 0..59, or
+        ``cell + 60 * heading bin``) and ``Kind`` (0 normal, 1 target, 2 danger or fall).
+        Out of range (a state ``n_states`` up to the field's largest, 60..63 for the
+        paper's table; event 3): consumed, nothing changes, ``ControllerError.OBS``
+        (module docstring).
     cmd : Out(stream.Signature(cmd_layout))
         One per ``obs``: twelve goal positions (left hip yaw .. ankle roll, then right),
         ``walking`` (0 once the episode ended), ``decided`` with ``state``, ``action``,
@@ -141,16 +155,13 @@ class Controller(wiring.Component):
         if learner_config.n_actions != len(ACTION_PHI):
             raise ValueError(f"learner_config.n_actions must be {len(ACTION_PHI)}, got "
                              f"{learner_config.n_actions}")
-        if learner_config.n_states > 64:
-            raise ValueError(f"learner_config.n_states must be <= 64 (6-bit state), got "
-                             f"{learner_config.n_states}")
         self._lc = learner_config
         self._ik_cfg = ik_config
         self.osc = Oscillator()
         self.learner = Learner(learner_config, arch="sequential")
         self.ik = LegIK(ik_config, arch=ik_arch)
         super().__init__({
-            "obs": In(stream.Signature(OBS_LAYOUT)),
+            "obs": In(stream.Signature(obs_layout(learner_config))),
             "cmd": Out(stream.Signature(cmd_layout(learner_config))),
             "start": In(1),
             "stride": In(shape(POS)),
@@ -204,10 +215,14 @@ class Controller(wiring.Component):
             for key, doc in core.port_docs().items():
                 if key == theirs or key.startswith(theirs + "."):
                     docs[ours + key[len(theirs):]] = doc
+        n, top = self._lc.n_states, (1 << obs_state_bits(self._lc)) - 1
         return docs | {
             "obs.payload.state": {"format": None, "unit": "state",
-                                  "meaning": "cell of the robot, 12 * dy + dx (0..59); "
-                                             "60..63: ignored, error 8"},
+                                  "meaning": (f"cell of the robot, 12 * dy + dx (0..59)"
+                                              if n == 60 else
+                                              f"cell 12 * dy + dx (0..59) + 60 * heading "
+                                              f"bin (0..{n - 1})")
+                                  + (f"; {n}..{top}: ignored, error 8" if n <= top else "")},
             "obs.payload.event": {"format": None, "unit": "",
                                   "meaning": "0 normal, 1 target, 2 danger (or fall); "
                                              "3: ignored, error 8"},

@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from gaitcore.cosim.loop.cores import core_name, job_core, job_module
+from gaitcore.cosim.loop.cores import build_name, job_core, job_module
 from gaitcore.cosim.loop.progress import with_progress
 from gaitcore.cosim.loop.results import load_result
 from gaitcore.cosim.verify import simulators
@@ -30,7 +30,7 @@ VERILATOR_ARGS = ("-O3",)
 
 
 def _folder(simulator: str, job: dict, folder: Path | None) -> Path:
-    name = core_name(job_module(job)) if "module" in job else "controller"
+    name = build_name(job_module(job), job) if "module" in job else "controller"
     return Path(folder or simulators.build_root() / name / simulator)
 
 

@@ -2,7 +2,9 @@
 
 A job module (:mod:`gaitcore.cosim.loop.backends`) may name its own top-level core and
 port; without them a job runs the straight walk's controller
-(:class:`gaitcore.hdl.controller.Controller`) behind
+(:class:`gaitcore.hdl.controller.Controller`, built with the learner configuration of the
+job module's ``controller_config(job)``: its table size, so that a job with the heading in
+its state gets a core of that many states) behind
 :class:`~gaitcore.cosim.loop.hardware.HardwarePort`.  A job module that brings its own
 provides
 
@@ -19,9 +21,10 @@ from __future__ import annotations
 import importlib
 
 from gaitcore.cosim.loop.hardware import HardwarePort
+from gaitcore.golden.learner import LearnerConfig
 from gaitcore.hdl.controller import Controller
 
-__all__ = ["job_module", "core_name", "job_core", "job_port"]
+__all__ = ["job_module", "core_name", "build_name", "job_core", "job_port"]
 
 
 def job_module(job: dict):
@@ -33,11 +36,29 @@ def core_name(module) -> str:
     return getattr(module, "CORE_NAME", "controller")
 
 
+def _learner_config(module, job: dict) -> LearnerConfig:
+    if module is not None and hasattr(module, "controller_config"):
+        return module.controller_config(job).learner_config
+    return LearnerConfig()
+
+
+def build_name(module, job: dict) -> str:
+    """The build folders' name of the core ``job`` runs: :func:`core_name`, and for the
+    straight walk's controller with a table other than the paper's 60 states a suffix
+    (``controller_s180``), so that the two builds do not replace each other."""
+    name = core_name(module)
+    if module is not None and hasattr(module, "core"):
+        return name
+    n = _learner_config(module, job).n_states
+    return name if n == LearnerConfig().n_states else f"{name}_s{n}"
+
+
 def job_core(module, job: dict):
     """The top-level core ``job`` runs (a new instance; ``module`` None: the default)."""
     if module is not None and hasattr(module, "core"):
         return module.core(job)
-    return Controller(ik_arch=job.get("ik_arch", "pipelined"))
+    return Controller(ik_arch=job.get("ik_arch", "pipelined"),
+                      learner_config=_learner_config(module, job))
 
 
 def job_port(module, bus, job: dict):

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from gaitcore.cosim.loop.cores import core_name, job_core, job_module, job_port
+from gaitcore.cosim.loop.cores import build_name, job_core, job_module, job_port
 from gaitcore.cosim.loop.ports import run_sync
 from gaitcore.cosim.loop.progress import with_progress
 from gaitcore.cosim.rtl.verilog import stream_members
@@ -76,8 +76,8 @@ def _module(job: dict):
     return job_module(job) if "module" in job else None
 
 
-def _folder(folder: Path | None, module=None) -> Path:
-    name = core_name(module) if module is not None else "controller"
+def _folder(folder: Path | None, module=None, job: dict | None = None) -> Path:
+    name = build_name(module, job or {}) if module is not None else "controller"
     return Path(folder or simulators.build_root() / name / "verilated")
 
 
@@ -86,7 +86,7 @@ def build_verilated(job: dict, folder: Path | None = None, component=None) -> Li
     walk's controller unless the job's module names its own; cached); return the
     library."""
     module = _module(job)
-    folder = _folder(folder, module)
+    folder = _folder(folder, module, job)
     folder.mkdir(parents=True, exist_ok=True)
     if component is None:
         component = job_core(module, job)
@@ -102,7 +102,7 @@ def run_verilated(job: dict, module, folder: Path | None = None) -> dict:
         simulators.require("verilator")
     except ValueError as exc:
         raise ValueError(f"--backend: {exc}") from None
-    folder = _folder(folder, module)
+    folder = _folder(folder, module, job)
     component = job_core(module, job)
     library = build_verilated(job, folder, component)
     progress = None

@@ -23,7 +23,7 @@ import numpy as np
 from gaitcore.cosim.loop.backends import run_backend
 from gaitcore.golden.controller import ControllerConfig
 from gaitcore.golden.gait import GaitParams
-from gaitcore.golden.learner import Algorithm, LearnerParams
+from gaitcore.golden.learner import Algorithm, LearnerConfig, LearnerParams
 
 __all__ = ["words_on", "controller_config", "run"]
 
@@ -35,12 +35,14 @@ def words_on(backend: str, job: dict) -> dict:
 
 def controller_config(job: dict) -> ControllerConfig:
     """The default gait and the job's learner settings (``alpha``, ``gamma``, ``lam``,
-    ``epsilon``, ``algorithm`` by name, ``seed``)."""
+    ``epsilon``, ``algorithm`` by name, ``seed``; ``n_states``, the table's states,
+    default the paper's 60)."""
     s = job["settings"]
     return ControllerConfig(
         gait=GaitParams(),
         learner=LearnerParams(alpha=s["alpha"], gamma=s["gamma"], lam=s["lam"],
                               epsilon=s["epsilon"], algorithm=Algorithm[s["algorithm"]]),
+        learner_config=LearnerConfig(n_states=int(s.get("n_states", 60))),
         lfsr_seed=int(s["seed"]))
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from gaitcore.cosim.experiments.straight_walk.config import OPTIONS, read_config, resolve
 from gaitcore.cosim.experiments.straight_walk.settings import (
-    ALGORITHMS, DEFAULT_PRESET, MAX_EPISODES, PRESETS, RANGES, TRACKINGS)
+    ALGORITHMS, DEFAULT_PRESET, MAX_EPISODES, PRESETS, RANGES, STATES, TRACKINGS)
 from gaitcore.cosim.experiments.straight_walk.train import train
 from gaitcore.cosim.loop.ports import BACKENDS
 
@@ -140,8 +140,34 @@ def configure(parser):
     parser.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"),
                         help=f"start position in cm ({_default('start_cm')}, the paper's "
                              f"start cell)")
+    parser.add_argument("--state", choices=STATES,
+                        help="what the learner's state sees: cell, the robot's cell (paper "
+                             "000's 60 states), or cell-heading, the cell and the bin of the "
+                             "heading the platform's overhead camera reads (60 states per "
+                             "bin: cell + 60 * bin; docs/learner.md) "
+                             f"({_default('state')})")
+    parser.add_argument("--heading-edges", nargs="+", action=_Degrees, metavar="DEG",
+                        help="with --state cell-heading: the heading bins' edges in "
+                             "degrees, strictly increasing, in (-180, 180), as -8 8 or "
+                             "=-8,8 (a first edge below 0 needs one of these two forms) "
+                             f"({_default('heading_edges_deg')}: three bins)")
+    parser.add_argument("--heading-noise", type=float, metavar="DEG",
+                        help="with --state cell-heading: the camera heading's noise, one "
+                             f"standard deviation in degrees, {_range('heading_noise_deg')} "
+                             f"({_default('heading_noise_deg')})")
     parser.add_argument("--no-progress", action="store_true",
                         help="no progress bar (default: a bar)")
+
+
+class _Degrees(argparse.Action):
+    """Numbers given apart or comma-separated (``-8 8``, ``=-8,8``) as one list of floats."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        try:
+            degrees = [float(v) for value in values for v in value.split(",") if v != ""]
+        except ValueError:
+            parser.error(f"{option_string}: numbers in degrees, got {' '.join(values)!r}")
+        setattr(namespace, self.dest, degrees)
 
 
 def flags_of(args) -> dict:

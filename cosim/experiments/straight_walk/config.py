@@ -18,7 +18,7 @@ from pathlib import Path
 
 from gaitcore.cosim.experiments import runfolder
 from gaitcore.cosim.experiments.straight_walk.settings import (
-    ALGORITHMS, DEFAULT_PRESET, LEGACY_SETTINGS, MAX_EPISODES, PRESETS, TRACKINGS,
+    ALGORITHMS, DEFAULT_PRESET, LEGACY_SETTINGS, MAX_EPISODES, PRESETS, STATES, TRACKINGS,
     check_settings)
 from gaitcore.cosim.loop.ports import BACKENDS
 from gaitcore.files import atomic_write_text
@@ -34,7 +34,8 @@ RUN_FILE = "run.toml"
 class Option:
     """One option of a run: its name (the config key; ``--`` and dashes make the flag),
     its settings key (``None`` for options that are not settings), the kind of its value
-    (``int``, ``float``, ``str``, ``bool`` or ``pair``, two numbers) and its choices."""
+    (``int``, ``float``, ``str``, ``bool``, ``pair``, two numbers, or ``list``, numbers)
+    and its choices."""
     name: str
     key: str | None
     kind: str
@@ -66,10 +67,14 @@ OPTIONS = {o.name: o for o in (
     Option("target_band", "target_band_cm", "pair"),
     Option("target_line", "target_line_cm", "float"),
     Option("start", "start_cm", "pair"),
+    Option("state", "state", "str", STATES),
+    Option("heading_edges", "heading_edges_deg", "list"),
+    Option("heading_noise", "heading_noise_deg", "float"),
 )}
 _BY_KEY = {o.key: o for o in OPTIONS.values() if o.key}
 _KINDS = {"int": "an integer", "float": "a number", "str": "a string",
-          "bool": "true or false", "pair": "a list of two numbers"}
+          "bool": "true or false", "pair": "a list of two numbers",
+          "list": "a list of numbers"}
 
 
 def typed(option: Option, value, where: str):
@@ -85,7 +90,7 @@ def typed(option: Option, value, where: str):
     elif option.kind == "bool":
         ok = isinstance(value, bool)
     else:
-        ok = (isinstance(value, list) and len(value) == 2
+        ok = (isinstance(value, list) and (option.kind == "list" or len(value) == 2)
               and all(isinstance(v, number) and not isinstance(v, bool) for v in value))
         value = [float(v) for v in value] if ok else value
     if not ok:

@@ -49,7 +49,8 @@ async def run(port, job: dict) -> dict:
     video = job.get("video")
     plant = Plant(run_settings.robot_instance(job["settings"]["robot"]), WALK_GAIT,
                   render_size=(480, 640) if video else None,
-                  field=run_settings.field_of(job["settings"]))
+                  field=run_settings.field_of(job["settings"]),
+                  heading=run_settings.heading_camera(job["settings"]))
     recorder = VideoRecorder(plant, video, label=job.get("label", "")) if video else None
     rows, actions, goals, paths, tables = [], [], [], [], []
     progress = job.get("progress")

@@ -3,8 +3,10 @@
 The controller (a model or the hardware) sends twelve leg goal positions each control tick;
 the plant applies them through the robot's servos (with its mechanism error), steps the
 physics for one tick, lets the platform follow the robot and read its two infrared sensors,
-and answers with the observation the controller needs: the state of the robot's cell and
-the event (normal, target, danger; a fall counts as danger).  Between episodes the platform
+and answers with the observation the controller needs: the state of the robot's cell (and,
+with a heading camera, ``cell + 60 * bin`` of the heading it reads:
+:mod:`gaitcore.sim.platform.heading`) and the event (normal, target, danger; a fall counts
+as danger).  Between episodes the platform
 lifts the robot, carries it back and sets it down on the start cell (the paper's cycle).
 """
 
@@ -17,13 +19,19 @@ import numpy as np
 from gaitcore.golden.learner import Kind
 from gaitcore.sim.humanoid.env import StraightWalkEnv
 from gaitcore.sim.platform.field import DEFAULT_FIELD
+from gaitcore.sim.platform.heading import HeadingCamera
 
-__all__ = ["Plant", "Observation", "EpisodeTrace"]
+__all__ = ["Plant", "Observation", "EpisodeTrace", "HEADING_STREAM"]
+
+#: The heading noise's stream: its generator is seeded with ``[episode seed, this]``, apart
+#: from the episode's other streams (``seed`` for the set-down, ``seed + 1`` for the servos).
+HEADING_STREAM = 0x48454144
 
 
 @dataclass
 class Observation:
     state: int          # 0..59: 12 * dy + dx of the cell the sensors place the robot in
+    #                     (with the heading: + 60 * the bin of the camera's heading)
     event: Kind
     end_reason: str     # "", "target", "danger" or "fall"
 
@@ -53,9 +61,14 @@ class Plant:
         Platform tracking mode, ``"ideal"`` (default) or ``"camera"``.
     field : FieldConfig, optional
         The training field (its target band); the paper's field by default.
+    heading : HeadingCamera, optional
+        The camera's heading in the state (``cell + n_cells * bin``); None (default): the
+        cell alone, paper 000's state.  Its noise has a generator of its own, seeded from
+        the episode's seed (:data:`HEADING_STREAM`), so the other streams are untouched.
     """
 
-    def __init__(self, instance, gait, tracking: str = "ideal", render_size=None, field=None):
+    def __init__(self, instance, gait, tracking: str = "ideal", render_size=None, field=None,
+                 heading: HeadingCamera | None = None):
         self.env = StraightWalkEnv(instance=instance, gait=gait, tracking=tracking,
                                    field=DEFAULT_FIELD if field is None else field,
                                    reset_mode="place",
@@ -67,6 +80,8 @@ class Plant:
         self.field = self.world.field
         self.model, self.data = self.world.model, self.world.data
         self._rng = np.random.default_rng(0)
+        self.heading = heading
+        self._heading_rng = np.random.default_rng([0, HEADING_STREAM])
         self.trace = EpisodeTrace()
         self.on_tick = None
 
@@ -78,6 +93,7 @@ class Plant:
             self.world.carry_back()
         self.env.reset(seed=int(seed))
         self._rng = np.random.default_rng(int(seed) + 1)
+        self._heading_rng = np.random.default_rng([int(seed), HEADING_STREAM])
         self.trace = EpisodeTrace()
         self._record()
         return self.observe()
@@ -92,6 +108,9 @@ class Plant:
 
     def observe(self) -> Observation:
         state = self.world.state() - 1
+        if self.heading is not None:
+            deg = self.heading.read(self.walker.torso_yaw(), self._heading_rng)
+            state += self.field.n_states * self.heading.bin_of(deg)
         if self.world.operating:
             return Observation(state, Kind.NORMAL, "")
         reason = self.platform.end_reason or "danger"

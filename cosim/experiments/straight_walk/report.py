@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitcore.cosim.experiments.straight_walk.settings import field_of
+from gaitcore.cosim.experiments.straight_walk.settings import field_of, heading_camera
 from gaitcore.files import atomic_write_json, atomic_write_text
 from gaitcore.golden.learner import Q_FMT
 from gaitcore.golden.shared.actions import ACTION_PHI
@@ -14,7 +14,7 @@ from gaitcore.plots import pyplot, save_png
 from gaitcore.sim.platform.field import DEFAULT_FIELD
 
 __all__ = ["stages", "stage_figures", "stage_table", "write_report", "plot_paths",
-           "plot_curves", "plot_qtable", "draw_field"]
+           "plot_curves", "plot_qtable", "bin_labels", "draw_field"]
 
 STAGES = ("initial", "middle", "final")
 
@@ -128,33 +128,68 @@ def plot_curves(rows, path: Path) -> None:
     save_png(fig, path)
 
 
-def plot_qtable(q_codes, path: Path) -> None:
+def bin_labels(edges) -> list[str]:
+    """What each heading bin holds, e.g. ``heading < -8``, ``-8 <= heading < 8``."""
+    edges = list(edges)
+    if not edges:
+        return [""]
+    return ([f"heading < {edges[0]:g}"]
+            + [f"{a:g} <= heading < {b:g}" for a, b in zip(edges, edges[1:])]
+            + [f"heading >= {edges[-1]:g}"])
+
+
+def _greedy_grid(ax, fig, q, title: str) -> None:
+    """The greedy phi of each of the 60 cells of ``q`` (60 rows) on ``ax``."""
+    nx, ny = DEFAULT_FIELD.n_states_x, DEFAULT_FIELD.n_states_y
+    greedy = np.argmax(q, axis=1).reshape(ny, nx)
+    best = q.max(axis=1).reshape(ny, nx)
+    visited = np.any(q != 0, axis=1).reshape(ny, nx)
+    im = ax.imshow(np.where(visited, best, np.nan), origin="lower", cmap="viridis",
+                   extent=(0.5, nx + 0.5, 0.5, ny + 0.5))
+    for dy in range(ny):
+        for dx in range(nx):
+            if visited[dy, dx]:
+                ax.text(dx + 1, dy + 1, f"{ACTION_PHI[greedy[dy, dx]]:+d}", ha="center",
+                        va="center", color="w", fontsize=9)
+    ax.set_ylabel("row dy + 1")
+    ax.set_title(title, fontsize=10)
+    fig.colorbar(im, ax=ax, shrink=0.6)
+
+
+def plot_qtable(q_codes, path: Path, edges=()) -> None:
+    """Q(s, a) of every state (as Table 7) and the greedy phi per cell: one field of cells
+    per heading bin (``edges``, degrees; none: paper 000's 60 states, one field)."""
     plt = pyplot()
     q = Q_FMT.to_float(np.asarray(q_codes))
-    fig, (a0, a1) = plt.subplots(1, 2, figsize=(12, 6.5),
-                                 gridspec_kw={"width_ratios": [1, 1.6]})
+    cells = DEFAULT_FIELD.n_states
+    bins = len(edges) + 1
+    if q.shape[0] != cells * bins:
+        raise ValueError(f"a Q-table of {q.shape[0]} states is not {bins} heading bins of "
+                         f"{cells} cells")
+    fig = plt.figure(figsize=(12, 6.5 if bins == 1 else 1.5 + 3.2 * bins))
+    grid = fig.add_gridspec(bins, 2, width_ratios=[1, 1.6])
+    a0 = fig.add_subplot(grid[:, 0])
     lim = max(1e-6, float(np.abs(q).max()))
     im = a0.imshow(q, aspect="auto", cmap="RdBu", vmin=-lim, vmax=lim)
     a0.set_xticks(range(len(ACTION_PHI)), [f"{p:+d}" for p in ACTION_PHI])
-    a0.set_yticks(range(0, q.shape[0], 5), [str(s + 1) for s in range(0, q.shape[0], 5)])
+    step = 5 * bins
+    a0.set_yticks(range(0, q.shape[0], step), [str(s + 1) for s in range(0, q.shape[0], step)])
     a0.set_xlabel("action phi (deg)")
-    a0.set_ylabel("state s (paper numbering, 1..60)")
+    a0.set_ylabel("state s (paper numbering, 1..60)" if bins == 1 else
+                  f"state s + 1 (1..{q.shape[0]}: cell + 60 * heading bin)")
     a0.set_title("Q(s, a) (as Table 7)")
+    for b in range(1, bins):
+        a0.axhline(b * cells - 0.5, color="k", lw=0.8)
     fig.colorbar(im, ax=a0, shrink=0.8)
-    greedy = np.argmax(q, axis=1).reshape(5, 12)
-    best = q.max(axis=1).reshape(5, 12)
-    visited = np.any(q != 0, axis=1).reshape(5, 12)
-    im1 = a1.imshow(np.where(visited, best, np.nan), origin="lower", cmap="viridis",
-                    extent=(0.5, 12.5, 0.5, 5.5))
-    for dy in range(5):
-        for dx in range(12):
-            if visited[dy, dx]:
-                a1.text(dx + 1, dy + 1, f"{ACTION_PHI[greedy[dy, dx]]:+d}", ha="center",
-                        va="center", color="w", fontsize=9)
-    a1.set_xlabel("column dx + 1 (the start cell is column 1, row 3)")
-    a1.set_ylabel("row dy + 1")
-    a1.set_title("greedy phi per cell (colour: max Q; blank: never updated)")
-    fig.colorbar(im1, ax=a1, shrink=0.6)
+    title = "greedy phi per cell (colour: max Q; blank: never updated)"
+    for b, label in enumerate(bin_labels(edges)):
+        ax = fig.add_subplot(grid[b, 1])
+        _greedy_grid(ax, fig, q[b * cells:(b + 1) * cells],
+                     title if bins == 1 else f"heading bin {b}: {label} deg")
+        if b == bins - 1:
+            ax.set_xlabel("column dx + 1 (the start cell is column 1, row 3)")
+    if bins > 1:
+        fig.suptitle(title[0].upper() + title[1:] + ", one field per heading bin", fontsize=10)
     fig.tight_layout()
     save_png(fig, path)
 
@@ -164,10 +199,17 @@ def write_report(out: Path, rows, paths, q_codes, settings: dict) -> None:
     field = field_of(settings)
     plot_paths(rows, paths, out / "paths_by_stage.png", field)
     plot_curves(rows, out / "learning_curves.png")
-    plot_qtable(q_codes, out / "qtable_heatmap.png")
+    camera = heading_camera(settings)
+    plot_qtable(q_codes, out / "qtable_heatmap.png",
+                edges=() if camera is None else camera.edges_deg)
     table = stage_table(rows)
+    state = [] if camera is None else [
+        f"State: cell + 60 * heading bin, {q_codes.shape[0]} states; the bins "
+        f"({', '.join(f'{b} {lab}' for b, lab in enumerate(bin_labels(camera.edges_deg)))}"
+        f", degrees) of the overhead camera's heading, noise {camera.noise_deg:g} degrees "
+        f"(one standard deviation).", ""]
     lines = ["# Training report", "",
-             f"Settings: `{settings}`", "",
+             f"Settings: `{settings}`", "", *state,
              f"{len(rows)} episodes. Walking distance: along x from the start to the end "
              "position. Lateral offset: the end position's distance from the straight line "
              "through the start cell along x. Mean path deviation: that distance averaged "

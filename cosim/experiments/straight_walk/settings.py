@@ -1,10 +1,13 @@
 """The settings of a straight-walk run, and what follows from them.
 
 A run's settings are a plain dict (``settings.json`` of its run folder): controller backend,
-robot, seed, learning parameters and schedule, episode length, tracking, target band.
-Everything an episode needs is derived from them here: the robot instance, the field, the
-controller configuration, the exploration rate and the seed of every episode, so that an
-episode is a function of the settings, the checkpoint and its number.
+robot, seed, learning parameters and schedule, episode length, tracking, target band, and
+the state the learner sees (``state``: ``cell``, paper 000's 60 cells, or ``cell-heading``,
+the cell and a bin of the heading the platform's camera reads, issue 19:
+:mod:`gaitcore.sim.platform.heading`).  Everything an episode needs is derived from them
+here: the robot instance, the field, the heading sensor, the controller configuration (its
+table of ``60`` or ``60 * bins`` states), the exploration rate and the seed of every
+episode, so that an episode is a function of the settings, the checkpoint and its number.
 """
 
 from __future__ import annotations
@@ -23,12 +26,14 @@ from gaitcore.golden.learner import Q_FMT, Algorithm, LearnerConfig, LearnerPara
 from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.sim.humanoid.instances import load_instance
 from gaitcore.sim.humanoid.walker import WALK_GAIT
+from gaitcore.sim.platform.heading import (DEFAULT_EDGES_DEG, DEFAULT_NOISE_DEG,
+                                           MAX_NOISE_DEG, HeadingCamera, check_edges)
 from gaitcore.sim.platform.field import (DEFAULT_FIELD, START_X, START_Y, TARGET_LINE_X,
                                          TARGET_Y_MAX, TARGET_Y_MIN)
 
 __all__ = ["ALGORITHMS", "LEGACY_TARGET_BAND_CM", "LEGACY_SETTINGS", "TARGET_LINE_CM",
            "START_CM", "PRESETS", "DEFAULT_PRESET", "MAX_EPISODES", "TRACKINGS", "RANGES",
-           "option_name", "check_settings",
+           "STATES", "option_name", "check_settings", "heading_camera", "n_states_of",
            "robot_instance", "field_of", "controller_config", "epsilon_at", "episode_seed",
            "algorithm_of", "write_qtable", "read_qtable"]
 
@@ -40,9 +45,17 @@ LEGACY_TARGET_BAND_CM = [round(TARGET_Y_MIN * 100, 6), round(TARGET_Y_MAX * 100,
 #: The field's own target line and start position in cm (``--target-line``, ``--start``).
 TARGET_LINE_CM = round(TARGET_LINE_X * 100, 6)
 START_CM = [round(START_X * 100, 6), round(START_Y * 100, 6)]
+#: The field's state cells: the states of paper 000, and the states of one heading bin.
+_CELLS = DEFAULT_FIELD.n_states
+#: ``--state`` names: the cell alone (paper 000) or the cell and the heading's bin.
+STATES = ("cell", "cell-heading")
+#: The state settings of paper 000 (and their defaults): the cell alone; the heading's bins
+#: and noise are those of ``--state cell-heading``.
+STATE_SETTINGS = {"state": "cell", "heading_edges_deg": list(DEFAULT_EDGES_DEG),
+                  "heading_noise_deg": DEFAULT_NOISE_DEG}
 #: What the settings of a run folder mean where they predate an option.
 LEGACY_SETTINGS = {"target_band_cm": LEGACY_TARGET_BAND_CM,
-                   "target_line_cm": TARGET_LINE_CM, "start_cm": START_CM}
+                   "target_line_cm": TARGET_LINE_CM, "start_cm": START_CM, **STATE_SETTINGS}
 
 
 #: The settings of each ``gaitcore train --preset``: the protocols of docs/results.md.
@@ -53,7 +66,7 @@ PRESETS = {
         "alpha": 0.3, "gamma": 0.95, "epsilon": 0.2, "epsilon_final": 0.0,
         "epsilon_decay": 200, "algorithm": "watkins", "lam": 0.8, "max_seconds": 60.0,
         "carry_back": False, "tracking": "ideal", "target_band_cm": [51.0, 68.0],
-        "target_line_cm": TARGET_LINE_CM, "start_cm": START_CM,
+        "target_line_cm": TARGET_LINE_CM, "start_cm": START_CM, **STATE_SETTINGS,
     },
     # docs/results.md, "The first protocol": one-step Q, gamma 0.9, the three-cell band.
     "first-protocol": {
@@ -61,7 +74,7 @@ PRESETS = {
         "alpha": 0.3, "gamma": 0.9, "epsilon": 0.2, "epsilon_final": 0.0,
         "epsilon_decay": 200, "algorithm": "q", "lam": 0.0, "max_seconds": 60.0,
         "carry_back": False, "tracking": "ideal", "target_band_cm": LEGACY_TARGET_BAND_CM,
-        "target_line_cm": TARGET_LINE_CM, "start_cm": START_CM,
+        "target_line_cm": TARGET_LINE_CM, "start_cm": START_CM, **STATE_SETTINGS,
     },
 }
 #: The most episodes of a run.
@@ -72,12 +85,14 @@ DEFAULT_PRESET = "results"
 TRACKINGS = ("ideal", "camera")
 #: The settings' numeric ranges, inclusive.
 RANGES = {"alpha": (0, 1), "gamma": (0, 1), "epsilon": (0, 1), "epsilon_final": (0, 1),
-          "lam": (0, 1), "max_seconds": (1, 600), "epsilon_decay": (1, 100_000)}
+          "lam": (0, 1), "max_seconds": (1, 600), "epsilon_decay": (1, 100_000),
+          "heading_noise_deg": (0, MAX_NOISE_DEG)}
 
 
 def option_name(key: str) -> str:
-    """The ``gaitcore train`` option of a settings key (``target_band_cm`` -> ``--target-band``)."""
-    return "--" + key.removesuffix("_cm").replace("_", "-")
+    """The ``gaitcore train`` option of a settings key (``target_band_cm`` -> ``--target-band``,
+    ``heading_edges_deg`` -> ``--heading-edges``)."""
+    return "--" + key.removesuffix("_cm").removesuffix("_deg").replace("_", "-")
 
 
 def check_settings(settings: dict, name=option_name) -> dict:
@@ -87,6 +102,9 @@ def check_settings(settings: dict, name=option_name) -> dict:
     missing = [k for k in PRESETS[DEFAULT_PRESET] if k not in s]
     if missing:
         raise ValueError(f"settings lack {', '.join(missing)}")
+    if s["state"] not in STATES:
+        raise ValueError(f"{name('state')} must be one of {', '.join(STATES)}, "
+                         f"got {s['state']!r}")
     for k, (lo, hi) in RANGES.items():
         if not lo <= s[k] <= hi:
             raise ValueError(f"{name(k)} must be in [{lo}, {hi}], got {s[k]}")
@@ -102,8 +120,31 @@ def check_settings(settings: dict, name=option_name) -> dict:
         raise ValueError(f"{name('algorithm')} must be one of {', '.join(ALGORITHMS)}, "
                          f"got {s['algorithm']!r}")
     field_of(s, name)
+    edges = check_edges(s["heading_edges_deg"], name("heading_edges_deg"))
+    try:
+        LearnerConfig(n_states=_CELLS * (len(edges) + 1))
+    except ValueError as exc:
+        raise ValueError(f"{name('heading_edges_deg')}: {len(edges)} edges make "
+                         f"{_CELLS * (len(edges) + 1)} states, too many for the Q-table "
+                         f"({exc})") from None
     robot_instance(s["robot"], name("robot"))
     return s
+
+
+def heading_camera(settings: dict) -> HeadingCamera | None:
+    """The run's heading sensor (``--state cell-heading``), or None (``--state cell``:
+    the plant reads no heading).  Settings that predate the option are ``cell``."""
+    s = {**STATE_SETTINGS, **settings}
+    if s["state"] == "cell":
+        return None
+    return HeadingCamera(edges_deg=tuple(s["heading_edges_deg"]),
+                         noise_deg=s["heading_noise_deg"])
+
+
+def n_states_of(settings: dict) -> int:
+    """The states of the run's Q-table: the field's 60 cells, times the heading's bins."""
+    camera = heading_camera(settings)
+    return _CELLS * (1 if camera is None else camera.n_bins)
 
 
 def algorithm_of(settings: dict) -> Algorithm:
@@ -153,7 +194,8 @@ def controller_config(settings: dict, epsilon: float,
                        epsilon=epsilon, algorithm=algorithm_of(settings))
     if lfsr is None:
         lfsr = (settings["seed"] * 2654435761 + 1) % (2**32 - 1) + 1
-    return ControllerConfig(gait=WALK_GAIT, learner=lp, lfsr_seed=int(lfsr))
+    return ControllerConfig(gait=WALK_GAIT, learner=lp, lfsr_seed=int(lfsr),
+                            learner_config=LearnerConfig(n_states=n_states_of(settings)))
 
 
 def epsilon_at(settings: dict, episode: int) -> float:
@@ -174,7 +216,8 @@ def _qtable_header() -> list[str]:
 
 
 def write_qtable(out: Path, q_codes: np.ndarray) -> None:
-    """The final Q-table as CSV: one row per state (0..59), values as numbers and codes."""
+    """The final Q-table as CSV: one row per state (0..59, or 0..60 * bins - 1 with the
+    heading: ``cell + 60 * bin``), values as numbers and codes."""
     buf = io.StringIO()
     w = csv.writer(buf)
     w.writerow(_qtable_header())
@@ -183,12 +226,13 @@ def write_qtable(out: Path, q_codes: np.ndarray) -> None:
     atomic_write_text(Path(out) / "qtable.csv", buf.getvalue())
 
 
-def read_qtable(path) -> np.ndarray:
-    """Q-table codes from a ``qtable.csv`` (refuses a file of the wrong shape or format)."""
+def read_qtable(path, n_states: int = _CELLS) -> np.ndarray:
+    """Q-table codes from a ``qtable.csv`` of ``n_states`` rows (refuses a file of the
+    wrong shape or format)."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"--qtable: no file {path}")
-    n_s, n_a = LearnerConfig().n_states, len(ACTION_PHI)
+    n_s, n_a = int(n_states), len(ACTION_PHI)
     with path.open(newline="") as f:
         rows = list(csv.reader(f))
     want = _qtable_header()
