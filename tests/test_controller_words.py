@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 
 from gaitcore.cosim.loop.words import controller_config, words_on
-from gaitcore.golden.controller import (LEARNER_REGISTERS, BitTrueController, ControllerConfig,
-                                        ControllerError, FloatController, osc_image)
+from gaitcore.golden.controller import (LEARNER_REGISTERS, OBS_STATE_BITS, BitTrueController,
+                                        ControllerConfig, ControllerError, FloatController,
+                                        obs_state_bits, osc_image)
 from gaitcore.golden.gait import GaitParams
-from gaitcore.golden.learner import PARAM_ONE, Q_FMT, Kind
-from gaitcore.hdl.controller import ERROR_BITS, Controller
+from gaitcore.golden.learner import PARAM_ONE, Q_FMT, Kind, LearnerConfig
+from gaitcore.hdl.controller import ERROR_BITS, OBS_LAYOUT, Controller, obs_layout
 from gaitcore.hdl.learner import ERR_ACTION, ERR_CONFIG, ERR_STATE, Reg
 
 SETTINGS = {"alpha": 0.5, "gamma": 0.9, "lam": 0.8, "epsilon": 0.3,
@@ -68,11 +69,11 @@ def scenario(seed=7):
     return ops, bad, flags
 
 
-def job(ops, seed=3):
+def job(ops, seed=3, n_states=60):
     rng = np.random.default_rng(seed)
-    q = Q_FMT.to_int(rng.uniform(-0.5, 0.5, (60, 9)))
-    return {"settings": SETTINGS, "qtable": q.tolist(), "ops": ops, "show_progress": False,
-            "max_ticks": len(ops)}
+    q = Q_FMT.to_int(rng.uniform(-0.5, 0.5, (n_states, 9)))
+    return {"settings": dict(SETTINGS, n_states=n_states), "qtable": q.tolist(), "ops": ops,
+            "show_progress": False, "max_ticks": len(ops)}
 
 
 def good_ticks(ops, bad):
@@ -149,6 +150,55 @@ def test_the_clear_strobe_clears_every_flag_and_the_table():
         got = words_on(backend, job(ops))
         assert list(got["errors"]) == want, backend
         assert not got["q"].any(), backend
+
+
+def edge_ops(n_states: int) -> list:
+    """An episode in the table's last state, with the obs state field's edge words between
+    its ticks: ``n_states - 1`` (good), ``n_states`` and the field's largest (bad), at the
+    first tick and at the decision's."""
+    top = (1 << obs_state_bits(LearnerConfig(n_states=n_states))) - 1
+    ops = [["start"]]
+    for k in range(2 * TH + 3):
+        if k in (0, 2 * TH):
+            ops += [["tick", n_states, 0], ["tick", top, 0]]
+        ops.append(["tick", n_states - 1, 0])
+    return ops
+
+
+@pytest.mark.parametrize("n_states,bits", [(60, 6), (64, 6), (180, 8), (256, 8), (257, 9)])
+def test_the_obs_state_field_is_derived_from_the_table(n_states, bits):
+    lc = LearnerConfig(n_states=n_states)
+    assert obs_state_bits(lc) == bits
+    core = Controller(learner_config=lc)
+    assert len(core.obs.payload.state) == bits == obs_layout(lc)["state"].shape.width
+    assert OBS_LAYOUT == obs_layout(LearnerConfig()) and OBS_STATE_BITS == 6
+
+
+@pytest.mark.parametrize("n_states", [60, 180])
+def test_edge_words_of_the_obs_field_on_the_model(n_states):
+    ops = edge_ops(n_states)
+    got = words_on("fixed", job(ops, n_states=n_states))
+    bad = [op[0] == "tick" and op[1] >= n_states for op in ops]
+    clean = words_on("fixed", job([op for op, b in zip(ops, bad) if not b], n_states=n_states))
+    keep = good_ticks(ops, bad)
+    np.testing.assert_array_equal(got["fields"][keep], clean["fields"])
+    np.testing.assert_array_equal(got["q"], clean["q"])
+    assert [e & ControllerError.OBS for e in got["errors"][1:3]] == [8, 8]
+    decided = got["fields"][got["fields"][:, 1] == 1]
+    assert list(decided[:, 2]) == [n_states - 1]     # decided in the table's last state
+    top = (1 << obs_state_bits(LearnerConfig(n_states=n_states))) - 1
+    model = BitTrueController(controller_config(job([], n_states=n_states)))
+    with pytest.raises(ValueError, match=f"state must fit its {top.bit_length()}-bit field"):
+        model.tick(top + 1)
+
+
+@pytest.mark.parametrize("backend", ["amaranth", "verilator"])
+def test_edge_words_of_the_180_state_obs_field_core_equals_model(backend):
+    ops = edge_ops(180)
+    ref = words_on("fixed", job(ops, n_states=180))
+    got = words_on(backend, job(ops, n_states=180))
+    for key in ("goals", "fields", "errors", "q"):
+        np.testing.assert_array_equal(got[key], ref[key], err_msg=f"{backend} {key}")
 
 
 @pytest.mark.parametrize("args, message", [

@@ -306,9 +306,12 @@ def test_one_update_within_the_step_bound(seed, alg, mode, alpha, gamma, lam, n_
 
 
 @pytest.mark.parametrize("alg", [Algorithm.Q, Algorithm.SARSA])
-@pytest.mark.parametrize("alpha,gamma", [(0.1, 0.9), (0.5, 0.99), (1.0, 1.0)])
-def test_run_within_the_run_bound(alg, alpha, gamma):
-    cfg = LearnerConfig(n_states=10, n_actions=9, tick_hz=100)
+@pytest.mark.parametrize("alpha,gamma,n_states", [(0.1, 0.9, 10), (0.5, 0.99, 10),
+                                                  (1.0, 1.0, 10), (0.3, 0.95, 180)])
+def test_run_within_the_run_bound(alg, alpha, gamma, n_states):
+    """Random experiences; 180 states: the straight walk's cell and three heading bins
+    (issue 19), over the paper's 60, hit by fewer experiences each."""
+    cfg = LearnerConfig(n_states=n_states, n_actions=9, tick_hz=100)
     p = LearnerParams(alpha=alpha, gamma=gamma, algorithm=alg)
     b, f = LearnerBitTrue(cfg, p), LearnerFloat(cfg, p)
     rng = np.random.default_rng(int(alpha * 100 + gamma * 10))
@@ -317,8 +320,8 @@ def test_run_within_the_run_bound(alg, alpha, gamma):
     for k in range(n):
         u = rng.random()
         kind = Kind.TARGET if u < 0.05 else Kind.DANGER if u < 0.1 else Kind.NORMAL
-        x = Experience(int(rng.integers(10)), int(rng.integers(9)), kind,
-                       int(rng.integers(10)), int(rng.integers(9)),
+        x = Experience(int(rng.integers(n_states)), int(rng.integers(9)), kind,
+                       int(rng.integers(n_states)), int(rng.integers(9)),
                        ticks=int(rng.integers(50, 400)))
         b.update(x)
         f.update(x)

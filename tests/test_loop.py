@@ -23,7 +23,7 @@ from gaitcore.cosim.experiments.straight_walk.jobs import walk_on
 from gaitcore.cosim.experiments.straight_walk.settings import read_qtable, write_qtable
 from gaitcore.cosim.loop.hardware import run_in_amaranth
 from gaitcore.golden.controller import BitTrueController, ControllerConfig, FloatController
-from gaitcore.golden.learner import Q_FMT, Algorithm, Kind, LearnerParams
+from gaitcore.golden.learner import Q_FMT, Algorithm, Kind, LearnerConfig, LearnerParams
 from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.hdl.controller import Controller
 from gaitcore.sim.humanoid.walker import WALK_GAIT
@@ -33,12 +33,16 @@ from gaitcore.sim.humanoid.walker import WALK_GAIT
 TICKS = 100
 
 
-def walk_job(seed=3, epsilon=0.5, ticks=TICKS):
+def walk_job(seed=3, epsilon=0.5, ticks=TICKS, heading=False):
+    """The walk job; ``heading``: the extended state (issue 19), cell + 60 * heading bin,
+    three bins, a 180-state table."""
     rng = np.random.default_rng(seed)
-    q = Q_FMT.to_int(rng.uniform(-0.5, 0.5, (60, 9)))
+    q = Q_FMT.to_int(rng.uniform(-0.5, 0.5, (180 if heading else 60, 9)))
+    state = ({"state": "cell-heading", "heading_edges_deg": [-8.0, 8.0],
+              "heading_noise_deg": 2.0} if heading else {})
     return {"kind": "walk",
             "settings": {"robot": "default", "seed": seed, "alpha": 0.3, "gamma": 0.9,
-                         "lam": 0.0, "epsilon": epsilon, "algorithm": "q"},
+                         "lam": 0.0, "epsilon": epsilon, "algorithm": "q", **state},
             "episodes": 1, "epsilon": epsilon, "qtable": q.tolist(), "max_ticks": ticks,
             "record_goals": True}
 
@@ -48,8 +52,8 @@ def fixed_run():
     return walk_on("fixed", walk_job())
 
 
-def assert_same_run(ref, got, name):
-    assert len(got["goals"][0]) == len(ref["goals"][0]) == TICKS, name
+def assert_same_run(ref, got, name, ticks=TICKS):
+    assert len(got["goals"][0]) == len(ref["goals"][0]) == ticks, name
     np.testing.assert_array_equal(got["goals"][0], ref["goals"][0], err_msg=name)
     np.testing.assert_array_equal(got["actions"][0], ref["actions"][0], err_msg=name)
     np.testing.assert_array_equal(got["q"], ref["q"], err_msg=name)
@@ -91,6 +95,34 @@ def test_verilator_under_cocotb_equals_fixed(fixed_run):
     direct = walk_on("verilator", walk_job())
     assert direct["sim_clocks"] == got["sim_clocks"]
     assert direct["wakeups"] < got["wakeups"] / 2
+
+
+# The extended state (issue 19): a 180-state core, its obs state field 8 bits wide.
+
+@pytest.fixture(scope="module")
+def heading_run():
+    return walk_on("fixed", walk_job(heading=True))
+
+
+def test_heading_run_decides_in_a_state_beyond_the_paper_field(heading_run):
+    """The robot starts facing +x: the decision is in the middle bin, cell 24 + 60."""
+    acts = heading_run["actions"][0]
+    assert len(acts) == 1 and acts[0][1] == 24 + 60
+    assert heading_run["q"].shape == (180, 9)
+
+
+@pytest.mark.parametrize("backend", ["amaranth", "verilator"])
+def test_heading_state_core_equals_fixed(heading_run, backend):
+    assert_same_run(heading_run, walk_on(backend, walk_job(heading=True)),
+                    f"{backend}, 180 states")
+
+
+def test_heading_state_icarus_equals_fixed():
+    """Icarus, shorter: the start mode and the decision (tick 44) in state 84."""
+    job = walk_job(heading=True, ticks=50)
+    ref, got = walk_on("fixed", job), walk_on("icarus", job)
+    assert_same_run(ref, got, "icarus, 180 states", ticks=50)
+    assert ref["actions"][0][0][1] == 84
 
 
 def test_a_bad_harness_is_an_error():
@@ -153,11 +185,12 @@ def test_core_equals_model_on_synthetic_observations(algorithm):
     assert np.count_nonzero(q) == (2 if algorithm.uses_traces else 1)
 
 
-def test_float_and_fixed_controllers_agree_on_a_stride():
-    cfg = ControllerConfig(gait=WALK_GAIT)
+@pytest.mark.parametrize("n_states,state", [(60, 24), (180, 24 + 120)])
+def test_float_and_fixed_controllers_agree_on_a_stride(n_states, state):
+    cfg = ControllerConfig(gait=WALK_GAIT, learner_config=LearnerConfig(n_states=n_states))
     a, b = BitTrueController(cfg), FloatController(cfg)
     for k in range(200):
-        x, y = a.tick(24), b.tick(24)
+        x, y = a.tick(state), b.tick(state)
         assert np.abs(x.goals - y.goals).max() <= 1, k
         assert x.decided == y.decided and x.action == y.action
 
