@@ -1,20 +1,15 @@
-"""A trial of issue 19's extended state before it is built: the cell plus a heading bin.
+"""Issue 19's heading trial on a strongly drifting robot, now on the feature, with an
+optional path reward that is not one.
 
-Not the feature: this script patches, for its own process only, what the feature will
-change in the code base, to measure whether a state that sees the heading learns a
-strongly drifting robot at all before the hardware is changed for it.
-
-* the plant's observation: the state becomes ``cell + 60 * bin``, ``bin`` the torso's true
-  heading (degrees, no noise) placed among ``--edges`` (``-8,8``: three bins);
-* the bit-true controller: a Q-table of ``60 * bins`` states (its 6-bit ``obs`` state field
-  widened to 9 bits);
-* optionally (``--path-reward C``) a reward of ``-C`` per row of cells off the start row at
-  every decision, in place of eq. 21's 0 between the ends.
-
-Everything else is the documented protocol (``gaitcore train``'s ``results`` preset) on the
-fixed backend, in an ordinary run folder; ``--episodes`` more than the folder holds goes on
-from its checkpoint.  The final-stage figures of episodes ``[--stage-from, --episodes)``
-go to ``--json``.
+The state that sees the heading is ``gaitcore train --state cell-heading``
+(docs/learner.md); the trial of docs/results.md ran before it was built, with the torso's
+true heading, which is the feature with ``--heading-noise 0`` (it re-runs the trial's
+episodes bit for bit: tests/test_strong_drift.py).  This script runs that protocol
+(``gaitcore train``'s ``results`` preset on the fixed backend, in an ordinary run folder;
+``--episodes`` more than the folder holds goes on from its checkpoint) and writes the
+final-stage figures of episodes ``[--stage-from, --episodes)`` to ``--json``.  What only
+this script does, by patching its own process: ``--path-reward C``, a reward of ``-C`` per
+row of cells off the start row at every decision, in place of eq. 21's 0 between the ends.
 
     .venv/bin/python scripts/strong_drift_heading_trial.py --robot strong_drift/s13 \\
         --out runs/heading/s13 --episodes 450 --json runs/heading/s13.json
@@ -23,60 +18,30 @@ go to ``--json``.
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
-import numpy as np
-
-import gaitcore.golden.controller as bit_true_controller
-from gaitcore.cosim.experiments.straight_walk import plant as plant_module
 from gaitcore.cosim.experiments.straight_walk import settings as settings_module
 from gaitcore.cosim.experiments.straight_walk import train as train_module
-from gaitcore.cosim.experiments.straight_walk.plant import Observation
 from gaitcore.cosim.experiments.straight_walk.report import stage_figures
 from gaitcore.files import atomic_write_json
 from gaitcore.golden import learner_bittrue
-from gaitcore.golden.controller import ControllerConfig
-from gaitcore.golden.learner import Kind, LearnerConfig
+from gaitcore.golden.learner import Kind
 
 CELLS = 60          # the paper's field: 12 x 5 state cells
 CELLS_X = 12
 START_ROW = 2       # the start cell (25.5, 59.5) cm lies in the middle row
 
 
-def patch(edges: list[float], path_reward: float) -> int:
-    """Patch this process for the trial; return the number of states."""
-    n_states = CELLS * (len(edges) + 1)
-    bit_true_controller.OBS_STATE_BITS = 9
-    base_config = settings_module.controller_config
+def patch_path_reward(path_reward: float) -> None:
+    """Patch this process's bit-true learner with the path reward."""
+    base_reward = learner_bittrue.LearnerBitTrue.reward
 
-    def controller_config(settings, epsilon, lfsr=None):
-        c = base_config(settings, epsilon, lfsr)
-        return ControllerConfig(gait=c.gait, learner=c.learner, lfsr_seed=c.lfsr_seed,
-                                learner_config=LearnerConfig(n_states=n_states))
-    train_module.run_controller = controller_config
-
-    base_observe = plant_module.Plant.observe
-
-    def observe(self):
-        o = base_observe(self)
-        b = int(np.searchsorted(edges, math.degrees(self.walker.torso_yaw())))
-        return Observation(o.state + CELLS * b, o.event, o.end_reason)
-    plant_module.Plant.observe = observe
-
-    if path_reward:
-        base_reward = learner_bittrue.LearnerBitTrue.reward
-
-        def reward(self, x):
-            if x.kind == Kind.NORMAL:
-                row = (int(x.s_next) % CELLS) // CELLS_X
-                return learner_bittrue.REWARD_FMT.to_int(-path_reward * abs(row - START_ROW))
-            return base_reward(self, x)
-        learner_bittrue.LearnerBitTrue.reward = reward
-    # The Q-table CSV and the report assume the paper's 60 states.
-    train_module.write_qtable = lambda out, q: np.save(Path(out) / "qtable.npy", q)
-    train_module.write_report = lambda *a, **k: None
-    return n_states
+    def reward(self, x):
+        if x.kind == Kind.NORMAL:
+            row = (int(x.s_next) % CELLS) // CELLS_X
+            return learner_bittrue.REWARD_FMT.to_int(-path_reward * abs(row - START_ROW))
+        return base_reward(self, x)
+    learner_bittrue.LearnerBitTrue.reward = reward
 
 
 def main(argv=None) -> int:
@@ -87,22 +52,32 @@ def main(argv=None) -> int:
     ap.add_argument("--edges", default="-8,8",
                     help="heading bin edges, degrees, comma-separated (default -8,8); "
                          "none: the cell alone (with --path-reward)")
+    ap.add_argument("--noise", type=float, default=0.0,
+                    help="the camera heading's noise, degrees (default 0: the trial's true "
+                         "heading)")
     ap.add_argument("--path-reward", type=float, default=0.0,
                     help="reward per row off the start row at each decision (default 0)")
     ap.add_argument("--stage-from", type=int, default=200,
                     help="first episode of the reported stage (default 200)")
     ap.add_argument("--json", type=Path, required=True, help="write the figures here")
     args = ap.parse_args(argv)
-    edges = ([] if args.edges == "none"
-             else sorted(float(v) for v in args.edges.split(",")))
-    if len(edges) > 6 or any(abs(e) > 90 for e in edges):
-        raise SystemExit("--edges: none or 1..6 edges within +-90 degrees")
+    edges = [] if args.edges == "none" else [float(v) for v in args.edges.split(",")]
     if not 0 <= args.path_reward <= 1:
         raise SystemExit(f"--path-reward must be in [0, 1], got {args.path_reward}")
     if not 0 <= args.stage_from < args.episodes:
         raise SystemExit("--stage-from must be in [0, --episodes)")
-    n_states = patch(edges, args.path_reward)
+    if args.path_reward:
+        patch_path_reward(args.path_reward)
     settings = dict(settings_module.PRESETS["results"], robot=args.robot)
+    if edges:
+        settings.update(state="cell-heading", heading_edges_deg=edges,
+                        heading_noise_deg=args.noise)
+    try:
+        settings_module.check_settings(settings)
+    except ValueError as exc:
+        raise SystemExit(str(exc).replace("--heading-edges", "--edges")
+                         .replace("--heading-noise", "--noise")) from None
+    n_states = settings_module.n_states_of(settings)
     resume = (args.out / "checkpoint.npz").is_file()
     rows = train_module.train(settings, args.episodes, args.out, resume=resume, progress=True)
     atomic_write_json(args.json, {
