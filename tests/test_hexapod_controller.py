@@ -28,8 +28,9 @@ from gaitcore.golden.hexapod.navigation_bittrue import (ANGLE, NAV_STEP, NAV_Y,
                                                         foot_strokes_bittrue)
 from gaitcore.golden.hexapod.steering_bittrue import SteeredGaitConfig
 from gaitcore.golden.learner import REWARD_FMT
-from gaitcore.hdl.hexapod.controller import (OBS_LAYOUT, HexapodController, cmd_layout,
-                                             default_core)
+from gaitcore.golden.learner import Q_FMT
+from gaitcore.hdl.hexapod.controller import (OBS_LAYOUT, TABLE_CMD_LAYOUT, TABLE_ROW_LAYOUT,
+                                             HexapodController, cmd_layout, default_core)
 from gaitcore.hdl.hexapod.learners import iteration_cycles
 from gaitcore.hdl.hexapod.leg_ik import LegIK
 from gaitcore.sim.hexapod.steered import KinematicLegPlant
@@ -56,6 +57,22 @@ class Bench(wiring.Component):
         m.submodules.core = core = self._core
         wiring.connect(m, wiring.flipped(self.i), core.obs)
         wiring.connect(m, core.cmd, wiring.flipped(self.o))
+        return m
+
+
+class TableBench(wiring.Component):
+    """Test adapter: the core's ``table_cmd`` and ``table_row`` as ``i`` and ``o``."""
+
+    def __init__(self, config: HexapodControllerConfig):
+        self._core = HexapodController(config)
+        super().__init__({"i": In(stream.Signature(TABLE_CMD_LAYOUT)),
+                          "o": Out(stream.Signature(TABLE_ROW_LAYOUT))})
+
+    def elaborate(self, platform):
+        m = Module()
+        m.submodules.core = core = self._core
+        wiring.connect(m, wiring.flipped(self.i), core.table_cmd)
+        wiring.connect(m, core.table_row, wiring.flipped(self.o))
         return m
 
 
@@ -185,6 +202,32 @@ def test_verilator_default_core_same_bits_same_clocks():
     assert len(res["verilator"]) == len(ins)
 
 
+def test_table_rows_written_and_read_back_with_stalls_equal_the_model():
+    """Random row writes (any code, the rails among them) and reads of every leg, legs 6
+    and 7 refused: every answer the model's, and the rows read are those written."""
+    rng = np.random.default_rng(4)
+    model = BitTrueHexapodController(SHORT)
+    ins, outs, written = [], [], {}
+    rails = (Q_FMT.min_int, Q_FMT.max_int)
+    for k in range(120):
+        # rows 0-3 mostly, so that reads find rows written; 63 and the rest sometimes
+        write, leg = int(rng.random() < 0.5), int(rng.integers(0, 8))
+        s = int(rng.integers(64)) if rng.random() < 0.3 else int(rng.integers(4))
+        q = [int(rng.choice(rails)) if rng.random() < 0.2 else
+             int(rng.integers(Q_FMT.min_int, Q_FMT.max_int + 1)) for _ in range(2)]
+        t = model.table(write, leg, s, q)
+        if write and leg < 6:
+            written[leg, s] = tuple(q)
+        elif leg < 6 and (leg, s) in written:
+            assert t.q == written[leg, s]
+        ins.append({"write": write, "leg": leg, "s": s, "q": as_index_dicts(q)})
+        outs.append({"q": as_index_dicts(list(t.q)), "error": int(t.error)})
+    assert sum(o["error"] for o in outs) > 10
+    assert sum(1 for i, o in zip(ins, outs) if not i["write"] and any(o["q"].values())) > 5
+    run_amaranth(StreamCase("hexctl_table", lambda: TableBench(SHORT), ins, outs), seed=4,
+                 in_stall=0.3, out_stall=0.3, idle_limit=IDLE)
+
+
 def test_bad_words_are_named_and_the_default_elaborates():
     model = BitTrueHexapodController(SHORT)
     with pytest.raises(ValueError, match="event must fit"):
@@ -193,6 +236,10 @@ def test_bad_words_are_named_and_the_default_elaborates():
         model.tick(0, y=NAV_Y.max_int + 1)
     with pytest.raises(ValueError, match="r must hold 6"):
         model.tick(0, r=(0,) * 5)
+    with pytest.raises(ValueError, match="leg must fit"):
+        model.table(0, 8, 0)
+    with pytest.raises(ValueError, match=r"q\[1\] must fit"):
+        model.table(1, 0, 0, (0, Q_FMT.max_int + 1))
     with pytest.raises(TypeError, match="HexapodControllerConfig"):
         HexapodController(SHORT.gait)
     with pytest.raises(ValueError, match="gait must be a SteeredGaitConfig"):

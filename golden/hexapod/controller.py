@@ -39,6 +39,11 @@ code is a value.  ``EVENT_BAD`` (3) is consumed and changes nothing: the last an
 ``EVENT_NORMAL`` or ``EVENT_FELL`` changes nothing: the last answer (all 0 after reset)
 with ``walking`` 0 and ``decided`` 0.  A word beyond its field is the calling program's
 error: ``ValueError``.
+
+Between ticks the host reads or writes one Q-table row of one leg
+(:meth:`BitTrueHexapodController.table`, the core's ``table_cmd`` / ``table_row``): a read
+answers the row's two codes, a write stores them (the learners' ``load_row``) and answers
+0; a leg of 6 or 7 (the field's 3 bits) is answered ``error`` and changes nothing.
 """
 
 from __future__ import annotations
@@ -60,10 +65,11 @@ from gaitcore.golden.hexapod.navigation_bittrue import (ANGLE, NAV_Y, NavConstan
 from gaitcore.golden.hexapod.steering_bittrue import (DEFAULT_STEERED_GAIT, SteeredGaitConfig,
                                                       foot_targets_bittrue, phase_codes,
                                                       steered_sample_bittrue)
-from gaitcore.golden.learner import REWARD_FMT, LearnerParams
+from gaitcore.golden.learner import Q_FMT, REWARD_FMT, LearnerParams
 
 __all__ = ["EVENT_NORMAL", "EVENT_FELL", "EVENT_START", "EVENT_BAD", "EVENT_BITS",
-           "N_JOINTS", "HexapodControllerConfig", "HexTick", "BitTrueHexapodController", "action_word"]
+           "N_JOINTS", "HexapodControllerConfig", "HexTick", "TableRow", "BitTrueHexapodController",
+           "action_word"]
 
 #: ``obs`` events (2 bits).
 EVENT_NORMAL = 0
@@ -128,6 +134,13 @@ class HexTick(NamedTuple):
     refused: bool         # the obs was EVENT_BAD
 
 
+class TableRow(NamedTuple):
+    """The answer to a Q-table row command (the core's ``table_row`` words)."""
+
+    q: tuple              # the row's two Q codes (0, 0 for a write or a bad leg)
+    error: bool           # leg 6 or 7: nothing read or written
+
+
 _RESET = HexTick((0,) * N_JOINTS, 0, 0, 0, 0, 0, 0, False, False, False)
 
 
@@ -188,6 +201,22 @@ class BitTrueHexapodController:
         else:
             self.last = self._sample(1, self._begin_step(event, s, r, y, theta))
         return self.last
+
+    def table(self, write: int, leg: int, s: int, q=(0, 0)) -> TableRow:
+        """A host's Q-table row command between ticks (module docstring)."""
+        write = _field(write, 1, False, "write")
+        leg = _field(leg, 3, False, "leg")
+        s = _field(s, N_STATES.bit_length() - 1, False, "s")
+        if len(q) != 2:
+            raise ValueError(f"q must hold 2 codes (a row), got {len(q)}")
+        q = [_field(c, Q_FMT.width, True, f"q[{a}]") for a, c in enumerate(q)]
+        if leg >= len(LEGS):
+            return TableRow((0, 0), True)
+        agent = self.learners.agents[leg]
+        if write:
+            agent.load_row(s, q)
+            return TableRow((0, 0), False)
+        return TableRow(tuple(int(v) for v in agent.q[s]), False)
 
     def _begin_step(self, event: int, s: int, r, y: int, theta: int) -> HexTick:
         """The learners' answer and the navigation law's strokes for a new iteration."""

@@ -20,6 +20,13 @@ One ``obs`` transaction per control tick in, one ``cmd`` out, with the model's s
    the six answers are shifted into the goal register, leg 1 first;
 4. ``cmd`` carries the goals and the tick's words.
 
+Between ticks the host reads and writes the six legs' Q-tables through ``table_cmd`` and
+``table_row`` (one row of one leg a transaction, the learners' core's ``OP_READ`` and
+``OP_WRITE``): a trained table is loaded before a run and read back after it.  A command
+on ``table_cmd`` is taken in ``IDLE`` only (an ``obs`` waiting there goes first) and
+answered on ``table_row``: a read with the row, a write with ``q`` 0; ``leg`` 6 or 7 with
+``error`` 1, ``q`` 0 and nothing written.
+
 The sub-cores are used unchanged; the glue is a state machine, the gate that lets six
 targets a tick from the gait core to the leg IK, and the registers of ``obs`` and
 ``cmd``.  Between ticks every sub-core is idle but the gait core, which has the next
@@ -49,15 +56,18 @@ from gaitcore.golden.hexapod.controller import (EVENT_BAD, EVENT_BITS, EVENT_FEL
 from gaitcore.golden.hexapod.geometry import LEG_JOINT_KINDS, LEGS
 from gaitcore.golden.hexapod.learning import LEG_CONFIG, leg_seeds
 from gaitcore.golden.hexapod.navigation_bittrue import ANGLE, NAV_STEP, NAV_TURN, NAV_Y
-from gaitcore.golden.learner import REWARD_FMT
+from gaitcore.golden.learner import Q_FMT, REWARD_FMT
 
 from ..fixed import shape
 from .gait import SteeredGait
-from .learners import OP_BEGIN, OP_ITERATE, HexapodLearners, iteration_cycles
+from ..learner.common import row_layout
+from .learners import (OP_BEGIN, OP_ITERATE, OP_READ, OP_WRITE, HexapodLearners,
+                       iteration_cycles)
 from .leg_ik import LegIK
 from .navigation import Navigation
 
-__all__ = ["HexapodController", "OBS_LAYOUT", "cmd_layout", "default_core"]
+__all__ = ["HexapodController", "OBS_LAYOUT", "TABLE_CMD_LAYOUT", "TABLE_ROW_LAYOUT",
+           "cmd_layout", "default_core"]
 
 N_LEGS = len(LEGS)
 
@@ -68,6 +78,17 @@ OBS_LAYOUT = data.StructLayout({
     "y": shape(NAV_Y),
     "theta": shape(ANGLE),
 })
+
+#: A Q-table row command of the host: ``write`` 0 reads row ``s`` of leg ``leg`` (0-5 for
+#: legs 1-6), 1 writes ``q`` there.
+TABLE_CMD_LAYOUT = data.StructLayout({
+    "write": unsigned(1),
+    "leg": unsigned(3),
+    "s": unsigned(LEG_CONFIG.state_bits),
+    "q": row_layout(LEG_CONFIG),
+})
+#: Its answer: the row read (0 for a write or a bad leg), ``error`` for leg 6 or 7.
+TABLE_ROW_LAYOUT = data.StructLayout({"q": row_layout(LEG_CONFIG), "error": unsigned(1)})
 
 
 def cmd_layout(config: HexapodControllerConfig) -> data.StructLayout:
@@ -103,6 +124,10 @@ class HexapodController(wiring.Component):
     cmd : Out(stream.Signature(StructLayout{goals[18], unreachable, actions, forward,
         lateral, turn, sample, walking, decided, refused}))
         One per ``obs`` (:class:`~gaitcore.golden.hexapod.controller.HexTick`'s words).
+    table_cmd : In(stream.Signature(StructLayout{write, leg, s, q[2]}))
+        Between ticks: read (``write`` 0) or write one Q-table row of one leg.
+    table_row : Out(stream.Signature(StructLayout{q[2], error}))
+        One per ``table_cmd``: the row read; ``error`` for leg 6 or 7.
     """
 
     def __init__(self, config: HexapodControllerConfig = HexapodControllerConfig()):
@@ -116,6 +141,8 @@ class HexapodController(wiring.Component):
         super().__init__({
             "obs": In(stream.Signature(OBS_LAYOUT)),
             "cmd": Out(stream.Signature(cmd_layout(config))),
+            "table_cmd": In(stream.Signature(TABLE_CMD_LAYOUT)),
+            "table_row": Out(stream.Signature(TABLE_ROW_LAYOUT)),
         })
 
     @property
@@ -132,7 +159,8 @@ class HexapodController(wiring.Component):
 
     @property
     def interval(self) -> str:
-        return "one obs per tick: the next is taken the clock after cmd is taken"
+        return ("one obs per tick: the next is taken the clock after cmd is taken; a "
+                "table_cmd between ticks, about 10 clocks")
 
     def port_docs(self) -> dict:
         ang = self._cfg.gait.ik.angle
@@ -164,7 +192,20 @@ class HexapodController(wiring.Component):
                                     "meaning": "a step began at this tick"},
             "cmd.payload.refused": {"format": None, "unit": "flag",
                                     "meaning": "the obs's event was 3"},
+            "table_cmd.payload.write": {"format": None, "unit": "flag",
+                                        "meaning": "1 write the row, 0 read it"},
+            "table_cmd.payload.leg": {"format": None, "unit": "index",
+                                      "meaning": "leg 0-5 (legs 1-6); 6-7 refused"},
+            "table_cmd.payload.s": {"format": None, "unit": "index",
+                                    "meaning": "the row (air/ground state)"},
+            "table_row.payload.error": {"format": None, "unit": "flag",
+                                        "meaning": "leg 6 or 7: nothing read or written"},
         }
+        for a in range(LEG_CONFIG.n_actions):
+            docs[f"table_cmd.payload.q.{a}"] = {"format": Q_FMT, "unit": "reward",
+                                                "meaning": f"Q(s, {a}) to write"}
+            docs[f"table_row.payload.q.{a}"] = {"format": Q_FMT, "unit": "reward",
+                                                "meaning": f"Q(s, {a}) read"}
         for j in range(N_LEGS):
             docs[f"obs.payload.r.{j}"] = {"format": REWARD_FMT, "unit": "reward",
                                           "meaning": f"leg {j + 1}'s reward (read at a step)"}
@@ -200,6 +241,7 @@ class HexapodController(wiring.Component):
             self._take(m, obs, resp, k)
             self._step(m, restart, resp, k)
             self._solve(m, resp, k)
+            self._table(m)
             with m.State("RESPOND"):
                 m.d.comb += self.cmd.valid.eq(1)
                 with m.If(self.cmd.ready):
@@ -225,6 +267,29 @@ class HexapodController(wiring.Component):
                     m.next = "STEP"
                 with m.Else():
                     m.next = "RESTART"
+            with m.Elif(self.table_cmd.valid):
+                m.next = "TABLE"
+
+    def _table(self, m):
+        """TABLE: a host's row command to the learners' core; its answer held in
+        ``table_row`` until taken, then the command is."""
+        learners, c = self.learners, self.table_cmd.payload
+        row = Signal(TABLE_ROW_LAYOUT, name="table_ans")
+        m.d.comb += self.table_row.payload.eq(row)
+        with m.State("TABLE"):
+            m.d.comb += [learners.i.valid.eq(1), learners.o.ready.eq(1),
+                         learners.i.payload.op.eq(Mux(c.write, OP_WRITE, OP_READ)),
+                         learners.i.payload.s.eq(c.s), learners.i.payload.leg.eq(c.leg),
+                         learners.i.payload.q.eq(c.q)]
+            with m.If(learners.o.valid):
+                m.d.sync += [row.q.eq(learners.o.payload.q),
+                             row.error.eq(learners.o.payload.error)]
+                m.next = "TABLE_ANSWER"
+        with m.State("TABLE_ANSWER"):
+            m.d.comb += self.table_row.valid.eq(1)
+            with m.If(self.table_row.ready):
+                m.d.comb += self.table_cmd.ready.eq(1)
+                m.next = "IDLE"
 
     def _step(self, m, restart, resp, k):
         """A step: the gait core reset (a start or a fall), the learners and the navigation
