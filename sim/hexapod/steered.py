@@ -16,6 +16,15 @@ rewards and the fall rule are the leg level's, and a fall resets the robot in pl
   still on the ground, turned into the world by eq. 11
   (:func:`~gaitcore.golden.hexapod.navigation.kinematic_pose_update`).  When the legs
   step as the tripod does, that motion is the command itself.
+
+Both also run an iteration **tick by tick on joint angles** from outside (a controller's
+18 goals, :mod:`gaitcore.cosim.experiments.hexapod_hil`): :meth:`begin_iteration` with
+the six actions, :meth:`apply_angles` once a control tick (it says whether the robot fell:
+the iteration stops there), :meth:`end_iteration` for Table 10's rewards, the state and
+the fall's reset.  :meth:`SteeredLegPlant.step` is this loop with the float IK's angles.
+The kinematic body puts the feet where the angles' forward kinematics put them and checks
+its support rule on the retracting feet at the iteration's start (the first tick), its
+middle tick and its last.
 """
 
 from __future__ import annotations
@@ -26,7 +35,7 @@ import numpy as np
 
 from gaitcore.golden.hexapod.gait import DEFAULT_GAIT, TripodGait
 from gaitcore.golden.hexapod.geometry import DEFAULT_HEXAPOD, LEGS, HexapodGeometry
-from gaitcore.golden.hexapod.ik import body_to_leg, leg_ik, leg_to_body
+from gaitcore.golden.hexapod.ik import body_to_leg, leg_fk, leg_ik, leg_to_body
 from gaitcore.golden.hexapod.learning import (ALL_GROUND, PROTRACTION, REST, RETRACTION,
                                               LegMemory, configuration, leg_rewards,
                                               next_memory)
@@ -78,26 +87,46 @@ class SteeredLegPlant(LegPlant):
         acts = _check_actions(actions)
         s = _straight(self.gait) if strokes is None else check_reachable(strokes, self.gait)
         protract = np.array(acts) == PROTRACTION
-        n = self.ticks_per_iteration
-        fell, k, p = False, 0, self.p
-        for k in range(1, n + 1):
-            p, dz = steered_offsets(self.gait, protract, self.p, s, k / n)
+        self.begin_iteration(acts)
+        p = self.p
+        for k in range(1, self.ticks_per_iteration + 1):
+            p, dz = steered_offsets(self.gait, protract, self.p, s, k / self.ticks_per_iteration)
             angles, _ = leg_ik(self._steered_targets(p, dz), self.geom)
-            self.view.set_ctrl(self.data, self.servos.ctrl(angles.reshape(-1)))
-            for _ in range(self.config.n_substeps):
-                mujoco.mj_step(self.model, self.data)
-            if self.fallen(~protract):
-                fell = True
+            if self.apply_angles(angles.reshape(-1)):
                 break
+        return self.end_iteration(p)
+
+    def begin_iteration(self, actions) -> None:
+        """An iteration of ``actions`` (legs 1-6) begins; :meth:`apply_angles` runs its
+        ticks."""
+        self._acts = _check_actions(actions)
+        self._stance = np.array(self._acts) == RETRACTION
+        self._ticks, self._fell = 0, False
+
+    def apply_angles(self, angles) -> bool:
+        """One control tick on 18 joint goals (rad, leg 1 coxa, femur, tibia, ...): the
+        servos driven, the physics run; whether the robot fell (the iteration stops)."""
+        self.view.set_ctrl(self.data, self.servos.ctrl(np.asarray(angles, float).reshape(-1)))
+        for _ in range(self.config.n_substeps):
+            mujoco.mj_step(self.model, self.data)
+        self._ticks += 1
+        self._fell = self.fallen(self._stance)
+        return self._fell
+
+    def end_iteration(self, p=None) -> Iteration:
+        """The iteration's end: Table 10's rewards, the state, a fall's reset in place;
+        ``p`` (6, 2) the feet's offsets at its end (the next :meth:`step`'s start)."""
+        acts, fell = self._acts, self._fell
         rewards = leg_rewards(acts, self.memories, fell=fell, limits=self.config.limits)
         pose = self.xy_yaw()
         if fell:
             self.reset(*pose)
         else:
-            self.p = p
+            if p is not None:
+                self.p = p
             self.memories = [next_memory(a, m) for a, m in zip(acts, self.memories)]
             self.state = configuration([a == RETRACTION for a in acts])
-        return Iteration(acts, rewards, self.state, fell, k, pose)
+        return Iteration(acts, rewards, self.state, fell, self._ticks, pose)
 
 
 def _straight(gait: TripodGait) -> np.ndarray:
@@ -164,14 +193,56 @@ class KinematicLegPlant:
                 fell = True
                 break
             p1 = p
+        ticks = round(self.gait.transfer_time / self.config.ctrl_dt)
+        return self._finish(acts, fell, p1, ticks)
+
+    def _finish(self, acts, fell: bool, p1: np.ndarray, ticks: int) -> Iteration:
         rewards = leg_rewards(acts, self.memories, fell=fell, limits=self.config.limits)
         if fell:
             self.reset(*self.pose)
         else:
-            tx, ty, psi = self._body_motion(stance, self.p, p1)
+            tx, ty, psi = self._body_motion(np.array(acts) == RETRACTION, self.p, p1)
             self.pose = kinematic_pose_update(*self.pose, tx, ty, psi)
             self.p = p1
             self.memories = [next_memory(a, m) for a, m in zip(acts, self.memories)]
             self.state = configuration([a == RETRACTION for a in acts])
-        ticks = round(self.gait.transfer_time / self.config.ctrl_dt)
         return Iteration(acts, rewards, self.state, fell, ticks, self.pose)
+
+    @property
+    def ticks_per_iteration(self) -> int:
+        return round(self.gait.transfer_time / self.config.ctrl_dt)
+
+    def begin_iteration(self, actions) -> None:
+        """An iteration of ``actions`` begins (module docstring: tick by tick)."""
+        self._acts = _check_actions(actions)
+        self._stance = np.array(self._acts) == RETRACTION
+        self._ticks, self._fell, self._p1 = 0, False, self.p
+
+    def feet_offsets(self, angles) -> np.ndarray:
+        """The feet's offsets (6, 2) from neutral (m, body frame) where 18 joint angles
+        (rad) put them."""
+        q = np.asarray(angles, float).reshape(len(LEGS), 3)
+        feet = np.array([leg_to_body(leg_fk(q[j], self.geom), leg, self.geom)[:2]
+                         for j, leg in enumerate(LEGS)])
+        return feet - self._neutral
+
+    def _margin_ok(self, p: np.ndarray) -> bool:
+        st = self._stance
+        return support_margin(self._neutral[st] + p[st], np.zeros(2)) >= self.config.min_margin
+
+    def apply_angles(self, angles) -> bool:
+        """One control tick: the feet where ``angles`` put them; the support rule at the
+        iteration's first tick (on the feet it starts from), middle and last tick."""
+        self._ticks += 1
+        k, n = self._ticks, self.ticks_per_iteration
+        p = self.feet_offsets(angles)
+        if (k == 1 and not self._margin_ok(self.p)) or (k in (n // 2, n)
+                                                        and not self._margin_ok(p)):
+            self._fell = True
+        else:
+            self._p1 = p
+        return self._fell
+
+    def end_iteration(self) -> Iteration:
+        """The iteration's end: rewards, state, body motion or a fall's reset."""
+        return self._finish(self._acts, self._fell, self._p1, self._ticks)
