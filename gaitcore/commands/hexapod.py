@@ -7,7 +7,9 @@ over seeds, their greedy walks and the baselines (DIR/learn.json).  ``gaitcore h
 navigate --out DIR``: the navigation experiment (Table 9's poses, Tables 12-13's parameter
 sets, seeds; DIR/navigate.json, report.md, poses.csv, runs.json, CoG plots).
 ``gaitcore hexapod agree --out DIR``: the kinematic body against MuJoCo on Table 9's poses
-(DIR/agreement.json, agreement.png).
+(DIR/agreement.json, agreement.png).  ``gaitcore hexapod hil --out DIR --backend ...``: the
+navigation with the controller core in the loop on each backend, every cmd word checked
+against the bit-true model (DIR/hil.json).
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ import sys
 from tqdm import tqdm
 
 from gaitcore.cosim.experiments.hexapod_legs.learn import LearnRun, learning_sweep
+from gaitcore.cosim.experiments.hexapod_hil.jobs import JOB_BACKENDS
+from gaitcore.cosim.experiments.hexapod_hil.run import hil_runs
 from gaitcore.cosim.experiments.hexapod_nav.agreement import plant_agreement
 from gaitcore.cosim.experiments.hexapod_nav.navigate import (PLANTS, NavSettings,
                                                             compare_algorithms, summarise,
@@ -127,9 +131,54 @@ def configure(parser) -> None:
                    help="folder for agreement.json and agreement.png (required)")
     c.add_argument("--poses", nargs="+", type=int, default=[1, 2, 3, 4, 5, 6, 7, 8],
                    help="Table 9's poses (default 1 2 3 4 5 6 7 8)")
+    _configure_hil(sub)
     for p in (g, w, n, v, c):
         p.add_argument("--clearance", type=float, default=DEFAULT_GAIT.clearance,
                        help=f"foot clearance F_C (m, default {DEFAULT_GAIT.clearance})")
+
+
+def _configure_hil(sub) -> None:
+    h = sub.add_parser("hil", help="the navigation with the controller core in the loop",
+                       description="Learn to walk on the host (bit-true agents), load the "
+                                   "six Q-tables into the hexapod controller, walk Table 9's "
+                                   "poses with the controller on each backend, its 18 goal "
+                                   "codes driving the plant, every cmd word checked against "
+                                   "the bit-true model; write DIR/hil.json.")
+    h.add_argument("--out", required=True, metavar="DIR", help="folder for hil.json (required)")
+    h.add_argument("--backend", nargs="+", choices=JOB_BACKENDS, default=["fixed"],
+                   help="the bit-true model, or the controller core on the Amaranth "
+                        "simulator, Icarus or Verilator, checked against the model at every "
+                        "tick (default fixed)")
+    h.add_argument("--plant", choices=PLANTS, default="kinematic",
+                   help="kinematic body or MuJoCo (default kinematic)")
+    h.add_argument("--poses", nargs="+", type=int, default=[1],
+                   help="Table 9's poses, 1..8 (default 1)")
+    h.add_argument("--max-iterations", type=int, default=4,
+                   help="iterations after which a pose has failed, 1..100000 (default 4)")
+    h.add_argument("--target", type=float, default=DEFAULT_NAVIGATION.target_distance,
+                   help=f"target's x (m, default {DEFAULT_NAVIGATION.target_distance})")
+    h.add_argument("--pretrain", type=int, default=200,
+                   help="iterations of learning to walk on the host first, 0..100000 "
+                        "(default 200)")
+    h.add_argument("--algorithm", choices=ALGORITHMS, default="watkins",
+                   help="watkins or sarsa-lambda (default watkins)")
+    h.add_argument("--experiment", type=int, default=1,
+                   help="parameter set of Tables 12-13, 1..5 (default 1)")
+    h.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    h.add_argument("--quiet", action="store_true", help="no progress bars (default off)")
+
+
+def _hil(args, out) -> int:
+    command = "gaitcore hexapod hil " + shlex.join(sys.argv[3:])
+    res = hil_runs(args.backend, plant=args.plant, poses=args.poses,
+                   max_iterations=args.max_iterations, target=args.target,
+                   pretrain=args.pretrain, algorithm=args.algorithm,
+                   experiment=args.experiment, seed=args.seed, show_progress=not args.quiet)
+    res["command"] = command
+    atomic_write_json(out / "hil.json", res)
+    print(json.dumps(res["summary"], indent=2))
+    print(f"wrote {out / 'hil.json'}")
+    return 0 if res["equal_bittrue"] is not False else 1
 
 
 def _learn(args, gait: TripodGait, out) -> int:
@@ -230,6 +279,8 @@ def _agree(args, gait: TripodGait, out) -> int:
 
 def run(args) -> int:
     out = ensure_out_dir(args.out)
+    if args.what == "hil":
+        return _hil(args, out)
     gait = TripodGait(clearance=args.clearance)
     if args.what == "learn":
         return _learn(args, gait, out)

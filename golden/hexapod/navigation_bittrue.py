@@ -36,7 +36,7 @@ from gaitcore.golden.hexapod.navigation import DEFAULT_NAVIGATION, NavigationPar
 from gaitcore.golden.hexapod.stability import neutral_feet_xy
 from gaitcore.golden.hexapod.steering import max_foot_radius
 
-__all__ = ["NAV_Y", "NAV_STEP", "NAV_TURN", "ANGLE", "K_FRAC", "CORDIC_SHIFT", "NavConstants",
+__all__ = ["pose_codes", "NAV_Y", "NAV_STEP", "NAV_TURN", "ANGLE", "K_FRAC", "CORDIC_SHIFT", "NavConstants",
            "nav_command_bittrue", "foot_strokes_bittrue", "STROKE_BOUND_M"]
 
 #: Lateral offset and E_y; also the neutral feet's body coordinates.
@@ -50,6 +50,13 @@ NAV_TURN = register(Fixed(True, 1, 17, name="hexnav_turn", unit="rad",
                           meaning="turn command per stance, +-1 rad"))
 #: Heading, E_theta and the approach angle: the CORDIC's binary angle.
 ANGLE = DEFAULT_CONFIG.angle
+
+
+def pose_codes(y: float, theta: float) -> tuple[int, int]:
+    """The pose words the navigation core reads: ``y`` (m) as ``hexnav_y`` (saturated),
+    ``theta`` (rad) as ``angle24`` (wrapped to one turn)."""
+    th = math.remainder(theta, 2 * math.pi) / math.pi * (1 << (ANGLE.width - 1))
+    return int(NAV_Y.to_int(y)), int(ANGLE.wrap(np.int64(round(th))))
 #: Fraction bits of the gains ``k_turn`` and ``k_phi``.
 K_FRAC = 24
 #: ``cordic24_in`` full scale is 0.25 m: a NAV_STEP code shifted left by this.

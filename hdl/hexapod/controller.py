@@ -225,10 +225,18 @@ class HexapodController(wiring.Component):
         obs = Signal(OBS_LAYOUT)
         resp = Signal(self.cmd.payload.shape())
         k = Signal(range(self._cfg.gait.samples + 1))
+        in_table = Signal(name="in_table")
+        tc = self.table_cmd.payload
         m.d.comb += [
             self.cmd.payload.eq(resp),
-            learners.i.payload.op.eq(Mux(obs.event == EVENT_START, OP_BEGIN, OP_ITERATE)),
-            learners.i.payload.s.eq(obs.s),
+            # A tick's command, or in TABLE the host's row command (its fields unconditional,
+            # so that the payload stays one continuous assignment).
+            learners.i.payload.op.eq(Mux(in_table, Mux(tc.write, OP_WRITE, OP_READ),
+                                         Mux(obs.event == EVENT_START, OP_BEGIN,
+                                             OP_ITERATE))),
+            learners.i.payload.s.eq(Mux(in_table, tc.s, obs.s)),
+            learners.i.payload.leg.eq(tc.leg),
+            learners.i.payload.q.eq(tc.q),
             learners.i.payload.fell.eq(obs.event == EVENT_FELL),
             learners.i.payload.r.eq(obs.r),
             nav.i.payload.y.eq(obs.y),
@@ -241,7 +249,7 @@ class HexapodController(wiring.Component):
             self._take(m, obs, resp, k)
             self._step(m, restart, resp, k)
             self._solve(m, resp, k)
-            self._table(m)
+            self._table(m, in_table)
             with m.State("RESPOND"):
                 m.d.comb += self.cmd.valid.eq(1)
                 with m.If(self.cmd.ready):
@@ -270,17 +278,14 @@ class HexapodController(wiring.Component):
             with m.Elif(self.table_cmd.valid):
                 m.next = "TABLE"
 
-    def _table(self, m):
+    def _table(self, m, in_table):
         """TABLE: a host's row command to the learners' core; its answer held in
         ``table_row`` until taken, then the command is."""
-        learners, c = self.learners, self.table_cmd.payload
+        learners = self.learners
         row = Signal(TABLE_ROW_LAYOUT, name="table_ans")
         m.d.comb += self.table_row.payload.eq(row)
         with m.State("TABLE"):
-            m.d.comb += [learners.i.valid.eq(1), learners.o.ready.eq(1),
-                         learners.i.payload.op.eq(Mux(c.write, OP_WRITE, OP_READ)),
-                         learners.i.payload.s.eq(c.s), learners.i.payload.leg.eq(c.leg),
-                         learners.i.payload.q.eq(c.q)]
+            m.d.comb += [in_table.eq(1), learners.i.valid.eq(1), learners.o.ready.eq(1)]
             with m.If(learners.o.valid):
                 m.d.sync += [row.q.eq(learners.o.payload.q),
                              row.error.eq(learners.o.payload.error)]

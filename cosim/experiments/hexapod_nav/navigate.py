@@ -20,7 +20,6 @@ The plant is the kinematic body (:class:`KinematicLegPlant`, for the sweep) or M
 
 from __future__ import annotations
 
-import math
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -33,9 +32,9 @@ from gaitcore.golden.hexapod.learning import LEG_PARAMS, LegLearners
 from gaitcore.golden.hexapod.navigation import (DEFAULT_NAVIGATION, START_POSES,
                                                 NavigationParams, check_pose, in_band,
                                                 nav_command, nav_errors)
-from gaitcore.golden.hexapod.navigation_bittrue import (ANGLE, NAV_STEP, NAV_Y,
-                                                        NavConstants, foot_strokes_bittrue,
-                                                        nav_command_bittrue)
+from gaitcore.golden.hexapod.navigation_bittrue import (NAV_STEP, NavConstants,
+                                                        foot_strokes_bittrue,
+                                                        nav_command_bittrue, pose_codes)
 from gaitcore.golden.hexapod.steering import foot_strokes
 from gaitcore.golden.learner import Algorithm, LearnerParams
 from gaitcore.sim.hexapod.legs import run_iterations
@@ -105,10 +104,7 @@ class Navigator:
     def strokes(self, y: float, theta: float) -> np.ndarray:
         if not self.bit_true:
             return foot_strokes(nav_command(y, theta, self.gait, self.params))
-        yc = int(NAV_Y.to_int(y))
-        tc = int(ANGLE.wrap(np.int64(round(math.remainder(theta, 2 * math.pi) / math.pi
-                                           * (1 << (ANGLE.width - 1))))))
-        cmd = nav_command_bittrue(yc, tc, self.const)
+        cmd = nav_command_bittrue(*pose_codes(y, theta), self.const)
         return NAV_STEP.to_float(foot_strokes_bittrue(*cmd, self.const))
 
 
