@@ -23,8 +23,8 @@ One ``obs`` transaction per control tick in, one ``cmd`` out, with the model's s
 Between ticks the host reads and writes the six legs' Q-tables through ``table_cmd`` and
 ``table_row`` (one row of one leg a transaction, the learners' core's ``OP_READ`` and
 ``OP_WRITE``): a trained table is loaded before a run and read back after it.  A command
-on ``table_cmd`` is taken in ``IDLE`` only (an ``obs`` waiting there goes first) and
-answered on ``table_row``: a read with the row, a write with ``q`` 0; ``leg`` 6 or 7 with
+on ``table_cmd`` is taken in ``IDLE`` only (an ``obs`` waiting there goes first), into a
+register, and answered on ``table_row``: a read with the row, a write with ``q`` 0; ``leg`` 6 or 7 with
 ``error`` 1, ``q`` 0 and nothing written.
 
 The sub-cores are used unchanged; the glue is a state machine, the gate that lets six
@@ -226,7 +226,7 @@ class HexapodController(wiring.Component):
         resp = Signal(self.cmd.payload.shape())
         k = Signal(range(self._cfg.gait.samples + 1))
         in_table = Signal(name="in_table")
-        tc = self.table_cmd.payload
+        tc = Signal(TABLE_CMD_LAYOUT, name="table_req")
         m.d.comb += [
             self.cmd.payload.eq(resp),
             # A tick's command, or in TABLE the host's row command (its fields unconditional,
@@ -246,7 +246,7 @@ class HexapodController(wiring.Component):
             self.gait.i.payload.strokes.eq(nav.o.payload.strokes),
         ]
         with m.FSM():
-            self._take(m, obs, resp, k)
+            self._take(m, obs, resp, k, tc)
             self._step(m, restart, resp, k)
             self._solve(m, resp, k)
             self._table(m, in_table)
@@ -256,7 +256,7 @@ class HexapodController(wiring.Component):
                     m.next = "IDLE"
         return m
 
-    def _take(self, m, obs, resp, k):
+    def _take(self, m, obs, resp, k, tc):
         """IDLE: the obs into its register and the tick's path: a held answer, the next
         sample, or a step."""
         p = self.obs.payload
@@ -276,11 +276,14 @@ class HexapodController(wiring.Component):
                 with m.Else():
                     m.next = "RESTART"
             with m.Elif(self.table_cmd.valid):
+                # Taken at once (the host offers the command, then waits for the row).
+                m.d.comb += self.table_cmd.ready.eq(1)
+                m.d.sync += tc.eq(self.table_cmd.payload)
                 m.next = "TABLE"
 
     def _table(self, m, in_table):
-        """TABLE: a host's row command to the learners' core; its answer held in
-        ``table_row`` until taken, then the command is."""
+        """TABLE: the host's row command (taken in IDLE) to the learners' core; its answer
+        held in ``table_row`` until taken."""
         learners = self.learners
         row = Signal(TABLE_ROW_LAYOUT, name="table_ans")
         m.d.comb += self.table_row.payload.eq(row)
@@ -293,7 +296,6 @@ class HexapodController(wiring.Component):
         with m.State("TABLE_ANSWER"):
             m.d.comb += self.table_row.valid.eq(1)
             with m.If(self.table_row.ready):
-                m.d.comb += self.table_cmd.ready.eq(1)
                 m.next = "IDLE"
 
     def _step(self, m, restart, resp, k):
