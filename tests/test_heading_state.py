@@ -148,8 +148,19 @@ def _rows(path):
 def test_both_states_rerun_the_committed_s13_episodes(tmp_path, state, committed):
     """``--state cell`` is paper 000's state, unchanged by the feature: the first two
     episodes of the committed paper-state run on s13, bit for bit.  The heading state with
-    the true heading (noise 0) is the trial's (made by patching, before the feature)."""
+    the true heading (noise 0) is the trial's (made by patching, before the feature).
+    Both were recorded before the model's ``qpos0`` was stood on the floor, which moves
+    MuJoCo's walks at round-off (docs/robot.md, "Checked against the documented results"):
+    every discrete figure equal, the metres within 1e-6."""
     out = tmp_path / "s13"
     assert main(["train", "--episodes", "2", "--robot", "strong_drift/s13", "--out", str(out),
                  "--no-progress", *state]) == 0
-    assert _rows(out / "episodes.csv") == _rows(TRIAL / committed)[:2]
+    got, want = _rows(out / "episodes.csv"), _rows(TRIAL / committed)[:2]
+    assert len(got) == len(want) == 2
+    for g, w in zip(got, want):
+        assert g.keys() == w.keys()
+        for k in g:
+            if k.endswith("_m"):
+                assert float(g[k]) == pytest.approx(float(w[k]), abs=1e-6), k
+            else:
+                assert g[k] == w[k], k

@@ -27,7 +27,13 @@ FAST = ["--max-seconds", "2", "--no-progress"]
 
 
 def recorded(folder: Path) -> dict:
-    """The settings a documented run folder recorded (keys they predate: their meaning)."""
+    """The settings a documented run folder recorded (keys they predate: their meaning);
+    for the heading trial, which kept its summary JSON only, that JSON's settings with the
+    state it ran (the true heading: no noise)."""
+    if folder.suffix == ".json":
+        d = json.loads(folder.read_text())
+        return {**LEGACY_SETTINGS, **d["settings"], "state": "cell-heading",
+                "heading_edges_deg": list(d["edges_deg"]), "heading_noise_deg": 0.0}
     return {**LEGACY_SETTINGS, **json.loads((folder / "settings.json").read_text())}
 
 
@@ -76,7 +82,8 @@ def test_each_documented_run_is_its_preset(tmp_path, folder, preset):
 #: docs/results.md's --out of each train command -> the folder of what it measured.
 DOCUMENTED = {"runs/default": "default", "runs/seed1": "seed1",
               "runs/q3": "first_protocol/default", "runs/q3_seed1": "first_protocol/seed1",
-              "runs/v300": "default", "runs/f300": "default"}
+              "runs/v300": "default", "runs/f300": "default",
+              "runs/heading/s13": "strong_drift/heading_trial/s13_cell_heading.json"}
 
 
 def test_the_commands_of_docs_results_run_what_they_report():
