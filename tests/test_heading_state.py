@@ -9,12 +9,12 @@ states: tests/test_loop.py (closed loop on every backend) and tests/test_control
 (the obs field's edge words).
 """
 
-import csv
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from episodes import assert_same_episodes, episode_rows
 
 from gaitcore.cli import main
 from gaitcore.cosim.experiments.straight_walk.config import read_config, resolve
@@ -137,11 +137,6 @@ def test_the_heat_map_refuses_a_table_that_is_not_whole_bins(tmp_path):
         plot_qtable(np.zeros((100, 9), dtype=np.int64), tmp_path / "q.png", edges=(-8, 8))
 
 
-def _rows(path):
-    with open(path, newline="") as f:
-        return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]
-
-
 @pytest.mark.parametrize("state,committed", [
     (["--state", "cell"], "s13_paper_state_episodes.csv"),
     (["--state", "cell-heading", "--heading-noise", "0"], "s13_cell_heading_episodes.csv")])
@@ -150,17 +145,9 @@ def test_both_states_rerun_the_committed_s13_episodes(tmp_path, state, committed
     episodes of the committed paper-state run on s13, bit for bit.  The heading state with
     the true heading (noise 0) is the trial's (made by patching, before the feature).
     Both were recorded before the model's ``qpos0`` was stood on the floor, which moves
-    MuJoCo's walks at round-off (docs/robot.md, "Checked against the documented results"):
-    every discrete figure equal, the metres within 1e-6."""
+    MuJoCo's walks at round-off (``tests/episodes.py``)."""
     out = tmp_path / "s13"
     assert main(["train", "--episodes", "2", "--robot", "strong_drift/s13", "--out", str(out),
                  "--no-progress", *state]) == 0
-    got, want = _rows(out / "episodes.csv"), _rows(TRIAL / committed)[:2]
-    assert len(got) == len(want) == 2
-    for g, w in zip(got, want):
-        assert g.keys() == w.keys()
-        for k in g:
-            if k.endswith("_m"):
-                assert float(g[k]) == pytest.approx(float(w[k]), abs=1e-6), k
-            else:
-                assert g[k] == w[k], k
+    assert_same_episodes(episode_rows(out / "episodes.csv"),
+                         episode_rows(TRIAL / committed)[:2])

@@ -3,7 +3,6 @@ issue's bounds, and a re-run untrained walk gives the recorded figures."""
 
 from __future__ import annotations
 
-import csv
 import importlib.util
 import json
 import subprocess
@@ -12,6 +11,7 @@ import tomllib
 from pathlib import Path
 
 import pytest
+from episodes import assert_same_episodes, episode_rows
 
 from gaitcore.sim.humanoid.instances import ROBOTS_DIR, load_config
 
@@ -128,19 +128,15 @@ def test_constant_phi_record_reruns_and_judges_by_its_rule():
 
 def test_heading_trial_record_reruns_and_its_figures_follow_from_its_episodes(tmp_path):
     """The heading-state trial on s13 (docs/results.md): its first two episodes re-run
-    bit for bit, and the committed stage figures are those of the committed episodes."""
+    (the same episodes, ``tests/episodes.py``), and the committed stage figures are those of the committed episodes."""
     trial = RECORD.parent / "heading_trial"
     out = tmp_path / "s13"
     subprocess.run([sys.executable, str(ROOT / "scripts" / "strong_drift_heading_trial.py"),
                     "--robot", "strong_drift/s13", "--out", str(out), "--episodes", "2",
                     "--stage-from", "0", "--json", str(tmp_path / "s13.json")],
                    check=True, capture_output=True)
-
-    def rows(path):
-        with open(path, newline="") as f:
-            return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]
-    kept = rows(trial / "s13_cell_heading_episodes.csv")
-    assert rows(out / "episodes.csv") == kept[:2]
+    kept = episode_rows(trial / "s13_cell_heading_episodes.csv")
+    assert_same_episodes(episode_rows(out / "episodes.csv"), kept[:2])
     rec = json.loads((trial / "s13_cell_heading.json").read_text())
     stage = kept[rec["stage"][0]:rec["stage"][1]]
     assert rec["figures"]["target_fraction"] == \
@@ -148,5 +144,5 @@ def test_heading_trial_record_reruns_and_its_figures_follow_from_its_episodes(tm
     assert rec["figures"]["lateral_offset_cm"] == pytest.approx(
         100 * sum(float(r["lateral_offset_m"]) for r in stage) / len(stage), rel=1e-12)
     paper = json.loads((trial / "s13_paper_state.json").read_text())["stages"]["300-449"]
-    prows = rows(trial / "s13_paper_state_episodes.csv")[300:450]
+    prows = episode_rows(trial / "s13_paper_state_episodes.csv")[300:450]
     assert paper["target_fraction"] == sum(r["outcome"] == "target" for r in prows) / 150

@@ -9,7 +9,8 @@ sets, seeds; DIR/navigate.json, report.md, poses.csv, runs.json, CoG plots).
 ``gaitcore hexapod agree --out DIR``: the kinematic body against MuJoCo on Table 9's poses
 (DIR/agreement.json, agreement.png).  ``gaitcore hexapod hil --out DIR --backend ...``: the
 navigation with the controller core in the loop on each backend, every cmd word checked
-against the bit-true model (DIR/hil.json).
+against the bit-true model (DIR/hil.json).  ``gaitcore hexapod film --out DIR``: a film of
+the navigation on MuJoCo and its joint angles (DIR/film.mp4, joints.csv, joint_angles.png).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from gaitcore.cosim.experiments.hexapod_legs.learn import LearnRun, learning_swe
 from gaitcore.cosim.experiments.hexapod_hil.jobs import JOB_BACKENDS
 from gaitcore.cosim.experiments.hexapod_hil.run import hil_runs
 from gaitcore.cosim.experiments.hexapod_nav.agreement import plant_agreement
+from gaitcore.cosim.experiments.hexapod_nav.film import film_navigation
 from gaitcore.cosim.experiments.hexapod_nav.navigate import (PLANTS, NavSettings,
                                                             compare_algorithms, summarise,
                                                             sweep)
@@ -132,7 +134,8 @@ def configure(parser) -> None:
     c.add_argument("--poses", nargs="+", type=int, default=[1, 2, 3, 4, 5, 6, 7, 8],
                    help="Table 9's poses (default 1 2 3 4 5 6 7 8)")
     _configure_hil(sub)
-    for p in (g, w, n, v, c):
+    f = _configure_film(sub)
+    for p in (g, w, n, v, c, f):
         p.add_argument("--clearance", type=float, default=DEFAULT_GAIT.clearance,
                        help=f"foot clearance F_C (m, default {DEFAULT_GAIT.clearance})")
 
@@ -166,6 +169,54 @@ def _configure_hil(sub) -> None:
                    help="parameter set of Tables 12-13, 1..5 (default 1)")
     h.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     h.add_argument("--quiet", action="store_true", help="no progress bars (default off)")
+
+
+def _configure_film(sub):
+    f = sub.add_parser("film", help="a film of the navigation on MuJoCo, with joint angles",
+                       description="Learn to walk on the kinematic body (bit-true agents), "
+                                   "then walk Table 9's poses on the MuJoCo hexapod, learning "
+                                   "on, filming from a camera that follows it; write "
+                                   "DIR/film.mp4, joints.csv (every tick's 18 goals and "
+                                   "measured angles), joint_angles.png, cog.png, film.json.")
+    f.add_argument("--out", required=True, metavar="DIR", help="folder for the film (required)")
+    f.add_argument("--poses", nargs="+", type=int, default=[2],
+                   help="Table 9's poses, 1..8, filmed in turn (default 2)")
+    f.add_argument("--algorithm", choices=ALGORITHMS, default="watkins",
+                   help="watkins or sarsa-lambda (default watkins)")
+    f.add_argument("--experiment", type=int, default=4,
+                   help="parameter set of Tables 12-13, 1..5 (default 4, the best of both)")
+    f.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    f.add_argument("--pretrain", type=int, default=2000,
+                   help="iterations of learning to walk first, 0..100000 (default 2000)")
+    f.add_argument("--fps", type=int, default=25, help="frames a second, 1..100 (default 25)")
+    f.add_argument("--window", type=float, default=3.0,
+                   help="seconds of the first pose in joint_angles.png (default 3)")
+    f.add_argument("--max-iterations", type=int, default=DEFAULT_NAVIGATION.max_iterations,
+                   help="iterations after which a pose has failed (default "
+                        f"{DEFAULT_NAVIGATION.max_iterations})")
+    return f
+
+
+def _film(args, gait: TripodGait, out) -> int:
+    settings = NavSettings(gait=gait, nav=NavigationParams(max_iterations=args.max_iterations))
+    bar = tqdm(total=len(args.poses), desc="film", unit="pose")
+
+    def progress(pose, r):
+        bar.update(1)
+        bar.set_postfix(pose=pose, iterations=r["iterations"], success=r["success"])
+
+    try:
+        res = film_navigation(out, algorithm=args.algorithm, experiment=args.experiment,
+                              seed=args.seed, poses=args.poses, pretrain=args.pretrain,
+                              fps=args.fps, window_s=args.window, settings=settings,
+                              progress=progress)
+    finally:
+        bar.close()
+    for r in res["poses"]:
+        print(f"pose {r['pose']}: {r['iterations']} iterations, success {r['success']}, "
+              f"E_y {r['ey']:+.4f} m, E_theta {r['etheta']:+.4f} rad, falls {r['falls']}")
+    print(f"{out / 'film.mp4'}: {res['film']['frames']} frames; {out / 'film.json'}")
+    return 0
 
 
 def _hil(args, out) -> int:
@@ -288,6 +339,8 @@ def run(args) -> int:
         return _navigate(args, gait, out)
     if args.what == "agree":
         return _agree(args, gait, out)
+    if args.what == "film":
+        return _film(args, gait, out)
     if args.what == "gait":
         print(gait_figure(gait, out / "hexapod_gait.png", cycles=args.cycles))
         return 0

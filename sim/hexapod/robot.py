@@ -35,7 +35,7 @@ from gaitcore.sim.mjcf import fmt, play_joint_name, servo_defaults, servo_joint,
 from gaitcore.sim.servo import ServoModel
 
 __all__ = ["HexapodMasses", "DEFAULT_MASSES", "link_name", "foot_geom_name",
-           "build_hexapod_mjcf", "with_floor", "home_joint_angles", "HexapodView",
+           "build_hexapod_mjcf", "with_floor", "TRACK_CAMERA_OFFSET", "home_joint_angles", "HexapodView",
            "HexapodServos"]
 
 # Joint axes in each link's frame at zero (the geometry module's table).
@@ -207,12 +207,46 @@ def build_hexapod_mjcf(instance=None, *, geom: HexapodGeometry = DEFAULT_HEXAPOD
     return ET.tostring(root, encoding="unicode") + "\n"
 
 
-def with_floor(robot_xml: str) -> str:
-    """The robot MJCF with a flat floor and a light."""
+#: The film's camera (``track``): where it stands from the robot's centre of mass (m, world
+#: frame; behind, to the right and above, as the robot walks along +x) and the point it
+#: looks at from there.
+TRACK_CAMERA_OFFSET = (-0.9, -1.2, 0.8)
+TRACK_CAMERA_LOOK = (0.0, 0.0, 0.15)
+
+
+def _track_camera() -> ET.Element:
+    """A world camera that follows the centre of mass at a fixed offset (``trackcom``)."""
+    pos, look = np.array(TRACK_CAMERA_OFFSET), np.array(TRACK_CAMERA_LOOK)
+    back = (pos - look) / np.linalg.norm(pos - look)        # the camera's +z
+    right = np.cross((0.0, 0.0, 1.0), back)
+    right /= np.linalg.norm(right)
+    up = np.cross(back, right)
+    return ET.Element("camera", name="track", mode="trackcom",
+                      pos=" ".join(f"{v:.6g}" for v in pos),
+                      xyaxes=" ".join(f"{v:.6g}" for v in (*right, *up)))
+
+
+def with_floor(robot_xml: str, visuals: bool = True) -> str:
+    """The robot MJCF with a flat floor and a light; with ``visuals``, also the film's
+    camera (``track``) and a checked floor (0.5 m squares) to see the motion by, neither of
+    which changes the physics (``tests/test_hexapod_film.py``)."""
     root = ET.fromstring(robot_xml)
     world = root.find("worldbody")
-    world.insert(0, ET.Element("geom", name="floor", type="plane", size="0 0 0.05",
-                               rgba="0.8 0.8 0.78 1", friction="1.0 0.005 0.0001"))
+    floor = ET.Element("geom", name="floor", type="plane", size="0 0 0.05",
+                       rgba="0.8 0.8 0.78 1", friction="1.0 0.005 0.0001")
+    if visuals:
+        world.append(_track_camera())
+        asset = root.find("asset")
+        if asset is None:
+            asset = ET.Element("asset")
+            root.insert(list(root).index(world), asset)
+        ET.SubElement(asset, "texture", name="floor_checks", type="2d", builtin="checker",
+                      rgb1="0.82 0.82 0.8", rgb2="0.68 0.68 0.66", width="64", height="64")
+        ET.SubElement(asset, "material", name="floor_checks", texture="floor_checks",
+                      texrepeat="1 1", texuniform="true")
+        del floor.attrib["rgba"]
+        floor.set("material", "floor_checks")
+    world.insert(0, floor)
     world.insert(0, ET.Element("light", name="sun", pos="0 0 3", dir="0 0 -1",
                                directional="true"))
     ET.indent(root, space="  ")

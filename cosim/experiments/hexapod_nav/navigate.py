@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -40,7 +40,8 @@ from gaitcore.golden.learner import Algorithm, LearnerParams
 from gaitcore.sim.hexapod.legs import run_iterations
 from gaitcore.sim.hexapod.steered import KinematicLegPlant, SteeredLegPlant
 
-__all__ = ["ALGORITHMS", "PLANTS", "NavSettings", "Navigator", "navigate_pose", "run_one",
+__all__ = ["ALGORITHMS", "PLANTS", "NavSettings", "Navigator", "navigate_pose",
+           "prepare_agents", "run_one",
            "summarise", "best_experiment", "compare_algorithms", "permutation_p", "sweep"]
 
 ALGORITHMS = {"watkins": Algorithm.WATKINS, "sarsa-lambda": Algorithm.SARSA_LAMBDA}
@@ -143,10 +144,11 @@ def navigate_pose(plant, agents, pose: int, navigator: Navigator,
             "falls": int(falls), "track": np.array(track)}
 
 
-def run_one(task: tuple) -> dict:
-    """One run: ``(algorithm, experiment, seed, settings)``; picklable for a process pool."""
-    algorithm, experiment, seed, settings = task
-    t0 = time.perf_counter()
+def prepare_agents(algorithm: str, experiment: int, seed: int, settings: NavSettings):
+    """Fresh leg agents of ``algorithm``'s parameter set ``experiment`` (Tables 12-13) and
+    ``seed``, after learning to walk on ``settings``' plant (``pretrain_iterations``), set
+    to explore at ``nav_epsilon`` for the poses: ``(agents, plant, mean reward of the last
+    tenth of the learning, or None)``."""
     alpha, gamma, lam = EXPERIMENTS[algorithm][experiment]
     params = LearnerParams(alpha=alpha, gamma=gamma, lam=lam, epsilon=settings.epsilon,
                            algorithm=ALGORITHMS[algorithm], trace_mode=LEG_PARAMS.trace_mode)
@@ -157,10 +159,17 @@ def run_one(task: tuple) -> dict:
         rec = run_iterations(plant, settings.pretrain_iterations, agents)
         tail = rec.rewards[-max(1, settings.pretrain_iterations // 10):]
         train_reward = float(tail.mean())
-    nav_params = LearnerParams(alpha=alpha, gamma=gamma, lam=lam, epsilon=settings.nav_epsilon,
-                               algorithm=ALGORITHMS[algorithm], trace_mode=LEG_PARAMS.trace_mode)
     for ag in agents.agents:
-        ag.set_params(nav_params)
+        ag.set_params(replace(params, epsilon=settings.nav_epsilon))
+    return agents, plant, train_reward
+
+
+def run_one(task: tuple) -> dict:
+    """One run: ``(algorithm, experiment, seed, settings)``; picklable for a process pool."""
+    algorithm, experiment, seed, settings = task
+    t0 = time.perf_counter()
+    alpha, gamma, lam = EXPERIMENTS[algorithm][experiment]
+    agents, plant, train_reward = prepare_agents(algorithm, experiment, seed, settings)
     navigator = Navigator(settings.gait, settings.nav, settings.bit_true)
     poses = [navigate_pose(plant, agents, p, navigator, settings.nav) for p in START_POSES]
     return {"algorithm": algorithm, "experiment": experiment, "seed": seed,
