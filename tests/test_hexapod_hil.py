@@ -132,7 +132,7 @@ def test_the_command_writes_equal_bittrue_and_refuses_bad_backends(tmp_path, cap
     assert main(["hexapod", "hil", "--out", str(out), "--backend", "fixed", "verilator",
                  "--max-iterations", "1", "--pretrain", "20", "--quiet"]) == 0
     res = json.loads((out / "hil.json").read_text())
-    assert res["equal_bittrue"] is True
+    assert res["equal_bittrue"] == {"fixed": True, "verilator": True}
     v = res["summary"]["verilator"]
     assert v["equal_bittrue"] is True and v["same_as_fixed"] is True
     assert v["ticks"] == 26 and v["wall_s"] > 0 and v["clocks_per_tick"]["sample_max"] > 1800

@@ -229,7 +229,7 @@ def _hil(args, out) -> int:
     atomic_write_json(out / "hil.json", res)
     print(json.dumps(res["summary"], indent=2))
     print(f"wrote {out / 'hil.json'}")
-    return 0 if res["equal_bittrue"] is not False else 1
+    return 0 if all(res["equal_bittrue"].values()) else 1
 
 
 def _learn(args, gait: TripodGait, out) -> int:

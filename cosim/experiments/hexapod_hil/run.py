@@ -43,7 +43,8 @@ def _figures(res: dict, ref: dict) -> dict:
 
 def hil_runs(backends, *, show_progress: bool = True, **job) -> dict:
     """The job (:func:`.jobs.job_of`'s keywords) on each of ``backends`` and on ``fixed``
-    (the reference); the figures per backend and the poses' outcome."""
+    (the reference); the figures per backend, ``equal_bittrue`` per backend and the poses'
+    outcome."""
     job = job_of(show_progress=show_progress, **job)
     ref = run_on_backend("fixed", job)
     runs = {"fixed": ref}
@@ -51,8 +52,10 @@ def hil_runs(backends, *, show_progress: bool = True, **job) -> dict:
         if b not in runs:
             runs[b] = run_on_backend(b, job)
     summary = {b: _figures(runs[b], ref) for b in backends}
-    eq = [s["equal_bittrue"] and s["same_as_fixed"] for s in summary.values()]
-    return {"summary": summary, "equal_bittrue": all(eq),
+    # Per backend (the issue's key): the core equal to its shadow model at every tick and
+    # the run the fixed run, word for word.
+    eq = {b: bool(s["equal_bittrue"] and s["same_as_fixed"]) for b, s in summary.items()}
+    return {"summary": summary, "equal_bittrue": eq,
             "job": {k: v for k, v in job.items() if k not in ("tables", "module")},
             "poses": ref["poses"],
             "tracks": [np.round(t, 5).tolist() for t in ref["tracks"]]}
