@@ -258,7 +258,10 @@ def load_robot_config(path_or_name: str | Path, robots_dir: Path, joints, leg_jo
     of robot in them ("robot", "hexapod robot").
     """
     p = Path(path_or_name)
-    names = ", ".join(sorted(f.stem for f in Path(robots_dir).glob("*.toml")))
+    top = sorted(f.stem for f in Path(robots_dir).glob("*.toml"))
+    families = sorted(d.name for d in Path(robots_dir).iterdir()
+                      if d.is_dir() and any(d.glob("*.toml")))
+    names = ", ".join(top + [f"{d}/..." for d in families])
     hint = f"(a .toml file, or a shipped config; shipped: {names})"
     if p.suffix != ".toml":
         shipped = Path(robots_dir) / f"{path_or_name}.toml"
