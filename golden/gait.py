@@ -42,6 +42,7 @@ __all__ = [
     "GaitParams", "GaitSample", "FloatGait", "Basis", "Kind", "Coord", "PhaseInfo",
     "PHASES", "phase_plan", "eval_basis", "trajectory", "drive", "samples_to_arrays",
     "heading_from_yaw", "world_frame", "yaw_split", "Sequencer", "StrideValues",
+    "REPLAN_MODES", "basis_slope", "hermite_replan",
 ]
 
 #: Default parameters shipped with the package (equal to ``GaitParams()``).
@@ -333,6 +334,42 @@ def eval_basis(basis: Basis, u):
     raise ValueError(f"unknown basis {basis!r}")
 
 
+def basis_slope(basis: Basis, u):
+    """``df/du`` of the float shape (scalar or array)."""
+    if basis == Basis.S_QTR:
+        return 0.5 * np.pi * np.cos(0.5 * np.pi * u)
+    if basis == Basis.C_QTR:
+        return -0.5 * np.pi * np.sin(0.5 * np.pi * u)
+    if basis == Basis.S_HALF:
+        return np.pi * np.cos(np.pi * u)
+    if basis == Basis.C_HALF:
+        return -np.pi * np.sin(np.pi * u)
+    if basis == Basis.S_FULL:
+        return 2 * np.pi * np.cos(2 * np.pi * u)
+    raise ValueError(f"unknown basis {basis!r}")
+
+
+def hermite_replan(u0: float, x0: float, m0: float, target: float, u: float):
+    """A coordinate re-planned at ``u0`` (mid-phase): ``(value, slope)`` at ``u`` in
+    [u0, 1] of the cubic that leaves ``x0`` at ``u0`` with slope ``m0`` (per unit of u)
+    and ends at ``target`` at ``u = 1`` with slope 0, as a blend ends (so the next phase,
+    which starts from rest, joins it with position and velocity continuous)."""
+    span = 1.0 - u0
+    s = (u - u0) / span
+    s2, s3 = s * s, s * s * s
+    h00, h10, h01 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2
+    d00, d10, d01 = 6 * s2 - 6 * s, 3 * s2 - 4 * s + 1, -6 * s2 + 6 * s
+    value = h00 * x0 + h10 * span * m0 + h01 * target
+    slope = (d00 * x0 + d01 * target) / span + d10 * m0
+    return value, slope
+
+
+#: The mid-swing re-plan modes of :class:`FloatGait` (None: off, the oscillator's own
+#: behaviour): "both" re-plans the swing foot to ``+S/4`` and the stance foot to ``-S/4``
+#: (what the stride's plan does at a phase start), "swing" the swing foot only.
+REPLAN_MODES = (None, "both", "swing")
+
+
 def coefficients(kind: Kind, v0, operand):
     """``(A, B)`` of one coordinate for one phase (floats)."""
     if kind == Kind.WAVE:
@@ -439,15 +476,29 @@ class FloatGait:
     phi : float
         Turning direction for the first gait cycle (deg of hip yaw).
 
+    replan : {None, "both", "swing"}
+        The mid-swing re-plan (an experiment of docs/push-recovery.md, float model only;
+        the oscillator core and the bit-true model have no such thing).  None (default):
+        :meth:`replan_stride` is refused and the walk is the oscillator's.  Otherwise
+        :meth:`replan_stride` changes the running gait step's stride at the next tick: the
+        sagittal coordinates ("both": swing and stance foot x; "swing": the swing foot's
+        only) leave their current position and velocity on a cubic (:func:`hermite_replan`)
+        that reaches the new stride's end value at the phase's end with zero velocity.
+
     The walk starts with the first :meth:`tick`.  :meth:`set_phi` takes effect at the next
     stride boundary (the first tick of a gait cycle), :meth:`set_stride` at the next step
     (the first tick of either phase of a gait cycle), never mid-swing; :meth:`request_stop` lets the current gait cycle finish, then walks the end
     mode.  After the end mode, :attr:`done` is true and ticks return the rest pose.
     """
 
-    def __init__(self, params: GaitParams, phi: float = 0.0):
+    def __init__(self, params: GaitParams, phi: float = 0.0, replan: str | None = None):
         if not isinstance(params, GaitParams):
             raise TypeError(f"params must be a GaitParams, got {type(params).__name__}")
+        if replan not in REPLAN_MODES:
+            raise ValueError(f"replan must be one of {REPLAN_MODES}, got {replan!r}")
+        self.replan = replan
+        self._hermite: dict[int, tuple[float, float, float, float]] = {}
+        self._replan_req = None
         self.params = params
         self._seq = Sequencer(params.ticks_half)
         self._pending_phi = params.check_phi(phi)
@@ -472,6 +523,51 @@ class FloatGait:
         """Finish the current gait cycle (or the start mode), then walk the end mode."""
         self._seq.stop_requested = True
 
+    def can_replan(self) -> bool:
+        """The next tick runs inside a gait step (p3/p4, not its first tick), where
+        :meth:`replan_stride` takes effect."""
+        seq = self._seq
+        return (self.replan is not None and not seq.done and seq.phase in (3, 4)
+                and seq.index + 1 < seq.ticks(seq.phase))
+
+    def replan_stride(self, length: float) -> bool:
+        """Re-plan the running gait step to stride ``length`` (m, signed) from the next
+        tick on (``replan`` mode only); returns whether it will take effect
+        (:meth:`can_replan`; a request at a phase start is dropped: the phase's plan takes
+        the stride latched there).  The pending step command is not touched."""
+        if self.replan is None:
+            raise RuntimeError("replan_stride needs FloatGait(..., replan='both' or 'swing')")
+        length, _ = self.params.check_stride(length, self.params.lift_gait)
+        if not self.can_replan():
+            return False
+        self._replan_req = length
+        return True
+
+    def _coord(self, i: int, u: float) -> float:
+        h = self._hermite.get(i)
+        if h is not None:
+            return hermite_replan(*h, u)[0]
+        a, b, basis = self._coef[i]
+        return a + b * float(eval_basis(basis, u))
+
+    def _apply_replan(self, length: float, phase: int, u0: float) -> None:
+        swing = Coord.LX if phase == 3 else Coord.RX
+        stance = Coord.RX if phase == 3 else Coord.LX
+        targets = {swing: length / 4}
+        if self.replan == "both":
+            targets[stance] = -length / 4
+        for i, target in targets.items():
+            h = self._hermite.get(i)
+            if h is not None:
+                x0, m0 = hermite_replan(*h, u0)
+            else:
+                a, b, basis = self._coef[i]
+                x0 = a + b * float(eval_basis(basis, u0))
+                m0 = b * float(basis_slope(basis, u0))
+            self._hermite[i] = (u0, x0, m0, target)
+            self._values[i] = target
+        self._stride_cmd = (length, self._stride_cmd[1])
+
     @property
     def done(self) -> bool:
         return self._seq.done
@@ -483,6 +579,8 @@ class FloatGait:
         first tick of the next phase must equal (continuity checks, fine plots).
         """
         u = check_range("u", u, 0.0, 1.0)
+        if self._hermite:
+            return tuple(self._coord(i, u) for i in range(len(self._coef)))
         return tuple(a + b * float(eval_basis(basis, u)) for a, b, basis in self._coef)
 
     # --- stepping ------------------------------------------------------------------------
@@ -514,8 +612,17 @@ class FloatGait:
                 coef.append((a, b, basis))
                 self._values[i] = end_value(kind, self._values[i], operand)
             self._coef = coef
+            self._hermite = {}
+            self._replan_req = None
         u = index / seq.ticks(phase)
-        out = [a + b * float(eval_basis(basis, u)) for a, b, basis in self._coef]
+        if self._replan_req is not None:
+            # From the last sample on (u of the tick before): position and velocity kept.
+            self._apply_replan(self._replan_req, phase, (index - 1) / seq.ticks(phase))
+            self._replan_req = None
+        if self._hermite:
+            out = [self._coord(i, u) for i in range(len(self._coef))]
+        else:
+            out = [a + b * float(eval_basis(basis, u)) for a, b, basis in self._coef]
         info = PHASES[phase]
         # The phi of the stride that is running (the end mode turns nothing new).
         return GaitSample(t, info.mode, phase, seq.stride, info.swing, tuple(out[0:3]),

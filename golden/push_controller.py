@@ -110,6 +110,9 @@ class PushSettings:
     learn: bool = True        # False: B_p stays 0 (the untrained robot)
     learn_falling_step: bool = True   # the step a fall ends is learnt from (else dropped)
     capacity: int = STORE_CAPACITY   # states the bit-true balance store keeps a step
+    #: The float gait's mid-swing re-plan (None: off; "both" or "swing", FloatGait): every
+    #: tick's A_p that differs from the running gait step's stride re-plans that step.
+    replan: str | None = None
 
 
 class StepEnd(NamedTuple):
@@ -165,6 +168,8 @@ class FloatPushController:
         self.settings = settings
         self.learner = learner or BalanceLearner(settings.lwpr, settings.balance)
         self.est = PitchFloat(PitchConfig(tick_hz=settings.gait.tick_rate))
+        #: Mid-swing re-plans made (replan mode): (gait tick, phase, old stride, new stride).
+        self.replans: list[tuple[int, int, float, float]] = []
         self.reset()
 
     @property
@@ -175,7 +180,7 @@ class FloatPushController:
         """The estimator and the gait restart (a walk starts: after a fall, the robot set
         back standing); the map keeps what it learnt."""
         self.est.reset()
-        self.gait = FloatGait(self.settings.gait)
+        self.gait = FloatGait(self.settings.gait, replan=self.settings.replan)
         self.learner.step_states = []
         self.theta = self.rate = 0.0
         self.step_open = False
@@ -215,7 +220,19 @@ class FloatPushController:
         if starts:
             self.stride = self.latch(a)
             self.step_open = True
+        elif self.settings.replan is not None:
+            self._replan(a)
         return self._cmd(self.goals(), a, starts, closed)
+
+    def _replan(self, a: float) -> None:
+        """Mid-swing re-plan (``settings.replan``): the running gait step takes this tick's
+        ``A_p`` (saturated) when it differs from its stride."""
+        lim = self.settings.limit
+        stride = float(np.clip(a, -lim, lim))
+        if stride != self.stride and self.gait.can_replan():
+            self.gait.replan_stride(stride)
+            self.replans.append((self.gait._n, self.gait._seq.phase, self.stride, stride))
+            self.stride = stride
 
     def _cmd(self, goals, a, started, closed) -> PushCmd:
         return PushCmd(goals, self.theta, self.rate, a, started, self.stride, closed)
@@ -285,6 +302,10 @@ class BitTruePushController(FloatPushController):
     def __init__(self, settings: PushSettings, learner=None):
         if learner is not None:
             raise ValueError("the bit-true controller has its own balance learner")
+        if settings.replan is not None:
+            raise ValueError("the mid-swing re-plan is a float-gait experiment: the "
+                             "oscillator (bit-true model and core) latches a stride only "
+                             "at a step's start")
         b = settings.balance
         if b.g_floor or b.recent is not None:
             raise ValueError("g_floor and recent_s are float-model options the balance core "

@@ -34,6 +34,7 @@ import numpy as np
 
 from gaitcore.golden.balance import BalanceParams
 from gaitcore.golden.checks import check_range
+from gaitcore.golden.gait import REPLAN_MODES
 from gaitcore.golden.lwpr import LwprConfig
 from gaitcore.cosim.loop.ports import HARDWARE_BACKENDS, run_sync
 from gaitcore.golden.push_controller import CONTROLLERS, PushSettings
@@ -102,6 +103,11 @@ class LoopConfig:
         States the balance core stores a step, [1, 1024] (the bit-true model and the core;
         default 64, balance_bittrue.py says why): a step longer than that learns its first
         ``capacity`` states.  The float model keeps every state (only 64 is allowed there).
+    replan : {None, "both", "swing"}
+        The float gait's mid-swing re-plan (:class:`~gaitcore.golden.gait.FloatGait`):
+        a tick's A_p that differs from the running step's stride re-plans the step's
+        sagittal foot trajectories from where they are (docs/push-recovery.md).  None
+        (default): the oscillator's latch at a step's start only.  Float backend only.
     backend : {"float", "fixed", "amaranth", "icarus", "verilator"}
         The controller: a model (:mod:`gaitcore.golden.push_controller`), float or bit-true
         (the hardware's codes; g_floor and recent_s unset), or the push controller's core
@@ -125,6 +131,7 @@ class LoopConfig:
     period: float | None = None
     capacity: int = 64
     backend: str = "float"
+    replan: str | None = None
 
     def __post_init__(self):
         if isinstance(self.capacity, bool) or not isinstance(self.capacity, int) \
@@ -138,6 +145,10 @@ class LoopConfig:
             raise ValueError(f"backend must be one of "
                              f"{', '.join((*CONTROLLERS, *HARDWARE_BACKENDS))}, "
                              f"got {self.backend!r}")
+        if self.replan not in REPLAN_MODES:
+            raise ValueError(f"replan must be one of {REPLAN_MODES}, got {self.replan!r}")
+        if self.replan is not None and self.backend != "float":
+            raise ValueError("replan is a float-gait experiment: backend float only")
         if self.recent_s is not None:
             check_range("recent_s", self.recent_s, 0.0, 1.0, lo_open=True, unit="s")
         if self.period is not None:
@@ -347,7 +358,7 @@ def push_settings(config: LoopConfig) -> PushSettings:
     return PushSettings(gp, config.lwpr(), config.balance(),
                         config.max_stride_frac * gp.max_stride, learn=config.learn,
                         learn_falling_step=config.learn_falling_step,
-                        capacity=config.capacity)
+                        capacity=config.capacity, replan=config.replan)
 
 
 def make_controller(config: LoopConfig, learner=None):

@@ -11,6 +11,11 @@ stands for all the sequences that share its prefix.
 
 The gait is a clock until the first fall (no step-timing feedback), so the steps start
 every ``ticks_gait`` control ticks from the walk's start (:func:`step_starts`).
+
+With the float gait's mid-swing re-plan (``LoopConfig.replan``, ``search(...,
+replan_delay=d)``) a sequence has one stride more, first: the stride the running step (the
+one the hit falls in) is re-planned to ``d`` control ticks after the hit
+(:class:`ScriptedReplan`); its first entry 0 is the run without a re-plan.
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ from gaitcore.golden.balance import BalanceLearner, gradient
 
 from .loop import LoopConfig, run_balance
 
-__all__ = ["ScriptedStrides", "Trial", "step_starts", "hit_time", "try_strides", "search"]
+__all__ = ["ScriptedStrides", "ScriptedReplan", "Trial", "step_starts", "hit_time", "try_strides", "search"]
 
 
 def step_starts(config: LoopConfig, t_end: float) -> list[float]:
@@ -68,6 +73,28 @@ class ScriptedStrides(BalanceLearner):
         return gradient(theta_end, step_size, step_cmd, self.params), []
 
 
+class ScriptedReplan(ScriptedStrides):
+    """For the mid-swing re-plan (``LoopConfig.replan``): answers 0 up to ``delay`` ticks
+    after the hit, then ``strides[0]`` to the end of the step the hit falls in (the re-plan
+    of that step, at the first of those ticks), ``strides[j]`` through the ``j``-th step
+    starting after the hit, then 0.  Every answer is held through its step: with the
+    re-plan on, an answer that differs from the running stride re-plans the step."""
+
+    def __init__(self, config: LoopConfig, hit: float, strides, delay: int = 1):
+        super().__init__(config, hit, strides)
+        if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
+            raise ValueError(f"delay must be an integer >= 0 (ticks), got {delay!r}")
+        self.delay = delay
+
+    def activation(self, x) -> float:
+        self.step_states.append(tuple(float(v) for v in x))
+        tick, self.calls = self.calls, self.calls + 1
+        if tick < self.hit_tick + self.delay:
+            return 0.0
+        j = tick // self.step - self.hit_tick // self.step
+        return self.strides[j] if 0 <= j < len(self.strides) else 0.0
+
+
 @dataclass(frozen=True)
 class Trial:
     """One scripted run: the strides tried, whether it stood ``hold_s`` after the hit, the
@@ -78,29 +105,51 @@ class Trial:
     fall_after_s: float | None
     impulse_ns: float
     latched: tuple[float, ...]
+    replans: tuple[tuple[float, float], ...] = ()   # (s after the hit, new stride)
 
 
 def try_strides(config: LoopConfig, hit: float, strides, seed: int = 0,
-                hold_s: float = 3.0) -> Trial:
-    """Run ``config`` (its pushes replaced by one at ``hit``) with :class:`ScriptedStrides`."""
+                hold_s: float = 3.0, replan_delay: int | None = None) -> Trial:
+    """Run ``config`` (its pushes replaced by one at ``hit``) with :class:`ScriptedStrides`,
+    or with :class:`ScriptedReplan` (``replan_delay`` ticks; ``config.replan`` must be
+    set) when ``replan_delay`` is given."""
     cfg = dataclasses.replace(config, learn=True, push_times=(hit,),
                               duration=hit + hold_s)
-    run = run_balance(cfg, seed, learner=ScriptedStrides(cfg, hit, strides), keep_maps=False)
+    if replan_delay is None:
+        learner = ScriptedStrides(cfg, hit, strides)
+    else:
+        if cfg.replan is None:
+            raise ValueError("replan_delay needs a config with replan set")
+        learner = ScriptedReplan(cfg, hit, strides, replan_delay)
+    run = run_balance(cfg, seed, learner=learner, keep_maps=False)
     fall = next((f - hit for f in run.falls if f >= hit), None)
     early = [f for f in run.falls if f < hit]
-    latched = tuple(s.stride for s in run.steps if s.t_start > hit)[:len(strides)]
+    n_after = len(strides) - (replan_delay is not None)
+    latched = tuple(s.stride for s in run.steps if s.t_start > hit)[:n_after]
+    dt = cfg.gait().dt
+    replans = tuple((round(n * dt - hit, 6), new) for n, _, _, new in
+                    getattr(run.controller, "replans", ()))
     return Trial(tuple(strides), not run.falls and not early, fall, run.impulses[0][0],
-                 latched)
+                 latched, replans)
 
 
 def search(config: LoopConfig, hit: float, grid, depth: int = 3, seed: int = 0,
-           hold_s: float = 3.0, stop_at_first: bool = False) -> list[Trial]:
+           hold_s: float = 3.0, stop_at_first: bool = False,
+           replan_delay: int | None = None) -> list[Trial]:
     """Depth-first search over ``grid`` strides at the ``depth`` steps after the hit; a run
     whose fall comes before step ``k`` starts stands for every sequence sharing its first
-    ``k`` strides.  Returns every run made (survivors have ``survived``)."""
+    ``k`` strides.  Returns every run made (survivors have ``survived``).
+
+    ``replan_delay`` (ticks; ``config.replan`` set): the sequences' first stride is the
+    re-plan of the running step ``replan_delay`` ticks after the hit (:class:`
+    ScriptedReplan`), then ``depth - 1`` steps after the hit."""
     gp = config.gait()
     step_s = gp.ticks_gait * gp.dt
     first = (math.floor(hit / step_s + 1e-9) + 1) * step_s    # the first step after the hit
+    if replan_delay is not None:
+        # the sequence's entry k >= 1 is the k-th step after the hit: it starts at
+        # first + (k - 1) step_s, i.e. entry k opens at first - step_s + k step_s
+        first -= step_s
     trials: list[Trial] = []
 
     def go(prefix: tuple[float, ...]) -> bool:
@@ -108,7 +157,7 @@ def search(config: LoopConfig, hit: float, grid, depth: int = 3, seed: int = 0,
             if prefix and s == 0.0:
                 continue            # the parent's own run (its open strides are 0)
             seq = prefix + (s,) + (0.0,) * (depth - len(prefix) - 1)
-            tr = try_strides(config, hit, seq, seed, hold_s)
+            tr = try_strides(config, hit, seq, seed, hold_s, replan_delay)
             trials.append(tr)
             if tr.survived and stop_at_first:
                 return True

@@ -76,7 +76,10 @@ def protocol(out: Path, seeds: int, config: LoopConfig, *, resume: bool = False,
     ``(rows, summary, first_run)`` (``first_run``: seed 0's :class:`BalanceRun`, rerun on a
     resume, for the figures; None unless ``keep_first``)."""
     settings = {"seeds": seeds, **{k: (list(v) if isinstance(v, tuple) else v)
-                                   for k, v in dataclasses.asdict(config).items()}}
+                                   for k, v in dataclasses.asdict(config).items()
+                                   # the re-plan experiment's key only when set: run
+                                   # folders from before it stay resumable
+                                   if not (k == "replan" and v is None)}}
     prepare(out, settings, resume)
     rows: list[dict] = []
     if resume and has_checkpoint(out):

@@ -55,5 +55,6 @@ def write_report(out: Path, config: LoopConfig, rows: list[dict], summary: dict,
                          f"{r['pushes_to_learn']} |")
         lines.append("")
     lines += ["## Settings", "", "```",
-              *(f"{k} = {v}" for k, v in dataclasses.asdict(config).items()), "```", ""]
+              *(f"{k} = {v}" for k, v in dataclasses.asdict(config).items()
+                if not (k == "replan" and v is None)), "```", ""]
     return atomic_write_text(Path(out) / "report.md", "\n".join(lines))
