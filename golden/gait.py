@@ -436,9 +436,16 @@ class Sequencer:
         #: The tick just advanced to starts a step: latch the step command.
         self.new_step = False
         self._started = False
+        #: Ticks of the running phase when it was cut short (FloatGait's shortened
+        #: re-plan), else None; cleared at the next phase.
+        self.cut = None
 
     def ticks(self, phase: int) -> int:
         return self.ticks_half if PHASES[phase].half else 2 * self.ticks_half
+
+    def phase_ticks(self) -> int:
+        """Ticks of the running phase (its cut, if any)."""
+        return self.ticks(self.phase) if self.cut is None else self.cut
 
     def advance(self):
         self.new_step = False
@@ -450,9 +457,10 @@ class Sequencer:
             self.new_step = True
             return 1, 0, True, True
         self.index += 1
-        if self.index < self.ticks(self.phase):
+        if self.index < self.phase_ticks():
             return self.phase, self.index, False, False
         self.index = 0
+        self.cut = None
         nxt = {1: 2, 3: 4, 5: 6}.get(self.phase)
         if self.phase in (2, 4):
             nxt = 5 if self.stop_requested else 3
@@ -484,6 +492,9 @@ class FloatGait:
         sagittal coordinates ("both": swing and stance foot x; "swing": the swing foot's
         only) leave their current position and velocity on a cubic (:func:`hermite_replan`)
         that reaches the new stride's end value at the phase's end with zero velocity.
+        ``replan_stride(length, ticks)`` also cuts the phase short: it ends ``ticks`` ticks
+        after the last sample, every coordinate's remaining plan run faster (the support
+        exchange brought forward).
 
     The walk starts with the first :meth:`tick`.  :meth:`set_phi` takes effect at the next
     stride boundary (the first tick of a gait cycle), :meth:`set_stride` at the next step
@@ -499,6 +510,7 @@ class FloatGait:
         self.replan = replan
         self._hermite: dict[int, tuple[float, float, float, float]] = {}
         self._replan_req = None
+        self._warp = None       # (index, u, du per tick) of a cut phase
         self.params = params
         self._seq = Sequencer(params.ticks_half)
         self._pending_phi = params.check_phi(phi)
@@ -528,20 +540,31 @@ class FloatGait:
         :meth:`replan_stride` takes effect."""
         seq = self._seq
         return (self.replan is not None and not seq.done and seq.phase in (3, 4)
-                and seq.index + 1 < seq.ticks(seq.phase))
+                and seq.index + 1 < seq.phase_ticks())
 
-    def replan_stride(self, length: float) -> bool:
+    def replan_stride(self, length: float, ticks: int | None = None) -> bool:
         """Re-plan the running gait step to stride ``length`` (m, signed) from the next
         tick on (``replan`` mode only); returns whether it will take effect
         (:meth:`can_replan`; a request at a phase start is dropped: the phase's plan takes
-        the stride latched there).  The pending step command is not touched."""
+        the stride latched there).  ``ticks`` (>= 2): the phase ends that many ticks after
+        the last sample, if that is sooner than its end.  The pending step command is not
+        touched."""
         if self.replan is None:
             raise RuntimeError("replan_stride needs FloatGait(..., replan='both' or 'swing')")
         length, _ = self.params.check_stride(length, self.params.lift_gait)
+        if ticks is not None and (isinstance(ticks, bool) or not isinstance(ticks, int)
+                                  or ticks < 2):
+            raise ValueError(f"ticks must be an integer >= 2, got {ticks!r}")
         if not self.can_replan():
             return False
-        self._replan_req = length
+        self._replan_req = (length, ticks)
         return True
+
+    def _u(self, index: int) -> float:
+        if self._warp is None:
+            return index / self._seq.ticks(self._seq.phase)
+        i0, u0, du = self._warp
+        return u0 + (index - i0) * du
 
     def _coord(self, i: int, u: float) -> float:
         h = self._hermite.get(i)
@@ -550,7 +573,9 @@ class FloatGait:
         a, b, basis = self._coef[i]
         return a + b * float(eval_basis(basis, u))
 
-    def _apply_replan(self, length: float, phase: int, u0: float) -> None:
+    def _apply_replan(self, length: float, phase: int, u0: float, scale: float = 1.0) -> None:
+        """``scale``: the old u per tick over the new (a cut phase), so that the sagittal
+        coordinates' velocity in time is kept."""
         swing = Coord.LX if phase == 3 else Coord.RX
         stance = Coord.RX if phase == 3 else Coord.LX
         targets = {swing: length / 4}
@@ -564,7 +589,7 @@ class FloatGait:
                 a, b, basis = self._coef[i]
                 x0 = a + b * float(eval_basis(basis, u0))
                 m0 = b * float(basis_slope(basis, u0))
-            self._hermite[i] = (u0, x0, m0, target)
+            self._hermite[i] = (u0, x0, m0 * scale, target)
             self._values[i] = target
         self._stride_cmd = (length, self._stride_cmd[1])
 
@@ -614,11 +639,22 @@ class FloatGait:
             self._coef = coef
             self._hermite = {}
             self._replan_req = None
-        u = index / seq.ticks(phase)
+            self._warp = None
         if self._replan_req is not None:
             # From the last sample on (u of the tick before): position and velocity kept.
-            self._apply_replan(self._replan_req, phase, (index - 1) / seq.ticks(phase))
+            length, cut = self._replan_req
             self._replan_req = None
+            last = index - 1
+            u0 = self._u(last)
+            scale = 1.0
+            if cut is not None and last + cut < seq.phase_ticks():
+                du_old = self._u(last + 1) - u0
+                du = (1.0 - u0) / cut
+                self._warp = (last, u0, du)
+                seq.cut = last + cut
+                scale = du_old / du
+            self._apply_replan(length, phase, u0, scale)
+        u = self._u(index)
         if self._hermite:
             out = [self._coord(i, u) for i in range(len(self._coef))]
         else:

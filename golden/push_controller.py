@@ -113,6 +113,9 @@ class PushSettings:
     #: The float gait's mid-swing re-plan (None: off; "both" or "swing", FloatGait): every
     #: tick's A_p that differs from the running gait step's stride re-plans that step.
     replan: str | None = None
+    #: With ``replan``: the re-planned step ends this many ticks after the re-plan, if that
+    #: is sooner (the support exchange brought forward); None: at its planned end.
+    replan_ticks: int | None = None
 
 
 class StepEnd(NamedTuple):
@@ -230,7 +233,7 @@ class FloatPushController:
         lim = self.settings.limit
         stride = float(np.clip(a, -lim, lim))
         if stride != self.stride and self.gait.can_replan():
-            self.gait.replan_stride(stride)
+            self.gait.replan_stride(stride, self.settings.replan_ticks)
             self.replans.append((self.gait._n, self.gait._seq.phase, self.stride, stride))
             self.stride = stride
 
@@ -453,4 +456,4 @@ def starts_step(gait) -> bool:
         return False
     if seq.phase == 0:
         return True
-    return seq.index + 1 >= seq.ticks(seq.phase) and seq.phase in (2, 3, 4)
+    return seq.index + 1 >= seq.phase_ticks() and seq.phase in (2, 3, 4)

@@ -2,11 +2,13 @@
 "Re-planning the stride mid-step") into a JSON file:
 
     python scripts/push_oracle_replan.py OUT.json [--scales 0.5 0.75 1.0] [--delay 1]
-        [--mode both] [--phases-1 0.1 0.3 0.5 0.7 0.9]
+        [--mode both] [--phases-1 0.1 0.3 0.5 0.7 0.9] [--cut TICKS]
 
 A sequence is (re-plan of the step the hit falls in, ``delay`` ticks after the hit; stride
 of the first step after the hit; of the second), each over 0, 0.1, 0.2, 0.3 m, depth first
-with the fall-time pruning of ``oracle.search``.  Its rows with a first entry 0 are the
+with the fall-time pruning of ``oracle.search``.  ``--cut N``: the re-planned step also ends
+N ticks after the re-plan (``LoopConfig.replan_ticks``, the support exchange brought
+forward) when that is sooner.  Its rows with a first entry 0 are the
 runs without a re-plan (the same runs as ``scripts/push_oracle.py``'s depth-2 search).
 Rows already in OUT.json (same scale, phase, delay, mode) are kept and not rerun, so the
 command can be repeated with more scales.
@@ -52,30 +54,35 @@ def main():
                     help="hit phases for scale 1 and above")
     ap.add_argument("--delay", type=int, default=1, help="ticks from the hit to the re-plan")
     ap.add_argument("--mode", default="both", choices=["both", "swing"])
+    ap.add_argument("--cut", type=int, default=None,
+                    help="the re-planned step ends this many ticks after the re-plan")
     ap.add_argument("--hold", type=float, default=2.5)
     a = ap.parse_args()
     doc = json.loads(a.out.read_text()) if a.out.exists() else {"rows": []}
     doc["command"] = COMMAND + " " + str(a.out) + " [options per row]"
     doc["grid"] = list(GRID)
-    done = {(r["mass_scale"], r["phase"], r["delay"], r["mode"]) for r in doc["rows"]}
+    done = {(r["mass_scale"], r["phase"], r["delay"], r["mode"], r.get("cut"))
+            for r in doc["rows"]}
     for ms in a.scales:
         for ph in (a.phases_1 if ms >= 1.0 else a.phases):
-            key = (ms, ph, a.delay, a.mode)
+            key = (ms, ph, a.delay, a.mode, a.cut)
             if key in done:
                 continue
-            c = LoopConfig(mass_scale=ms, replan=a.mode)
+            c = LoopConfig(mass_scale=ms, replan=a.mode, replan_ticks=a.cut)
             hit = O.hit_time(c, ph)
             t0 = time.process_time()
             trials = O.search(c, hit, GRID, depth=3, hold_s=a.hold, replan_delay=a.delay)
             row = {"mass_scale": ms, "phase": ph, "delay": a.delay, "mode": a.mode,
+                   "cut": a.cut,
                    "hit_s": hit, "cpu_s": round(time.process_time() - t0, 1),
                    **summary(trials),
                    "command": (f"{COMMAND} {a.out} --scales {ms} --phases {ph} "
-                               f"--phases-1 {ph} --delay {a.delay} --mode {a.mode}"),
+                               f"--phases-1 {ph} --delay {a.delay} --mode {a.mode}"
+                               + ("" if a.cut is None else f" --cut {a.cut}")),
                    "trials": [dataclasses.asdict(t) for t in trials]}
             doc["rows"].append(row)
             atomic_write_json(a.out, doc)
-            print(ms, ph, a.delay, a.mode, "in place falls", row["falls_in_place_after_s"],
+            print(ms, ph, a.delay, a.mode, a.cut, "in place falls", row["falls_in_place_after_s"],
                   "| without:", row["survivors_without_replan"], "| with:",
                   row["survivors_with_replan"], "| impulse %.2f-%.2f" %
                   tuple(row["impulse_range_ns"]), "| runs", row["runs"], flush=True)

@@ -128,3 +128,35 @@ def test_the_scripted_replan_reaches_the_gait_within_a_tick_of_the_hit():
     tr = O.try_strides(cfg, hit, (0.1, 0.05, 0.0), hold_s=1.2, replan_delay=1)
     assert tr.replans == ((0.01, 0.1),)
     assert tr.latched == (0.05, 0.0)
+
+
+def test_a_cut_replan_ends_the_step_sooner_without_jumps():
+    # re-planned at 0.3 of the first p3 and cut to end 8 ticks later: the next step starts
+    # there, the swing foot has landed at +S/4 and on the floor, and no coordinate jumps
+    n_gait = GAIT.ticks_gait
+    at = n_gait + round(0.3 * n_gait)
+    g = FloatGait(GAIT, replan="both")
+    rows = []
+    for k in range(200):
+        if k == at:
+            assert g.replan_stride(0.2, ticks=8)
+        rows.append(g.tick())
+    end = at - 1 + 8
+    assert rows[end].phase == 4 and rows[end - 1].phase == 3
+    assert rows[end].left[0] == pytest.approx(0.05, abs=1e-12)
+    assert rows[end].left[2] == pytest.approx(-GAIT.height, abs=1e-12)
+    # a gait cycle later the walk runs on at its period
+    assert rows[end + n_gait].phase == 3 and rows[end + n_gait - 1].phase == 4
+    coords = np.array([(*r.waist, *r.left, *r.right) for r in rows])
+    assert np.abs(np.diff(coords, axis=0)).max() < 0.02
+    lx = coords[:, 3]
+    # sagittal velocity kept at the cut: second differences within the cubic's own
+    # acceleration (at most 6 dx / n**2 = 4.7e-3 m for 0.05 m in 8 ticks; measured 3.5e-3)
+    assert np.abs(np.diff(lx, 2)).max() < 4.7e-3
+    goals, unreachable = float_leg_goals(rows)
+    assert not unreachable.any()
+    # and the step counter of the scripted function follows the cut step
+    cfg = L.LoopConfig(mass_scale=0.01, replan="both", replan_ticks=8)
+    hit = O.hit_time(cfg, 0.3)
+    tr = O.try_strides(cfg, hit, (0.1, 0.05, 0.0), hold_s=1.2, replan_delay=1)
+    assert tr.replans == ((0.01, 0.1),) and tr.latched == (0.05, 0.0)

@@ -108,6 +108,9 @@ class LoopConfig:
         a tick's A_p that differs from the running step's stride re-plans the step's
         sagittal foot trajectories from where they are (docs/push-recovery.md).  None
         (default): the oscillator's latch at a step's start only.  Float backend only.
+    replan_ticks : int or None
+        With ``replan``: the re-planned step is cut to end this many ticks after the
+        re-plan (the support exchange brought forward), >= 2; None: at its planned end.
     backend : {"float", "fixed", "amaranth", "icarus", "verilator"}
         The controller: a model (:mod:`gaitcore.golden.push_controller`), float or bit-true
         (the hardware's codes; g_floor and recent_s unset), or the push controller's core
@@ -132,6 +135,7 @@ class LoopConfig:
     capacity: int = 64
     backend: str = "float"
     replan: str | None = None
+    replan_ticks: int | None = None
 
     def __post_init__(self):
         if isinstance(self.capacity, bool) or not isinstance(self.capacity, int) \
@@ -149,6 +153,11 @@ class LoopConfig:
             raise ValueError(f"replan must be one of {REPLAN_MODES}, got {self.replan!r}")
         if self.replan is not None and self.backend != "float":
             raise ValueError("replan is a float-gait experiment: backend float only")
+        if self.replan_ticks is not None and (self.replan is None or isinstance(
+                self.replan_ticks, bool) or not isinstance(self.replan_ticks, int)
+                or self.replan_ticks < 2):
+            raise ValueError(f"replan_ticks must be an integer >= 2 with replan set, got "
+                             f"{self.replan_ticks!r}")
         if self.recent_s is not None:
             check_range("recent_s", self.recent_s, 0.0, 1.0, lo_open=True, unit="s")
         if self.period is not None:
@@ -358,7 +367,8 @@ def push_settings(config: LoopConfig) -> PushSettings:
     return PushSettings(gp, config.lwpr(), config.balance(),
                         config.max_stride_frac * gp.max_stride, learn=config.learn,
                         learn_falling_step=config.learn_falling_step,
-                        capacity=config.capacity, replan=config.replan)
+                        capacity=config.capacity, replan=config.replan,
+                        replan_ticks=config.replan_ticks)
 
 
 def make_controller(config: LoopConfig, learner=None):

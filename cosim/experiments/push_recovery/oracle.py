@@ -26,7 +26,9 @@ from dataclasses import dataclass
 
 from gaitcore.golden.balance import BalanceLearner, gradient
 
-from .loop import LoopConfig, run_balance
+from gaitcore.golden.push_controller import starts_step
+
+from .loop import LoopConfig, make_controller, run_balance
 
 __all__ = ["ScriptedStrides", "ScriptedReplan", "Trial", "step_starts", "hit_time", "try_strides", "search"]
 
@@ -78,20 +80,26 @@ class ScriptedReplan(ScriptedStrides):
     after the hit, then ``strides[0]`` to the end of the step the hit falls in (the re-plan
     of that step, at the first of those ticks), ``strides[j]`` through the ``j``-th step
     starting after the hit, then 0.  Every answer is held through its step: with the
-    re-plan on, an answer that differs from the running stride re-plans the step."""
+    re-plan on, an answer that differs from the running stride re-plans the step.  The
+    steps are counted from the gait (``controller``, set before the run: a cut step moves
+    the later ones), up to the first fall."""
 
     def __init__(self, config: LoopConfig, hit: float, strides, delay: int = 1):
         super().__init__(config, hit, strides)
         if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
             raise ValueError(f"delay must be an integer >= 0 (ticks), got {delay!r}")
         self.delay = delay
+        self.controller = None
+        self.j = 0              # steps started after the hit
 
     def activation(self, x) -> float:
         self.step_states.append(tuple(float(v) for v in x))
         tick, self.calls = self.calls, self.calls + 1
+        if tick > self.hit_tick and starts_step(self.controller.gait):
+            self.j += 1         # this tick starts a step (the query comes before it)
         if tick < self.hit_tick + self.delay:
             return 0.0
-        j = tick // self.step - self.hit_tick // self.step
+        j = self.j
         return self.strides[j] if 0 <= j < len(self.strides) else 0.0
 
 
@@ -121,7 +129,9 @@ def try_strides(config: LoopConfig, hit: float, strides, seed: int = 0,
         if cfg.replan is None:
             raise ValueError("replan_delay needs a config with replan set")
         learner = ScriptedReplan(cfg, hit, strides, replan_delay)
-    run = run_balance(cfg, seed, learner=learner, keep_maps=False)
+    ctl = make_controller(cfg, learner)
+    learner.controller = ctl
+    run = run_balance(cfg, seed, controller=ctl, keep_maps=False)
     fall = next((f - hit for f in run.falls if f >= hit), None)
     early = [f for f in run.falls if f < hit]
     n_after = len(strides) - (replan_delay is not None)
@@ -147,6 +157,11 @@ def search(config: LoopConfig, hit: float, grid, depth: int = 3, seed: int = 0,
     step_s = gp.ticks_gait * gp.dt
     first = (math.floor(hit / step_s + 1e-9) + 1) * step_s    # the first step after the hit
     if replan_delay is not None:
+        if config.replan_ticks is not None:
+            # a cut step: the first step after the hit starts replan_ticks after the
+            # re-plan's last sample, if sooner
+            first = min(first, (round(hit / gp.dt) + replan_delay - 1
+                                + config.replan_ticks) * gp.dt)
         # the sequence's entry k >= 1 is the k-th step after the hit: it starts at
         # first + (k - 1) step_s, i.e. entry k opens at first - step_s + k step_s
         first -= step_s

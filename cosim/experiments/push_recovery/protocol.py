@@ -79,7 +79,7 @@ def protocol(out: Path, seeds: int, config: LoopConfig, *, resume: bool = False,
                                    for k, v in dataclasses.asdict(config).items()
                                    # the re-plan experiment's key only when set: run
                                    # folders from before it stay resumable
-                                   if not (k == "replan" and v is None)}}
+                                   if not (k in ("replan", "replan_ticks") and v is None)}}
     prepare(out, settings, resume)
     rows: list[dict] = []
     if resume and has_checkpoint(out):

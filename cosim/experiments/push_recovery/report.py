@@ -56,5 +56,5 @@ def write_report(out: Path, config: LoopConfig, rows: list[dict], summary: dict,
         lines.append("")
     lines += ["## Settings", "", "```",
               *(f"{k} = {v}" for k, v in dataclasses.asdict(config).items()
-                if not (k == "replan" and v is None)), "```", ""]
+                if not (k in ("replan", "replan_ticks") and v is None)), "```", ""]
     return atomic_write_text(Path(out) / "report.md", "\n".join(lines))
