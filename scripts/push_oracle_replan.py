@@ -11,7 +11,8 @@ N ticks after the re-plan (``LoopConfig.replan_ticks``, the support exchange bro
 forward) when that is sooner.  Its rows with a first entry 0 are the
 runs without a re-plan (the same runs as ``scripts/push_oracle.py``'s depth-2 search).
 Rows already in OUT.json (same scale, phase, delay, mode) are kept and not rerun, so the
-command can be repeated with more scales.
+command can be repeated with more scales.  ``--table`` prints OUT.json's rows as the
+markdown table of docs/push-recovery.md and runs nothing.
 """
 
 import argparse
@@ -44,6 +45,29 @@ def summary(trials):
     }
 
 
+def _seqs(seqs):
+    return ", ".join("(" + ", ".join(f"{v:g}" for v in q) + ")" for q in seqs) or "none"
+
+
+def table(rows):
+    """The rows as docs/push-recovery.md's table, sorted by mode, cut, scale, phase."""
+    out = ["| re-plan | mass scale | hit phase | impulse in place (x, N s) | falls walking in "
+           "place (s after hit) | runs | survivors without re-plan (next, second step) | "
+           "survivors with re-plan (re-plan, next, second) | largest impulse in a surviving run "
+           "(x, N s) |", "|---|---|---|---|---|---|---|---|---|"]
+    key = lambda r: (r["mode"], r.get("cut") or 0, r["delay"], r["mass_scale"], r["phase"])
+    for r in sorted(rows, key=key):
+        how = f"{r['mode']}, {r['delay']} tick" + ("" if r.get("cut") is None
+                                                   else f", cut {r['cut']}")
+        best = max(r["impulse_survived_ns"], default=None)
+        out.append(f"| {how} | {r['mass_scale']:g} | {r['phase']:g} | "
+                   f"{r['impulse_in_place_ns']:.2f} | {r['falls_in_place_after_s']:.2f} | "
+                   f"{r['runs']} | {_seqs(r['survivors_without_replan'])} | "
+                   f"{_seqs(r['survivors_with_replan'])} | "
+                   f"{'-' if best is None else f'{best:.2f}'} |")
+    return "\n".join(out)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path)
@@ -57,8 +81,12 @@ def main():
     ap.add_argument("--cut", type=int, default=None,
                     help="the re-planned step ends this many ticks after the re-plan")
     ap.add_argument("--hold", type=float, default=2.5)
+    ap.add_argument("--table", action="store_true", help="print OUT.json as a table")
     a = ap.parse_args()
     doc = json.loads(a.out.read_text()) if a.out.exists() else {"rows": []}
+    if a.table:
+        print(table(doc["rows"]))
+        return
     doc["command"] = COMMAND + " " + str(a.out) + " [options per row]"
     doc["grid"] = list(GRID)
     done = {(r["mass_scale"], r["phase"], r["delay"], r["mode"], r.get("cut"))
