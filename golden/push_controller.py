@@ -116,6 +116,8 @@ class PushSettings:
     #: With ``replan``: the re-planned step ends this many ticks after the re-plan, if that
     #: is sooner (the support exchange brought forward); None: at its planned end.
     replan_ticks: int | None = None
+    #: With ``replan``: re-plan only when the new stride differs by at least this (m).
+    replan_min: float = 0.0
 
 
 class StepEnd(NamedTuple):
@@ -232,7 +234,8 @@ class FloatPushController:
         ``A_p`` (saturated) when it differs from its stride."""
         lim = self.settings.limit
         stride = float(np.clip(a, -lim, lim))
-        if stride != self.stride and self.gait.can_replan():
+        if (stride != self.stride and abs(stride - self.stride) >= self.settings.replan_min
+                and self.gait.can_replan()):
             self.gait.replan_stride(stride, self.settings.replan_ticks)
             self.replans.append((self.gait._n, self.gait._seq.phase, self.stride, stride))
             self.stride = stride

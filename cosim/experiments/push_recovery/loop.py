@@ -53,6 +53,10 @@ __all__ = ["LoopConfig", "Pusher", "BalanceRun", "StepRecord", "run_balance",
 #: Where the pendulum's anchor waits between pushes (world, m).
 PARK = (-5.0, 0.0, 2.0)
 
+#: The mid-step re-plan experiment's settings (LoopConfig): written into a run folder's
+#: settings and report only when set, so folders from before them stay resumable.
+REPLAN_KEYS = ("replan", "replan_ticks", "replan_min")
+
 #: Paper 000's walking gait, commanded to walk in place (S_x = 0).
 IN_PLACE_GAIT = WALK_GAIT.replace(stride=0.0)
 
@@ -111,6 +115,9 @@ class LoopConfig:
     replan_ticks : int or None
         With ``replan``: the re-planned step is cut to end this many ticks after the
         re-plan (the support exchange brought forward), >= 2; None: at its planned end.
+    replan_min : float
+        With ``replan``: a tick's A_p re-plans only when it differs from the running stride
+        by at least this, m, >= 0 (0: any change).
     backend : {"float", "fixed", "amaranth", "icarus", "verilator"}
         The controller: a model (:mod:`gaitcore.golden.push_controller`), float or bit-true
         (the hardware's codes; g_floor and recent_s unset), or the push controller's core
@@ -136,6 +143,7 @@ class LoopConfig:
     backend: str = "float"
     replan: str | None = None
     replan_ticks: int | None = None
+    replan_min: float = 0.0
 
     def __post_init__(self):
         if isinstance(self.capacity, bool) or not isinstance(self.capacity, int) \
@@ -158,6 +166,9 @@ class LoopConfig:
                 or self.replan_ticks < 2):
             raise ValueError(f"replan_ticks must be an integer >= 2 with replan set, got "
                              f"{self.replan_ticks!r}")
+        check_range("replan_min", self.replan_min, 0.0, 1.0, unit="m")
+        if self.replan_min and self.replan is None:
+            raise ValueError("replan_min needs replan set")
         if self.recent_s is not None:
             check_range("recent_s", self.recent_s, 0.0, 1.0, lo_open=True, unit="s")
         if self.period is not None:
@@ -368,7 +379,7 @@ def push_settings(config: LoopConfig) -> PushSettings:
                         config.max_stride_frac * gp.max_stride, learn=config.learn,
                         learn_falling_step=config.learn_falling_step,
                         capacity=config.capacity, replan=config.replan,
-                        replan_ticks=config.replan_ticks)
+                        replan_ticks=config.replan_ticks, replan_min=config.replan_min)
 
 
 def make_controller(config: LoopConfig, learner=None):
