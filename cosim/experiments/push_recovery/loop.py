@@ -34,6 +34,7 @@ import numpy as np
 
 from gaitcore.golden.balance import BalanceParams
 from gaitcore.golden.checks import check_range
+from gaitcore.golden.gait import REPLAN_MODES
 from gaitcore.golden.lwpr import LwprConfig
 from gaitcore.cosim.loop.ports import HARDWARE_BACKENDS, run_sync
 from gaitcore.golden.push_controller import CONTROLLERS, PushSettings
@@ -51,6 +52,10 @@ __all__ = ["LoopConfig", "Pusher", "BalanceRun", "StepRecord", "run_balance",
 
 #: Where the pendulum's anchor waits between pushes (world, m).
 PARK = (-5.0, 0.0, 2.0)
+
+#: The mid-step re-plan experiment's settings (LoopConfig): written into a run folder's
+#: settings and report only when set, so folders from before them stay resumable.
+REPLAN_KEYS = ("replan", "replan_ticks", "replan_min")
 
 #: Paper 000's walking gait, commanded to walk in place (S_x = 0).
 IN_PLACE_GAIT = WALK_GAIT.replace(stride=0.0)
@@ -102,6 +107,17 @@ class LoopConfig:
         States the balance core stores a step, [1, 1024] (the bit-true model and the core;
         default 64, balance_bittrue.py says why): a step longer than that learns its first
         ``capacity`` states.  The float model keeps every state (only 64 is allowed there).
+    replan : {None, "both", "swing"}
+        The float gait's mid-swing re-plan (:class:`~gaitcore.golden.gait.FloatGait`):
+        a tick's A_p that differs from the running step's stride re-plans the step's
+        sagittal foot trajectories from where they are (docs/push-recovery.md).  None
+        (default): the oscillator's latch at a step's start only.  Float backend only.
+    replan_ticks : int or None
+        With ``replan``: the re-planned step is cut to end this many ticks after the
+        re-plan (the support exchange brought forward), >= 2; None: at its planned end.
+    replan_min : float
+        With ``replan``: a tick's A_p re-plans only when it differs from the running stride
+        by at least this, m, >= 0 (0: any change).
     backend : {"float", "fixed", "amaranth", "icarus", "verilator"}
         The controller: a model (:mod:`gaitcore.golden.push_controller`), float or bit-true
         (the hardware's codes; g_floor and recent_s unset), or the push controller's core
@@ -125,6 +141,9 @@ class LoopConfig:
     period: float | None = None
     capacity: int = 64
     backend: str = "float"
+    replan: str | None = None
+    replan_ticks: int | None = None
+    replan_min: float = 0.0
 
     def __post_init__(self):
         if isinstance(self.capacity, bool) or not isinstance(self.capacity, int) \
@@ -138,6 +157,18 @@ class LoopConfig:
             raise ValueError(f"backend must be one of "
                              f"{', '.join((*CONTROLLERS, *HARDWARE_BACKENDS))}, "
                              f"got {self.backend!r}")
+        if self.replan not in REPLAN_MODES:
+            raise ValueError(f"replan must be one of {REPLAN_MODES}, got {self.replan!r}")
+        if self.replan is not None and self.backend != "float":
+            raise ValueError("replan is a float-gait experiment: backend float only")
+        if self.replan_ticks is not None and (self.replan is None or isinstance(
+                self.replan_ticks, bool) or not isinstance(self.replan_ticks, int)
+                or self.replan_ticks < 2):
+            raise ValueError(f"replan_ticks must be an integer >= 2 with replan set, got "
+                             f"{self.replan_ticks!r}")
+        check_range("replan_min", self.replan_min, 0.0, 1.0, unit="m")
+        if self.replan_min and self.replan is None:
+            raise ValueError("replan_min needs replan set")
         if self.recent_s is not None:
             check_range("recent_s", self.recent_s, 0.0, 1.0, lo_open=True, unit="s")
         if self.period is not None:
@@ -347,7 +378,8 @@ def push_settings(config: LoopConfig) -> PushSettings:
     return PushSettings(gp, config.lwpr(), config.balance(),
                         config.max_stride_frac * gp.max_stride, learn=config.learn,
                         learn_falling_step=config.learn_falling_step,
-                        capacity=config.capacity)
+                        capacity=config.capacity, replan=config.replan,
+                        replan_ticks=config.replan_ticks, replan_min=config.replan_min)
 
 
 def make_controller(config: LoopConfig, learner=None):
