@@ -339,11 +339,12 @@ class PushController(wiring.Component):
         self._held(m, r)
         self._words(m, r)
         self._ik_input(m, r)
+        seq = self._ik_sequencing(m, r)
         with m.FSM(name="push"):
             self._sense_and_decide(m, r)
             self._balance_states(m, r)
             self._latch(m, r, ticks_half)
-            self._sample_and_solve(m, r)
+            self._sample_and_solve(m, r, seq)
         return m
 
     def _configuration(self, m):
@@ -518,49 +519,83 @@ class PushController(wiring.Component):
                 m.d.sync += r.until.eq(r.until - 1)
             m.next = "TICK"
 
-    def _sample_and_solve(self, m, r):
-        """The oscillator's tick and sample, the IK left leg then right, the cmd."""
+    def _ik_sequencing(self, m, r):
+        """The sample, the IK sequencing (``side``, ``prep``), the IK handshakes and the
+        goals, decoded from flag registers of their own: one per state from SAMPLE to
+        IK_COLLECT_RIGHT, one-hot beside the FSM's state (:meth:`_sample_and_solve` sets
+        a state's flag where the FSM enters it and clears it where the FSM leaves).
+
+        Timing: the FSM state's binary decode, with its fan-out over the whole core, fed
+        the sequencing registers and was the critical path.  No clock is added.  Returns
+        (go, ik_in): ``go(state)`` is the transition that keeps the flags, ``ik_in`` the
+        IK input's handshake."""
         osc, ik, resp = self.osc, self.ik, r.resp
-        with m.State("TICK"):
-            m.d.comb += osc.tick.eq(1)
-            m.next = "SAMPLE"
+        overlap = ik.lanes >= 2
+        names = ("SAMPLE", "IK_LEFT", "IK_RIGHT", "IK_COLLECT_LEFT", "IK_COLLECT_RIGHT")
+        at = {n: Signal(name=f"at_{n.lower()}") for n in names}
 
-        with m.State("SAMPLE"):
-            m.d.comb += osc.o.ready.eq(1)
-            with m.If(osc.o.valid):
-                m.d.sync += [r.sample.eq(osc.o.payload), r.side.eq(0), r.prep.eq(0),
-                             r.last_left.eq(osc.o.payload.swing == SWING_CODES["L"]),
-                             resp.walking.eq(1)]
-                m.next = "IK_LEFT"
+        def go(nxt):
+            # every transition into or out of a flagged state is one of these
+            m.next = nxt
+            m.d.sync += [f.eq(int(n == nxt)) for n, f in at.items()]
 
+        take_sample = Signal()
+        ik_in = Signal()
+        next_leg = Signal()
+        m.d.comb += [
+            osc.o.ready.eq(at["SAMPLE"]),
+            take_sample.eq(at["SAMPLE"] & osc.o.valid),
+            ik.i.valid.eq((at["IK_LEFT"] | at["IK_RIGHT"]) & (r.prep == r.prep_done)),
+            ik_in.eq(ik.i.valid & ik.i.ready),
+            ik.o.ready.eq(at["IK_COLLECT_LEFT"] | at["IK_COLLECT_RIGHT"]),
+            # the right leg's input: at once (two lanes), once the left leg's result is
+            # taken (one lane)
+            next_leg.eq(at["IK_LEFT"] & ik_in if overlap
+                        else at["IK_COLLECT_LEFT"] & ik.o.valid),
+        ]
+        with m.If(take_sample):
+            m.d.sync += [r.sample.eq(osc.o.payload), r.side.eq(0), r.prep.eq(0),
+                         r.last_left.eq(osc.o.payload.swing == SWING_CODES["L"]),
+                         resp.walking.eq(1)]
+        with m.Elif(next_leg):
+            m.d.sync += [r.side.eq(1), r.prep.eq(0)]
+        for name, base in (("IK_COLLECT_LEFT", 0), ("IK_COLLECT_RIGHT", 6)):
+            with m.If(at[name] & ik.o.valid):
+                goals = ik.o.payload.goals
+                m.d.sync += [resp.goals[base + k].eq(getattr(goals, j))
+                             for k, j in enumerate(JOINTS)]
+        return go, ik_in
+
+    def _sample_and_solve(self, m, r, seq):
+        """The oscillator's tick and sample, the IK left leg then right (the sequencing
+        and the words: :meth:`_ik_sequencing`), the cmd."""
+        go, ik_in = seq
         # Two IK lanes (pipelined): both legs in flight, then both collected.  One
         # lane (iterative): it takes the right leg only once the left one's result is
         # taken, so each leg is solved and collected in turn.
-        overlap = ik.lanes >= 2
+        overlap = self.ik.lanes >= 2
+        osc, ik = self.osc, self.ik
+        with m.State("TICK"):
+            m.d.comb += osc.tick.eq(1)
+            go("SAMPLE")
+
+        with m.State("SAMPLE"):
+            with m.If(osc.o.valid):
+                go("IK_LEFT")
+
         with m.State("IK_LEFT"):
-            m.d.comb += ik.i.valid.eq(r.prep == r.prep_done)
-            with m.If(ik.i.valid & ik.i.ready):
-                if overlap:
-                    m.d.sync += [r.side.eq(1), r.prep.eq(0)]
-                m.next = "IK_RIGHT" if overlap else "IK_COLLECT_LEFT"
+            with m.If(ik_in):
+                go("IK_RIGHT" if overlap else "IK_COLLECT_LEFT")
 
         with m.State("IK_RIGHT"):
-            m.d.comb += ik.i.valid.eq(r.prep == r.prep_done)
-            with m.If(ik.i.valid & ik.i.ready):
-                m.next = "IK_COLLECT_LEFT" if overlap else "IK_COLLECT_RIGHT"
+            with m.If(ik_in):
+                go("IK_COLLECT_LEFT" if overlap else "IK_COLLECT_RIGHT")
 
-        for name, base, nxt in (
-                ("IK_COLLECT_LEFT", 0, "IK_COLLECT_RIGHT" if overlap else "IK_RIGHT"),
-                ("IK_COLLECT_RIGHT", 6, "RESPOND")):
+        for name, nxt in (("IK_COLLECT_LEFT", "IK_COLLECT_RIGHT" if overlap else "IK_RIGHT"),
+                          ("IK_COLLECT_RIGHT", "RESPOND")):
             with m.State(name):
-                m.d.comb += ik.o.ready.eq(1)
                 with m.If(ik.o.valid):
-                    goals = ik.o.payload.goals
-                    m.d.sync += [resp.goals[base + k].eq(getattr(goals, j))
-                                 for k, j in enumerate(JOINTS)]
-                    if not overlap and base == 0:
-                        m.d.sync += [r.side.eq(1), r.prep.eq(0)]
-                    m.next = nxt
+                    go(nxt)
 
         with m.State("RESPOND"):
             m.d.comb += self.cmd.valid.eq(1)
