@@ -232,22 +232,35 @@ class Datapath(wiring.Component):
         registered (``s.op_a``, ``s.op_b``, stage 3).  Stages 3-4: the kernel table read
         at ``op_a``'s index, its words and ``op_a``'s fraction registered (the special
         operands E0, DE, F)."""
-        prog, ir2, ir3 = s.prog, s.ir[2], s.ir[OPERAND_STAGE]
+        prog, ir1, ir3 = s.prog, s.ir[1], s.ir[OPERAND_STAGE]
         e0_reg = Signal(shape(KERNEL_W))
         de_reg = Signal(prog.de.fmt.width)
         f_reg = Signal(prog.f.fmt.width)
         special = [self.x[j] for j in range(prog.n)] + [self.y, e0_reg, de_reg, f_reg]
         s.op_a = Signal(signed(s.dw), name="op_a")
         s.op_b = Signal(signed(s.dw), name="op_b")
-        for k, (region, slot, op) in enumerate(((ir2.a_region, ir2.a_slot, s.op_a),
-                                                (ir2.b_region, ir2.b_slot, s.op_b))):
+        for k, (region, slot, op) in enumerate(((ir1.a_region, s.ir[2].a_slot, s.op_a),
+                                                (ir1.b_region, s.ir[2].b_slot, s.op_b))):
             spec = Signal(signed(s.dw), name=f"spec_{'ab'[k]}")
             with m.Switch(slot):
                 for i, sig in enumerate(special):
                     with m.Case(i):
                         m.d.comb += spec.eq(sig)
-            v = Mux(region == Region.FIELD, s.f_rd[k].data,
-                    Mux(region == Region.GLOBAL, s.g_rd[k].data, spec))
+            # The operand's region decoded a clock early, one-hot, in registers that
+            # follow ir1 into ir2 as the instruction does (ir2's own region field, ir2
+            # resetting to region 0, FIELD): the select of the memory words (block RAM
+            # outputs, the field memory's through the read-first emulation's bypass) is
+            # then one AND-OR level, not a decode of ir2's region bits (timing).
+            ab = "ab"[k]
+            sel_f = Signal(init=1, name=f"sel_field_{ab}")
+            sel_g = Signal(name=f"sel_global_{ab}")
+            sel_s = Signal(name=f"sel_special_{ab}")
+            with m.If(s.run):
+                m.d.sync += [sel_f.eq(region == Region.FIELD),
+                             sel_g.eq(region == Region.GLOBAL),
+                             sel_s.eq((region != Region.FIELD) & (region != Region.GLOBAL))]
+            v = (Mux(sel_f, s.f_rd[k].data, 0) | Mux(sel_g, s.g_rd[k].data, 0)
+                 | Mux(sel_s, spec, 0))
             with m.If(s.run):
                 m.d.sync += op.eq(v)
         t_rd = s.t_rd
