@@ -1,12 +1,15 @@
 """Eq. 4's gradient unit: ``(theta_E, S~) -> (G, eta G)``, bit for bit
 :func:`gaitcore.golden.balance_bittrue.gradient_bittrue`.
 
-Ten clocks from acceptance to the result, one item at a time: ``p_S S~``, then ``u =
+Eleven clocks from acceptance to the result, one item at a time: ``(theta_E, S~)``
+registered, ``p_S S~``, then ``u =
 sat(round(p_S S~))``; the tanh table read at ``|u|``'s index (one block RAM of ``(e0, e1 -
 e0)`` entries, as the LWPR kernel's) and its words registered; the slope's product, then
 the interpolation and the sign; ``p_theta t``, then ``G = sat(theta_E - round(p_theta
 t))``; ``eta G``, then its rounding.  The three constants are products by constants, each
-registered before its rounding (for 100 MHz).
+registered before its rounding (for 100 MHz); the input words are registered before the
+first product (the push controller's critical path ran from the step word's register
+outside, across the part, into that product's block and its partial products' sum).
 """
 
 from __future__ import annotations
@@ -42,7 +45,7 @@ class Gradient(wiring.Component):
     """
 
     #: Clocks from an input's acceptance to its result's ``valid``.
-    latency = 10
+    latency = 11
 
     def __init__(self, params: BalanceParams = BalanceParams()):
         self._codes = BalanceCodes.of(params)
@@ -65,6 +68,7 @@ class Gradient(wiring.Component):
         rd = tmem.read_port()
 
         theta = Signal(shape(PITCH))
+        s_err = Signal(shape(STEP_ERR))
         u = Signal(shape(TANH_ARG))
         frac = Signal(TANH_FRAC_BITS)
         neg = Signal()
@@ -100,8 +104,11 @@ class Gradient(wiring.Component):
                 m.d.comb += self.i.ready.eq(~self.o.valid)
                 with m.If(self.i.valid & ~self.o.valid):
                     m.d.sync += [theta.eq(self.i.payload.theta_e),
-                                 ps_prod.eq(p_s * self.i.payload.s_err)]
-                    m.next = "ARG"
+                                 s_err.eq(self.i.payload.s_err)]
+                    m.next = "PS_PRODUCT"
+            with m.State("PS_PRODUCT"):
+                m.d.sync += ps_prod.eq(p_s * s_err)
+                m.next = "ARG"
             with m.State("ARG"):
                 m.d.sync += u.eq(saturate(round_shift(ps_prod, u_shift), TANH_ARG))
                 m.next = "READ"
