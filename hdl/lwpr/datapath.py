@@ -249,8 +249,8 @@ class Datapath(wiring.Component):
             # The operand's region decoded a clock early, one-hot, in registers that
             # follow ir1 into ir2 as the instruction does (ir2's own region field, ir2
             # resetting to region 0, FIELD): the select of the memory words (block RAM
-            # outputs, the field memory's through the read-first emulation's bypass) is
-            # then one AND-OR level, not a decode of ir2's region bits (timing).
+            # outputs, the field memory's through a mux Yosys' memory mapping puts after
+            # it) is then one AND-OR level, not a decode of ir2's region bits (timing).
             ab = "ab"[k]
             sel_f = Signal(init=1, name=f"sel_field_{ab}")
             sel_g = Signal(name=f"sel_global_{ab}")
