@@ -337,8 +337,23 @@ class _Build(ArchBuild):
         self.phantom = Signal()
         self.match = Signal()
         self.evict = Signal()
+        # The walk's tests of j against the list length, for TR_GOT (j == n) and TR_NEXT
+        # (j + 1 < n, j + 1 == n).  With several tables the length is a multiplexer on the
+        # table register (which the host's row commands load too): registered here, one
+        # clock ahead (j and the lengths hold from TR_READ to TR_GOT and from TR_GOT or
+        # DECAY_WAIT to TR_NEXT), it leaves the carry chain into skipped's and e_old's
+        # enables (83 MHz in the controller top).  One table: the register itself, tested live.
+        self.at_end = Signal()
+        self.next_lt = Signal()
+        self.next_eq = Signal()
+        tests = [self.at_end.eq(j == self.n_tr), self.next_lt.eq(j + 1 < self.n_tr),
+                 self.next_eq.eq(j + 1 == self.n_tr)]
+        if self.nt > 1:
+            m.d.sync += tests
+        else:
+            m.d.comb += tests
         m.d.comb += [
-            self.phantom.eq(j == self.n_tr),
+            self.phantom.eq(self.at_end),
             self.match.eq(~self.phantom & (listed.s == self.f_s) & (listed.a == self.f_a)),
             self.evict.eq(~self.found & (j == nk - 1)),
         ]
@@ -550,7 +565,7 @@ class _Build(ArchBuild):
             with m.Else():
                 m.next = "ENTRY"
         with m.State("TR_NEXT"):
-            with m.If((j + 1 < self.n_tr) | ((j + 1 == self.n_tr) & ~self.skipped)):
+            with m.If(self.next_lt | (self.next_eq & ~self.skipped)):
                 m.d.sync += j.eq(j + 1)
                 m.next = "TR_READ"
             with m.Else():
