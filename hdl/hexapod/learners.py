@@ -17,8 +17,8 @@ registers and state machine the shared core has once).  Six tables of 64 x 2
 values are 768 words, which fit the same two DP16KD one core has (1024 x 18 each), and the
 six trace lists (2 x 16 entries each, 192 words of 24 bits) one distributed RAM; what is
 per leg in registers is the LFSR (32 bits), the list length and the list half, 38 FF a
-leg.  ``gaitcore synth hexapod_learners`` places 1528 LUT4 (1740 with the carry cells),
-960 FF, 2 DP16KD, 84 TRELLIS_DPR16X4 and no MULT18X18D at 116.95 MHz: one sixth of the
+leg.  ``gaitcore synth hexapod_learners`` places 1833 LUT4 (2045 with the carry cells),
+963 FF, 2 DP16KD, 84 TRELLIS_DPR16X4 and no MULT18X18D at 118.60 MHz: about a sixth of the
 LUT4 and FF of six 60 x 9 cores, a sixth of their block RAM.  The price is time: an iteration serves
 the legs one after another, per leg one action (41 clocks: the row scan, the 32 LFSR steps
 of a draw, the answer) and one update of :func:`~gaitcore.hdl.learner.cycles_per_update`
