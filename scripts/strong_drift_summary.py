@@ -11,7 +11,9 @@ Usage (after the runs, one per robot, made with the documented protocol)::
 Copies each finished run's report, stages, per-episode CSV and path plot into ``--out/<robot>/``
 and writes ``--out/summary.json``: per robot the final stage's figures and whether it meets
 the three goals (walking distance >= 195 cm, lateral offset <= 5 cm, >= 90 % at the
-target), and ``strong_drift_share_meeting_goals_paper_state`` over the robots run.  A run
+target), and the share over the robots run: ``strong_drift_share_meeting_goals_paper_state``
+for runs of the paper's state, ``strong_drift_share_meeting_goals`` for runs of the extended
+state (``--state cell-heading``).  A run
 that has not finished its episodes is listed as unfinished and left out of the share.
 """
 
@@ -28,6 +30,14 @@ from gaitcore.files import atomic_write_json
 
 GOALS = {"walking_distance_cm": 195.0, "lateral_offset_cm": 5.0, "target_fraction": 0.90}
 COPY = ("report.md", "stages.json", "episodes.csv", "paths_by_stage.png", "settings.json")
+
+
+#: A run's ``state`` setting: how the summary names it and the key its share goes under
+#: (issue 19's names).
+STATES = {"cell": ("paper 000 (the robot's cell, 60 states)",
+                   "strong_drift_share_meeting_goals_paper_state"),
+          "cell-heading": ("extended (the cell and the camera's heading bin)",
+                           "strong_drift_share_meeting_goals")}
 
 
 def meets_goals(final: dict) -> bool:
@@ -59,9 +69,15 @@ def summarise(runs: Path, out: Path) -> dict:
                                                          "fall_fraction")},
                      "meets_goals": meets_goals(final)})
     share = (sum(r["meets_goals"] for r in rows) / len(rows)) if rows else None
-    summary = {"state": "paper 000 (the robot's cell, 60 states)", "goals": GOALS,
+    states = {json.loads((out / r["robot"] / "settings.json").read_text()).get("state", "cell")
+              for r in rows}
+    if len(states) > 1:
+        raise ValueError(f"runs: the runs have different states {sorted(states)}; one "
+                         f"summary is of one state")
+    state = states.pop() if states else "cell"
+    summary = {"state": STATES[state][0], "goals": GOALS,
                "robots_run": len(rows), "robots": rows, "unfinished": unfinished,
-               "strong_drift_share_meeting_goals_paper_state": share}
+               STATES[state][1]: share}
     atomic_write_json(out / "summary.json", summary)
     return summary
 
@@ -78,7 +94,8 @@ def main(argv=None) -> int:
         print(f"| {r['robot']} | {r['walking_distance_cm']:.1f} | {r['lateral_offset_cm']:.1f} "
               f"| {r['mean_path_deviation_cm']:.1f} | {100 * r['target_fraction']:.0f} % "
               f"| {100 * r['fall_fraction']:.0f} % | {'yes' if r['meets_goals'] else 'no'} |")
-    print(f"share meeting goals: {s['strong_drift_share_meeting_goals_paper_state']} of "
+    key = next(k for k in s if k.startswith("strong_drift_share"))
+    print(f"share meeting goals ({key}): {s[key]} of "
           f"{s['robots_run']} run; unfinished: {s['unfinished']}", file=sys.stderr)
     return 0
 

@@ -11,6 +11,7 @@ import pytest
 
 from gaitcore.cli import main
 from gaitcore.cosim.experiments.push_recovery import loop as L
+from gaitcore.cosim.experiments.push_recovery.sweep import summarise
 from gaitcore.golden.balance import BalanceLearner, BalanceParams
 from gaitcore.golden.gait import FloatGait
 from gaitcore.golden.push_controller import starts_step
@@ -211,3 +212,35 @@ def test_a_fall_before_the_first_push_touched_is_not_a_felling_push():
     s = summarise(rows, 14.0)
     assert s["first_push_fell"] == 1 and s["first_push_window_falls_unpushed"] == 1
     assert s["second_absorbed_after_first_fell"] == 1
+
+
+def _row(m, phase, u_fell, imp, learn_at, rz=None):
+    return {"mass_scale": m, "phase": phase, "untrained_fell": u_fell,
+            "untrained_impulse_ns": imp, "trained_fell": [], "trained_impulses_ns": [],
+            "pushes_to_learn": learn_at, "return_to_zero_s": rz}
+
+
+def test_the_sweep_summary_counts_a_size_survived_only_at_nine_phases_in_ten():
+    """The issue's figures from synthetic rows: a size counts when no fewer than 90 % of
+    its phases stand (untrained) or absorb a push of the five (trained)."""
+    rows = []
+    for k in range(10):
+        rows.append(_row(0.35, k / 10, False, 1.30 + 0.002 * k, 0))
+        # 0.5: untrained falls at every phase; trained absorbs at 9 of 10 (the 2nd push).
+        rows.append(_row(0.5, k / 10, True, 1.55, None if k == 3 else 1, 1.5 if k else 2.5))
+        # 0.65: trained absorbs at 8 of 10, below the bar.
+        rows.append(_row(0.65, k / 10, True, 1.80, None if k in (2, 7) else 4))
+    rows[0]["return_to_zero_s"] = None
+    s = summarise(rows)
+    assert s["per_size"]["0.5"]["trained_share"] == 0.9
+    assert s["per_size"]["0.65"]["trained_share"] == 0.8
+    assert s["max_impulse_untrained_ns"] == pytest.approx(1.309)
+    assert s["max_impulse_trained_ns"] == pytest.approx(1.55)
+    assert s["impulse_ratio"] == pytest.approx(1.55 / 1.309)
+    assert s["pushes_to_learn"] == 4 and s["return_to_zero_s"] == 2.5
+    # At a bar of 80 % the larger size counts; nothing survived gives no ratio.
+    assert summarise(rows, share=0.8)["max_impulse_trained_ns"] == pytest.approx(1.80)
+    none = summarise([_row(0.5, 0.1, True, 1.5, None)])
+    assert none["impulse_ratio"] is None and none["pushes_to_learn"] is None
+    with pytest.raises(ValueError, match="share must be in"):
+        summarise(rows, share=0)

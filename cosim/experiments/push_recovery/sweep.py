@@ -6,7 +6,8 @@ For each size and phase: an untrained run pushed once; a learning run pushed fiv
 4 s apart, each at the same phase of a step of the undisturbed walk (``T`` = 0.44 s; a
 fall's reset shifts the step clock, so the phase is nominal after one).  A size is absorbed
 trained if a push of the learning run is; ``pushes_to_learn`` counts the pushes before the
-first absorbed one.  Impulses are those measured from the contact forces.
+first absorbed one (0: the first push).  Impulses are those measured from the contact
+forces; :func:`summarise` turns the rows into the issue's figures.
 """
 
 from __future__ import annotations
@@ -18,9 +19,11 @@ from tqdm import tqdm
 from .loop import IN_PLACE_GAIT, LoopConfig
 from .runner import run_config
 
-__all__ = ["sweep"]
+__all__ = ["sweep", "summarise", "PHASE_SHARE"]
 
 STEP_S = IN_PLACE_GAIT.ticks_gait * IN_PLACE_GAIT.dt
+#: The issue's bar: a push size is survived when it is at this share of the phases or more.
+PHASE_SHARE = 0.9
 
 
 def _hit(t: float, phase: float) -> float:
@@ -53,14 +56,37 @@ def sweep(config: LoopConfig, sizes, phases, seed: int = 0, progress: bool = Tru
                          "return_to_zero_s": (r1.return_to_zero(absorbed[0]) if absorbed
                                               else None)})
     bar.close()
-    ok_u = [r["untrained_impulse_ns"] for r in rows if not r["untrained_fell"]]
-    ok_t = [r["trained_impulses_ns"][k] for r in rows
-            for k, f in enumerate(r["trained_fell"]) if not f and r["trained_impulses_ns"][k] > 0]
+    return {"rows": rows, **summarise(rows), "sizes": list(sizes), "phases": list(phases),
+            "seed": seed}
+
+
+def summarise(rows: list[dict], share: float = PHASE_SHARE) -> dict:
+    """The issue's figures from the sweep's rows.  A size is survived untrained when its
+    one-push runs stand at no fewer than ``share`` of the phases, survived trained when
+    its learning runs absorb a push (of at most five) at no fewer than ``share`` of them;
+    a size's push is the mean impulse its untrained runs measured (the walking-in-place
+    robot's; a learning robot steps into the sphere and meets it harder), so the ratio
+    compares pushes, not the learner's own footwork.  ``pushes_to_learn`` and
+    ``return_to_zero_s`` are the worst over the absorbed rows."""
+    if not 0 < share <= 1:
+        raise ValueError(f"share must be in (0, 1], got {share!r}")
+    by_size: dict[float, list[dict]] = {}
+    for r in rows:
+        by_size.setdefault(r["mass_scale"], []).append(r)
+    sizes = {}
+    for m, rs in sorted(by_size.items()):
+        sizes[str(m)] = {
+            "impulse_ns": sum(r["untrained_impulse_ns"] for r in rs) / len(rs),
+            "phases": len(rs),
+            "untrained_share": sum(not r["untrained_fell"] for r in rs) / len(rs),
+            "trained_share": sum(r["pushes_to_learn"] is not None for r in rs) / len(rs)}
+    ok_u = [v["impulse_ns"] for v in sizes.values() if v["untrained_share"] >= share - 1e-12]
+    ok_t = [v["impulse_ns"] for v in sizes.values() if v["trained_share"] >= share - 1e-12]
     mu, mt = max(ok_u, default=0.0), max(ok_t, default=0.0)
-    learnt = [r["pushes_to_learn"] for r in rows if r["pushes_to_learn"]]
+    learnt = [r["pushes_to_learn"] for r in rows if r["pushes_to_learn"] is not None]
     rz = [r["return_to_zero_s"] for r in rows if r["return_to_zero_s"] is not None]
-    return {"rows": rows, "max_impulse_untrained_ns": mu, "max_impulse_trained_ns": mt,
+    return {"per_size": sizes, "phase_share": share,
+            "max_impulse_untrained_ns": mu, "max_impulse_trained_ns": mt,
             "impulse_ratio": mt / mu if mu > 0 else None,
             "pushes_to_learn": max(learnt) if learnt else None,
-            "return_to_zero_s": max(rz) if rz else None,
-            "sizes": list(sizes), "phases": list(phases), "seed": seed}
+            "return_to_zero_s": max(rz) if rz else None}
