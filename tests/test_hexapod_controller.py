@@ -45,35 +45,27 @@ STEP_CLOCKS = SAMPLE_CLOCKS + iteration_cycles() + 450
 
 
 class Bench(wiring.Component):
-    """Test adapter: the core's ``obs`` and ``cmd`` as ``i`` and ``o``."""
+    """Test adapter: one of the core's stream pairs as ``i`` and ``o`` (by default ``obs``
+    and ``cmd``; :func:`table_bench`: ``table_cmd`` and ``table_row``)."""
 
-    def __init__(self, config: HexapodControllerConfig):
+    def __init__(self, config: HexapodControllerConfig, ports=("obs", "cmd"), layouts=None):
         self._core = HexapodController(config)
-        super().__init__({"i": In(stream.Signature(OBS_LAYOUT)),
-                          "o": Out(stream.Signature(cmd_layout(config)))})
+        self._ports = ports
+        i_layout, o_layout = layouts or (OBS_LAYOUT, cmd_layout(config))
+        super().__init__({"i": In(stream.Signature(i_layout)),
+                          "o": Out(stream.Signature(o_layout))})
 
     def elaborate(self, platform):
         m = Module()
         m.submodules.core = core = self._core
-        wiring.connect(m, wiring.flipped(self.i), core.obs)
-        wiring.connect(m, core.cmd, wiring.flipped(self.o))
+        wiring.connect(m, wiring.flipped(self.i), getattr(core, self._ports[0]))
+        wiring.connect(m, getattr(core, self._ports[1]), wiring.flipped(self.o))
         return m
 
 
-class TableBench(wiring.Component):
-    """Test adapter: the core's ``table_cmd`` and ``table_row`` as ``i`` and ``o``."""
-
-    def __init__(self, config: HexapodControllerConfig):
-        self._core = HexapodController(config)
-        super().__init__({"i": In(stream.Signature(TABLE_CMD_LAYOUT)),
-                          "o": Out(stream.Signature(TABLE_ROW_LAYOUT))})
-
-    def elaborate(self, platform):
-        m = Module()
-        m.submodules.core = core = self._core
-        wiring.connect(m, wiring.flipped(self.i), core.table_cmd)
-        wiring.connect(m, core.table_row, wiring.flipped(self.o))
-        return m
+def table_bench(config: HexapodControllerConfig) -> Bench:
+    """The core's ``table_cmd`` and ``table_row`` as ``i`` and ``o``."""
+    return Bench(config, ("table_cmd", "table_row"), (TABLE_CMD_LAYOUT, TABLE_ROW_LAYOUT))
 
 
 def obs_words(event, s=0, r=(0,) * 6, y=0, theta=0) -> dict:
@@ -224,7 +216,7 @@ def test_table_rows_written_and_read_back_with_stalls_equal_the_model():
         outs.append({"q": as_index_dicts(list(t.q)), "error": int(t.error)})
     assert sum(o["error"] for o in outs) > 10
     assert sum(1 for i, o in zip(ins, outs) if not i["write"] and any(o["q"].values())) > 5
-    run_amaranth(StreamCase("hexctl_table", lambda: TableBench(SHORT), ins, outs), seed=4,
+    run_amaranth(StreamCase("hexctl_table", lambda: table_bench(SHORT), ins, outs), seed=4,
                  in_stall=0.3, out_stall=0.3, idle_limit=IDLE)
 
 

@@ -140,6 +140,15 @@ def configure(parser) -> None:
                        help=f"foot clearance F_C (m, default {DEFAULT_GAIT.clearance})")
 
 
+def _run_arguments(p, experiment: int, note: str) -> None:
+    """The options naming one run: its algorithm, parameter set and seed."""
+    p.add_argument("--algorithm", choices=ALGORITHMS, default="watkins",
+                   help="watkins or sarsa-lambda (default watkins)")
+    p.add_argument("--experiment", type=int, default=experiment,
+                   help=f"parameter set of Tables 12-13, 1..5 (default {experiment}{note})")
+    p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+
+
 def _configure_hil(sub) -> None:
     h = sub.add_parser("hil", help="the navigation with the controller core in the loop",
                        description="Learn to walk on the host (bit-true agents), load the "
@@ -163,11 +172,7 @@ def _configure_hil(sub) -> None:
     h.add_argument("--pretrain", type=int, default=200,
                    help="iterations of learning to walk on the host first, 0..100000 "
                         "(default 200)")
-    h.add_argument("--algorithm", choices=ALGORITHMS, default="watkins",
-                   help="watkins or sarsa-lambda (default watkins)")
-    h.add_argument("--experiment", type=int, default=1,
-                   help="parameter set of Tables 12-13, 1..5 (default 1)")
-    h.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    _run_arguments(h, experiment=1, note="")
     h.add_argument("--quiet", action="store_true", help="no progress bars (default off)")
 
 
@@ -181,11 +186,7 @@ def _configure_film(sub):
     f.add_argument("--out", required=True, metavar="DIR", help="folder for the film (required)")
     f.add_argument("--poses", nargs="+", type=int, default=[2],
                    help="Table 9's poses, 1..8, filmed in turn (default 2)")
-    f.add_argument("--algorithm", choices=ALGORITHMS, default="watkins",
-                   help="watkins or sarsa-lambda (default watkins)")
-    f.add_argument("--experiment", type=int, default=4,
-                   help="parameter set of Tables 12-13, 1..5 (default 4, the best of both)")
-    f.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    _run_arguments(f, experiment=4, note=", the best of both")
     f.add_argument("--pretrain", type=int, default=2000,
                    help="iterations of learning to walk first, 0..100000 (default 2000)")
     f.add_argument("--fps", type=int, default=25, help="frames a second, 1..100 (default 25)")
