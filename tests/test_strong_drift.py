@@ -79,11 +79,17 @@ def test_rerun_walk_gives_the_recorded_figures(record):
 PAPER_STATE = ROOT / "docs" / "results" / "strong_drift" / "paper_state"
 
 
-def test_paper_state_summary_is_its_runs():
+HEADING_STATE = ROOT / "docs" / "results" / "strong_drift" / "heading"
+
+
+@pytest.mark.parametrize("folder,state,key", [
+    (PAPER_STATE, "cell", "strong_drift_share_meeting_goals_paper_state"),
+    (HEADING_STATE, "cell-heading", "strong_drift_share_meeting_goals")])
+def test_state_summary_is_its_runs(folder, state, key):
     """The committed summary is what its run folders say: each robot ran the documented
-    protocol (docs/results.md) to its end, and the share meeting the goals is recomputed
-    from each run's final stage."""
-    summary = json.loads((PAPER_STATE / "summary.json").read_text())
+    protocol (docs/results.md) with the summary's state to its end, and the share meeting
+    the goals is recomputed from each run's final stage."""
+    summary = json.loads((folder / "summary.json").read_text())
     spec = importlib.util.spec_from_file_location(
         "strong_drift_summary", ROOT / "scripts" / "strong_drift_summary.py")
     summ = importlib.util.module_from_spec(spec)
@@ -93,17 +99,18 @@ def test_paper_state_summary_is_its_runs():
     met = 0
     for row in summary["robots"]:
         assert row["robot"] in family
-        settings = json.loads((PAPER_STATE / row["robot"] / "settings.json").read_text())
+        settings = json.loads((folder / row["robot"] / "settings.json").read_text())
         assert settings["robot"] == f"strong_drift/{row['robot']}"
+        assert settings.get("state", "cell") == state
         assert (settings["algorithm"], settings["lam"], settings["gamma"], settings["alpha"],
                 settings["target_band_cm"], settings["seed"]) == (
             "watkins", 0.8, 0.95, 0.3, [51.0, 68.0], 1)
-        final = next(s for s in json.loads((PAPER_STATE / row["robot"] / "stages.json")
+        final = next(s for s in json.loads((folder / row["robot"] / "stages.json")
                                            .read_text()) if s["stage"] == "final")
         assert final["count"] == 100 and row["episodes"] == 300
         assert row["meets_goals"] == summ.meets_goals(final)
         met += row["meets_goals"]
-    assert summary["strong_drift_share_meeting_goals_paper_state"] == met / len(summary["robots"])
+    assert summary[key] == met / len(summary["robots"])
 
 
 def test_constant_phi_record_reruns_and_judges_by_its_rule():
