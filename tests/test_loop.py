@@ -111,7 +111,8 @@ def test_heading_run_decides_in_a_state_beyond_the_paper_field(heading_run):
     assert heading_run["q"].shape == (180, 9)
 
 
-@pytest.mark.parametrize("backend", ["amaranth", "verilator"])
+@pytest.mark.parametrize("backend", [pytest.param("amaranth", marks=pytest.mark.slow),
+                                     "verilator"])
 def test_heading_state_core_equals_fixed(heading_run, backend):
     assert_same_run(heading_run, walk_on(backend, walk_job(heading=True)),
                     f"{backend}, 180 states")
