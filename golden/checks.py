@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-__all__ = ["check_range"]
+__all__ = ["check_range", "check_int"]
 
 
 def check_range(name: str, value, lo: float, hi: float, *, lo_open=False, hi_open=False,
@@ -23,3 +23,11 @@ def check_range(name: str, value, lo: float, hi: float, *, lo_open=False, hi_ope
         rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
         raise ValueError(f"{name} must be in {rng}{' ' + unit if unit else ''}, got {value!r}")
     return v
+
+
+def check_int(name: str, value, lo: int, hi: int) -> int:
+    """Validate one integer (not a bool); the error names the parameter and its range."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
+            or not lo <= value <= hi:
+        raise ValueError(f"{name} must be an integer in {lo}..{hi}, got {value!r}")
+    return int(value)

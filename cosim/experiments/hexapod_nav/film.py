@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitcore.files import atomic_output, atomic_write_json, atomic_write_text
+from gaitcore.golden.checks import check_int, check_range
 from gaitcore.golden.hexapod.geometry import LEG_JOINT_KINDS, LEGS
 from gaitcore.golden.hexapod.navigation import START_POSES, check_pose
 from gaitcore.plots import pyplot, save_png
@@ -50,13 +51,6 @@ class _FilmedPlant(SteeredLegPlant):
         return fell
 
 
-def _check(name, v, lo, hi, kind=int):
-    if isinstance(v, bool) or not isinstance(v, (int, float) if kind is float else int) \
-            or not lo <= v <= hi:
-        raise ValueError(f"{name} must be {'a number' if kind is float else 'an integer'} "
-                         f"in [{lo}, {hi}], got {v!r}")
-
-
 def film_navigation(out, *, algorithm: str = "watkins", experiment: int = 4, seed: int = 0,
                     poses=(2,), pretrain: int = 2000, fps: int = 25, size=(240, 320),
                     window_s: float = 3.0, settings: NavSettings | None = None,
@@ -68,16 +62,16 @@ def film_navigation(out, *, algorithm: str = "watkins", experiment: int = 4, see
 
     if algorithm not in ALGORITHMS:
         raise ValueError(f"algorithm must be one of {tuple(ALGORITHMS)}, got {algorithm!r}")
-    _check("experiment", experiment, 1, 5)
-    _check("seed", seed, 0, 2**31 - 1)
-    _check("fps", fps, 1, 100)
-    _check("window_s", window_s, 0.1, 600.0, float)
+    check_int("experiment", experiment, 1, 5)
+    check_int("seed", seed, 0, 2**31 - 1)
+    check_int("fps", fps, 1, 100)
+    check_range("window_s", window_s, 0.1, 600.0)
     poses = [check_pose(p) for p in poses]
     if not poses:
         raise ValueError(f"poses must name at least one of {sorted(START_POSES)}")
     height, width = size
-    _check("height", height, 16, 1080)
-    _check("width", width, 16, 1920)
+    check_int("height", height, 16, 1080)
+    check_int("width", width, 16, 1920)
     base = NavSettings() if settings is None else settings
     learn = replace(base, pretrain_iterations=pretrain, plant="kinematic")
     agents, _, pretrain_reward = prepare_agents(algorithm, experiment, seed, learn)

@@ -15,6 +15,7 @@ from tqdm import tqdm
 
 from gaitcore.cosim.experiments.runfolder import write_csv
 from gaitcore.files import atomic_write_json, ensure_out_dir
+from gaitcore.golden.checks import check_int
 from gaitcore.plots import pyplot, save_png
 from gaitcore.sim.humanoid.drift import straight_walk
 from gaitcore.sim.humanoid.instances import load_instance
@@ -22,12 +23,6 @@ from gaitcore.sim.humanoid.walker import WALK_GAIT, robot_alone
 from gaitcore.sim.platform.field import DEFAULT_FIELD as F
 
 __all__ = ["drift"]
-
-
-def _check_int(name: str, v, lo: int, hi: int) -> int:
-    if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
-        raise ValueError(f"{name} must be an integer in {lo}..{hi}, got {v!r}")
-    return v
 
 
 def _finite_or_none(v: float) -> float | None:
@@ -38,8 +33,8 @@ def _finite_or_none(v: float) -> float | None:
 def drift(out, robots=None, runs: int = 20, max_strides: int = 40) -> dict:
     """Seeded untrained walks of each robot into the folder ``out``; return the summary per
     robot (also in ``walk.json``, with every run; ``walk.csv``; ``drift.png``)."""
-    runs = _check_int("--runs", runs, 1, 200)
-    max_strides = _check_int("--max-strides", max_strides, 1, 200)
+    runs = check_int("--runs", runs, 1, 200)
+    max_strides = check_int("--max-strides", max_strides, 1, 200)
     out = ensure_out_dir(out)
     robots = robots or ["default", "perfect"]
     instances = [load_instance(r) for r in robots]
