@@ -59,7 +59,7 @@ from .learner import Learner, Reg
 from .oscillator import Oscillator
 
 __all__ = ["Controller", "OBS_LAYOUT", "obs_layout", "cmd_layout", "default_core",
-           "ERROR_BITS"]
+           "heading_core", "HEADING_STATES", "ERROR_BITS"]
 
 
 def obs_layout(config: LearnerConfig) -> data.StructLayout:
@@ -218,7 +218,7 @@ class Controller(wiring.Component):
         n, top = self._lc.n_states, (1 << obs_state_bits(self._lc)) - 1
         return docs | {
             "obs.payload.state": {"format": None, "unit": "state",
-                                  "meaning": (f"cell of the robot, 12 * dy + dx (0..59)"
+                                  "meaning": ("cell of the robot, 12 * dy + dx (0..59)"
                                               if n == 60 else
                                               f"cell 12 * dy + dx (0..59) + 60 * heading "
                                               f"bin (0..{n - 1})")
@@ -476,3 +476,15 @@ def default_core() -> Controller:
     100 Hz tick).  Simulation in the loop uses ``ik_arch="pipelined"`` for speed; the two
     are bit-identical (tests/test_ik_hdl.py)."""
     return Controller(ik_arch="iterative")
+
+
+#: States of the heading-state controller's table: paper 000's 60 cells times the three
+#: heading bins of ``gaitcore train --state cell-heading``'s default edges (-8, +8 degrees,
+#: ``sim/platform/heading.py``); tests/test_heading_state.py holds the two equal.
+HEADING_STATES = 180
+
+
+def heading_core() -> Controller:
+    """The deployable controller with issue 19's extended state (the cell and the camera's
+    heading bin, 180 states), as :func:`default_core` otherwise."""
+    return Controller(ik_arch="iterative", learner_config=LearnerConfig(n_states=HEADING_STATES))

@@ -15,6 +15,7 @@ __all__ = ["CORES", "module_name", "load_core", "check_names"]
 
 CORES: dict[str, str] = {
     "controller": "gaitcore.hdl.controller:default_core",
+    "controller_heading": "gaitcore.hdl.controller:heading_core",
     "cordic": "gaitcore.hdl.cordic:default_core",
     "cordic_iterative": "gaitcore.hdl.cordic:iterative_core",
     "isqrt": "gaitcore.hdl.isqrt:default_core",

@@ -1,10 +1,8 @@
 """Shared test setup: find the simulators the way scripts/env.sh does, and report them."""
 
-import os
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 

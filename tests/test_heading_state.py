@@ -22,7 +22,7 @@ from gaitcore.cosim.experiments.straight_walk.report import bin_labels, plot_qta
 from gaitcore.cosim.experiments.straight_walk.settings import (PRESETS, check_settings,
                                                                controller_config,
                                                                heading_camera, n_states_of,
-                                                               read_qtable)
+                                                               read_qtable, write_qtable)
 from gaitcore.cosim.experiments.straight_walk.sweep import check, point_job
 from gaitcore.golden.learner import LearnerConfig
 from gaitcore.sim.platform.heading import HeadingCamera
@@ -151,3 +151,37 @@ def test_both_states_rerun_the_committed_s13_episodes(tmp_path, state, committed
                  "--no-progress", *state]) == 0
     assert_same_episodes(episode_rows(out / "episodes.csv"),
                          episode_rows(TRIAL / committed)[:2])
+
+
+def test_walk_takes_the_tables_own_state_and_refuses_a_mismatch(tmp_path, capsys):
+    """``gaitcore walk`` on a heading table: the state settings come from the run folder's
+    settings.json, the controller indexes the 240 rows by cell + 60 * bin (each row's one
+    nonzero entry makes the greedy action the row's own mark), and a table whose rows do
+    not match the state given is refused, naming the state."""
+    run = tmp_path / "run"
+    run.mkdir()
+    q = np.zeros((240, 9), dtype=np.int64)
+    q[np.arange(240), np.arange(240) % 9] = 1 << 16
+    write_qtable(run, q)
+    (run / "settings.json").write_text(json.dumps(
+        {"state": "cell-heading", "heading_edges_deg": [-5, 0, 5], "heading_noise_deg": 1.0}))
+    out = tmp_path / "walk"
+    assert main(["walk", "--backend", "fixed", "--qtable", str(run / "qtable.csv"),
+                 "--out", str(out), "--max-seconds", "3"]) == 0
+    summary = json.loads((out / "walk.json").read_text())
+    assert (summary["state"], summary["heading_edges_deg"], summary["heading_noise_deg"]) == (
+        "cell-heading", [-5.0, 0.0, 5.0], 1.0)
+    decisions = summary["actions"][0]
+    assert len(decisions) >= 2 and any(s >= 60 for _, s, _, _ in decisions)
+    assert all(a == s % 9 for _, s, a, _ in decisions)
+    # Against the state given on the command line, both ways.
+    assert main(["walk", "--backend", "fixed", "--qtable", str(run / "qtable.csv"),
+                 "--out", str(tmp_path / "w2"), "--state", "cell"]) == 2
+    assert "must hold 60 rows" in capsys.readouterr().err
+    assert main(["walk", "--backend", "fixed", "--qtable", str(run / "qtable.csv"),
+                 "--out", str(tmp_path / "w3"), "--heading-edges", "-8", "8"]) == 2
+    err = capsys.readouterr().err
+    assert "must hold 180 rows" in err and "--state cell-heading with 3 heading bins" in err
+    assert main(["walk", "--backend", "fixed", "--qtable", str(run / "qtable.csv"),
+                 "--out", str(tmp_path / "w4"), "--heading-noise", "99"]) == 2
+    assert "--heading-noise must be in [0, 30]" in capsys.readouterr().err

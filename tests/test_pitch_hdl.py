@@ -5,7 +5,6 @@ swaying trunk's IMU words and on uniformly random raw words (every field's full 
 import random
 
 import numpy as np
-import pytest
 
 from gaitcore.cosim.verify.harness import StreamCase, run_backends
 from gaitcore.cosim.verify.payload import PayloadCodec

@@ -9,7 +9,7 @@ import pytest
 from gaitcore.cosim.experiments.push_recovery import loop as L
 from gaitcore.cosim.experiments.push_recovery import oracle as O
 from gaitcore.golden.controller import float_leg_goals
-from gaitcore.golden.gait import Coord, FloatGait, GaitParams, drive, hermite_replan
+from gaitcore.golden.gait import FloatGait, GaitParams, drive, hermite_replan
 
 GAIT = L.IN_PLACE_GAIT
 

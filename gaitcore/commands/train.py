@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import textwrap
-from pathlib import Path
 
 from gaitcore.cosim.experiments.straight_walk.config import OPTIONS, read_config, resolve
 from gaitcore.cosim.experiments.straight_walk.settings import (
@@ -17,7 +16,7 @@ from gaitcore.cosim.experiments.straight_walk.settings import (
 from gaitcore.cosim.experiments.straight_walk.train import train
 from gaitcore.cosim.loop.ports import BACKENDS
 
-__all__ = ["configure", "run", "flags_of"]
+__all__ = ["configure", "run", "flags_of", "Degrees"]
 
 #: The option of each settings key.
 OPTIONS_BY_KEY = {o.key: o.name for o in OPTIONS.values() if o.key}
@@ -146,7 +145,7 @@ def configure(parser):
                              "heading the platform's overhead camera reads (60 states per "
                              "bin: cell + 60 * bin; docs/learner.md) "
                              f"({_default('state')})")
-    parser.add_argument("--heading-edges", nargs="+", action=_Degrees, metavar="DEG",
+    parser.add_argument("--heading-edges", nargs="+", action=Degrees, metavar="DEG",
                         help="with --state cell-heading: the heading bins' edges in "
                              "degrees, strictly increasing, in (-180, 180), as -8 8 or "
                              "=-8,8 (a first edge below 0 needs one of these two forms) "
@@ -159,7 +158,7 @@ def configure(parser):
                         help="no progress bar (default: a bar)")
 
 
-class _Degrees(argparse.Action):
+class Degrees(argparse.Action):
     """Numbers given apart or comma-separated (``-8 8``, ``=-8,8``) as one list of floats."""
 
     def __call__(self, parser, namespace, values, option_string=None):

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from gaitcore.commands.train import Degrees
+from gaitcore.cosim.experiments.straight_walk.settings import STATES
 from gaitcore.cosim.experiments.straight_walk.walk import walk
 from gaitcore.cosim.loop.ports import BACKENDS
 
@@ -38,12 +40,24 @@ def configure(parser) -> None:
                         help="target region LO <= y < HI in cm past the target line (default "
                              "34 85, the field's three cells; the shipped policy was learnt "
                              "on 51 68, gaitcore train's default)")
+    parser.add_argument("--state", choices=STATES,
+                        help="the table's state, as gaitcore train's (default: the one it was "
+                             "learnt with, from settings.json in its run folder or the .json "
+                             "beside a shipped policy; else cell)")
+    parser.add_argument("--heading-edges", nargs="+", action=Degrees, metavar="DEG",
+                        help="with --state cell-heading: the heading bins' edges in degrees "
+                             "(default: the table's own, else -8 8)")
+    parser.add_argument("--heading-noise", type=float, metavar="DEG",
+                        help="with --state cell-heading: the camera heading's noise, degrees "
+                             "(default: the table's own, else 2)")
 
 
 def run(args) -> int:
     res = walk(args.backend, args.qtable, Path(args.out), robot=args.robot,
                episodes=args.episodes, seed=args.seed, epsilon=args.epsilon,
-               max_seconds=args.max_seconds, video=args.video, target_band=args.target_band)
+               max_seconds=args.max_seconds, video=args.video, target_band=args.target_band,
+               state=args.state, heading_edges=args.heading_edges,
+               heading_noise=args.heading_noise)
     for r in res["rows"]:
         print(f"episode {r['episode']}: {r['outcome']} after {r['duration_s']:.1f} s, "
               f"walked {r['walking_distance_m'] * 100:.1f} cm, lateral offset "
