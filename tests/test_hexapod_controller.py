@@ -10,8 +10,6 @@ and ``o``)."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 from amaranth.hdl import Fragment, Module
@@ -25,7 +23,7 @@ from gaitcore.golden.hexapod.controller import (EVENT_BAD, EVENT_FELL, EVENT_NOR
                                                 HexapodControllerConfig)
 from gaitcore.golden.hexapod.learning import ALL_GROUND
 from gaitcore.golden.hexapod.navigation_bittrue import (ANGLE, NAV_STEP, NAV_Y,
-                                                        foot_strokes_bittrue)
+                                                        foot_strokes_bittrue, pose_codes)
 from gaitcore.golden.hexapod.steering_bittrue import SteeredGaitConfig
 from gaitcore.golden.learner import REWARD_FMT
 from gaitcore.golden.learner import Q_FMT
@@ -106,11 +104,6 @@ def random_ticks(config, n, seed):
     return ins, [cmd_words(feed(model, o)) for o in ins]
 
 
-def pose_words(y: float, theta: float) -> tuple[int, int]:
-    th = math.remainder(theta, 2 * math.pi) / math.pi * (1 << (ANGLE.width - 1))
-    return int(NAV_Y.to_int(y)), int(ANGLE.wrap(np.int64(round(th))))
-
-
 def walk_ticks(config, iterations, seed, y0=0.3, theta0=0.5):
     """A walk on the kinematic body: each iteration's actions are the model's, the plant
     gives the rewards, the state, a fall and the pose the next step reads; a fall is
@@ -127,7 +120,7 @@ def walk_ticks(config, iterations, seed, y0=0.3, theta0=0.5):
         outs.append(cmd_words(t))
         return t
 
-    t = tick(obs_words(EVENT_START, ALL_GROUND, (0,) * 6, *pose_words(y0, theta0)))
+    t = tick(obs_words(EVENT_START, ALL_GROUND, (0,) * 6, *pose_codes(y0, theta0)))
     for _ in range(iterations):
         acts = [(t.actions >> j) & 1 for j in range(6)]
         strokes = foot_strokes_bittrue(t.forward, t.lateral, t.turn, config.consts)
@@ -137,7 +130,7 @@ def walk_ticks(config, iterations, seed, y0=0.3, theta0=0.5):
         falls += it.fell
         r = [int(REWARD_FMT.to_int(v)) for v in it.rewards]
         t = tick(obs_words(EVENT_FELL if it.fell else EVENT_NORMAL, it.state, r,
-                           *pose_words(*plant.xy_yaw()[1:])))
+                           *pose_codes(*plant.xy_yaw()[1:])))
     return ins, outs, falls
 
 
