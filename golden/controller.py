@@ -12,7 +12,8 @@ core (:mod:`gaitcore.hdl.controller`) performs:
 3. If this tick starts a new gait cycle (the previous sample was the last of a stride), the
    learner decides: Q-learning first updates the previous decision with ``r = 0`` and
    ``s' = s``, then chooses ``a`` epsilon-greedily in ``s``; SARSA, Watkins Q(lambda) and
-   SARSA(lambda) choose first, since their update needs ``a'``.  ``phi = ACTION_PHI[a]`` goes to the
+   SARSA(lambda) choose first, since their update needs ``a'``.  ``phi = actions[a]``
+   (``ControllerConfig.actions``, paper 000's ``ACTION_PHI`` by default) goes to the
    oscillator, which latches it at this very tick.
 4. The oscillator steps; its waist and ankle samples become the leg-frame targets of the
    IK; the IK gives six goal positions per leg.
@@ -56,7 +57,7 @@ from .learner import (ERR_ACTION, ERR_CONFIG, ERR_STATE, PARAM_FMT, PARAM_ONE, A
                       TraceMode)
 from .lfsr import check_seed
 from .learner_bittrue import LearnerBitTrue
-from .shared.actions import ACTION_PHI
+from .shared.actions import ACTION_PHI, check_actions
 from .shared.geometry import DEFAULT_LEG
 from .shared.servo import angle_to_goal
 
@@ -172,6 +173,10 @@ class ControllerConfig:
         IK core configuration.
     lfsr_seed : int
         Seed of the learner's LFSR (epsilon-greedy draws).
+    actions : tuple of int
+        phi (degrees) of each action index (default paper 000's :data:`ACTION_PHI`):
+        :func:`~gaitcore.golden.shared.actions.check_actions`, one per
+        ``learner_config.n_actions``, each within ``gait.phi_max``.
     """
 
     gait: GaitParams = field(default_factory=GaitParams)
@@ -179,14 +184,21 @@ class ControllerConfig:
     learner_config: LearnerConfig = LearnerConfig()
     ik: IKConfig = DEFAULT_IK
     lfsr_seed: int = 0x1234_5678
+    actions: tuple = ACTION_PHI
 
     def __post_init__(self):
         if not isinstance(self.gait, GaitParams):
             raise ValueError(f"ControllerConfig.gait must be a GaitParams, got {self.gait!r}")
-        if self.learner_config.n_actions != len(ACTION_PHI):
+        object.__setattr__(self, "actions", check_actions(self.actions,
+                                                          "ControllerConfig.actions"))
+        if self.learner_config.n_actions != len(self.actions):
             raise ValueError(f"ControllerConfig.learner_config.n_actions must be "
-                             f"{len(ACTION_PHI)} (one per turning direction), got "
+                             f"{len(self.actions)} (one per action's turning direction), got "
                              f"{self.learner_config.n_actions}")
+        wide = [p for p in self.actions if abs(p) > self.gait.phi_max]
+        if wide:
+            raise ValueError(f"ControllerConfig.actions {wide} exceed the gait's phi_max "
+                             f"({self.gait.phi_max} deg)")
         if self.learner_config.tick_hz != self.gait.tick_rate:
             raise ValueError(f"the learner's timer rate ({self.learner_config.tick_hz} Hz) "
                              f"must equal the gait's control tick ({self.gait.tick_rate} Hz)")
@@ -385,7 +397,7 @@ class _ControllerBase:
         if not act_first:
             a, explored = self.learner.act(state)
         self._prev = (state, a)
-        self._set_phi(ACTION_PHI[a])
+        self._set_phi(self.config.actions[a])
         return a, explored
 
     def clear(self) -> None:

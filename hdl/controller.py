@@ -11,7 +11,7 @@ bit-true models and this core must equal bit for bit):
 3. at a stride boundary the learner decides (Q-learning: experience, then action request;
    the other algorithms need the next action in their update: action request, then
    experience), and
-   ``phi = ACTION_PHI[a]`` goes to the oscillator, which latches it at this tick;
+   ``phi = actions[a]`` goes to the oscillator, which latches it at this tick;
 4. the oscillator makes the tick's sample; the glue turns waist and ankle into each leg's
    hip-relative target (the IK's length and angle formats); the IK solves left then right;
 5. ``cmd`` carries the twelve goal positions and what was decided.
@@ -49,7 +49,7 @@ from gaitcore.golden.controller import OBS_EVENT_BITS, ControllerError, obs_stat
 from gaitcore.golden.gait_bittrue import PHI, POS, TICK_BITS
 from gaitcore.golden.ik_bittrue import DEFAULT_IK, GOAL, IKConfig
 from gaitcore.golden.learner import Algorithm, Kind, LearnerConfig
-from gaitcore.golden.shared.actions import ACTION_PHI
+from gaitcore.golden.shared.actions import ACTION_PHI, check_actions
 from gaitcore.golden.shared.geometry import JOINTS
 
 from .fixed import shape
@@ -117,8 +117,12 @@ class Controller(wiring.Component):
     learner_config : LearnerConfig
         Q-table size (60 x 9 by default; any ``n_states`` of :class:`LearnerConfig`, the
         ``obs`` state field then :func:`~gaitcore.golden.controller.obs_state_bits` wide)
-        and timer rate.
+        and timer rate; ``n_actions`` must be ``len(actions)``.
     ik_config : IKConfig
+    actions : tuple of int
+        phi (degrees) of each action index, a ROM the learner's action reads (paper 000's
+        ``ACTION_PHI`` by default; any table of
+        :func:`~gaitcore.golden.shared.actions.check_actions`, as ``ControllerConfig.actions``).
 
     Members
     -------
@@ -151,10 +155,11 @@ class Controller(wiring.Component):
 
     def __init__(self, ik_arch: str = "pipelined",
                  learner_config: LearnerConfig = LearnerConfig(),
-                 ik_config: IKConfig = DEFAULT_IK):
-        if learner_config.n_actions != len(ACTION_PHI):
-            raise ValueError(f"learner_config.n_actions must be {len(ACTION_PHI)}, got "
-                             f"{learner_config.n_actions}")
+                 ik_config: IKConfig = DEFAULT_IK, actions=ACTION_PHI):
+        self._actions = check_actions(actions, "actions")
+        if learner_config.n_actions != len(self._actions):
+            raise ValueError(f"learner_config.n_actions must be {len(self._actions)} (one per "
+                             f"action), got {learner_config.n_actions}")
         self._lc = learner_config
         self._ik_cfg = ik_config
         self.osc = Oscillator()
@@ -237,7 +242,7 @@ class Controller(wiring.Component):
             "cmd.payload.state": {"format": None, "unit": "state",
                                   "meaning": "state of the decision"},
             "cmd.payload.action": {"format": None, "unit": "action",
-                                   "meaning": f"action index; phi = {ACTION_PHI} deg"},
+                                   "meaning": f"action index; phi = {self._actions} deg"},
             "cmd.payload.explored": {"format": None, "unit": "",
                                      "meaning": "the action was an epsilon (random) one"},
             "cmd.payload.unreachable": {"format": None, "unit": "",
@@ -348,7 +353,7 @@ class Controller(wiring.Component):
         order); every other tick goes straight to TICK.  An ``obs`` out of range raises
         ``bad_obs`` and goes straight to RESPOND with the held goals."""
         learner = self.learner
-        phi_rom = Array(Const(PHI.to_int(float(p)), shape(PHI)) for p in ACTION_PHI)
+        phi_rom = Array(Const(PHI.to_int(float(p)), shape(PHI)) for p in self._actions)
         obs_ok = Signal(name="obs_ok")
         m.d.comb += obs_ok.eq((self.obs.payload.state < self._lc.n_states)
                               & (self.obs.payload.event <= Kind.DANGER))

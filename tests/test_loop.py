@@ -33,13 +33,18 @@ from gaitcore.sim.humanoid.walker import WALK_GAIT
 TICKS = 100
 
 
-def walk_job(seed=3, epsilon=0.5, ticks=TICKS, heading=False):
+def walk_job(seed=3, epsilon=0.5, ticks=TICKS, heading=False, actions=None):
     """The walk job; ``heading``: the extended state (issue 19), cell + 60 * heading bin,
-    three bins, a 180-state table."""
+    three bins, a 180-state table; ``actions``: another action table (issue 19's wider
+    sets), the random table's start-cell row then made to prefer the last action."""
     rng = np.random.default_rng(seed)
-    q = Q_FMT.to_int(rng.uniform(-0.5, 0.5, (180 if heading else 60, 9)))
+    n_a = 9 if actions is None else len(actions)
+    q = Q_FMT.to_int(rng.uniform(-0.5, 0.5, (180 if heading else 60, n_a)))
     state = ({"state": "cell-heading", "heading_edges_deg": [-8.0, 8.0],
               "heading_noise_deg": 2.0} if heading else {})
+    if actions is not None:
+        state["actions_deg"] = list(actions)
+        q[24, -1] = Q_FMT.to_int(1.0)
     return {"kind": "walk",
             "settings": {"robot": "default", "seed": seed, "alpha": 0.3, "gamma": 0.9,
                          "lam": 0.0, "epsilon": epsilon, "algorithm": "q", **state},
@@ -124,6 +129,43 @@ def test_heading_state_icarus_equals_fixed():
     ref, got = walk_on("fixed", job), walk_on("icarus", job)
     assert_same_run(ref, got, "icarus, 180 states", ticks=50)
     assert ref["actions"][0][0][1] == 84
+
+
+# A wider action set (issue 19): eleven actions, phi up to +-12 degrees, a ROM of the core.
+WIDE = (-12, -7, -4, -2, -1, 0, 1, 2, 4, 7, 12)
+
+
+@pytest.fixture(scope="module")
+def wide_run():
+    return walk_on("fixed", walk_job(epsilon=0.0, actions=WIDE))
+
+
+def test_wide_actions_turn_further_than_the_paper_set(wide_run):
+    """Greedy in the start cell the last action is taken: index 10, phi +12 (beyond the
+    paper's +7 and its gait's former phi_max 10); its stride yaws the hips further than
+    the paper table's last action (+7) does from the same start: by about 12 / 7."""
+    acts = wide_run["actions"][0]
+    assert len(acts) == 1 and (acts[0][1], acts[0][2]) == (24, 10)
+    assert wide_run["q"].shape == (60, 11)
+    paper = walk_job(epsilon=0.0)
+    paper["qtable"] = np.array(paper["qtable"])
+    paper["qtable"][24, -1] = Q_FMT.to_int(1.0)
+    paper["qtable"] = paper["qtable"].tolist()
+    ref = walk_on("fixed", paper)
+    assert (ref["actions"][0][0][1], ref["actions"][0][0][2]) == (24, 8)
+    after = slice(acts[0][0] + 1, None)
+    yaw = [0, 6]     # left and right hip yaw goals
+    wide = np.ptp(wide_run["goals"][0][after][:, yaw], axis=0)
+    seven = np.ptp(ref["goals"][0][after][:, yaw], axis=0)
+    assert np.all(np.abs(wide / seven - 12 / 7) < 0.15), (wide, seven)
+
+
+@pytest.mark.parametrize("backend", [pytest.param("amaranth", marks=pytest.mark.slow),
+                                     pytest.param("icarus", marks=pytest.mark.slow),
+                                     "verilator"])
+def test_wide_actions_core_equals_fixed(wide_run, backend):
+    assert_same_run(wide_run, walk_on(backend, walk_job(epsilon=0.0, actions=WIDE)),
+                    f"{backend}, 11 actions")
 
 
 def test_a_bad_harness_is_an_error():

@@ -18,10 +18,12 @@ provides
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 
 from gaitcore.cosim.loop.hardware import HardwarePort
 from gaitcore.golden.learner import LearnerConfig
+from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.hdl.controller import Controller
 
 __all__ = ["job_module", "core_name", "build_name", "job_core", "job_port"]
@@ -42,15 +44,29 @@ def _learner_config(module, job: dict) -> LearnerConfig:
     return LearnerConfig()
 
 
+def _actions(module, job: dict) -> tuple:
+    if module is not None and hasattr(module, "controller_config"):
+        return module.controller_config(job).actions
+    return ACTION_PHI
+
+
 def build_name(module, job: dict) -> str:
     """The build folders' name of the core ``job`` runs: :func:`core_name`, and for the
     straight walk's controller with a table other than the paper's 60 states a suffix
-    (``controller_s180``), so that the two builds do not replace each other."""
+    (``controller_s180``), and with actions other than paper 000's their count and a digest
+    of their phi (``controller_a11_3f2c9e01``), so that the builds do not replace each
+    other."""
     name = core_name(module)
     if module is not None and hasattr(module, "core"):
         return name
     n = _learner_config(module, job).n_states
-    return name if n == LearnerConfig().n_states else f"{name}_s{n}"
+    if n != LearnerConfig().n_states:
+        name += f"_s{n}"
+    actions = _actions(module, job)
+    if actions != ACTION_PHI:
+        digest = hashlib.sha256(repr(tuple(actions)).encode()).hexdigest()[:8]
+        name += f"_a{len(actions)}_{digest}"
+    return name
 
 
 def job_core(module, job: dict):
@@ -58,7 +74,8 @@ def job_core(module, job: dict):
     if module is not None and hasattr(module, "core"):
         return module.core(job)
     return Controller(ik_arch=job.get("ik_arch", "pipelined"),
-                      learner_config=_learner_config(module, job))
+                      learner_config=_learner_config(module, job),
+                      actions=_actions(module, job))
 
 
 def job_port(module, bus, job: dict):

@@ -154,6 +154,11 @@ def configure(parser):
                         help="with --state cell-heading: the camera heading's noise, one "
                              f"standard deviation in degrees, {_range('heading_noise_deg')} "
                              f"({_default('heading_noise_deg')})")
+    parser.add_argument("--actions", nargs="+", action=Degrees, metavar="DEG",
+                        help="phi of each action, whole degrees of hip yaw per stride, 2..16 "
+                             "values strictly increasing in [-30, 30], as =-12,-7,...,12 "
+                             "(a first value below 0 needs the = form) "
+                             f"({_default('actions_deg')}: paper 000's Table 5)")
     parser.add_argument("--no-progress", action="store_true",
                         help="no progress bar (default: a bar)")
 

@@ -50,6 +50,9 @@ def configure(parser) -> None:
     parser.add_argument("--heading-noise", type=float, metavar="DEG",
                         help="with --state cell-heading: the camera heading's noise, degrees "
                              "(default: the table's own, else 2)")
+    parser.add_argument("--actions", nargs="+", action=Degrees, metavar="DEG",
+                        help="phi of each of the table's actions, degrees (default: the "
+                             "table's own, else paper 000's nine)")
 
 
 def run(args) -> int:
@@ -57,7 +60,7 @@ def run(args) -> int:
                episodes=args.episodes, seed=args.seed, epsilon=args.epsilon,
                max_seconds=args.max_seconds, video=args.video, target_band=args.target_band,
                state=args.state, heading_edges=args.heading_edges,
-               heading_noise=args.heading_noise)
+               heading_noise=args.heading_noise, actions=args.actions)
     for r in res["rows"]:
         print(f"episode {r['episode']}: {r['outcome']} after {r['duration_s']:.1f} s, "
               f"walked {r['walking_distance_m'] * 100:.1f} cm, lateral offset "

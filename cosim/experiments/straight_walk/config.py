@@ -70,6 +70,7 @@ OPTIONS = {o.name: o for o in (
     Option("state", "state", "str", STATES),
     Option("heading_edges", "heading_edges_deg", "list"),
     Option("heading_noise", "heading_noise_deg", "float"),
+    Option("actions", "actions_deg", "list"),
 )}
 _BY_KEY = {o.key: o for o in OPTIONS.values() if o.key}
 _KINDS = {"int": "an integer", "float": "a number", "str": "a string",

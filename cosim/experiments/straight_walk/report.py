@@ -6,7 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitcore.cosim.experiments.straight_walk.settings import field_of, heading_camera
+from gaitcore.cosim.experiments.straight_walk.settings import (actions_of, field_of,
+                                                               heading_camera)
 from gaitcore.files import atomic_write_json, atomic_write_text
 from gaitcore.golden.learner import Q_FMT
 from gaitcore.golden.shared.actions import ACTION_PHI
@@ -138,7 +139,7 @@ def bin_labels(edges) -> list[str]:
             + [f"heading >= {edges[-1]:g}"])
 
 
-def _greedy_grid(ax, fig, q, title: str) -> None:
+def _greedy_grid(ax, fig, q, title: str, actions=ACTION_PHI) -> None:
     """The greedy phi of each of the 60 cells of ``q`` (60 rows) on ``ax``."""
     nx, ny = DEFAULT_FIELD.n_states_x, DEFAULT_FIELD.n_states_y
     greedy = np.argmax(q, axis=1).reshape(ny, nx)
@@ -149,16 +150,17 @@ def _greedy_grid(ax, fig, q, title: str) -> None:
     for dy in range(ny):
         for dx in range(nx):
             if visited[dy, dx]:
-                ax.text(dx + 1, dy + 1, f"{ACTION_PHI[greedy[dy, dx]]:+d}", ha="center",
+                ax.text(dx + 1, dy + 1, f"{actions[greedy[dy, dx]]:+d}", ha="center",
                         va="center", color="w", fontsize=9)
     ax.set_ylabel("row dy + 1")
     ax.set_title(title, fontsize=10)
     fig.colorbar(im, ax=ax, shrink=0.6)
 
 
-def plot_qtable(q_codes, path: Path, edges=()) -> None:
+def plot_qtable(q_codes, path: Path, edges=(), actions=ACTION_PHI) -> None:
     """Q(s, a) of every state (as Table 7) and the greedy phi per cell: one field of cells
-    per heading bin (``edges``, degrees; none: paper 000's 60 states, one field)."""
+    per heading bin (``edges``, degrees; none: paper 000's 60 states, one field), one
+    column per action (``actions``, phi in degrees)."""
     plt = pyplot()
     q = Q_FMT.to_float(np.asarray(q_codes))
     cells = DEFAULT_FIELD.n_states
@@ -166,12 +168,15 @@ def plot_qtable(q_codes, path: Path, edges=()) -> None:
     if q.shape[0] != cells * bins:
         raise ValueError(f"a Q-table of {q.shape[0]} states is not {bins} heading bins of "
                          f"{cells} cells")
+    if q.shape[1] != len(actions):
+        raise ValueError(f"a Q-table of {q.shape[1]} actions is not the {len(actions)} "
+                         f"of {list(actions)}")
     fig = plt.figure(figsize=(12, 6.5 if bins == 1 else 1.5 + 3.2 * bins))
     grid = fig.add_gridspec(bins, 2, width_ratios=[1, 1.6])
     a0 = fig.add_subplot(grid[:, 0])
     lim = max(1e-6, float(np.abs(q).max()))
     im = a0.imshow(q, aspect="auto", cmap="RdBu", vmin=-lim, vmax=lim)
-    a0.set_xticks(range(len(ACTION_PHI)), [f"{p:+d}" for p in ACTION_PHI])
+    a0.set_xticks(range(len(actions)), [f"{p:+d}" for p in actions])
     step = 5 * bins
     a0.set_yticks(range(0, q.shape[0], step), [str(s + 1) for s in range(0, q.shape[0], step)])
     a0.set_xlabel("action phi (deg)")
@@ -185,7 +190,7 @@ def plot_qtable(q_codes, path: Path, edges=()) -> None:
     for b, label in enumerate(bin_labels(edges)):
         ax = fig.add_subplot(grid[b, 1])
         _greedy_grid(ax, fig, q[b * cells:(b + 1) * cells],
-                     title if bins == 1 else f"heading bin {b}: {label} deg")
+                     title if bins == 1 else f"heading bin {b}: {label} deg", actions)
         if b == bins - 1:
             ax.set_xlabel("column dx + 1 (the start cell is column 1, row 3)")
     if bins > 1:
@@ -200,14 +205,19 @@ def write_report(out: Path, rows, paths, q_codes, settings: dict) -> None:
     plot_paths(rows, paths, out / "paths_by_stage.png", field)
     plot_curves(rows, out / "learning_curves.png")
     camera = heading_camera(settings)
+    actions = actions_of(settings)
     plot_qtable(q_codes, out / "qtable_heatmap.png",
-                edges=() if camera is None else camera.edges_deg)
+                edges=() if camera is None else camera.edges_deg, actions=actions)
     table = stage_table(rows)
     state = [] if camera is None else [
         f"State: cell + 60 * heading bin, {q_codes.shape[0]} states; the bins "
         f"({', '.join(f'{b} {lab}' for b, lab in enumerate(bin_labels(camera.edges_deg)))}"
         f", degrees) of the overhead camera's heading, noise {camera.noise_deg:g} degrees "
         f"(one standard deviation).", ""]
+    if actions != ACTION_PHI:
+        state += [f"Actions: phi = {', '.join(f'{p:+d}' for p in actions)} degrees "
+                  f"({len(actions)}; paper 000's are {', '.join(f'{p:+d}' for p in ACTION_PHI)}).",
+                  ""]
     lines = ["# Training report", "",
              f"Settings: `{settings}`", "", *state,
              f"{len(rows)} episodes. Walking distance: along x from the start to the end "

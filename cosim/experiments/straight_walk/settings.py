@@ -22,8 +22,9 @@ import numpy as np
 from gaitcore.cosim.loop.ports import BACKENDS
 from gaitcore.files import atomic_write_text
 from gaitcore.golden.controller import ControllerConfig
+from gaitcore.golden.gait import GaitParams
 from gaitcore.golden.learner import Q_FMT, Algorithm, LearnerConfig, LearnerParams
-from gaitcore.golden.shared.actions import ACTION_PHI
+from gaitcore.golden.shared.actions import ACTION_PHI, check_actions
 from gaitcore.sim.humanoid.instances import load_instance
 from gaitcore.sim.humanoid.walker import WALK_GAIT
 from gaitcore.sim.platform.heading import (DEFAULT_EDGES_DEG, DEFAULT_NOISE_DEG,
@@ -35,7 +36,8 @@ __all__ = ["ALGORITHMS", "LEGACY_TARGET_BAND_CM", "LEGACY_SETTINGS", "TARGET_LIN
            "START_CM", "PRESETS", "DEFAULT_PRESET", "MAX_EPISODES", "TRACKINGS", "RANGES",
            "STATES", "option_name", "check_settings", "heading_camera", "n_states_of",
            "robot_instance", "field_of", "controller_config", "epsilon_at", "episode_seed",
-           "algorithm_of", "write_qtable", "read_qtable"]
+           "algorithm_of", "write_qtable", "read_qtable", "ACTION_SETTINGS", "actions_of",
+           "gait_for"]
 
 #: ``--algorithm`` names: the learner's update rules (:class:`Algorithm`), in lower case.
 ALGORITHMS = tuple(a.name.lower() for a in Algorithm)
@@ -53,9 +55,12 @@ STATES = ("cell", "cell-heading")
 #: and noise are those of ``--state cell-heading``.
 STATE_SETTINGS = {"state": "cell", "heading_edges_deg": list(DEFAULT_EDGES_DEG),
                   "heading_noise_deg": DEFAULT_NOISE_DEG}
+#: The action settings of paper 000 (and their default): phi of each action, Table 5's nine.
+ACTION_SETTINGS = {"actions_deg": list(ACTION_PHI)}
 #: What the settings of a run folder mean where they predate an option.
 LEGACY_SETTINGS = {"target_band_cm": LEGACY_TARGET_BAND_CM,
-                   "target_line_cm": TARGET_LINE_CM, "start_cm": START_CM, **STATE_SETTINGS}
+                   "target_line_cm": TARGET_LINE_CM, "start_cm": START_CM, **STATE_SETTINGS,
+                   **ACTION_SETTINGS}
 
 
 #: The settings of each ``gaitcore train --preset``: the protocols of docs/results.md.
@@ -67,6 +72,7 @@ PRESETS = {
         "epsilon_decay": 200, "algorithm": "watkins", "lam": 0.8, "max_seconds": 60.0,
         "carry_back": False, "tracking": "ideal", "target_band_cm": [51.0, 68.0],
         "target_line_cm": TARGET_LINE_CM, "start_cm": START_CM, **STATE_SETTINGS,
+        **ACTION_SETTINGS,
     },
     # docs/results.md, "The first protocol": one-step Q, gamma 0.9, the three-cell band.
     "first-protocol": {
@@ -75,6 +81,7 @@ PRESETS = {
         "epsilon_decay": 200, "algorithm": "q", "lam": 0.0, "max_seconds": 60.0,
         "carry_back": False, "tracking": "ideal", "target_band_cm": LEGACY_TARGET_BAND_CM,
         "target_line_cm": TARGET_LINE_CM, "start_cm": START_CM, **STATE_SETTINGS,
+        **ACTION_SETTINGS,
     },
 }
 #: The most episodes of a run.
@@ -120,6 +127,7 @@ def check_settings(settings: dict, name=option_name) -> dict:
         raise ValueError(f"{name('algorithm')} must be one of {', '.join(ALGORITHMS)}, "
                          f"got {s['algorithm']!r}")
     field_of(s, name)
+    s["actions_deg"] = list(check_actions(s["actions_deg"], name("actions_deg")))
     edges = check_edges(s["heading_edges_deg"], name("heading_edges_deg"))
     try:
         LearnerConfig(n_states=_CELLS * (len(edges) + 1))
@@ -129,6 +137,12 @@ def check_settings(settings: dict, name=option_name) -> dict:
                          f"({exc})") from None
     robot_instance(s["robot"], name("robot"))
     return s
+
+
+def actions_of(settings: dict) -> tuple[int, ...]:
+    """phi (degrees) of each of the run's actions (``--actions``); settings that predate
+    the option have paper 000's nine (:data:`ACTION_PHI`)."""
+    return check_actions({**ACTION_SETTINGS, **settings}["actions_deg"], "--actions")
 
 
 def heading_camera(settings: dict) -> HeadingCamera | None:
@@ -194,8 +208,19 @@ def controller_config(settings: dict, epsilon: float,
                        epsilon=epsilon, algorithm=algorithm_of(settings))
     if lfsr is None:
         lfsr = (settings["seed"] * 2654435761 + 1) % (2**32 - 1) + 1
-    return ControllerConfig(gait=WALK_GAIT, learner=lp, lfsr_seed=int(lfsr),
-                            learner_config=LearnerConfig(n_states=n_states_of(settings)))
+    actions = actions_of(settings)
+    return ControllerConfig(gait=gait_for(actions), learner=lp, lfsr_seed=int(lfsr),
+                            learner_config=LearnerConfig(n_states=n_states_of(settings),
+                                                         n_actions=len(actions)),
+                            actions=actions)
+
+
+def gait_for(actions) -> GaitParams:
+    """The walking gait (``WALK_GAIT``), its ``phi_max`` widened to the largest |phi| of
+    ``actions`` where they go beyond it (phi_max only bounds the phi the gait accepts)."""
+    widest = max(abs(p) for p in actions)
+    return WALK_GAIT if widest <= WALK_GAIT.phi_max else replace(WALK_GAIT,
+                                                                 phi_max=float(widest))
 
 
 def epsilon_at(settings: dict, episode: int) -> float:
@@ -210,32 +235,33 @@ def episode_seed(settings: dict, episode: int) -> int:
     return (settings["seed"] * 1_000_003 + episode * 7919 + 17) % (2**31 - 1)
 
 
-def _qtable_header() -> list[str]:
-    return (["state"] + [f"phi{p:+d}" for p in ACTION_PHI]
-            + [f"code_phi{p:+d}" for p in ACTION_PHI])
+def _qtable_header(actions=ACTION_PHI) -> list[str]:
+    return (["state"] + [f"phi{p:+d}" for p in actions]
+            + [f"code_phi{p:+d}" for p in actions])
 
 
-def write_qtable(out: Path, q_codes: np.ndarray) -> None:
+def write_qtable(out: Path, q_codes: np.ndarray, actions=ACTION_PHI) -> None:
     """The final Q-table as CSV: one row per state (0..59, or 0..60 * bins - 1 with the
-    heading: ``cell + 60 * bin``), values as numbers and codes."""
+    heading: ``cell + 60 * bin``), one column per action (its phi in the header), values
+    as numbers and codes."""
     buf = io.StringIO()
     w = csv.writer(buf)
-    w.writerow(_qtable_header())
+    w.writerow(_qtable_header(actions))
     for s, row in enumerate(q_codes):
         w.writerow([s] + [f"{Q_FMT.to_float(int(c)):.6f}" for c in row] + [int(c) for c in row])
     atomic_write_text(Path(out) / "qtable.csv", buf.getvalue())
 
 
-def read_qtable(path, n_states: int = _CELLS) -> np.ndarray:
-    """Q-table codes from a ``qtable.csv`` of ``n_states`` rows (refuses a file of the
-    wrong shape or format)."""
+def read_qtable(path, n_states: int = _CELLS, actions=ACTION_PHI) -> np.ndarray:
+    """Q-table codes from a ``qtable.csv`` of ``n_states`` rows and one column per action
+    of ``actions`` (refuses a file of the wrong shape or format)."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"--qtable: no file {path}")
-    n_s, n_a = int(n_states), len(ACTION_PHI)
+    n_s, n_a = int(n_states), len(actions)
     with path.open(newline="") as f:
         rows = list(csv.reader(f))
-    want = _qtable_header()
+    want = _qtable_header(actions)
     if not rows or rows[0] != want:
         raise ValueError(f"--qtable: {path} is not a gaitcore Q-table (header must be "
                          f"{','.join(want)})")

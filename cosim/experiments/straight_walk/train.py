@@ -33,7 +33,7 @@ from gaitcore.cosim.experiments.straight_walk.plant import Plant
 from gaitcore.cosim.experiments.straight_walk.report import write_report
 from gaitcore.cosim.experiments.straight_walk.settings import (
     LEGACY_SETTINGS, MAX_EPISODES, check_settings, episode_seed, epsilon_at, field_of,
-    heading_camera, robot_instance, write_qtable)
+    actions_of, heading_camera, robot_instance, write_qtable)
 from gaitcore.cosim.experiments.straight_walk.settings import \
     controller_config as run_controller
 from gaitcore.cosim.loop.backends import run_backend
@@ -84,7 +84,7 @@ def train(settings: dict, episodes: int, out: Path, resume: bool = False,
     rows = meta["rows"]
     paths = list(z["paths"]) if z["paths"].size else []
     q = np.asarray(result["q"], dtype=np.int64)
-    write_qtable(out, q)
+    write_qtable(out, q, actions_of(settings))
     write_report(out, rows, paths, q, settings)
     return rows
 

@@ -6,9 +6,10 @@ Verilator under cocotb, or a model — loads the Q-table, runs greedily (or with
 transaction.  Writes ``walk.json`` and ``walk.csv`` (per-episode figures, the backend and
 its wall-clock time), ``walk_paths.png`` and, with ``--video``, a film of the walk.
 
-The table's state (``--state``, ``--heading-edges``, ``--heading-noise``, as ``gaitcore
-train``'s) is, where not given, the one it was learnt with: the ``settings.json`` of the run
-folder that holds it, or the ``.json`` beside a shipped policy; else paper 000's cell.
+The table's state and actions (``--state``, ``--heading-edges``, ``--heading-noise``,
+``--actions``, as ``gaitcore train``'s) are, where not given, those it was learnt with:
+the ``settings.json`` of the run folder that holds it, or the ``.json`` beside a shipped
+policy; else paper 000's cell and nine actions.
 """
 
 from __future__ import annotations
@@ -22,14 +23,18 @@ from gaitcore.cosim.experiments import runfolder
 from gaitcore.cosim.experiments.straight_walk.jobs import walk_on
 from gaitcore.cosim.experiments.straight_walk.report import draw_field
 from gaitcore.cosim.experiments.straight_walk.settings import (
-    LEGACY_TARGET_BAND_CM, RANGES, STATE_SETTINGS, STATES, field_of, n_states_of, read_qtable,
-    robot_instance)
+    ACTION_SETTINGS, LEGACY_TARGET_BAND_CM, RANGES, STATE_SETTINGS, STATES, field_of,
+    n_states_of, read_qtable, robot_instance)
 from gaitcore.files import atomic_write_json, ensure_out_dir
+from gaitcore.golden.shared.actions import check_actions
 from gaitcore.plots import pyplot, save_png
 from gaitcore.sim.platform.field import DEFAULT_FIELD
 from gaitcore.sim.platform.heading import check_edges
 
-__all__ = ["walk", "plot_walks", "learnt_state", "state_settings"]
+__all__ = ["walk", "plot_walks", "learnt_state", "state_settings", "TABLE_SETTINGS"]
+
+#: The settings that say what a Q-table's rows and columns mean, and their defaults.
+TABLE_SETTINGS = {**STATE_SETTINGS, **ACTION_SETTINGS}
 
 
 def learnt_state(qtable) -> dict:
@@ -45,17 +50,20 @@ def learnt_state(qtable) -> dict:
             except json.JSONDecodeError:
                 raise ValueError(f"--qtable: {meta} beside the table is not JSON") from None
             data = data.get(key, {}) if key else data
-            return {k: data[k] for k in STATE_SETTINGS if k in data}
+            return {k: data[k] for k in TABLE_SETTINGS if k in data}
     return {}
 
 
-def state_settings(qtable, state=None, heading_edges=None, heading_noise=None) -> dict:
-    """The walk's state settings: those given, else the table's (:func:`learnt_state`),
-    else paper 000's; checked, each error naming its option."""
+def state_settings(qtable, state=None, heading_edges=None, heading_noise=None,
+                   actions=None) -> dict:
+    """The walk's state and action settings: those given, else the table's
+    (:func:`learnt_state`), else paper 000's; checked, each error naming its option."""
     given = {k: v for k, v in (("state", state), ("heading_edges_deg", heading_edges),
-                               ("heading_noise_deg", heading_noise)) if v is not None}
+                               ("heading_noise_deg", heading_noise), ("actions_deg", actions))
+             if v is not None}
     learnt = learnt_state(qtable) if not isinstance(qtable, np.ndarray) else {}
-    s = {**STATE_SETTINGS, **learnt, **given}
+    s = {**TABLE_SETTINGS, **learnt, **given}
+    s["actions_deg"] = list(check_actions(s["actions_deg"], "--actions"))
     if s["state"] not in STATES:
         raise ValueError(f"--state must be one of {', '.join(STATES)}, got {s['state']!r}")
     s["heading_edges_deg"] = [float(v) for v in check_edges(s["heading_edges_deg"],
@@ -71,10 +79,10 @@ def walk(backend: str, qtable, out: Path, *, robot: str = "default", episodes: i
          seed: int = 1, epsilon: float = 0.0, max_seconds: float = 60.0,
          video: str | None = None, record_goals: bool = False,
          target_band=None, state: str | None = None, heading_edges=None,
-         heading_noise: float | None = None) -> dict:
+         heading_noise: float | None = None, actions=None) -> dict:
     """Walk ``qtable`` (a CSV path or codes) on ``backend``; write the walk's figures and
-    plot into ``out``; return the job's result.  ``state``, ``heading_edges`` and
-    ``heading_noise`` default to the table's own (:func:`state_settings`)."""
+    plot into ``out``; return the job's result.  ``state``, ``heading_edges``,
+    ``heading_noise`` and ``actions`` default to the table's own (:func:`state_settings`)."""
     if not 1 <= episodes <= 100:
         raise ValueError(f"--episodes must be in [1, 100], got {episodes}")
     if not 0.0 <= epsilon <= 1.0:
@@ -84,13 +92,13 @@ def walk(backend: str, qtable, out: Path, *, robot: str = "default", episodes: i
     if video is not None and not str(video).lower().endswith(".mp4"):
         raise ValueError(f"--video must name an .mp4 file, got {video}")
     robot_instance(robot)
-    states = state_settings(qtable, state, heading_edges, heading_noise)
+    states = state_settings(qtable, state, heading_edges, heading_noise, actions)
     n_states = n_states_of(states)
     if isinstance(qtable, np.ndarray):
         q = qtable
     else:
         try:
-            q = read_qtable(qtable, n_states)
+            q = read_qtable(qtable, n_states, states["actions_deg"])
         except ValueError as exc:
             if "rows" not in str(exc):
                 raise
