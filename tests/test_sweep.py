@@ -26,9 +26,10 @@ from gaitcore.cosim.experiments import runfolder
 from gaitcore.cosim.experiments.straight_walk.config import resolve
 from gaitcore.cosim.experiments.straight_walk.sweep import GOALS
 from gaitcore.cosim.experiments.sweep import registry
-from gaitcore.cosim.experiments.sweep.engine import DONE_FILE, ERROR_FILE, run_sweep
+from gaitcore.cosim.experiments.sweep.engine import (DONE_FILE, ERROR_FILE, SWEEP_FILE, _prepare,
+                                                    run_sweep)
 from gaitcore.cosim.experiments.sweep.results import goal_flags, worst, write_results
-from gaitcore.cosim.experiments.sweep.spec import parse_spec
+from gaitcore.cosim.experiments.sweep.spec import parse_spec, read_spec
 from gaitcore.sim.humanoid.instances import load_instance
 
 #: Four points, six short episodes each (each ends by timeout after 1 s simulated).
@@ -160,6 +161,27 @@ def test_resume_refuses_another_spec_and_a_rerun_needs_resume(reference):
         run_sweep(spec, out, scheduler="tcp://127.0.0.1:1", workers=2, progress=False)
     with pytest.raises(ValueError, match="holds no sweep to resume"):
         run_sweep(spec, spec.parent / "empty", workers=1, resume=True, progress=False)
+
+
+def test_resume_accepts_a_sweep_recorded_before_a_setting_existed(tmp_path):
+    """A sweep.json written by a version without the action table (issue 19's
+    ``actions_deg``) resumes: the setting it predates means paper 000's nine, as in a run
+    folder; a setting that really differs still refuses the resume."""
+    spec, out = write_spec(tmp_path), tmp_path / "out"
+    sweep = read_spec(spec, out)
+    _prepare(sweep, out, resume=False)
+    record = json.loads((out / SWEEP_FILE).read_text())
+    for p in record["points"]:
+        del p["job"]["settings"]["actions_deg"]
+    (out / SWEEP_FILE).write_text(json.dumps(record))
+    _prepare(sweep, out, resume=True)
+    rewritten = json.loads((out / SWEEP_FILE).read_text())
+    assert all(p["job"]["settings"]["actions_deg"] == [-7, -4, -2, -1, 0, 1, 2, 4, 7]
+               for p in rewritten["points"])
+    rewritten["points"][0]["job"]["settings"]["alpha"] = 0.5
+    (out / SWEEP_FILE).write_text(json.dumps(rewritten))
+    with pytest.raises(ValueError, match="holds another sweep"):
+        _prepare(sweep, out, resume=True)
 
 
 def test_a_failing_point_is_recorded_and_the_others_run(scheduler, tmp_path):

@@ -19,14 +19,15 @@ from pathlib import Path
 
 from gaitcore.cosim.experiments import runfolder
 from gaitcore.cosim.experiments.straight_walk.config import OPTIONS, typed
-from gaitcore.cosim.experiments.straight_walk.settings import (DEFAULT_PRESET, MAX_EPISODES,
+from gaitcore.cosim.experiments.straight_walk.settings import (DEFAULT_PRESET,
+                                                               LEGACY_SETTINGS, MAX_EPISODES,
                                                                PRESETS, check_settings)
 from gaitcore.cosim.experiments.straight_walk.train import train
 from gaitcore.files import atomic_write_text
 from gaitcore.sim.humanoid.instances import ROBOTS_DIR, load_config
 
 __all__ = ["FIGURES", "GOALS", "check", "point_job", "setup", "run", "figures",
-           "instance_config_text"]
+           "instance_config_text", "upgrade_job"]
 
 #: The final-stage figures of a point (docs/results.md's table), as ``stages.json`` names them.
 FIGURES = {"walking_distance_cm": "walking distance (cm)",
@@ -139,6 +140,14 @@ def run(job: dict, folder: Path) -> None:
     resume = (Path(folder) / runfolder.SETTINGS_FILE).is_file()
     train(job["settings"], job["episodes"], Path(folder), resume=resume, progress=False,
           log=lambda *_: None)
+
+
+def upgrade_job(job: dict) -> dict:
+    """A point's job from an older ``sweep.json``: the settings it predates filled in with
+    what they meant then (``LEGACY_SETTINGS``, as a run folder's on ``--resume``)."""
+    if not isinstance(job, dict) or not isinstance(job.get("settings"), dict):
+        return job
+    return {**job, "settings": {**LEGACY_SETTINGS, **job["settings"]}}
 
 
 def figures(folder: Path) -> dict:

@@ -93,13 +93,26 @@ def _prepare(sweep: Sweep, out: Path, resume: bool) -> None:
         if not resume:
             raise ValueError(f"--out {out} already holds a sweep; pass --resume to go on "
                              f"with it, or choose another folder")
-        if old != json.loads(json.dumps(record)):
+        if _upgraded(sweep.experiment, old) != json.loads(json.dumps(record)):
             raise ValueError(f"--resume: --out {out} holds another sweep (its {SWEEP_FILE} "
                              f"differs from this spec); choose another folder")
     elif resume:
         raise ValueError(f"--resume: {out} holds no sweep to resume")
     registry.get(sweep.experiment).setup(out, [p.job for p in sweep.points])
     atomic_write_json(path, record)
+
+
+def _upgraded(experiment: str, record: dict) -> dict:
+    """A ``sweep.json`` record as this version writes it: each point's job through the
+    experiment's ``upgrade_job`` (a job an older version wrote, the settings it predates
+    filled in as their meaning then), so a sweep started before a setting existed resumes
+    after it, while any setting that differs still refuses the resume."""
+    upgrade = getattr(registry.get(experiment), "upgrade_job", None)
+    if upgrade is None or not isinstance(record.get("points"), list):
+        return record
+    points = [dict(p, job=upgrade(p["job"])) if isinstance(p, dict) and "job" in p else p
+              for p in record["points"]]
+    return json.loads(json.dumps({**record, "points": points}))
 
 
 def _finished(out: Path, p: Point) -> dict | None:

@@ -11,7 +11,10 @@ is the experiment's sweep adapter and provides:
   (its settings, checked);
 - ``setup(sweep_dir, jobs)``: files the points need, written before any runs;
 - ``run(job, folder)``: run (or resume) the point into its run folder;
-- ``figures(folder)``: the finished point's ``FIGURES``.
+- ``figures(folder)``: the finished point's ``FIGURES``;
+- optionally ``upgrade_job(job)``: a point's job as an older version wrote it in
+  ``sweep.json``, as this version would write it (so ``--resume`` accepts a sweep started
+  before a setting was added).
 """
 
 from __future__ import annotations
