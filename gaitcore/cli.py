@@ -108,6 +108,14 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "line, alone on a flat floor. Writes DIR/walk.json, DIR/walk.csv (distance walked, "
         "falls, sideways offset per run) and DIR/drift.png (top view of every path).",
     ),
+    "trim": (
+        "gaitcore.commands.trim",
+        "measure a robot's turning trim and print the action table centred on it",
+        "Walk the robot open loop with constant phi -7, 0 and +7 from the start cell, fit "
+        "its turn rate against phi, and round the phi of a straight walk to whole degrees "
+        "(the trim). Writes DIR/trim.json and DIR/trim.png and prints gaitcore train's "
+        "--actions for paper 000's nine actions around the trim.",
+    ),
     "push": (
         "gaitcore.commands.push",
         "paper 002's push recovery: the balance learner in closed loop, pushed from behind",
