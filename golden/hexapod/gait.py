@@ -39,8 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gaitcore.golden.hexapod.geometry import (DEFAULT_HEXAPOD, LEGS, RIGHT_LEGS,
-                                              HexapodGeometry)
+from gaitcore.golden.hexapod.geometry import (DEFAULT_HEXAPOD, LEGS, HexapodGeometry)
 from gaitcore.golden.hexapod.ik import body_to_leg, leg_to_body
 
 __all__ = ["TRIPOD_TABLE", "TripodGait", "DEFAULT_GAIT", "leg_phase", "in_stance",
