@@ -13,8 +13,10 @@ and writes ``--out/summary.json``: per robot the final stage's figures and wheth
 the three goals (walking distance >= 195 cm, lateral offset <= 5 cm, >= 90 % at the
 target), and the share over the robots run: ``strong_drift_share_meeting_goals_paper_state``
 for runs of the paper's state, ``strong_drift_share_meeting_goals`` for runs of the extended
-state (``--state cell-heading``).  A run
-that has not finished its episodes is listed as unfinished and left out of the share.
+state (``--state cell-heading``); runs with an action table of their own (``--actions``,
+e.g. the trim's of ``gaitcore trim``) add ``_trimmed_actions`` to the key and list each
+robot's table.  A run that has not finished its episodes is listed as unfinished and left
+out of the share.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import tomllib
 from pathlib import Path
 
 from gaitcore.files import atomic_write_json
+from gaitcore.golden.shared.actions import ACTION_PHI
 
 GOALS = {"walking_distance_cm": 195.0, "lateral_offset_cm": 5.0, "target_fraction": 0.90}
 COPY = ("report.md", "stages.json", "episodes.csv", "paths_by_stage.png", "settings.json")
@@ -68,16 +71,27 @@ def summarise(runs: Path, out: Path) -> dict:
                                                          "target_fraction",
                                                          "fall_fraction")},
                      "meets_goals": meets_goals(final)})
+        actions = json.loads((run / "settings.json").read_text()).get("actions_deg",
+                                                                     list(ACTION_PHI))
+        if list(actions) != list(ACTION_PHI):
+            rows[-1]["actions_deg"] = list(actions)
     share = (sum(r["meets_goals"] for r in rows) / len(rows)) if rows else None
+    own = {"actions_deg" in r for r in rows}
+    if len(own) > 1:
+        raise ValueError("runs: some runs have paper 000's actions and some their own; one "
+                         "summary is of one kind")
     states = {json.loads((out / r["robot"] / "settings.json").read_text()).get("state", "cell")
               for r in rows}
     if len(states) > 1:
         raise ValueError(f"runs: the runs have different states {sorted(states)}; one "
                          f"summary is of one state")
     state = states.pop() if states else "cell"
+    trimmed = own == {True}
     summary = {"state": STATES[state][0], "goals": GOALS,
+               "actions": "each robot's own table (actions_deg)" if trimmed else
+                          "paper 000's nine",
                "robots_run": len(rows), "robots": rows, "unfinished": unfinished,
-               STATES[state][1]: share}
+               STATES[state][1] + ("_trimmed_actions" if trimmed else ""): share}
     atomic_write_json(out / "summary.json", summary)
     return summary
 

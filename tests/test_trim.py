@@ -65,3 +65,20 @@ def test_the_command_writes_its_record_and_refuses_bad_input(tmp_path, capsys):
     assert "--cycles must be an integer in 2..200" in capsys.readouterr().err
     with pytest.raises(ValueError, match=f"trim must be an integer in -{MAX_TRIM}..{MAX_TRIM}"):
         trim_table(MAX_TRIM + 1)
+
+
+def test_train_with_trim_learns_around_it_and_records_it(tmp_path, capsys):
+    out = tmp_path / "run"
+    short = ["--episodes", "1", "--max-seconds", "2", "--no-progress", "--out", str(out)]
+    assert main(["train", "--robot", "strong_drift/s13", "--trim", *short]) == 0
+    assert "--actions=-2,1,3,4,5,6,7,9,12" in capsys.readouterr().out
+    assert json.loads((out / "settings.json").read_text())["actions_deg"] == \
+        [-2, 1, 3, 4, 5, 6, 7, 9, 12]
+    assert json.loads((out / "trim.json").read_text())["trim_deg"] == 5
+    assert "actions = [-2, 1, 3," in (out / "run.toml").read_text()
+    # Resumed with --trim the same table is measured; --trim with --actions is refused.
+    assert main(["train", "--robot", "strong_drift/s13", "--trim", "--resume",
+                 *short[:1], "2", *short[2:]]) == 0
+    assert main(["train", "--trim", "--actions=-1,0,1", *short]) == 2
+    assert "--trim sets the actions from the robot's trim: drop --actions" in \
+        capsys.readouterr().err

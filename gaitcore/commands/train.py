@@ -14,6 +14,7 @@ from gaitcore.cosim.experiments.straight_walk.config import OPTIONS, read_config
 from gaitcore.cosim.experiments.straight_walk.settings import (
     ALGORITHMS, DEFAULT_PRESET, MAX_EPISODES, PRESETS, RANGES, STATES, TRACKINGS)
 from gaitcore.cosim.experiments.straight_walk.train import train
+from gaitcore.cosim.experiments.straight_walk.trim import measure_trim, write_trim
 from gaitcore.cosim.loop.ports import BACKENDS
 
 __all__ = ["configure", "run", "flags_of", "Degrees"]
@@ -159,6 +160,11 @@ def configure(parser):
                              "values strictly increasing in [-30, 30], as =-12,-7,...,12 "
                              "(a first value below 0 needs the = form) "
                              f"({_default('actions_deg')}: paper 000's Table 5)")
+    parser.add_argument("--trim", action="store_true",
+                        help="measure the robot's turning trim first (three open-loop walks, "
+                             "gaitcore trim) and learn with paper 000's nine actions around "
+                             "it; its record goes to trim.json in the run folder, the table "
+                             "into the settings (so --resume and run.toml need no --trim)")
     parser.add_argument("--no-progress", action="store_true",
                         help="no progress bar (default: a bar)")
 
@@ -183,7 +189,19 @@ def flags_of(args) -> dict:
 def run(args) -> int:
     flags = flags_of(args)
     config = read_config(args.config) if args.config else {}
+    record = None
+    if args.trim:
+        if "actions" in flags or "actions" in config:
+            raise ValueError("--trim sets the actions from the robot's trim: drop --actions")
+        robot = resolve(flags, config, args.config, resume=args.resume)[0]["robot"]
+        record = measure_trim(robot, progress=not args.no_progress)
+        flags["actions"] = record["actions_deg"]
+        print(f"trim {record['trim_deg']:+d} (straight at phi {record['straight_phi_deg']:+.2f}, "
+              f"three calibration walks): --actions="
+              + ",".join(str(p) for p in record["actions_deg"]))
     settings, episodes, out = resolve(flags, config, args.config, resume=args.resume)
     rows = train(settings, episodes, out, resume=args.resume, progress=not args.no_progress)
+    if record is not None:
+        write_trim(out, record)
     print(f"{len(rows)} episodes; report: {out / 'report.md'}; settings: {out / 'run.toml'}")
     return 0
