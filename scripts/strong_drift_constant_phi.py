@@ -20,9 +20,9 @@ import argparse
 import math
 from pathlib import Path
 
-import numpy as np
 from tqdm import tqdm
 
+from gaitcore.cosim.experiments.straight_walk.trim import turn_rate
 from gaitcore.files import atomic_write_json
 from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.sim.humanoid.instances import load_instance
@@ -30,16 +30,6 @@ from gaitcore.sim.humanoid.walker import WALK_GAIT, walk
 from gaitcore.sim.platform.field import DEFAULT_FIELD
 
 ROBOTS = ("s0", "s5", "s10", "s11", "s13", "s16", "s28", "s36", "s49", "s52")
-
-
-def turn_rate(yaw: np.ndarray, ticks_gait: int) -> float:
-    """Mean heading change per gait cycle after the first cycle (degrees)."""
-    cycles = (len(yaw) - ticks_gait) // ticks_gait
-    if cycles < 1:
-        return float("nan")
-    unwrapped = np.unwrap(yaw)
-    a, b = unwrapped[ticks_gait], unwrapped[ticks_gait * (cycles + 1) - 1]
-    return math.degrees(b - a) / cycles
 
 
 def measure(robot: str, cycles: int, seed: int, tol: float) -> dict:
