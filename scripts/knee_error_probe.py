@@ -1,14 +1,15 @@
 """The knee-error probe of docs/push-recovery.md (cosim/experiments/push_recovery/
-knee_error.py) into a JSON file, a summary table on stdout::
+knee_error.py) into a JSON file, a summary on stdout::
 
     nice -n 10 .venv/bin/python scripts/knee_error_probe.py OUT.json [--seeds 2] [--duration 30]
 
-Every robot of ``sim/humanoid/robots/knee_error/``: the untrained straight walk (seeds
+Every robot of ``sim/humanoid/robots/knee_error/`` (or those of ``--robots``; ``default``
+there is the reference, the same robot without the knee offset): the untrained straight walk (seeds
 0-3) with the torso's lean at its end; the push loop's controller walking unpushed in place
 (s_cmd 0) and forward (s_cmd 0.07 m), the balance learner off and on, float (every robot)
 and bit-true (the right knee's positive offsets and -0.035); constant strides with the
 learner off on right_knee_0045 (what the learner's one output could do if it were
-constant).  About 20 minutes on one core.
+constant).  About 20 minutes on a loaded 2-core machine.
 """
 
 import argparse
@@ -34,8 +35,8 @@ duration = check_range("--duration", args.duration, 0.0, 120.0, lo_open=True, un
 
 ALL = sorted(p.stem for p in (ROBOTS_DIR / "knee_error").glob("*.toml"))
 for r in args.robots or ():
-    if r not in ALL:
-        ap.error(f"--robots: {r!r} is not one of {', '.join(ALL)}")
+    if r not in ALL and r != "default":
+        ap.error(f"--robots: {r!r} is not one of {', '.join(ALL)} or default (the reference)")
 ROBOTS = args.robots or ALL
 FIXED = ("right_knee_0035", "right_knee_0045", "right_knee_0052", "right_knee_m0035")
 CONSTANT = (-0.05, 0.03, 0.05, 0.1, 0.13, 0.16, 0.2, 0.25)
@@ -50,7 +51,7 @@ if "right_knee_0045" in ROBOTS:
 
 open_rows, loop_rows = [], []
 for kind, robot, backend, learn, s_cmd, seed in tqdm(jobs, desc="knee probe", unit="run"):
-    inst = load_instance(f"knee_error/{robot}")
+    inst = load_instance(robot if robot == "default" else f"knee_error/{robot}")
     if kind == "open":
         open_rows.append({"robot": robot, **dataclasses.asdict(open_loop_fall(inst, seed))})
     else:
