@@ -24,6 +24,7 @@ from gaitcore.sim.humanoid.walker import WalkerConfig
 ROOT = Path(__file__).resolve().parents[1]
 KNEE_DIR = ROBOTS_DIR / "knee_error"
 RECORD = ROOT / "docs" / "results" / "push" / "knee_error" / "probe.json"
+REFERENCE = RECORD.with_name("default.json")
 FALL_TILT = WalkerConfig().fall_tilt
 
 
@@ -145,3 +146,12 @@ def test_the_record_holds_what_docs_say():
             on = rec["summary"][r].get(f"{b} learn=1 s_cmd={FORWARD_S_CMD:g}")
             if on:
                 assert on["falls"] > 0 and on["best_x_m"] < 1.5
+
+
+def test_the_reference_robot_walks_forward_and_falls_with_the_learner_on():
+    # docs/push-recovery.md: the learner of the push runs makes even the robot without the
+    # knee error fall walking forward.
+    s = json.loads(REFERENCE.read_text())["summary"]["default"]
+    assert s["open_loop"]["fell"] == 0
+    assert s[f"float learn=0 s_cmd={FORWARD_S_CMD:g}"]["falls"] == 0
+    assert s[f"float learn=1 s_cmd={FORWARD_S_CMD:g}"]["falls"] > 0
