@@ -25,6 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 KNEE_DIR = ROBOTS_DIR / "knee_error"
 RECORD = ROOT / "docs" / "results" / "push" / "knee_error" / "probe.json"
 REFERENCE = RECORD.with_name("default.json")
+LONG = RECORD.with_name("long.json")
 FALL_TILT = WalkerConfig().fall_tilt
 
 
@@ -155,3 +156,23 @@ def test_the_reference_robot_walks_forward_and_falls_with_the_learner_on():
     assert s["open_loop"]["fell"] == 0
     assert s[f"float learn=0 s_cmd={FORWARD_S_CMD:g}"]["falls"] == 0
     assert s[f"float learn=1 s_cmd={FORWARD_S_CMD:g}"]["falls"] > 0
+
+
+def test_a_probe_continues_the_controller_of_another():
+    inst = load_instance("knee_error/right_knee_0045")
+    first = loop_falls(inst, s_cmd=FORWARD_S_CMD, duration=3.0, seed=0)
+    nxt = loop_falls(inst, s_cmd=FORWARD_S_CMD, duration=3.0, seed=100,
+                     controller=first.controller)
+    assert nxt.controller is first.controller and nxt.n_fields >= first.n_fields > 0
+    assert "controller" not in nxt.row()
+    with pytest.raises(ValueError, match="controller: made with other settings"):
+        loop_falls(inst, s_cmd=0.0, duration=3.0, controller=first.controller)
+
+
+def test_the_long_learning_run_falls_more_as_it_learns():
+    # docs/push-recovery.md: four 120 s runs on one map, more falls each, none to 150 cm.
+    runs = json.loads(LONG.read_text())["runs"]
+    falls = [len(r["falls"]) for r in runs]
+    assert len(runs) == 4 and falls == sorted(falls) and falls[0] > 10
+    assert max(r["best_x"] for r in runs) < 1.5
+    assert [r["seed"] for r in runs] == [0, 100, 200, 300]

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -89,7 +89,8 @@ class LoopProbe:
     """One run of the push loop's controller walking unpushed (:func:`loop_falls`).
 
     ``end_x``: the torso's x at the run's end, from where it was last set down (m);
-    ``strides``: (mean, min, max) of the latched ``A_p`` (m); ``steps``: steps closed.
+    ``strides``: (mean, min, max) of the latched ``A_p`` (m); ``steps``: steps closed;
+    ``controller``: the run's controller, for a next probe to continue (not a figure).
     """
     backend: str
     learn: bool
@@ -101,6 +102,7 @@ class LoopProbe:
     strides: tuple[float, float, float]
     steps: int
     n_fields: int
+    controller: object = field(default=None, compare=False, repr=False)
 
     @property
     def best_x(self) -> float:
@@ -108,7 +110,8 @@ class LoopProbe:
         return max([f.x for f in self.falls] + [self.end_x])
 
     def row(self) -> dict:
-        d = dataclasses.asdict(self)
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+             if f.name != "controller"}
         d["falls"] = [dataclasses.asdict(f) for f in self.falls]
         d["lateral_falls"] = sum(f.lateral for f in self.falls)
         d["best_x"] = self.best_x
@@ -127,13 +130,14 @@ def open_loop_fall(instance, seed: int, *, max_strides: int = 40) -> OpenLoopFal
 
 
 def loop_falls(instance, *, s_cmd: float, learn: bool = True, backend: str = "float",
-               duration: float = 30.0, seed: int = 0,
-               config: LoopConfig | None = None) -> LoopProbe:
+               duration: float = 30.0, seed: int = 0, config: LoopConfig | None = None,
+               controller=None) -> LoopProbe:
     """The push loop's controller on ``backend`` (``"float"`` or ``"fixed"``) walking
     ``instance`` unpushed for ``duration`` s with commanded step size ``s_cmd`` (m, within
     the stride's limit), the balance learner on (``learn``) or off.  ``config``: the loop's
     other settings (default :class:`~.loop.LoopConfig`'s; its pushes, duration, learn and
-    backend are replaced)."""
+    backend are replaced).  ``controller``: continue the controller of an earlier probe
+    (:attr:`LoopProbe.controller`, its map kept), made with the same settings."""
     if backend not in CONTROLLERS:
         raise ValueError(f"backend must be one of {', '.join(CONTROLLERS)}, got {backend!r}")
     if not isinstance(learn, bool):
@@ -142,7 +146,12 @@ def loop_falls(instance, *, s_cmd: float, learn: bool = True, backend: str = "fl
                               learn=learn, backend=backend)
     settings = push_settings(cfg)
     s_cmd = check_range("s_cmd", s_cmd, -settings.limit, settings.limit, unit="m")
-    controller = CONTROLLERS[backend](dataclasses.replace(settings, s_cmd=s_cmd))
+    settings = dataclasses.replace(settings, s_cmd=s_cmd)
+    if controller is None:
+        controller = CONTROLLERS[backend](settings)
+    elif controller.kind != backend or controller.settings != settings:
+        raise ValueError("controller: made with other settings than this probe's "
+                         "(backend, s_cmd, learn and the loop's config must match)")
     lean: dict[int, tuple[float, float, float]] = {}
     view = None
 
@@ -164,4 +173,4 @@ def loop_falls(instance, *, s_cmd: float, learn: bool = True, backend: str = "fl
     return LoopProbe(backend, learn, s_cmd, seed, float(duration), falls,
                      lean[max(lean)][2],
                      (float(np.mean(strides)), float(min(strides)), float(max(strides))),
-                     len(run.steps), run.n_fields)
+                     len(run.steps), run.n_fields, controller)
