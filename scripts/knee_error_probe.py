@@ -9,7 +9,7 @@ there is the reference, the same robot without the knee offset): the untrained s
 (s_cmd 0) and forward (s_cmd 0.07 m), the balance learner off and on, float (every robot)
 and bit-true (the right knee's positive offsets and -0.035); constant strides with the
 learner off on right_knee_0045 (what the learner's one output could do if it were
-constant).  About 20 minutes on a loaded 2-core machine.
+constant); ``--eta`` sets the learner's rate.  About 20 minutes on a loaded 2-core machine.
 """
 
 import argparse
@@ -20,6 +20,7 @@ from tqdm import tqdm
 
 from gaitcore.cosim.experiments.push_recovery.knee_error import (FORWARD_S_CMD, loop_falls,
                                                                  open_loop_fall)
+from gaitcore.cosim.experiments.push_recovery.loop import LoopConfig
 from gaitcore.files import atomic_write_json
 from gaitcore.golden.checks import check_int, check_range
 from gaitcore.sim.humanoid.instances import ROBOTS_DIR, load_instance
@@ -29,9 +30,12 @@ ap.add_argument("out")
 ap.add_argument("--seeds", type=int, default=2, help="loop seeds per case, 1..10")
 ap.add_argument("--duration", type=float, default=30.0, help="loop run length, s, (0, 120]")
 ap.add_argument("--robots", nargs="+", help="names in knee_error/ (default: all)")
+ap.add_argument("--eta", type=float, default=LoopConfig().eta,
+                help="the learner's rate, m/rad, (0, 10] (default: the push runs')")
 args = ap.parse_args()
 seeds = range(check_int("--seeds", args.seeds, 1, 10))
 duration = check_range("--duration", args.duration, 0.0, 120.0, lo_open=True, unit="s")
+config = LoopConfig(eta=check_range("--eta", args.eta, 0.0, 10.0, lo_open=True, unit="m/rad"))
 
 ALL = sorted(p.stem for p in (ROBOTS_DIR / "knee_error").glob("*.toml"))
 for r in args.robots or ():
@@ -56,7 +60,7 @@ for kind, robot, backend, learn, s_cmd, seed in tqdm(jobs, desc="knee probe", un
         open_rows.append({"robot": robot, **dataclasses.asdict(open_loop_fall(inst, seed))})
     else:
         p = loop_falls(inst, s_cmd=s_cmd, learn=learn, backend=backend, duration=duration,
-                       seed=seed)
+                       seed=seed, config=config)
         loop_rows.append({"robot": robot, **p.row()})
 
 
@@ -88,7 +92,7 @@ constant = {f"{c:g}": {"falls": sum(len(x["falls"]) for x in loop_rows
                                     if x["s_cmd"] == c and x["robot"] == "right_knee_0045"
                                     and not x["learn"] and x["backend"] == "float")}
             for c in CONSTANT} if "right_knee_0045" in ROBOTS else {}
-atomic_write_json(args.out, {"duration_s": duration, "seeds": list(seeds),
+atomic_write_json(args.out, {"duration_s": duration, "seeds": list(seeds), "eta": config.eta,
                              "forward_s_cmd": FORWARD_S_CMD, "summary": summary,
                              "constant_strides_right_knee_0045": constant,
                              "open_loop": open_rows, "loop": loop_rows})

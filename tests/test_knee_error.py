@@ -26,6 +26,7 @@ KNEE_DIR = ROBOTS_DIR / "knee_error"
 RECORD = ROOT / "docs" / "results" / "push" / "knee_error" / "probe.json"
 REFERENCE = RECORD.with_name("default.json")
 LONG = RECORD.with_name("long.json")
+GENTLE = RECORD.with_name("eta005.json")
 FALL_TILT = WalkerConfig().fall_tilt
 
 
@@ -176,3 +177,14 @@ def test_the_long_learning_run_falls_more_as_it_learns():
     assert len(runs) == 4 and falls == sorted(falls) and falls[0] > 10
     assert max(r["best_x"] for r in runs) < 1.5
     assert [r["seed"] for r in runs] == [0, 100, 200, 300]
+
+
+def test_a_gentler_learner_spares_the_reference_and_still_drops_the_knee_robot():
+    rec = json.loads(GENTLE.read_text())
+    assert rec["eta"] == 0.05
+    fwd = f"s_cmd={FORWARD_S_CMD:g}"
+    assert rec["summary"]["default"][f"float learn=1 {fwd}"]["falls"] == 0
+    knee = rec["summary"]["right_knee_0045"]
+    for b in ("float", "fixed"):
+        assert knee[f"{b} learn=1 {fwd}"]["falls"] >= knee[f"{b} learn=0 {fwd}"]["falls"] > 0
+        assert knee[f"{b} learn=1 {fwd}"]["best_x_m"] < 1.5
