@@ -38,6 +38,7 @@ end, the final-stage figures of episodes ``[--stage-from, --episodes)`` in it.
 from __future__ import annotations
 
 import argparse
+import csv
 import importlib.util
 import json
 import shutil
@@ -221,12 +222,29 @@ def committed(kind: str, robot: str) -> dict | None:
     path = RESULTS / kind / "summary.json"
     if not path.is_file():
         return None
-    return next((r for r in json.loads(path.read_text())["robots"] if r["robot"] == robot),
-                None)
+    row = next((r for r in json.loads(path.read_text())["robots"] if r["robot"] == robot),
+               None)
+    return row and {**row, "first_target": first_target(read_episodes(RESULTS / kind / robot))}
 
 
 FIG = ("walking_distance_cm", "lateral_offset_cm", "mean_path_deviation_cm",
        "target_fraction", "fall_fraction")
+
+
+def read_episodes(run: Path) -> list[dict]:
+    """A run folder's episodes.csv as rows stage_figures reads."""
+    path = run / "episodes.csv"
+    if not path.is_file():
+        return []
+    with path.open(newline="") as f:
+        return [{**r, **{k: float(r[k]) for k in ("walking_distance_m", "lateral_offset_m",
+                                                 "mean_path_deviation_m", "reward")}}
+                for r in csv.DictReader(f)]
+
+
+def first_target(rows: list[dict]) -> int | None:
+    """The first episode that reached the target (None: none did)."""
+    return next((int(r["episode"]) for r in rows if r["outcome"] == "target"), None)
 
 
 def cmd_summary(args) -> int:
@@ -238,9 +256,13 @@ def cmd_summary(args) -> int:
         done = len((run / "episodes.csv").read_text().splitlines()) - 1 \
             if (run / "episodes.csv").is_file() else 0
         if "figures" not in trial or not (run / "stages.json").is_file():
-            unfinished.append({"run": run.name, "robot": trial["robot"], "means":
-                               means_label(trial), "episodes_done": done,
-                               "episodes": want})
+            eps = read_episodes(run)
+            part = eps[200:]
+            unfinished.append({"run": run.name, "robot": trial["robot"].split("/")[-1],
+                               "means": means_label(trial), "episodes_done": done,
+                               "episodes": want, "first_target": first_target(eps),
+                               "from_200_so_far": ({"count": len(part),
+                                                    **stage_figures(part)} if part else None)})
             continue
         dest = args.out / run.name
         dest.mkdir(parents=True, exist_ok=True)
@@ -252,6 +274,7 @@ def cmd_summary(args) -> int:
         rows.append({"run": run.name, "robot": robot, "means": means_label(trial),
                      "trial": {k: trial[k] for k in ("state", "seed", "shape", "actions_deg")},
                      "episodes": trial["episodes"],
+                     "first_target": first_target(read_episodes(run)),
                      **{k: round(final[k], 4) for k in FIG},
                      "meets_goals": meets_goals(final),
                      "paper_state": committed("paper_state", robot),
@@ -264,23 +287,32 @@ def cmd_summary(args) -> int:
              "Patched in `scripts/strong_drift_means_trial.py`'s process, one run seed each; "
              "final stage (episodes 200-299).", "",
              "| robot | run | walking distance (cm) | lateral offset (cm) | mean path "
-             "deviation (cm) | reached target | fell | meets the goals |",
-             "|---|---|---|---|---|---|---|---|"]
+             "deviation (cm) | reached target | fell | meets the goals | first target "
+             "(episode) |",
+             "|---|---|---|---|---|---|---|---|---|"]
 
-    def line(robot, what, f, meets):
+    def line(robot, what, f, meets, first):
         return (f"| {robot} | {what} | {f['walking_distance_cm']:.1f} | "
                 f"{f['lateral_offset_cm']:.1f} | {f['mean_path_deviation_cm']:.1f} | "
                 f"{100 * f['target_fraction']:.0f} % | {100 * f['fall_fraction']:.0f} % | "
-                f"{'yes' if meets else 'no'} |")
+                f"{'yes' if meets else 'no'} | {'none' if first is None else first} |")
     for r in rows:
         for name, key in (("paper state (committed)", "paper_state"),
                           ("heading state (committed)", "heading_state")):
             if r[key]:
-                lines.append(line(r["robot"], name, r[key], r[key]["meets_goals"]))
-        lines.append(line(r["robot"], f"**{r['means']}**", r, r["meets_goals"]))
+                lines.append(line(r["robot"], name, r[key], r[key]["meets_goals"],
+                                  r[key]["first_target"]))
+        lines.append(line(r["robot"], f"**{r['means']}**", r, r["meets_goals"],
+                          r["first_target"]))
     for u in unfinished:
-        lines.append(f"| {u['robot']} | {u['means']}: unfinished, {u['episodes_done']} of "
-                     f"{u['episodes']} episodes | | | | | | |")
+        f = u["from_200_so_far"]
+        if f:
+            lines.append(line(u["robot"], f"{u['means']}: unfinished, episodes 200-"
+                              f"{199 + f['count']} of {u['episodes_done']} done", f, False,
+                              u["first_target"]))
+        else:
+            lines.append(f"| {u['robot']} | {u['means']}: unfinished, {u['episodes_done']} "
+                         f"of {u['episodes']} episodes | | | | | | | |")
     atomic_write_text(args.out / "table.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
