@@ -1,6 +1,7 @@
 """scripts/strong_drift_means_trial.py (issue 19's trials of other means): the potential, its
-shaping reward in learner_reward codes, the action-set check, and that the patches (made in
-a child process, so none leaks into this one) reach the bit-true learner and controller."""
+shaping reward in learner_reward codes, the action-set check, that the patches (made in a
+child process, so none leaks into this one) reach the bit-true learner and controller, and
+that the shaping learns as a table preloaded with the potential."""
 
 from __future__ import annotations
 
@@ -9,9 +10,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from gaitcore.golden.learner import REWARD_FMT
+from gaitcore.golden.learner import (REWARD_FMT, Algorithm, Experience, Kind, LearnerConfig,
+                                     LearnerParams)
+from gaitcore.golden.learner_bittrue import LearnerBitTrue
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "strong_drift_means_trial.py"
@@ -103,3 +107,40 @@ def test_patches_reach_the_bit_true_learner_and_controller():
     # danger from one row off in bin 0: -1 - (-0.2)
     assert int(out[2]) == REWARD_FMT.to_int(-1.0) + REWARD_FMT.to_int(0.2)
     assert out[3].split() == ["11", "12.0", "12"]
+
+
+def test_shaping_is_a_preloaded_table_on_the_bit_true_learner():
+    """Wiewiora (2003): potential-based shaping from Q = 0 learns as the unshaped learner
+    from Q(s, .) = Phi(s).  On the bit-true Watkins Q(lambda) of the results preset, over
+    random 180-state episodes: the same actions, the tables within a few codes (the
+    rounding of gamma * Phi)."""
+    m = _script()
+    cfg = LearnerConfig(n_states=180)
+    p = LearnerParams(alpha=0.3, gamma=0.95, lam=0.8, epsilon=0.2,
+                      algorithm=Algorithm.WATKINS)
+    w = (0.1, 0.1, 3)
+    g = 62259 / 65536                       # the learner's own gamma code
+    phi = np.array([REWARD_FMT.to_int(m.potential(s, *w)) for s in range(180)])
+    shaped, preloaded = LearnerBitTrue(cfg, p, seed=12345), LearnerBitTrue(cfg, p, seed=12345)
+    preloaded.load_table(np.repeat(phi[:, None], cfg.n_actions, axis=1))
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        s = 84
+        a, _ = shaped.act(s)
+        assert preloaded.act(s)[0] == a
+        for k in range(40):
+            s2, term = int(rng.integers(180)), k == 39 or rng.random() < 0.03
+            r0 = REWARD_FMT.to_int(rng.choice([-1.0, 2.5])) if term else 0
+            a2 = 0
+            if not term:
+                a2, _ = shaped.act(s2)
+                assert preloaded.act(s2)[0] == a2
+            f = m.shaping_code(s, s2, term, g, *w)
+            shaped.update(Experience(s, a, Kind.GIVEN, s_next=s2, a_next=a2, r=r0 + f,
+                                     terminal=term))
+            preloaded.update(Experience(s, a, Kind.GIVEN, s_next=s2, a_next=a2, r=r0,
+                                        terminal=term))
+            if term:
+                break
+            s, a = s2, a2
+    assert np.abs(shaped.q + phi[:, None] - preloaded.q).max() <= 8
