@@ -10,9 +10,11 @@ import sys
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 from episodes import assert_same_episodes, episode_rows
 
+from gaitcore.golden.shared.actions import ACTION_PHI
 from gaitcore.sim.humanoid.instances import ROBOTS_DIR, load_config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -80,11 +82,14 @@ PAPER_STATE = ROOT / "docs" / "results" / "strong_drift" / "paper_state"
 
 
 HEADING_STATE = ROOT / "docs" / "results" / "strong_drift" / "heading"
+TRIMMED = ROOT / "docs" / "results" / "strong_drift" / "trim"
+CONSTANT_PHI = ROOT / "docs" / "results" / "strong_drift" / "constant_phi.json"
 
 
 @pytest.mark.parametrize("folder,state,key", [
     (PAPER_STATE, "cell", "strong_drift_share_meeting_goals_paper_state"),
-    (HEADING_STATE, "cell-heading", "strong_drift_share_meeting_goals")])
+    (HEADING_STATE, "cell-heading", "strong_drift_share_meeting_goals"),
+    (TRIMMED, "cell", "strong_drift_share_meeting_goals_paper_state_trimmed_actions")])
 def test_state_summary_is_its_runs(folder, state, key):
     """The committed summary is what its run folders say: each robot ran the documented
     protocol (docs/results.md) with the summary's state to its end, and the share meeting
@@ -111,6 +116,23 @@ def test_state_summary_is_its_runs(folder, state, key):
         assert row["meets_goals"] == summ.meets_goals(final)
         met += row["meets_goals"]
     assert summary[key] == met / len(summary["robots"])
+
+
+def test_the_trimmed_runs_tables_are_the_trims_of_the_constant_phi_walks():
+    """Each trimmed run learnt with trim + ACTION_PHI, the trim the least-squares line
+    through the committed constant-phi walks at -7, 0, +7 (as ``gaitcore trim`` fits it)."""
+    walks = {r["robot"]: {b["phi"]: b for b in r["by_phi"]}
+             for r in json.loads(CONSTANT_PHI.read_text())["robots"]}
+    summary = json.loads((TRIMMED / "summary.json").read_text())
+    for row in summary["robots"]:
+        pts = [(p, walks[row["robot"]][p]["turn_deg_per_cycle"]) for p in (-7, 0, 7)
+               if not walks[row["robot"]][p]["fell"]]
+        x, y = np.array(pts, dtype=float).T
+        slope = ((x - x.mean()) * (y - y.mean())).sum() / ((x - x.mean()) ** 2).sum()
+        trim = round(x.mean() - y.mean() / slope)
+        table = [trim + p for p in ACTION_PHI]
+        settings = json.loads((TRIMMED / row["robot"] / "settings.json").read_text())
+        assert row["actions_deg"] == settings["actions_deg"] == table, row["robot"]
 
 
 def test_constant_phi_record_reruns_and_judges_by_its_rule():

@@ -82,3 +82,16 @@ def test_train_with_trim_learns_around_it_and_records_it(tmp_path, capsys):
     assert main(["train", "--trim", "--actions=-1,0,1", *short]) == 2
     assert "--trim sets the actions from the robot's trim: drop --actions" in \
         capsys.readouterr().err
+
+
+def test_the_committed_default_trim_run_is_its_record():
+    """docs/results/default_trim: the run learnt with the table of the trim it recorded,
+    and that trim re-measures the same (default robot, +1)."""
+    folder = ROOT / "docs" / "results" / "default_trim"
+    rec = json.loads((folder / "trim.json").read_text())
+    assert measure_trim("default") == rec and rec["trim_deg"] == 1
+    settings = json.loads((folder / "settings.json").read_text())
+    assert settings["actions_deg"] == rec["actions_deg"] == [1 + p for p in ACTION_PHI]
+    final = next(s for s in json.loads((folder / "stages.json").read_text())
+                 if s["stage"] == "final")
+    assert final["count"] == 100
