@@ -164,7 +164,8 @@ def configure(parser):
                         help="measure the robot's turning trim first (three open-loop walks, "
                              "gaitcore trim) and learn with paper 000's nine actions around "
                              "it; its record goes to trim.json in the run folder, the table "
-                             "into the settings (so --resume and run.toml need no --trim)")
+                             "into the settings (so --resume and run.toml need no --trim); "
+                             "default off: the table of --actions")
     parser.add_argument("--no-progress", action="store_true",
                         help="no progress bar (default: a bar)")
 
