@@ -58,6 +58,7 @@ from gaitcore.golden.balance_bittrue import (GRAD, STEP_ERR, STORE_CAPACITY, Bal
 from gaitcore.golden.controller import float_leg_goals, gait_to_ik_codes
 from gaitcore.golden.fixedpoint import round_shift
 from gaitcore.golden.gait import PHASES, FloatGait, GaitParams
+from gaitcore.golden.lateral import LateralConfig, LateralReflex
 from gaitcore.golden.gait_bittrue import POS, BitTrueGait
 from gaitcore.golden.ik_bittrue import DEFAULT_IK, ik_bittrue
 from gaitcore.golden.lwpr import LwprConfig
@@ -118,6 +119,8 @@ class PushSettings:
     replan_ticks: int | None = None
     #: With ``replan``: re-plan only when the new stride differs by at least this (m).
     replan_min: float = 0.0
+    #: The float gait's lateral reflex (:mod:`gaitcore.golden.lateral`), or None (off).
+    lateral: LateralConfig | None = None
 
 
 class StepEnd(NamedTuple):
@@ -173,6 +176,9 @@ class FloatPushController:
         self.settings = settings
         self.learner = learner or BalanceLearner(settings.lwpr, settings.balance)
         self.est = PitchFloat(PitchConfig(tick_hz=settings.gait.tick_rate))
+        #: The lateral reflex (``settings.lateral``), or None.
+        self.lateral = (None if settings.lateral is None
+                        else LateralReflex(settings.lateral, settings.gait))
         #: Mid-swing re-plans made (replan mode): (gait tick, phase, old stride, new stride).
         self.replans: list[tuple[int, int, float, float]] = []
         self.reset()
@@ -185,6 +191,8 @@ class FloatPushController:
         """The estimator and the gait restart (a walk starts: after a fall, the robot set
         back standing); the map keeps what it learnt."""
         self.est.reset()
+        if self.lateral is not None:
+            self.lateral.reset()
         self.gait = FloatGait(self.settings.gait, replan=self.settings.replan)
         self.learner.step_states = []
         self.theta = self.rate = 0.0
@@ -194,8 +202,11 @@ class FloatPushController:
 
     # --- the plant's readings, in this controller's units --------------------------------
     def imu_reading(self, imu, gyro_xyz, acc_xyz):
-        """``(gyro, a_x, a_z)`` from the IMU (:class:`gaitcore.sim.imu.Imu`): floats."""
-        return imu.read(gyro_xyz, acc_xyz)
+        """``(gyro, a_x, a_z)`` from the IMU (:class:`gaitcore.sim.imu.Imu`): floats; with
+        the lateral reflex on, followed by the roll axis's ``(gyro_x, a_y, a_z)``."""
+        if self.lateral is None:
+            return imu.read(gyro_xyz, acc_xyz)
+        return (*imu.read(gyro_xyz, acc_xyz), *imu.read_roll(gyro_xyz, acc_xyz))
 
     def lead_reading(self, lead: float):
         """The feet's lead (m, module docstring): a float."""
@@ -252,8 +263,10 @@ class FloatPushController:
         return float(size)
 
     # --- the parts of a tick -------------------------------------------------------------
-    def _sense(self, gyro, ax, az) -> None:
+    def _sense(self, gyro, ax, az, *roll) -> None:
         self.theta, self.rate = self.est.step(gyro, ax, az)
+        if self.lateral is not None:
+            self.lateral.sense(*roll)
 
     def state(self) -> tuple[float, float, float]:
         return (self.theta, self.rate, self.settings.s_cmd)
@@ -295,8 +308,12 @@ class FloatPushController:
         return stride
 
     def goals(self) -> np.ndarray:
-        """The gait's tick and the IK: twelve servo goals."""
-        goals, _ = float_leg_goals([self.gait.tick()])
+        """The gait's tick (through the lateral reflex, when on) and the IK: twelve servo
+        goals."""
+        sample = self.gait.tick()
+        if self.lateral is not None:
+            sample = self.lateral.apply(sample)
+        goals, _ = float_leg_goals([sample])
         return goals[0]
 
 
@@ -312,12 +329,16 @@ class BitTruePushController(FloatPushController):
             raise ValueError("the mid-swing re-plan is a float-gait experiment: the "
                              "oscillator (bit-true model and core) latches a stride only "
                              "at a step's start")
+        if settings.lateral is not None:
+            raise ValueError("the lateral reflex is a float-gait experiment: the bit-true "
+                             "controller and the cores do not have it")
         b = settings.balance
         if b.g_floor or b.recent is not None:
             raise ValueError("g_floor and recent_s are float-model options the balance core "
                              "does not have (the paper's rule only): leave them unset "
                              "for the bit-true controller")
         self.settings = settings
+        self.lateral = None
         self.balance = BalanceBitTrue(settings.lwpr, b, capacity=settings.capacity)
         self.k = state_constants(settings.lwpr.norm_in)
         self.s_cmd_code = int(POS.to_int(settings.s_cmd))

@@ -56,6 +56,15 @@ class Imu:
         else:
             self.gyro_bias = float(self._rng.uniform(-noise.gyro_bias, noise.gyro_bias))
             self.acc_bias = self._rng.uniform(-noise.acc_bias, noise.acc_bias, 2)
+        # The roll axis (read_roll): its own stream, so that reading it leaves the pitch
+        # axis's noise as it was.
+        self._roll_rng = None if seed is None else np.random.default_rng([seed, 1])
+        if self._roll_rng is None:
+            self.roll_gyro_bias, self.roll_acc_bias = 0.0, np.zeros(2)
+        else:
+            self.roll_gyro_bias = float(self._roll_rng.uniform(-noise.gyro_bias,
+                                                               noise.gyro_bias))
+            self.roll_acc_bias = self._roll_rng.uniform(-noise.acc_bias, noise.acc_bias, 2)
 
     def read(self, gyro_xyz, acc_xyz) -> tuple[float, float, float]:
         """(pitch rate rad/s, a_x g, a_z g) with noise and bias, before the ADC."""
@@ -64,6 +73,16 @@ class Imu:
         if self._rng is not None:
             gyro += self.noise.gyro_sd * float(self._rng.normal())
             acc = acc + self.noise.acc_sd * self._rng.normal(size=2)
+        return gyro, float(acc[0]), float(acc[1])
+
+    def read_roll(self, gyro_xyz, acc_xyz) -> tuple[float, float, float]:
+        """(gyro x rad/s, a_y g, a_z g) with noise and bias of their own (the roll axis,
+        :class:`gaitcore.golden.lateral.RollFloat`'s input), before the ADC."""
+        gyro = float(gyro_xyz[0]) + self.roll_gyro_bias
+        acc = np.array([acc_xyz[1], acc_xyz[2]], float) / G + self.roll_acc_bias
+        if self._roll_rng is not None:
+            gyro += self.noise.gyro_sd * float(self._roll_rng.normal())
+            acc = acc + self.noise.acc_sd * self._roll_rng.normal(size=2)
         return gyro, float(acc[0]), float(acc[1])
 
     def words(self, gyro_xyz, acc_xyz) -> tuple[int, int, int]:

@@ -35,6 +35,7 @@ import numpy as np
 from gaitcore.golden.balance import BalanceParams
 from gaitcore.golden.checks import check_range
 from gaitcore.golden.gait import REPLAN_MODES
+from gaitcore.golden.lateral import LateralConfig
 from gaitcore.golden.lwpr import LwprConfig
 from gaitcore.cosim.loop.ports import HARDWARE_BACKENDS, run_sync
 from gaitcore.golden.push_controller import CONTROLLERS, PushSettings
@@ -44,6 +45,7 @@ from gaitcore.sim.humanoid.walker import WALK_GAIT, Walker
 from gaitcore.sim.imu import Imu, ImuNoise
 from gaitcore.sim.push import PAPER_PENDULUM, Pendulum, add_pendulum
 
+from .lateral import nominal_roll
 from .scene import back_point
 
 __all__ = ["LoopConfig", "Pusher", "BalanceRun", "StepRecord", "run_balance",
@@ -53,9 +55,10 @@ __all__ = ["LoopConfig", "Pusher", "BalanceRun", "StepRecord", "run_balance",
 #: Where the pendulum's anchor waits between pushes (world, m).
 PARK = (-5.0, 0.0, 2.0)
 
-#: The mid-step re-plan experiment's settings (LoopConfig): written into a run folder's
+#: The float-gait experiments' settings (LoopConfig: the mid-step re-plan, the lateral
+#: reflex): written into a run folder's
 #: settings and report only when set, so folders from before them stay resumable.
-REPLAN_KEYS = ("replan", "replan_ticks", "replan_min")
+REPLAN_KEYS = ("replan", "replan_ticks", "replan_min", "lateral_gain")
 
 #: Paper 000's walking gait, commanded to walk in place (S_x = 0).
 IN_PLACE_GAIT = WALK_GAIT.replace(stride=0.0)
@@ -118,6 +121,11 @@ class LoopConfig:
     replan_min : float
         With ``replan``: a tick's A_p re-plans only when it differs from the running stride
         by at least this, m, >= 0 (0: any change).
+    lateral_gain : float
+        The float gait's lateral reflex (:mod:`gaitcore.golden.lateral`): waist offset per
+        rad of the torso roll's deviation from the make's nominal roll
+        (:func:`.lateral.nominal_roll` of the run's gait), m/rad, [0, 0.5]; 0 (default):
+        off.  Float backend only (docs/push-recovery.md, "The lateral reflex").
     backend : {"float", "fixed", "amaranth", "icarus", "verilator"}
         The controller: a model (:mod:`gaitcore.golden.push_controller`), float or bit-true
         (the hardware's codes; g_floor and recent_s unset), or the push controller's core
@@ -144,6 +152,7 @@ class LoopConfig:
     replan: str | None = None
     replan_ticks: int | None = None
     replan_min: float = 0.0
+    lateral_gain: float = 0.0
 
     def __post_init__(self):
         if isinstance(self.capacity, bool) or not isinstance(self.capacity, int) \
@@ -169,6 +178,9 @@ class LoopConfig:
         check_range("replan_min", self.replan_min, 0.0, 1.0, unit="m")
         if self.replan_min and self.replan is None:
             raise ValueError("replan_min needs replan set")
+        check_range("lateral_gain", self.lateral_gain, 0.0, 0.5, unit="m/rad")
+        if self.lateral_gain and self.backend != "float":
+            raise ValueError("lateral_gain is a float-gait experiment: backend float only")
         if self.recent_s is not None:
             check_range("recent_s", self.recent_s, 0.0, 1.0, lo_open=True, unit="s")
         if self.period is not None:
@@ -379,7 +391,9 @@ def push_settings(config: LoopConfig) -> PushSettings:
                         config.max_stride_frac * gp.max_stride, learn=config.learn,
                         learn_falling_step=config.learn_falling_step,
                         capacity=config.capacity, replan=config.replan,
-                        replan_ticks=config.replan_ticks, replan_min=config.replan_min)
+                        replan_ticks=config.replan_ticks, replan_min=config.replan_min,
+                        lateral=(LateralConfig(config.lateral_gain, nominal_roll(gp))
+                                 if config.lateral_gain else None))
 
 
 def make_controller(config: LoopConfig, learner=None):
