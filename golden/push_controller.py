@@ -59,6 +59,7 @@ from gaitcore.golden.controller import float_leg_goals, gait_to_ik_codes
 from gaitcore.golden.fixedpoint import round_shift
 from gaitcore.golden.gait import PHASES, FloatGait, GaitParams
 from gaitcore.golden.lateral import LateralConfig, LateralReflex
+from gaitcore.golden.lateral_bittrue import LateralBitTrue
 from gaitcore.golden.gait_bittrue import POS, BitTrueGait
 from gaitcore.golden.ik_bittrue import DEFAULT_IK, ik_bittrue
 from gaitcore.golden.lwpr import LwprConfig
@@ -329,16 +330,15 @@ class BitTruePushController(FloatPushController):
             raise ValueError("the mid-swing re-plan is a float-gait experiment: the "
                              "oscillator (bit-true model and core) latches a stride only "
                              "at a step's start")
-        if settings.lateral is not None:
-            raise ValueError("the lateral reflex is a float-gait experiment: the bit-true "
-                             "controller and the cores do not have it")
         b = settings.balance
         if b.g_floor or b.recent is not None:
             raise ValueError("g_floor and recent_s are float-model options the balance core "
                              "does not have (the paper's rule only): leave them unset "
                              "for the bit-true controller")
         self.settings = settings
-        self.lateral = None
+        #: The lateral reflex's bit-true model (``settings.lateral``), or None.
+        self.lateral = (None if settings.lateral is None
+                        else LateralBitTrue(settings.lateral, settings.gait))
         self.balance = BalanceBitTrue(settings.lwpr, b, capacity=settings.capacity)
         self.k = state_constants(settings.lwpr.norm_in)
         self.s_cmd_code = int(POS.to_int(settings.s_cmd))
@@ -355,6 +355,8 @@ class BitTruePushController(FloatPushController):
 
     def reset(self) -> None:
         self.est.reset()
+        if self.lateral is not None:
+            self.lateral.reset()
         self.gait = BitTrueGait(self.settings.gait)
         self._block: list[tuple[int, np.ndarray]] = []
         self._phase = self.gait._seq.phase
@@ -370,15 +372,22 @@ class BitTruePushController(FloatPushController):
         self.stride = 0.0
 
     def imu_reading(self, imu, gyro_xyz, acc_xyz):
-        """The IMU's words (:meth:`gaitcore.sim.imu.Imu.words`)."""
-        return imu.words(gyro_xyz, acc_xyz)
+        """The IMU's words (:meth:`gaitcore.sim.imu.Imu.words`); with the lateral reflex
+        on, followed by the roll axis's (:meth:`~gaitcore.sim.imu.Imu.roll_words`)."""
+        if self.lateral is None:
+            return imu.words(gyro_xyz, acc_xyz)
+        return (*imu.words(gyro_xyz, acc_xyz), *imu.roll_words(gyro_xyz, acc_xyz))
 
     def lead_reading(self, lead: float):
         """The feet's lead as a ``gait_pos`` word (rounded half up, saturated)."""
         return int(POS.to_int(lead))
 
     def tick(self, imu_words, lead, fell: bool) -> PushCmd:
-        for name, v, f in zip(("gyro", "ax", "az"), imu_words, (GYRO, ACCEL, ACCEL)):
+        names = ("gyro", "ax", "az") + (("gyro_x", "ay", "az_roll") if self.lateral else ())
+        if len(imu_words) != len(names):
+            raise ValueError(f"imu_words: {len(names)} words expected ({', '.join(names)}), "
+                             f"got {len(imu_words)}")
+        for name, v, f in zip(names, imu_words, (GYRO, ACCEL, ACCEL) * 2):
             f.check_code(v, name)
         POS.check_code(lead, "lead")
         self.grad_code = None
@@ -398,8 +407,10 @@ class BitTruePushController(FloatPushController):
     def _size_float(self, size) -> float:
         return float(POS.to_float(size))
 
-    def _sense(self, gyro, ax, az) -> None:
+    def _sense(self, gyro, ax, az, *roll) -> None:
         self.pitch_code, self.rate_code = self.est.step(gyro, ax, az)
+        if self.lateral is not None:
+            self.lateral.sense(*roll)
         self.theta = float(PITCH.to_float(self.pitch_code))
         self.rate = float(GYRO.to_float(self.rate_code))
 
@@ -454,7 +465,9 @@ class BitTruePushController(FloatPushController):
                 if sample is None:
                     raise RuntimeError("the in-place gait ended (it walks until the run "
                                        "stops)")
-                samples.append(sample)
+                # The reflex latches only at a block's first sample (a gait step's start,
+                # this tick's roll); the block's other samples are its blend.
+                samples.append(sample if self.lateral is None else self.lateral.apply(sample))
                 if starts_step(self.gait):
                     break
             n = len(samples)

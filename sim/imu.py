@@ -85,6 +85,12 @@ class Imu:
             acc = acc + self.noise.acc_sd * self._roll_rng.normal(size=2)
         return gyro, float(acc[0]), float(acc[1])
 
+    def roll_words(self, gyro_xyz, acc_xyz) -> tuple[int, int, int]:
+        """The roll axis's words (gyro x, a_y, a_z): :meth:`read_roll` rounded half up
+        and clipped to their formats."""
+        g, ay, az = self.read_roll(gyro_xyz, acc_xyz)
+        return int(GYRO.to_int(g)), int(ACCEL.to_int(ay)), int(ACCEL.to_int(az))
+
     def words(self, gyro_xyz, acc_xyz) -> tuple[int, int, int]:
         """The IMU's words (gyro, ax, az): rounded half up and clipped to their formats."""
         g, ax, az = self.read(gyro_xyz, acc_xyz)

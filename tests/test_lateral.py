@@ -15,7 +15,11 @@ import pytest
 
 from gaitcore.cosim.experiments.push_recovery.lateral import lateral_walk, nominal_roll
 from gaitcore.cosim.experiments.push_recovery.loop import LoopConfig, push_settings
-from gaitcore.golden.gait import FloatGait
+from gaitcore.cosim.experiments.push_recovery.knee_error import FORWARD_S_CMD, loop_falls
+from gaitcore.golden.gait import Coord, FloatGait
+from gaitcore.golden.gait_bittrue import POS, BitTrueGait
+from gaitcore.golden.lateral_bittrue import BLEND_FRAC, LateralBitTrue, LateralCodes
+from gaitcore.golden.pitch_bittrue import ACCEL, GYRO
 from gaitcore.golden.lateral import LateralConfig, LateralReflex, RollFloat
 from gaitcore.golden.push_controller import BitTruePushController, FloatPushController
 from gaitcore.sim.humanoid.instances import load_instance
@@ -176,18 +180,103 @@ def test_the_nominal_profile_is_the_default_robots_rocking():
     assert nom[0] < 0 < nom[WALK_GAIT.ticks_gait + WALK_GAIT.ticks_gait // 2 - 20]
 
 
-def test_the_push_loop_takes_the_reflex_on_the_float_controller_only():
+def test_the_push_loop_takes_the_reflex_on_the_models_only():
     settings = push_settings(LoopConfig(lateral_gain=0.05))
     assert settings.lateral.gain == 0.05
     assert len(settings.lateral.nominal) == 2 * settings.gait.ticks_gait
     assert FloatPushController(settings).lateral is not None
+    assert BitTruePushController(settings).lateral is not None
     assert push_settings(LoopConfig()).lateral is None
-    with pytest.raises(ValueError, match="lateral reflex"):
-        BitTruePushController(settings)
-    with pytest.raises(ValueError, match="lateral_gain"):
-        LoopConfig(lateral_gain=0.05, backend="fixed")
+    assert BitTruePushController(push_settings(LoopConfig())).lateral is None
+    for backend in ("amaranth", "icarus", "verilator"):
+        with pytest.raises(ValueError, match="lateral_gain"):
+            LoopConfig(lateral_gain=0.05, backend=backend)
     with pytest.raises(ValueError, match="lateral_gain"):
         LoopConfig(lateral_gain=0.7)
+    # The bit-true controller wants the roll axis's three words beside the pitch's.
+    ctl = BitTruePushController(settings)
+    with pytest.raises(ValueError, match="6 words expected"):
+        ctl.tick((0, 0, 8192), 0, False)
+
+
+def test_the_blend_rom_ends_on_the_target_and_serves_both_phase_lengths():
+    codes = LateralCodes(LateralConfig(0.05, _flat()), WALK_GAIT)
+    h = np.array(codes.blend)
+    assert len(h) == WALK_GAIT.ticks_gait and h[-1] == 1 << BLEND_FRAC
+    assert np.all(np.diff(h) > 0)
+    # Symmetric about the phase's middle: H[j] + H[n - 2 - j] = 1 (in ROM codes, +-1).
+    n = len(h)
+    assert np.abs(h[:-1] + h[::-1][1:] - (1 << BLEND_FRAC)).max() <= 1
+    # A half phase's tick k reads H[2k + 1]: the half-cosine at (k + 1) / ticks_half.
+    k = np.arange(WALK_GAIT.ticks_half)
+    ref = (1 - np.cos(np.pi * (k + 1) / WALK_GAIT.ticks_half)) / 2
+    assert np.abs(h[2 * k + 1] / 2 ** BLEND_FRAC - ref).max() <= 2 ** -BLEND_FRAC
+    assert n == 2 * WALK_GAIT.ticks_half
+
+
+def _code_samples(n):
+    g = BitTrueGait(WALK_GAIT)
+    out = []
+    for k in range(n):
+        out.append(g.tick_codes())
+        if k == n - 200:
+            g.request_stop()
+    return [x for x in out if x is not None]
+
+
+def test_bit_true_reflex_follows_the_float_one_on_the_same_words():
+    """Both models on one stream of roll-axis words (the float one reads them as floats):
+    the offsets agree within the estimator's and the products' rounding."""
+    rng = np.random.default_rng(5)
+    nominal = nominal_roll()
+    cfg = LateralConfig(0.05, nominal)
+    fl, bt = LateralReflex(cfg, WALK_GAIT), LateralBitTrue(cfg, WALK_GAIT)
+    codes = _code_samples(900)
+    floats = _samples(900)[:len(codes)]      # the float gait goes on idling after its end
+    assert len(codes) > 700 and [s.phase for s in floats] == [c.phase for c in codes]
+    worst = 0.0
+    for t, (sf, sc) in enumerate(zip(floats, codes)):
+        roll = 0.15 * math.sin(2 * math.pi * t / 88) + 0.05 * rng.normal()
+        words = (int(GYRO.to_int(-0.15 * 2 * math.pi / 0.88 * math.cos(2 * math.pi * t / 88))),
+                 int(ACCEL.to_int(-math.sin(roll))), int(ACCEL.to_int(math.cos(roll))))
+        fl.sense(*(float(GYRO.to_float(words[0])), float(ACCEL.to_float(words[1])),
+                   float(ACCEL.to_float(words[2]))))
+        bt.sense(*words)
+        out_f, out_c = fl.apply(sf), bt.apply(sc)
+        worst = max(worst, abs(fl.offset - float(POS.to_float(bt.offset))))
+        assert out_c.codes[Coord.LY] == int(POS.saturate(sc.codes[Coord.LY] - bt.offset))
+        assert out_c.codes[Coord.RY] == int(POS.saturate(sc.codes[Coord.RY] - bt.offset))
+        assert [c for i, c in enumerate(out_c.codes) if i not in (Coord.LY, Coord.RY)] == \
+            [c for i, c in enumerate(sc.codes) if i not in (Coord.LY, Coord.RY)]
+    assert len(bt.latches) == len(fl.latches) > 15
+    # The estimators agree within the pitch estimator's bound (docs/balance.md:
+    # 2**k * 4e-7 + 1e-5 rad, k = 6), times the gain, plus two gait_pos codes of rounding
+    # and the blend ROM's (the limit times 2**-16).  Measured: 1.2e-6 m.
+    bound = 0.05 * (2 ** 6 * 4e-7 + 1e-5) + 2 * POS.lsb + cfg.limit * 2.0 ** -BLEND_FRAC
+    assert 0 < worst <= bound, worst
+
+
+def test_bit_true_reflex_defines_every_word():
+    cfg = LateralConfig(0.5, tuple([-0.5] * N_CYCLE), 0.03)
+    bt = LateralBitTrue(cfg, WALK_GAIT)
+    lo, hi = GYRO.min_int, GYRO.max_int
+    for s in _code_samples(400):
+        bt.sense(lo, ACCEL.max_int, ACCEL.min_int)
+        bt.apply(s)
+        assert abs(bt.offset) <= bt.codes.limit
+    # The gyro's most negative word negates to the most positive, not around.
+    bt.reset()
+    bt.sense(lo, 0, 8192)
+    bt.sense(lo, 0, 8192)
+    assert bt.rate_code == hi
+
+
+def test_the_bit_true_reflex_keeps_the_issue_robot_up_in_the_loop():
+    inst = load_instance("knee_error/right_knee_0045")
+    for gain, falls in ((0.0, True), (0.05, False)):
+        p = loop_falls(inst, s_cmd=FORWARD_S_CMD, learn=False, backend="fixed", seed=0,
+                       duration=12.0, config=LoopConfig(lateral_gain=gain, backend="fixed"))
+        assert bool(p.falls) is falls, (gain, p.falls)
 
 
 RANGE = re.compile(r"^(\d+)/(\d+), line (\d+), (-?\d+)(?:(?:-|\.\.)(-?\d+))?$")
