@@ -68,33 +68,36 @@ class Imu:
 
     def read(self, gyro_xyz, acc_xyz) -> tuple[float, float, float]:
         """(pitch rate rad/s, a_x g, a_z g) with noise and bias, before the ADC."""
-        gyro = float(gyro_xyz[1]) + self.gyro_bias
-        acc = np.array([acc_xyz[0], acc_xyz[2]], float) / G + self.acc_bias
-        if self._rng is not None:
-            gyro += self.noise.gyro_sd * float(self._rng.normal())
-            acc = acc + self.noise.acc_sd * self._rng.normal(size=2)
-        return gyro, float(acc[0]), float(acc[1])
+        return self._axis(self._rng, self.gyro_bias, self.acc_bias, gyro_xyz[1],
+                          (acc_xyz[0], acc_xyz[2]))
 
     def read_roll(self, gyro_xyz, acc_xyz) -> tuple[float, float, float]:
         """(gyro x rad/s, a_y g, a_z g) with noise and bias of their own (the roll axis,
         :class:`gaitcore.golden.lateral.RollFloat`'s input), before the ADC."""
-        gyro = float(gyro_xyz[0]) + self.roll_gyro_bias
-        acc = np.array([acc_xyz[1], acc_xyz[2]], float) / G + self.roll_acc_bias
-        if self._roll_rng is not None:
-            gyro += self.noise.gyro_sd * float(self._roll_rng.normal())
-            acc = acc + self.noise.acc_sd * self._roll_rng.normal(size=2)
+        return self._axis(self._roll_rng, self.roll_gyro_bias, self.roll_acc_bias,
+                          gyro_xyz[0], (acc_xyz[1], acc_xyz[2]))
+
+    def _axis(self, rng, gyro_bias, acc_bias, gyro, acc) -> tuple[float, float, float]:
+        gyro = float(gyro) + gyro_bias
+        acc = np.array(acc, float) / G + acc_bias
+        if rng is not None:
+            gyro += self.noise.gyro_sd * float(rng.normal())
+            acc = acc + self.noise.acc_sd * rng.normal(size=2)
         return gyro, float(acc[0]), float(acc[1])
+
+    def words(self, gyro_xyz, acc_xyz) -> tuple[int, int, int]:
+        """The IMU's words (gyro, ax, az): rounded half up and clipped to their formats."""
+        return _words(self.read(gyro_xyz, acc_xyz))
 
     def roll_words(self, gyro_xyz, acc_xyz) -> tuple[int, int, int]:
         """The roll axis's words (gyro x, a_y, a_z): :meth:`read_roll` rounded half up
         and clipped to their formats."""
-        g, ay, az = self.read_roll(gyro_xyz, acc_xyz)
-        return int(GYRO.to_int(g)), int(ACCEL.to_int(ay)), int(ACCEL.to_int(az))
+        return _words(self.read_roll(gyro_xyz, acc_xyz))
 
-    def words(self, gyro_xyz, acc_xyz) -> tuple[int, int, int]:
-        """The IMU's words (gyro, ax, az): rounded half up and clipped to their formats."""
-        g, ax, az = self.read(gyro_xyz, acc_xyz)
-        return int(GYRO.to_int(g)), int(ACCEL.to_int(ax)), int(ACCEL.to_int(az))
+
+def _words(reading) -> tuple[int, int, int]:
+    g, a1, a2 = reading
+    return int(GYRO.to_int(g)), int(ACCEL.to_int(a1)), int(ACCEL.to_int(a2))
 
 
 def true_pitch(xmat) -> float:
