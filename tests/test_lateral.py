@@ -29,7 +29,6 @@ from gaitcore.sim.platform.field import DEFAULT_FIELD
 
 ROOT = Path(__file__).resolve().parents[1]
 RECORD = ROOT / "docs" / "results" / "push" / "knee_error" / "lateral.json"
-LOOP_RECORD = RECORD.with_name("lateral_loop.json")
 DOC = ROOT / "docs" / "push-recovery.md"
 N_CYCLE = 2 * WALK_GAIT.ticks_gait
 
@@ -340,11 +339,17 @@ def test_at_the_kept_gain_no_walk_falls_and_the_other_laws_fall():
 CELL = re.compile(r"^(\d+)(?: \((-?\d+)\))? / (\d+)(?: \((-?\d+)\))?$")
 
 
-def test_the_push_loop_table_is_the_record():
-    runs = json.loads(LOOP_RECORD.read_text())["runs"]
-    rows = _rows(_section("### The lateral reflex"), "| robot | forward, learner off")
+@pytest.mark.parametrize("record, header, cases, eta", [
+    ("lateral_loop.json", "| robot | forward, learner off",
+     ((False, 0.07), (True, 0.07), (True, 0.0)), 0.3),
+    ("lateral_loop_eta005.json", "| robot | forward, learner on (eta 0.05)",
+     ((True, 0.07), (True, 0.0)), 0.05)])
+def test_the_push_loop_tables_are_the_records(record, header, cases, eta):
+    data = json.loads(RECORD.with_name(record).read_text())
+    assert data["eta"] == eta and data["lateral_gain"] == 0.05
+    runs = data["runs"]
+    rows = _rows(_section("### The lateral reflex"), header)
     assert len(rows) == 13
-    cases = ((False, 0.07), (True, 0.07), (True, 0.0))
     for robot, *cells in rows:
         for cell, (learn, s_cmd) in zip(cells, cases):
             m = CELL.match(cell)
@@ -358,6 +363,9 @@ def test_the_push_loop_table_is_the_record():
                 if best is not None:
                     assert int(best) == round(100 * max(r["best_x"] for r in rs)), \
                         (robot, cell)
-    # The summary's claim: with the learner off and the reflex on, no robot falls forward.
-    off = [r for r in runs if not r["learn"] and r["lateral_gain"] == 0.05]
-    assert len(off) == 26 and not any(r["falls"] for r in off)
+    # The summaries' claims: with the reflex on, no robot falls forward with the learner
+    # off, nor with it on at eta 0.05.
+    forward = [r for r in runs if r["s_cmd"] == 0.07 and r["lateral_gain"] == 0.05
+               and (not r["learn"] or eta == 0.05)]
+    assert len(forward) == (52 if eta == 0.05 else 26)
+    assert not any(r["falls"] for r in forward)
