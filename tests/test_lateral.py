@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gaitcore.cli import main
 from gaitcore.cosim.experiments.push_recovery.lateral import lateral_walk, nominal_roll
 from gaitcore.cosim.experiments.push_recovery.loop import LoopConfig, push_settings
 from gaitcore.cosim.experiments.push_recovery.knee_error import FORWARD_S_CMD, loop_falls
@@ -369,3 +370,16 @@ def test_the_push_loop_tables_are_the_records(record, header, cases, eta):
                and (not r["learn"] or eta == 0.05)]
     assert len(forward) == (52 if eta == 0.05 else 26)
     assert not any(r["falls"] for r in forward)
+
+
+def test_the_push_command_runs_the_reflex_and_records_it(tmp_path):
+    out = tmp_path / "run"
+    assert main(["push", "--out", str(out), "--seeds", "1", "--duration", "4",
+                 "--push-times", "3", "--lateral-gain", "0.05", "--no-video", "--quiet"]) == 0
+    assert json.loads((out / "settings.json").read_text())["lateral_gain"] == 0.05
+    assert "lateral_gain = 0.05" in (out / "report.md").read_text()
+    # Off (the default), the setting stays out of the folder: older folders stay resumable.
+    off = tmp_path / "off"
+    assert main(["push", "--out", str(off), "--seeds", "1", "--duration", "4",
+                 "--push-times", "3", "--no-video", "--quiet"]) == 0
+    assert "lateral_gain" not in json.loads((off / "settings.json").read_text())

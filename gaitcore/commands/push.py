@@ -50,6 +50,11 @@ def configure(parser) -> None:
     parser.add_argument("--period", type=float, default=D.period,
                         help="the in-place gait's step period, s, [0.2, 0.6] (default "
                              "paper 000's 0.44)")
+    parser.add_argument("--lateral-gain", type=float, default=D.lateral_gain,
+                        help="the lateral reflex: waist offset per rad of the torso roll's "
+                             "deviation from the make's nominal roll, m/rad, [0, 0.5]; float "
+                             "and fixed backends (docs/push-recovery.md; default "
+                             f"{D.lateral_gain}: off)")
     parser.add_argument("--backend", choices=BACKENDS, default=D.backend,
                         help="the controller: the float models, the bit-true one (the "
                              "hardware's codes; no --g-floor, --recent-s), or the push "
@@ -82,7 +87,8 @@ def run(args) -> int:
     config = LoopConfig(duration=args.duration, push_times=tuple(args.push_times),
                         mass_scale=args.mass_scale, eta=args.eta, init_d=args.init_d,
                         g_floor=args.g_floor, recent_s=args.recent_s, period=args.period,
-                        learn=not args.untrained, backend=args.backend)
+                        learn=not args.untrained, lateral_gain=args.lateral_gain,
+                        backend=args.backend)
     out = Path(args.out)
     rows, summary, first = protocol(out, args.seeds, config, resume=args.resume,
                                     progress=not args.quiet)
