@@ -9,6 +9,7 @@ config), and ``gaitcore train``'s own resolution of the same options.
 import json
 import logging
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -182,6 +183,35 @@ def test_resume_accepts_a_sweep_recorded_before_a_setting_existed(tmp_path):
     (out / SWEEP_FILE).write_text(json.dumps(rewritten))
     with pytest.raises(ValueError, match="holds another sweep"):
         _prepare(sweep, out, resume=True)
+
+
+def test_a_sweep_folder_copied_elsewhere_resumes_there(reference, scheduler, tmp_path):
+    """A sweep's folder carried to another path or machine (docs/sweeps.md commits one):
+    its sweep.json and its points' settings name the instance configs the sweep wrote
+    into its own robots/ where it was; ``--resume`` takes them as the new folder's, skips
+    the finished points and resumes a started one; its figures are the reference's."""
+    spec, out, _ = reference
+    moved = tmp_path / "moved"
+    shutil.copytree(out, moved)
+    names = [p.name for p in read_spec(spec, moved).points]
+    instance = next(n for n in names if n.startswith("robot-1_"))
+    # That point was running when the folder was copied: its run is there, not finished.
+    (moved / instance / DONE_FILE).unlink()
+    old = json.loads((moved / instance / runfolder.SETTINGS_FILE).read_text())["robot"]
+    assert Path(old).parent == (out / "robots").resolve()
+    summary = run_sweep(spec, moved, scheduler=scheduler, resume=True, progress=False)
+    assert (summary["done"], summary["failed"]) == (4, 0)
+    record = json.loads((moved / SWEEP_FILE).read_text())
+    robots = {p["job"]["settings"]["robot"] for p in record["points"]}
+    assert robots == {"default", str((moved / "robots" / Path(old).name).resolve())}
+    settings = json.loads((moved / instance / runfolder.SETTINGS_FILE).read_text())
+    assert settings["robot"] == str((moved / "robots" / Path(old).name).resolve())
+    assert figures_by_point(moved) == figures_by_point(out)
+    # Another sweep's folder still refuses: a robot that is not its own instance config.
+    record["points"][0]["job"]["settings"]["robot"] = "/elsewhere/robots/seed1.toml"
+    (moved / SWEEP_FILE).write_text(json.dumps(record))
+    with pytest.raises(ValueError, match="holds another sweep"):
+        _prepare(read_spec(spec, moved), moved, resume=True)
 
 
 def test_a_failing_point_is_recorded_and_the_others_run(scheduler, tmp_path):

@@ -23,11 +23,11 @@ from gaitcore.cosim.experiments.straight_walk.settings import (DEFAULT_PRESET,
                                                                LEGACY_SETTINGS, MAX_EPISODES,
                                                                PRESETS, check_settings)
 from gaitcore.cosim.experiments.straight_walk.train import train
-from gaitcore.files import atomic_write_text
+from gaitcore.files import atomic_write_json, atomic_write_text
 from gaitcore.sim.humanoid.instances import ROBOTS_DIR, load_config
 
 __all__ = ["FIGURES", "GOALS", "check", "point_job", "setup", "run", "figures",
-           "instance_config_text", "upgrade_job"]
+           "instance_config_text", "upgrade_job", "relocate_job"]
 
 #: The final-stage figures of a point (docs/results.md's table), as ``stages.json`` names them.
 FIGURES = {"walking_distance_cm": "walking distance (cm)",
@@ -136,10 +136,38 @@ def setup(sweep_dir: Path, jobs: list[dict]) -> None:
 
 
 def run(job: dict, folder: Path) -> None:
-    """Train the point in ``folder``; resume it if the folder holds its run."""
-    resume = (Path(folder) / runfolder.SETTINGS_FILE).is_file()
+    """Train the point in ``folder``; resume it if the folder holds its run (a run begun
+    where the sweep's folder was elsewhere: its instance config's path moved here)."""
+    sfile = Path(folder) / runfolder.SETTINGS_FILE
+    resume = sfile.is_file()
+    if resume:
+        old = json.loads(sfile.read_text())
+        robot = old.get("robot")
+        if robot != job["settings"]["robot"] and isinstance(robot, str) and \
+                _relocated(robot, Path(folder).parent) == job["settings"]["robot"]:
+            atomic_write_json(sfile, {**old, "robot": job["settings"]["robot"]})
     train(job["settings"], job["episodes"], Path(folder), resume=resume, progress=False,
           log=lambda *_: None)
+
+
+def _relocated(robot: str, sweep_dir: Path) -> str:
+    """A robot setting as this sweep folder would write it: an instance config that a
+    sweep wrote into its own ``robots/`` (``.../robots/default-seed<N>.toml``) is this
+    folder's; any other robot is itself."""
+    path = Path(robot)
+    if path.parent.name == "robots" and re.fullmatch(r"default-seed\d+\.toml", path.name):
+        return str((Path(sweep_dir) / "robots" / path.name).resolve())
+    return robot
+
+
+def relocate_job(job: dict, sweep_dir: Path) -> dict:
+    """A point's job as recorded in a ``sweep.json`` whose folder was elsewhere (copied to
+    another machine or path): its instance config's path is this folder's."""
+    if not isinstance(job, dict) or not isinstance(job.get("settings"), dict) or \
+            not isinstance(job["settings"].get("robot"), str):
+        return job
+    return {**job, "settings": {**job["settings"],
+                                "robot": _relocated(job["settings"]["robot"], sweep_dir)}}
 
 
 def upgrade_job(job: dict) -> dict:

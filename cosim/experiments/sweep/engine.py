@@ -93,7 +93,7 @@ def _prepare(sweep: Sweep, out: Path, resume: bool) -> None:
         if not resume:
             raise ValueError(f"--out {out} already holds a sweep; pass --resume to go on "
                              f"with it, or choose another folder")
-        if _upgraded(sweep.experiment, old) != json.loads(json.dumps(record)):
+        if _upgraded(sweep.experiment, old, out) != json.loads(json.dumps(record)):
             raise ValueError(f"--resume: --out {out} holds another sweep (its {SWEEP_FILE} "
                              f"differs from this spec); choose another folder")
     elif resume:
@@ -102,16 +102,20 @@ def _prepare(sweep: Sweep, out: Path, resume: bool) -> None:
     atomic_write_json(path, record)
 
 
-def _upgraded(experiment: str, record: dict) -> dict:
-    """A ``sweep.json`` record as this version writes it: each point's job through the
-    experiment's ``upgrade_job`` (a job an older version wrote, the settings it predates
-    filled in as their meaning then), so a sweep started before a setting existed resumes
-    after it, while any setting that differs still refuses the resume."""
-    upgrade = getattr(registry.get(experiment), "upgrade_job", None)
-    if upgrade is None or not isinstance(record.get("points"), list):
+def _upgraded(experiment: str, record: dict, out: Path) -> dict:
+    """A ``sweep.json`` record as this version writes it into ``out``: each point's job
+    through the experiment's ``upgrade_job`` (a job an older version wrote, the settings it
+    predates filled in as their meaning then) and ``relocate_job`` (paths into the sweep's
+    own folder, recorded where the folder was before it was copied or moved, made
+    ``out``'s), so a sweep started before a setting existed, or on another machine,
+    resumes, while any setting that differs still refuses the resume."""
+    adapter = registry.get(experiment)
+    upgrade = getattr(adapter, "upgrade_job", None) or (lambda job: job)
+    relocate = getattr(adapter, "relocate_job", None) or (lambda job, _: job)
+    if not isinstance(record.get("points"), list):
         return record
-    points = [dict(p, job=upgrade(p["job"])) if isinstance(p, dict) and "job" in p else p
-              for p in record["points"]]
+    points = [dict(p, job=relocate(upgrade(p["job"]), out))
+              if isinstance(p, dict) and "job" in p else p for p in record["points"]]
     return json.loads(json.dumps({**record, "points": points}))
 
 

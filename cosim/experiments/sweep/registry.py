@@ -15,6 +15,9 @@ is the experiment's sweep adapter and provides:
 - optionally ``upgrade_job(job)``: a point's job as an older version wrote it in
   ``sweep.json``, as this version would write it (so ``--resume`` accepts a sweep started
   before a setting was added).
+- optionally ``relocate_job(job, sweep_dir)``: a point's job as recorded where the sweep's
+  folder was before it was copied or moved, with paths into that folder made
+  ``sweep_dir``'s (so ``--resume`` accepts a sweep folder carried to another machine).
 """
 
 from __future__ import annotations
