@@ -177,6 +177,10 @@ def test_the_nominal_profile_is_the_default_robots_rocking():
     # About +-7 degrees: right at the cycle's start (standing on the right foot as the
     # left swings), left half a cycle on.
     assert math.degrees(nom.min()) < -5 and math.degrees(nom.max()) > 3
+    # docs/push-recovery.md quotes the profile's range from the committed record.
+    record = np.degrees(json.loads(RECORD.read_text())["nominal_roll_rad"])
+    assert np.round(record.min(), 1) == -7.9 and np.round(record.max(), 1) == 4.9
+    assert np.abs(np.degrees(nom) - record).max() < 1e-9
     assert nom[0] < 0 < nom[WALK_GAIT.ticks_gait + WALK_GAIT.ticks_gait // 2 - 20]
 
 
