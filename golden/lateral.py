@@ -36,11 +36,17 @@ from gaitcore.golden.checks import check_range
 from gaitcore.golden.gait import PHASES, GaitParams, GaitSample
 from gaitcore.golden.pitch import PitchConfig, PitchFloat
 
-__all__ = ["LateralConfig", "RollFloat", "LateralReflex", "MAX_LATERAL_LIMIT"]
+__all__ = ["LateralConfig", "RollFloat", "LateralReflex", "MAX_LATERAL_LIMIT", "half_cosine"]
 
 #: The largest waist offset the reflex may command, m (the gait's own sway is 0.02 m and
 #: its feet stand 0.035 m either side of the waist).
 MAX_LATERAL_LIMIT = 0.03
+
+
+def half_cosine(k: int, n: int) -> float:
+    """The blend's weight at tick ``k`` (0-based) of a phase of ``n`` ticks: ``(1 -
+    cos(pi (k + 1) / n)) / 2``, 1 from the phase's last tick on."""
+    return 0.5 - 0.5 * math.cos(math.pi * min(1.0, (k + 1) / n))
 
 
 @dataclass(frozen=True)
@@ -145,7 +151,7 @@ class LateralReflex:
         else:
             self._index += 1
         n = self._ticks(sample.phase)
-        u = 0.5 - 0.5 * math.cos(math.pi * min(1.0, (self._index + 1) / n))
+        u = half_cosine(self._index, n)
         self.offset = self._from + (self._to - self._from) * u
         self._n += 1
         if self.offset == 0.0:

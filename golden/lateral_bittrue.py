@@ -31,14 +31,12 @@ within it), so step 4 saturates only for ankle codes already at the format's end
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from gaitcore.golden.fixedpoint import Fixed, register, round_shift
 from gaitcore.golden.gait import PHASES, Coord, GaitParams
 from gaitcore.golden.gait_bittrue import POS, CodeSample
-from gaitcore.golden.lateral import LateralConfig
+from gaitcore.golden.lateral import LateralConfig, half_cosine
 from gaitcore.golden.pitch import PitchConfig
 from gaitcore.golden.pitch_bittrue import GYRO, PITCH, PitchBitTrue
 
@@ -63,8 +61,7 @@ class LateralCodes:
         self.limit = int(POS.to_int(config.limit))
         self.nominal = tuple(int(PITCH.to_int(v)) for v in config.nominal)
         n = 2 * params.ticks_half
-        self.blend = tuple(round_shift(round((1 - math.cos(math.pi * (j + 1) / n)) / 2
-                                             * 2 ** (BLEND_FRAC + 1)), 1)
+        self.blend = tuple(round_shift(round(half_cosine(j, n) * 2 ** (BLEND_FRAC + 1)), 1)
                            for j in range(n))
 
 

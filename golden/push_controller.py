@@ -120,7 +120,8 @@ class PushSettings:
     replan_ticks: int | None = None
     #: With ``replan``: re-plan only when the new stride differs by at least this (m).
     replan_min: float = 0.0
-    #: The float gait's lateral reflex (:mod:`gaitcore.golden.lateral`), or None (off).
+    #: The lateral reflex (:mod:`gaitcore.golden.lateral`, bit-true
+    #: :mod:`gaitcore.golden.lateral_bittrue`), or None (off).
     lateral: LateralConfig | None = None
 
 

@@ -26,7 +26,8 @@ import numpy as np
 from gaitcore.golden.checks import check_int, check_range
 from gaitcore.golden.controller import float_leg_goals
 from gaitcore.golden.gait import FloatGait, GaitParams
-from gaitcore.golden.lateral import MAX_LATERAL_LIMIT, LateralConfig, LateralReflex, RollFloat
+from gaitcore.golden.lateral import (MAX_LATERAL_LIMIT, LateralConfig, LateralReflex,
+                                     RollFloat, half_cosine)
 from gaitcore.golden.pitch import PitchConfig
 from gaitcore.sim.humanoid.instances import default_instance
 from gaitcore.sim.humanoid.robot import RobotView
@@ -209,8 +210,7 @@ class _Placement:
         else:
             self._index += 1
         if sw is not None:
-            u = 0.5 - 0.5 * math.cos(math.pi * min(1.0, (self._index + 1)
-                                                   / self.gait.ticks_gait))
+            u = half_cosine(self._index, self.gait.ticks_gait)
             self.off[sw] = self._from[sw] + (self._to[sw] - self._from[sw]) * u
         left = (s.left[0], s.left[1] + self.off["L"], *s.left[2:])
         right = (s.right[0], s.right[1] + self.off["R"], *s.right[2:])

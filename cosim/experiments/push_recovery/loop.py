@@ -55,10 +55,10 @@ __all__ = ["LoopConfig", "Pusher", "BalanceRun", "StepRecord", "run_balance",
 #: Where the pendulum's anchor waits between pushes (world, m).
 PARK = (-5.0, 0.0, 2.0)
 
-#: The float-gait experiments' settings (LoopConfig: the mid-step re-plan, the lateral
-#: reflex): written into a run folder's
-#: settings and report only when set, so folders from before them stay resumable.
-REPLAN_KEYS = ("replan", "replan_ticks", "replan_min", "lateral_gain")
+#: The experiments' settings (LoopConfig: the mid-step re-plan, the lateral reflex): written
+#: into a run folder's settings and report only when set, so folders from before them stay
+#: resumable.
+OPTIONAL_KEYS = ("replan", "replan_ticks", "replan_min", "lateral_gain")
 
 #: Paper 000's walking gait, commanded to walk in place (S_x = 0).
 IN_PLACE_GAIT = WALK_GAIT.replace(stride=0.0)
@@ -122,7 +122,7 @@ class LoopConfig:
         With ``replan``: a tick's A_p re-plans only when it differs from the running stride
         by at least this, m, >= 0 (0: any change).
     lateral_gain : float
-        The float gait's lateral reflex (:mod:`gaitcore.golden.lateral`): waist offset per
+        The lateral reflex (:mod:`gaitcore.golden.lateral`): waist offset per
         rad of the torso roll's deviation from the make's nominal roll
         (:func:`.lateral.nominal_roll` of the run's gait), m/rad, [0, 0.5]; 0 (default):
         off.  The float and fixed backends (the models; no core yet; docs/push-recovery.md,

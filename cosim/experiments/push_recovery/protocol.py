@@ -13,7 +13,7 @@ from tqdm import tqdm
 from gaitcore.cosim.experiments.runfolder import (has_checkpoint, load_checkpoint, prepare,
                                                   save_checkpoint, write_rows)
 
-from .loop import REPLAN_KEYS, BalanceRun, LoopConfig
+from .loop import OPTIONAL_KEYS, BalanceRun, LoopConfig
 from .runner import run_config
 
 __all__ = ["run_row", "summarise", "protocol", "ROW_KEYS"]
@@ -79,7 +79,7 @@ def protocol(out: Path, seeds: int, config: LoopConfig, *, resume: bool = False,
                                    for k, v in dataclasses.asdict(config).items()
                                    # the re-plan experiment's key only when set: run
                                    # folders from before it stay resumable
-                                   if not (k in REPLAN_KEYS and not v)}}
+                                   if not (k in OPTIONAL_KEYS and not v)}}
     prepare(out, settings, resume)
     rows: list[dict] = []
     if resume and has_checkpoint(out):

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from gaitcore.files import atomic_write_text
 
-from .loop import REPLAN_KEYS, LoopConfig
+from .loop import OPTIONAL_KEYS, LoopConfig
 
 __all__ = ["write_report"]
 
@@ -56,5 +56,5 @@ def write_report(out: Path, config: LoopConfig, rows: list[dict], summary: dict,
         lines.append("")
     lines += ["## Settings", "", "```",
               *(f"{k} = {v}" for k, v in dataclasses.asdict(config).items()
-                if not (k in REPLAN_KEYS and not v)), "```", ""]
+                if not (k in OPTIONAL_KEYS and not v)), "```", ""]
     return atomic_write_text(Path(out) / "report.md", "\n".join(lines))
