@@ -125,6 +125,16 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
         "8 with their numbers, a film of a push, push.json and report.md under --out; "
         "--sweep adds push sizes and phases, untrained against trained.",
     ),
+    "push-field": (
+        "gaitcore.commands.push_field",
+        "paper 002's balance learner walking paper 000's field (a knee-error robot)",
+        "Walk a robot on the training field under the platform, episode after episode, "
+        "with the LWPR balance learner setting each step's stride from the torso IMU's "
+        "pitch, the lateral reflex shifting the waist against the torso's roll, and paper "
+        "000's turning learner choosing phi from its learnt Q-table. Writes episodes.csv/"
+        "json, field.json, paths.png, distance.png and report.md under --out; checkpoints "
+        "after every episode, --resume continues.",
+    ),
     "hexapod": ("gaitcore.commands.hexapod", "paper 003's hexapod: its tripod gait figure, open-loop MuJoCo walks, its legs learning to walk", "Draw the tripod gait (`gaitcore hexapod gait --out DIR`), walk hexapod instances open loop and measure speed, drift and heading change (`gaitcore hexapod walk --out DIR`), or train the six leg agents over seeds and evaluate them against baselines (`gaitcore hexapod learn --out DIR`)."),
     "sweep": (
         "gaitcore.commands.sweep",

@@ -65,7 +65,7 @@ __all__ = ["ControllerConfig", "TickOut", "BitTrueController", "FloatController"
            "GoalBlock", "FloatGoalSource", "float_leg_goals", "gait_to_ik_codes",
            "YAW_TO_ANGLE", "YAW_TO_ANGLE_FMT", "ticks_in_stride", "ControllerError",
            "OBS_STATE_BITS", "obs_state_bits", "OBS_EVENT_BITS", "LEARNER_REGISTERS",
-           "OSC_IMAGE_FIELDS",           "OSC_MIN_TICKS_HALF", "osc_image", "osc_image_taken"]
+           "OSC_IMAGE_FIELDS", "ControllerBase", "stride_ends",           "OSC_MIN_TICKS_HALF", "osc_image", "osc_image_taken"]
 
 #: Width of the ``obs`` fields: the state field's least width, the paper's 6 bits (states
 #: 0..63, the table has ``n_states`` of them; :func:`obs_state_bits` is the width of a given
@@ -296,7 +296,7 @@ class FloatGoalSource:
     @property
     def at_gait_cycle(self) -> bool:
         """The next block starts a gait cycle (where a controller decides its next phi)."""
-        return _stride_ends(self.gait._seq)
+        return stride_ends(self.gait._seq)
 
     def next_block(self) -> GoalBlock:
         """The ticks from here to the end of the running stride (or of the walk)."""
@@ -315,7 +315,7 @@ def ticks_in_stride(params: GaitParams) -> int:
     return 2 * params.ticks_gait
 
 
-class _ControllerBase:
+class ControllerBase:
     """The tick sequence of the module docstring; subclasses supply gait, IK and learner."""
 
     def __init__(self, config: ControllerConfig):
@@ -451,7 +451,7 @@ class _ControllerBase:
         return self.learner.q
 
 
-class BitTrueController(_ControllerBase):
+class BitTrueController(ControllerBase):
     """Integer codes end to end: what the top-level core must equal bit for bit."""
 
     def _make_learner(self):
@@ -468,9 +468,9 @@ class BitTrueController(_ControllerBase):
         samples = []
         while True:
             samples.append(self.gait.tick_codes())
-            if _stride_ends(self.gait._seq) or self.gait.done:
+            if stride_ends(self.gait._seq) or self.gait.done:
                 break
-        return (*self._ik_block(samples), _stride_ends(self.gait._seq))
+        return (*self._ik_block(samples), stride_ends(self.gait._seq))
 
     def _ik_block(self, samples):
         n = len(samples)
@@ -480,7 +480,7 @@ class BitTrueController(_ControllerBase):
                 np.any(res["unreachable"].reshape(n, 2), axis=1))
 
 
-class FloatController(_ControllerBase):
+class FloatController(ControllerBase):
     """Float models end to end (golden), compared with the bit-true one within bounds."""
 
     def _make_learner(self):
@@ -498,7 +498,7 @@ class FloatController(_ControllerBase):
         return block.goals, block.unreachable, self.source.at_gait_cycle
 
 
-def _stride_ends(seq) -> bool:
+def stride_ends(seq) -> bool:
     """The sequencer's current tick is the last of a stride that a gait cycle follows."""
     return (seq.phase in (2, 4) and seq.index == seq.ticks(seq.phase) - 1
             and not seq.stop_requested)
