@@ -56,8 +56,10 @@ class FieldPushController(ControllerBase):
         self._reading = None
         #: The push controller's answer of the last tick (None before the first).
         self.last_cmd: PushCmd | None = None
-        #: Steps the balance learner closed in this episode (StepEnd).
+        #: Steps the balance learner closed in this episode (StepEnd: the measured step
+        #: size is its ``size``) and the strides A_p latched (m).
         self.steps: list = []
+        self.strides: list[float] = []
         super().__init__(walk)
 
     @property
@@ -78,7 +80,7 @@ class FieldPushController(ControllerBase):
 
     # --- the straight walk's tick, with the push controller as its gait ------------------
     def begin_episode(self) -> None:
-        self.steps = []
+        self.steps, self.strides = [], []
         self.last_cmd = None
         super().begin_episode()
 
@@ -112,6 +114,8 @@ class FieldPushController(ControllerBase):
         cmd = self.push.tick(imu_words, lead, fell)
         if cmd.closed is not None:
             self.steps.append(cmd.closed)
+        if cmd.started:
+            self.strides.append(float(cmd.stride))
         self.last_cmd = cmd
         return cmd
 

@@ -98,6 +98,8 @@ def test_the_knee_error_robot_walks_the_field_with_the_balance_learner_on(tmp_pa
     assert off[0]["outcome"] == "fall" and off[0]["walking_distance_m"] < 1.0
     assert on[0]["outcome"] != "fall" and on[0]["walking_distance_m"] >= 1.5
     assert on[0]["map_fields"] > 0 and on[0]["steps"] > 40
+    assert off[0]["stride_min_m"] == off[0]["stride_max_m"] == pytest.approx(0.07)   # S_x
+    assert on[0]["stride_max_m"] - on[0]["stride_min_m"] > 0.01        # B_p at work
     assert summary["goal_met"] and summary["walks_at_least_150cm"] == 1
     for name in ("episodes.csv", "episodes.json", "field.json", "paths.png",
                  "distance.png", "report.md", "settings.json"):

@@ -56,6 +56,7 @@ GOAL_CM = 150.0
 FIELD_KEYS = ("episode", "outcome", "walking_distance_m", "lateral_offset_m",
               "mean_path_deviation_m", "reward", "decisions", "duration_s", "ticks",
               "epsilon", "steps", "stride_mean_m", "stride_min_m", "stride_max_m",
+              "step_size_mean_m", "step_size_sd_m",
               "map_fields", "start_x_m", "start_y_m", "end_x_m", "end_y_m", "wall_s")
 #: The run's settings by default (``gaitcore push-field``'s options).
 DEFAULTS = {
@@ -223,12 +224,15 @@ def field_run(settings: dict, episodes: int, out: Path, *, resume: bool = False,
             res = run_sync(run_episode(plant, port, ep, port.seed,
                                        max_ticks=int(s["max_seconds"] * WALK_GAIT.tick_rate),
                                        carry_back=walk["carry_back"]))
-            strides = [st.size for st in ctl.steps]
+            strides = ctl.strides or [0.0]
+            sizes = [st.size for st in ctl.steps] or [0.0]
             row = res.row()
             row.update(epsilon=eps, steps=len(ctl.steps),
-                       stride_mean_m=float(np.mean(strides)) if strides else 0.0,
-                       stride_min_m=float(np.min(strides)) if strides else 0.0,
-                       stride_max_m=float(np.max(strides)) if strides else 0.0,
+                       stride_mean_m=float(np.mean(strides)),
+                       stride_min_m=float(np.min(strides)),
+                       stride_max_m=float(np.max(strides)),
+                       step_size_mean_m=float(np.mean(sizes)),
+                       step_size_sd_m=float(np.std(sizes)),
                        map_fields=len(ctl.map.fields),
                        wall_s=round(time.perf_counter() - t0, 3))
             rows.append(row)
@@ -303,11 +307,12 @@ def _report(out: Path, rows: list[dict], summary: dict, s: dict) -> None:
              f"{s['epsilon_final']} over {s['epsilon_decay']} episodes).", "",
              "| figure | value |", "|---|---|"]
     lines += [f"| {k} | {v} |" for k, v in summary.items()]
-    lines += ["", "| episode | outcome | distance (cm) | offset (cm) | steps | stride mean "
-              "(cm) | map fields |", "|---|---|---|---|---|---|---|"]
+    lines += ["", "| episode | outcome | distance (cm) | offset (cm) | steps | stride A_p "
+              "mean, min, max (cm) | map fields |", "|---|---|---|---|---|---|---|"]
     lines += [f"| {r['episode']} | {r['outcome']} | {100 * r['walking_distance_m']:.1f} | "
               f"{100 * r['lateral_offset_m']:.1f} | {r['steps']} | "
-              f"{100 * r['stride_mean_m']:.1f} | {r['map_fields']} |" for r in rows]
+              f"{100 * r['stride_mean_m']:.1f}, {100 * r['stride_min_m']:.1f}, "
+              f"{100 * r['stride_max_m']:.1f} | {r['map_fields']} |" for r in rows]
     lines += ["", "Figures: `paths.png` (the torso's paths on the field), `distance.png` "
               "(walking distance per episode)."]
     atomic_write_text(out / "report.md", "\n".join(lines) + "\n")
