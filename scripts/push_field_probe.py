@@ -39,6 +39,9 @@ ap.add_argument("--robots", nargs="+", default=list(FALLERS),
 ap.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES),
                 help="cases (default all)")
 ap.add_argument("--backend", default="float", choices=("float", "fixed"))
+ap.add_argument("--max-seconds", type=float, default=40.0,
+                help="episode time limit, s (default 40: the record's; none of its episodes "
+                     "reached it)")
 args = ap.parse_args()
 
 out = Path(args.out)
@@ -54,7 +57,8 @@ for robot in args.robots:
                 >= args.episodes:
             results[key] = json.loads(done.read_text())["summary"]
             continue
-        settings = {"robot": f"knee_error/{robot}", "backend": args.backend, **CASES[case]}
+        settings = {"robot": f"knee_error/{robot}", "backend": args.backend,
+                    "max_seconds": args.max_seconds, **CASES[case]}
         rows, summary = field_run(settings, args.episodes, folder,
                                   resume=(folder / "settings.json").is_file(),
                                   progress=True, log=lambda *a: None)

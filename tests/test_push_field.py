@@ -143,3 +143,25 @@ def test_the_command_writes_the_run_folder_and_the_json(tmp_path):
                           str(tmp_path / "x"), "--eta", "0"], capture_output=True, text=True,
                          timeout=120)
     assert bad.returncode == 2 and "--eta" in bad.stderr
+
+
+def test_trimmed_actions_take_the_shipped_table_by_index_and_widen_phi_max():
+    shifted = [v + 7 for v in (-7, -4, -2, -1, 0, 1, 2, 4, 7)]
+    ctl = make_controller(field_settings(actions_deg=shifted, backend="fixed"))
+    assert ctl.config.actions == tuple(shifted)
+    assert ctl.push.settings.gait.phi_max == 14
+    shipped = read_qtable(shipped_qtable(), 60, walk_settings(field_settings())["actions_deg"])
+    assert np.array_equal(ctl.learner.q, shipped)
+    ctl.begin_episode()
+    words, lead = STILL["fixed"]
+    phis = set()
+    for _ in range(400):
+        ctl.sense(words * 2, lead, False)
+        out = ctl.tick(25, Kind.NORMAL)
+        if out.decided:
+            phis.add(ctl.config.actions[out.action])
+    assert phis and phis <= set(shifted)
+    with pytest.raises(ValueError, match="--actions"):
+        make_controller(field_settings(actions_deg=[-7, 0, 7]))
+    with pytest.raises(ValueError, match="--actions"):
+        field_settings(actions_deg=[3, 1])

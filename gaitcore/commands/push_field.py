@@ -51,6 +51,10 @@ def configure(parser) -> None:
                              f"{D['s_cmd']}: the straight walk's stride)")
     parser.add_argument("--init-d", type=float, default=D["init_d"],
                         help=f"LWPR kernel metric, > 0 (default {D['init_d']})")
+    parser.add_argument("--actions", type=int, nargs="+", default=D["actions_deg"],
+                        help="phi (whole degrees) of each of the turning learner's actions, "
+                             "as the shipped table's nine indices (default "
+                             f"{' '.join(map(str, D['actions_deg']))}: paper 000's)")
     parser.add_argument("--no-balance", action="store_true",
                         help="B_p stays 0: the stride is S_x every step (default off)")
     parser.add_argument("--json", metavar="FILE",
@@ -66,7 +70,8 @@ def run(args) -> int:
                 "epsilon_final": args.epsilon_final, "epsilon_decay": args.epsilon_decay,
                 "max_seconds": args.max_seconds, "eta": args.eta,
                 "lateral_gain": args.lateral_gain, "s_cmd": args.s_cmd,
-                "init_d": args.init_d, "learn": not args.no_balance}
+                "init_d": args.init_d, "learn": not args.no_balance,
+                "actions_deg": args.actions}
     out = Path(args.out)
     rows, summary = field_run(settings, args.episodes, out, resume=args.resume,
                               progress=not args.quiet)

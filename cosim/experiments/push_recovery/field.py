@@ -44,6 +44,7 @@ from gaitcore.plots import pyplot, save_png
 from gaitcore.golden.checks import check_int, check_range
 from gaitcore.golden.learner import Q_FMT
 from gaitcore.golden.push_field import FIELD_CONTROLLERS
+from gaitcore.golden.shared.actions import ACTION_PHI, check_actions
 from gaitcore.sim.humanoid.walker import WALK_GAIT
 from gaitcore.sim.imu import Imu, ImuNoise
 
@@ -62,8 +63,9 @@ FIELD_KEYS = ("episode", "outcome", "walking_distance_m", "lateral_offset_m",
 DEFAULTS = {
     "backend": "float", "robot": "knee_error/left_knee_m0045", "seed": 1,
     "qtable": "shipped", "epsilon": 0.05, "epsilon_final": 0.0, "epsilon_decay": 20,
-    "max_seconds": 40.0, "eta": 0.05, "lateral_gain": 0.05,
+    "max_seconds": 60.0, "eta": 0.05, "lateral_gain": 0.05,
     "s_cmd": float(WALK_GAIT.stride), "learn": True, "init_d": LoopConfig.init_d,
+    "actions_deg": list(ACTION_PHI),
 }
 
 
@@ -86,6 +88,7 @@ def field_settings(**given) -> dict:
     check_range("--max-seconds", s["max_seconds"], 1.0, 600.0, unit="s")
     check_range("--s-cmd", s["s_cmd"], -0.1, 0.1, unit="m")
     s["learn"] = bool(s["learn"])
+    s["actions_deg"] = list(check_actions(s["actions_deg"], "--actions"))
     if s["qtable"] not in ("shipped", "zero") and not Path(s["qtable"]).is_file():
         raise ValueError(f"--qtable must be 'shipped', 'zero' or a Q-table CSV file, got "
                          f"{s['qtable']!r}")
@@ -110,19 +113,29 @@ def walk_settings(s: dict) -> dict:
     base = {**PRESETS["results"], **LEGACY_SETTINGS, **shipped_settings(shipped_qtable())}
     base.update(backend=s["backend"], robot=s["robot"], seed=s["seed"],
                 epsilon=s["epsilon"], epsilon_final=s["epsilon_final"],
-                epsilon_decay=s["epsilon_decay"], max_seconds=s["max_seconds"])
+                epsilon_decay=s["epsilon_decay"], max_seconds=s["max_seconds"],
+                actions_deg=list(s["actions_deg"]))
     return check_settings(base)
 
 
 def make_controller(s: dict):
     """The run's field controller, its Q-table the run's start (``qtable``)."""
     walk = walk_settings(s)
-    push = dataclasses.replace(push_settings(loop_config(s)), s_cmd=float(s["s_cmd"]))
+    push = push_settings(loop_config(s))
+    # The gait's phi_max widened to the actions' widest phi, as the straight walk's is.
+    push = dataclasses.replace(push, s_cmd=float(s["s_cmd"]), gait=push.gait.replace(
+        phi_max=max(push.gait.phi_max, *(abs(p) for p in walk["actions_deg"]))))
     ctl = FIELD_CONTROLLERS[s["backend"]](controller_config(walk, s["epsilon"]), push)
-    if s["qtable"] != "zero":
-        path = shipped_qtable() if s["qtable"] == "shipped" else Path(s["qtable"])
-        codes = read_qtable(path, ctl.config.learner_config.n_states, walk["actions_deg"])
-        _load_q(ctl, codes)
+    n = ctl.config.learner_config.n_states
+    if s["qtable"] == "shipped":
+        # Paper 000's table by action index: with --actions, its nine values of phi are
+        # the run's (a trimmed table, docs/push-recovery.md).
+        if len(walk["actions_deg"]) != len(ACTION_PHI):
+            raise ValueError(f"--actions: the shipped Q-table has {len(ACTION_PHI)} actions, "
+                             f"got {len(walk['actions_deg'])} (give --qtable zero or a table)")
+        _load_q(ctl, read_qtable(shipped_qtable(), n, ACTION_PHI))
+    elif s["qtable"] != "zero":
+        _load_q(ctl, read_qtable(Path(s["qtable"]), n, walk["actions_deg"]))
     return ctl
 
 
