@@ -40,11 +40,11 @@ __all__ = ["FieldPushController", "FloatFieldController", "BitTrueFieldControlle
 class FieldPushController(ControllerBase):
     """The sequence of the module docstring.  ``walk``: the turning learner's configuration
     (its gait is not used: the push controller's is); ``push``: the balance controller's
-    settings.  :meth:`sense` gives the tick's sensor readings before :meth:`tick`."""
+    settings; ``turning``: whether phi reaches the gait.  :meth:`sense` gives the tick's sensor readings before :meth:`tick`."""
 
     kind = "float"
 
-    def __init__(self, walk: ControllerConfig, push: PushSettings):
+    def __init__(self, walk: ControllerConfig, push: PushSettings, turning: bool = True):
         if push.gait.tick_rate != walk.gait.tick_rate:
             raise ValueError(f"the push gait's tick ({push.gait.tick_rate} Hz) must be the "
                              f"turning learner's ({walk.gait.tick_rate} Hz)")
@@ -53,6 +53,9 @@ class FieldPushController(ControllerBase):
             raise ValueError(f"actions {wide} exceed the push gait's phi_max "
                              f"({push.gait.phi_max} deg)")
         self.push = CONTROLLERS[self.kind](push)
+        #: False: the Q-learner's decisions do not reach the gait (phi stays 0: the walk
+        #: of the push controller's core, which has no phi input).
+        self.turning = bool(turning)
         self._reading = None
         #: The push controller's answer of the last tick (None before the first).
         self.last_cmd: PushCmd | None = None
@@ -108,7 +111,8 @@ class FieldPushController(ControllerBase):
         self.push.reset()
 
     def _set_phi(self, phi: float) -> None:
-        self.push.gait.set_phi(phi)
+        if self.turning:
+            self.push.gait.set_phi(phi)
 
     def _push_tick(self, imu_words, lead, fell: bool) -> PushCmd:
         cmd = self.push.tick(imu_words, lead, fell)

@@ -55,6 +55,9 @@ def configure(parser) -> None:
                         help="phi (whole degrees) of each of the turning learner's actions, "
                              "as the shipped table's nine indices (default "
                              f"{' '.join(map(str, D['actions_deg']))}: paper 000's)")
+    parser.add_argument("--no-turning", action="store_true",
+                        help="phi stays 0: the turning learner's decisions do not reach the "
+                             "gait (default off)")
     parser.add_argument("--no-balance", action="store_true",
                         help="B_p stays 0: the stride is S_x every step (default off)")
     parser.add_argument("--json", metavar="FILE",
@@ -71,7 +74,7 @@ def run(args) -> int:
                 "max_seconds": args.max_seconds, "eta": args.eta,
                 "lateral_gain": args.lateral_gain, "s_cmd": args.s_cmd,
                 "init_d": args.init_d, "learn": not args.no_balance,
-                "actions_deg": args.actions}
+                "actions_deg": args.actions, "turning": not args.no_turning}
     out = Path(args.out)
     rows, summary = field_run(settings, args.episodes, out, resume=args.resume,
                               progress=not args.quiet)

@@ -65,7 +65,7 @@ DEFAULTS = {
     "qtable": "shipped", "epsilon": 0.05, "epsilon_final": 0.0, "epsilon_decay": 20,
     "max_seconds": 60.0, "eta": 0.05, "lateral_gain": 0.05,
     "s_cmd": float(WALK_GAIT.stride), "learn": True, "init_d": LoopConfig.init_d,
-    "actions_deg": list(ACTION_PHI),
+    "actions_deg": list(ACTION_PHI), "turning": True,
 }
 
 
@@ -88,6 +88,7 @@ def field_settings(**given) -> dict:
     check_range("--max-seconds", s["max_seconds"], 1.0, 600.0, unit="s")
     check_range("--s-cmd", s["s_cmd"], -0.1, 0.1, unit="m")
     s["learn"] = bool(s["learn"])
+    s["turning"] = bool(s["turning"])
     s["actions_deg"] = list(check_actions(s["actions_deg"], "--actions"))
     if s["qtable"] not in ("shipped", "zero") and not Path(s["qtable"]).is_file():
         raise ValueError(f"--qtable must be 'shipped', 'zero' or a Q-table CSV file, got "
@@ -125,7 +126,8 @@ def make_controller(s: dict):
     # The gait's phi_max widened to the actions' widest phi, as the straight walk's is.
     push = dataclasses.replace(push, s_cmd=float(s["s_cmd"]), gait=push.gait.replace(
         phi_max=max(push.gait.phi_max, *(abs(p) for p in walk["actions_deg"]))))
-    ctl = FIELD_CONTROLLERS[s["backend"]](controller_config(walk, s["epsilon"]), push)
+    ctl = FIELD_CONTROLLERS[s["backend"]](controller_config(walk, s["epsilon"]), push,
+                                          turning=s["turning"])
     n = ctl.config.learner_config.n_states
     if s["qtable"] == "shipped":
         # Paper 000's table by action index: with --actions, its nine values of phi are
