@@ -1,7 +1,7 @@
-"""The lateral reflex, bit-true: the formats and every step a core would take.
+"""The lateral reflex, bit-true: the formats and every step its core takes.
 
 The float model and its reading are :mod:`gaitcore.golden.lateral`.  Here, per tick, with
-integer codes (a core in ``hdl/`` must equal this bit for bit; none is built yet):
+integer codes (the core :mod:`gaitcore.hdl.lateral` equals this bit for bit):
 
 1. The roll axis's IMU words (:meth:`gaitcore.sim.imu.Imu.roll_words`): ``gyro_x`` in
    :data:`~gaitcore.golden.pitch_bittrue.GYRO`, ``a_y``, ``a_z`` in
@@ -40,14 +40,14 @@ from gaitcore.golden.lateral import LateralConfig, half_cosine
 from gaitcore.golden.pitch import PitchConfig
 from gaitcore.golden.pitch_bittrue import GYRO, PITCH, PitchBitTrue
 
-__all__ = ["LAT_GAIN", "BLEND_FRAC", "LateralCodes", "LateralBitTrue"]
+__all__ = ["LAT_GAIN", "BLEND_FRAC", "PRODUCT_SHIFT", "LateralCodes", "LateralBitTrue"]
 
 LAT_GAIN = register(Fixed(False, 0, 16, name="lateral_gain", unit="m/rad",
                           meaning="the lateral reflex's waist offset per rad of roll deviation"))
 #: Fraction bits of the half-cosine blend ROM.
 BLEND_FRAC = 16
 #: Shift of the deviation x gain product (PITCH x LAT_GAIN) to a gait_pos code.
-_PRODUCT_SHIFT = PITCH.frac_bits + LAT_GAIN.frac_bits - POS.frac_bits
+PRODUCT_SHIFT = PITCH.frac_bits + LAT_GAIN.frac_bits - POS.frac_bits
 
 
 class LateralCodes:
@@ -94,7 +94,7 @@ class LateralBitTrue:
         """The latched target at tick ``i`` of the gait cycle (step 2)."""
         c = self.codes
         d = int(PITCH.saturate(self.roll_code - c.nominal[i]))
-        return int(np.clip(round_shift(d * c.gain, _PRODUCT_SHIFT), -c.limit, c.limit))
+        return int(np.clip(round_shift(d * c.gain, PRODUCT_SHIFT), -c.limit, c.limit))
 
     def apply(self, sample: CodeSample) -> CodeSample:
         p = self.codes.params
