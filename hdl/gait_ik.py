@@ -85,14 +85,16 @@ def yaw_to_angle(m, fyaw, ik_cfg):
     return yaw, prep, prep_done
 
 
-def osc_cfg_gate(m, osc, port):
+def osc_cfg_gate(m, osc, port, ticks_half: int | None = None):
     """``port`` (an ``osc_cfg`` sink) to the oscillator's ``cfg``, an image the controller
-    cannot run (too short a phase for its step counter, or the oscillator's own tick
-    divider) consumed at once instead.  Returns the comb "image good" signal."""
+    cannot run (too short a phase for its step counter, the oscillator's own tick divider,
+    or, when ``ticks_half`` is given, a phase of another length than the one a controller's
+    ROMs are built for) consumed at once instead.  Returns the comb "image good" signal."""
     ok = Signal(name="osc_cfg_ok")
+    length_ok = (port.payload.ticks_half >= OSC_MIN_TICKS_HALF if ticks_half is None
+                 else port.payload.ticks_half == ticks_half)
     m.d.comb += [
-        ok.eq((port.payload.ticks_half >= OSC_MIN_TICKS_HALF)
-              & (port.payload.tick_div == 0)),
+        ok.eq(length_ok & (port.payload.tick_div == 0)),
         osc.cfg.payload.eq(port.payload),
         osc.cfg.valid.eq(port.valid & ok),
         port.ready.eq(Mux(ok, osc.cfg.ready, 1)),

@@ -19,8 +19,10 @@ Per control tick:
 3. the sample on ``o``: both ankles' y codes minus the offset, saturated to ``gait_pos``,
    the rest unchanged.
 
-One product a stage, each registered: ``o`` is valid :data:`SAMPLE_CLOCKS` (7) clocks after
-``i`` takes the sample.
+In registered stages: ``o`` is valid :data:`SAMPLE_CLOCKS` (9) clocks after ``i`` takes the
+sample.  The constant products (the estimator's two, ``d * gain``) are sums of shifted
+copies (:func:`gaitcore.hdl.pitch.const_product`, ``"adders"``): the push controller
+beside it uses 26 of the LFE5U-25F's 28 multiplier blocks; the blend's product takes one.
 A reset (the model's ``reset()``) restarts the estimator and the blend (offset 0, the next
 sample a phase's first).
 """
@@ -38,7 +40,7 @@ from gaitcore.golden.pitch_bittrue import ACCEL, GYRO, PITCH
 
 from .fixed import const_code, round_shift, saturate, shape
 from .oscillator import SAMPLE_LAYOUT
-from .pitch import Pitch
+from .pitch import PRODUCT_CLOCKS, Pitch, const_product
 
 __all__ = ["Lateral", "IMU_LAYOUT", "ROLL_LAYOUT", "SAMPLE_CLOCKS"]
 
@@ -47,7 +49,7 @@ IMU_LAYOUT = data.StructLayout({"gyro_x": shape(GYRO), "ay": shape(ACCEL),
 ROLL_LAYOUT = data.StructLayout({"roll": shape(PITCH), "rate": shape(GYRO)})
 
 #: Clocks from a sample taken on ``i`` to ``o`` valid.
-SAMPLE_CLOCKS = 7
+SAMPLE_CLOCKS = 6 + PRODUCT_CLOCKS
 
 
 class Lateral(wiring.Component):
@@ -81,7 +83,8 @@ class Lateral(wiring.Component):
         if not isinstance(codes, LateralCodes):
             raise TypeError(f"codes must be a LateralCodes, got {codes!r}")
         self._codes = codes
-        self.est = Pitch(PitchConfig(tick_hz=codes.params.tick_rate), cordic_arch)
+        self.est = Pitch(PitchConfig(tick_hz=codes.params.tick_rate), cordic_arch,
+                         products="adders")
         super().__init__({"imu": In(stream.Signature(IMU_LAYOUT)),
                           "roll": Out(stream.Signature(ROLL_LAYOUT)),
                           "i": In(stream.Signature(SAMPLE_LAYOUT)),
@@ -139,7 +142,8 @@ class Lateral(wiring.Component):
         index = Signal(range(last + 1), name="lat_index")
         new, gait = Signal(name="lat_new"), Signal(name="lat_gait")
         dev = Signal(shape(PITCH), name="lat_dev")
-        prod = Signal(signed(PITCH.width + 17), name="lat_prod")
+        prod = const_product(m, dev, c.gain, "lat_gain", "adders")
+        wait = Signal(range(PRODUCT_CLOCKS + 1), name="lat_wait")
         frm = Signal(signed(ow), name="lat_from")
         to = Signal(signed(ow), name="lat_to")
         j = Signal(range(last + 1), name="lat_j")
@@ -171,8 +175,11 @@ class Lateral(wiring.Component):
                     m.d.sync += index.eq(index + 1)
                 m.next = "PRODUCT"
             with m.State("PRODUCT"):
-                m.d.sync += prod.eq(dev * c.gain)
-                m.next = "TARGET"
+                # dev holds still from here: its product is ready PRODUCT_CLOCKS later
+                m.d.sync += wait.eq(wait + 1)
+                with m.If(wait == PRODUCT_CLOCKS - 1):
+                    m.d.sync += wait.eq(0)
+                    m.next = "TARGET"
             with m.State("TARGET"):
                 with m.If(new):
                     m.d.sync += to.eq(Mux(gait, Mux(target > c.limit, c.limit,

@@ -16,7 +16,7 @@ One sample is in flight at a time (a control tick is thousands of clocks).
 
 from __future__ import annotations
 
-from amaranth.hdl import Module, Mux, Signal, signed
+from amaranth.hdl import Const, Module, Mux, Signal, signed
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -28,30 +28,61 @@ from gaitcore.golden.pitch_bittrue import (ACCEL, ACCEL_SHIFT, ANGLE_TO_RAD_FRAC
 from .cordic import Cordic
 from .fixed import round_shift, saturate, shape
 
-__all__ = ["Pitch", "default_core"]
+__all__ = ["Pitch", "default_core", "const_product", "PRODUCTS"]
 
 IN_LAYOUT = data.StructLayout({"gyro": shape(GYRO), "ax": shape(ACCEL), "az": shape(ACCEL)})
 OUT_LAYOUT = data.StructLayout({"pitch": shape(PITCH), "rate": shape(GYRO)})
 
 
-#: Clocks from a registered operand to its constant product (:func:`_const_product`).
+#: Clocks from a registered operand to its constant product (:func:`const_product`).
 PRODUCT_CLOCKS = 3
 
 
-def _const_product(m, a, k: int, name: str):
+#: How :func:`const_product` multiplies: in multiplier blocks, or in adders alone.
+PRODUCTS = ("dsp", "adders")
+
+
+def _signed_digits(k: int) -> list[tuple[int, int]]:
+    """``k >= 0`` as (sign, bit) digits, non-adjacent form (the fewest non-zero digits)."""
+    out, bit = [], 0
+    while k:
+        if k & 1:
+            d = 2 - (k & 3)
+            out.append((d, bit))
+            k -= d
+        k >>= 1
+        bit += 1
+    return out
+
+
+def const_product(m, a, k: int, name: str, products: str = "dsp"):
     """``a * k`` for a signed signal ``a`` and a constant ``k >= 0``, PRODUCT_CLOCKS clocks
-    after ``a``: ``a`` and ``k`` split in halves, the four partial products registered
-    (each small enough for one DSP), then summed in two registered levels."""
+    after ``a``: four registered parts summed in two registered levels.  ``"dsp"``: ``a``
+    and ``k`` split in halves, the four partial products (each small enough for one DSP);
+    ``"adders"``: ``k``'s signed digits (non-adjacent form) in four groups, each part the
+    sum of its group's shifted copies of ``a`` (no multiplier block)."""
+    if products not in PRODUCTS:
+        raise ValueError(f"products must be one of {PRODUCTS}, got {products!r}")
     wa, wk = len(a), max(k.bit_length(), 1)
-    la, lk = wa // 2, (wk + 1) // 2
-    a_lo, a_hi = a[:la].as_unsigned(), a[la:].as_signed()
-    k_lo, k_hi = k & ((1 << lk) - 1), k >> lk
-    parts = [(a_lo, k_lo, 0), (a_lo, k_hi, lk), (a_hi, k_lo, la), (a_hi, k_hi, la + lk)]
     width = wa + wk + 2
     regs = []
-    for i, (x, kk, shift) in enumerate(parts):
+    if products == "dsp":
+        la, lk = wa // 2, (wk + 1) // 2
+        a_lo, a_hi = a[:la].as_unsigned(), a[la:].as_signed()
+        k_lo, k_hi = k & ((1 << lk) - 1), k >> lk
+        parts = [(a_lo, k_lo, 0), (a_lo, k_hi, lk), (a_hi, k_lo, la), (a_hi, k_hi, la + lk)]
+        values = [x * kk for x, kk, _ in parts]
+        shifts = [shift for _, _, shift in parts]
+    else:
+        digits = _signed_digits(k)
+        n = -(-len(digits) // 4) or 1
+        groups = [digits[g * n:(g + 1) * n] for g in range(4)]
+        values = [sum((a << b if d > 0 else -(a << b) for d, b in grp), Const(0, 1))
+                  for grp in groups]
+        shifts = [0] * 4
+    for i, (value, shift) in enumerate(zip(values, shifts)):
         r = Signal(signed(width), name=f"{name}_p{i}")
-        m.d.sync += r.eq(x * kk)
+        m.d.sync += r.eq(value)
         regs.append((r, shift))
     s0 = Signal(signed(width), name=f"{name}_s0")
     s1 = Signal(signed(width), name=f"{name}_s1")
@@ -71,6 +102,9 @@ class Pitch(wiring.Component):
         Tick rate, the accelerometer's and the rate's filter shifts, the trusted band.
     cordic_arch : str
         Architecture of the CORDIC inside (``"iterative"``: smallest; ``"pipelined"``).
+    products : str
+        The two constant products (:func:`const_product`): ``"dsp"`` (eight multiplier
+        blocks) or ``"adders"`` (none; the same codes and clocks).
 
     Members
     -------
@@ -82,9 +116,13 @@ class Pitch(wiring.Component):
         sample starts the filter (from the accelerometer when it is trusted).
     """
 
-    def __init__(self, config: PitchConfig = PitchConfig(), cordic_arch: str = "iterative"):
+    def __init__(self, config: PitchConfig = PitchConfig(), cordic_arch: str = "iterative",
+                 products: str = "dsp"):
         if not isinstance(config, PitchConfig):
             raise TypeError(f"config must be a PitchConfig, got {config!r}")
+        if products not in PRODUCTS:
+            raise ValueError(f"products must be one of {PRODUCTS}, got {products!r}")
+        self._products = products
         self._cfg = config
         self._codes = PitchCodes(config)
         # Every mode built: the engine's single-mode variant ties its mode to a constant,
@@ -133,7 +171,7 @@ class Pitch(wiring.Component):
         started = Signal()
         # The two constant products, in pipelined pieces (timing): PRODUCT_CLOCKS after
         # their operand is registered.
-        prod_g = _const_product(m, gyro, c.gyro_to_angle, "gyro_step")
+        prod_g = const_product(m, gyro, c.gyro_to_angle, "gyro_step", self._products)
         pitch_wide = Signal(signed(aw + 20))
 
         # The CORDIC's request, registered as the sample is taken: vectoring on (az, -ax)
@@ -151,7 +189,7 @@ class Pitch(wiring.Component):
         err = Signal(signed(aw))
         mag = cordic.o.payload.x
 
-        prod_t = _const_product(m, theta, c.angle_to_rad, "to_rad")
+        prod_t = const_product(m, theta, c.angle_to_rad, "to_rad", self._products)
 
         with m.FSM():
             with m.State("IDLE"):

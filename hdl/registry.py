@@ -33,6 +33,7 @@ CORES: dict[str, str] = {
     "lwpr": "gaitcore.hdl.lwpr:default_core",
     "balance": "gaitcore.hdl.balance:default_core",
     "push_controller": "gaitcore.hdl.push:default_core",
+    "push_controller_lateral": "gaitcore.cosim.experiments.push_recovery.jobs:lateral_core",
 }
 
 

@@ -184,7 +184,7 @@ def test_the_nominal_profile_is_the_default_robots_rocking():
     assert nom[0] < 0 < nom[WALK_GAIT.ticks_gait + WALK_GAIT.ticks_gait // 2 - 20]
 
 
-def test_the_push_loop_takes_the_reflex_on_the_models_only():
+def test_the_push_loop_takes_the_reflex_on_every_backend():
     settings = push_settings(LoopConfig(lateral_gain=0.05))
     assert settings.lateral.gain == 0.05
     assert len(settings.lateral.nominal) == 2 * settings.gait.ticks_gait
@@ -192,9 +192,10 @@ def test_the_push_loop_takes_the_reflex_on_the_models_only():
     assert BitTruePushController(settings).lateral is not None
     assert push_settings(LoopConfig()).lateral is None
     assert BitTruePushController(push_settings(LoopConfig())).lateral is None
+    # the hardware backends build the push controller's core with the reflex's
     for backend in ("amaranth", "icarus", "verilator"):
-        with pytest.raises(ValueError, match="lateral_gain"):
-            LoopConfig(lateral_gain=0.05, backend=backend)
+        assert push_settings(LoopConfig(lateral_gain=0.05, backend=backend)).lateral == \
+            settings.lateral
     with pytest.raises(ValueError, match="lateral_gain"):
         LoopConfig(lateral_gain=0.7)
     # The bit-true controller wants the roll axis's three words beside the pitch's.

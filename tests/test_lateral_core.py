@@ -1,7 +1,11 @@
 """The lateral reflex's core (hdl/lateral.py) equals golden/lateral_bittrue.py's
 LateralBitTrue bit for bit, on the Amaranth simulator: a walk's phase sequence on a
 rocking torso's words, and edge cases (saturating roll words, the limit hit, the gain 0,
-ankle codes at the format's rails, phases longer than the blend ROM, idle samples)."""
+ankle codes at the format's rails, phases longer than the blend ROM, idle samples).  The
+push controller's core with the reflex (hdl/push/, ``lateral=``) in the closed loop on the
+knee-error robot, on Verilator and Icarus: every tick's cmd equals BitTruePushController's
+with the reflex, and the run the fixed backend's; the port sends the roll words and
+catches a core that ignores them."""
 
 from __future__ import annotations
 
@@ -12,14 +16,21 @@ from amaranth.hdl import Module, Mux, Signal, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
+from test_push_hil import FakeBus, same_run
+
+from gaitcore.cosim.experiments.push_recovery import loop as L
+from gaitcore.cosim.experiments.push_recovery.jobs import PushPort
+from gaitcore.cosim.experiments.push_recovery.runner import run_config
 from gaitcore.cosim.verify.harness import StreamCase, run_amaranth
 from gaitcore.golden.gait import Coord
 from gaitcore.golden.gait_bittrue import POS, STRIDE_BITS, YAW, BitTrueGait, CodeSample
 from gaitcore.golden.lateral import LateralConfig
 from gaitcore.golden.lateral_bittrue import LateralBitTrue, LateralCodes
 from gaitcore.golden.pitch_bittrue import ACCEL, GYRO
+from gaitcore.golden.push_controller import BitTruePushController
 from gaitcore.hdl.lateral import IMU_LAYOUT, ROLL_LAYOUT, SAMPLE_CLOCKS, Lateral
 from gaitcore.hdl.oscillator import SAMPLE_LAYOUT
+from gaitcore.sim.humanoid.instances import load_instance
 from gaitcore.sim.humanoid.walker import WALK_GAIT
 
 KIND_IMU, KIND_SAMPLE = range(2)
@@ -216,3 +227,69 @@ def test_gain_zero_leaves_every_sample_alone():
     # without stalls a sample's answer is SAMPLE_CLOCKS after it is taken
     ins_at, outs_at = outs.stats["in_cycles"][1::2], outs.stats["out_cycles"][1::2]
     assert {o - i for i, o in zip(ins_at, outs_at)} == {SAMPLE_CLOCKS}
+
+
+# --- the push controller's core with the reflex, in the closed loop ---------------------------
+
+KNEE_ROBOT = "knee_error/right_knee_0045"
+
+
+def _knee_runs(backend: str, **cfg):
+    inst = load_instance(KNEE_ROBOT)
+    hw = run_config(L.LoopConfig(**cfg, lateral_gain=0.05, backend=backend), 0,
+                    instance=inst)
+    assert hw.equal_bittrue, (hw.first_mismatch, hw.map_mismatch)
+    fixed = L.run_balance(L.LoopConfig(**cfg, lateral_gain=0.05, backend="fixed"), 0,
+                          instance=inst, keep_maps=False)
+    same_run(hw, fixed)
+    # the reflex acts: without it the same walk is another one
+    off = L.run_balance(L.LoopConfig(**cfg, backend="fixed"), 0, instance=inst,
+                        keep_maps=False)
+    assert not np.array_equal(hw.theta, off.theta, equal_nan=True)
+    return hw
+
+
+def test_verilator_runs_the_knee_robot_with_the_reflex_as_the_bit_true_controller():
+    # 3 s walking in place, learner on: steps learnt, a fall and the restart (the reflex
+    # reset with the walk)
+    hw = _knee_runs("verilator", duration=3.0, push_times=())
+    assert sum(1 for s in hw.steps if s.learnt) >= 4 and hw.falls
+
+
+def test_icarus_runs_the_knee_robot_with_the_reflex_as_the_bit_true_controller():
+    hw = _knee_runs("icarus", duration=2.0, push_times=(), capacity=4)
+    assert sum(1 for s in hw.steps if s.learnt) >= 2
+
+
+def test_the_port_sends_the_roll_words_and_catches_a_core_that_ignores_them():
+    settings = L.push_settings(L.LoopConfig(lateral_gain=0.05, backend="fixed"))
+    # the torso rolled 0.1 rad to the left, still: its deviation moves the ankles from the
+    # first gait step on (tick 2 ticks_half)
+    words = (12, -40, 8150, 0, int(ACCEL.to_int(-math.sin(0.1))),
+             int(ACCEL.to_int(math.cos(0.1))))
+
+    def core(roll_of):
+        ref = BitTruePushController(settings)
+
+        def answer(obs):
+            c = ref.tick((obs["gyro"], obs["ax"], obs["az"], *roll_of(obs)), obs["lead"],
+                         bool(obs["fell"]))
+            return {"goals": list(map(int, c.goals)), "started": int(c.started),
+                    "closed": int(c.closed is not None), "walking": 1,
+                    **{k: c.words[k] for k in ("pitch", "rate", "b", "stride")}}
+        return answer
+
+    ticks = 2 * settings.gait.ticks_half + 10
+    honest = PushPort(FakeBus(core(lambda o: (o["gyro_x"], o["ay"], o["az_roll"]))),
+                      BitTruePushController(settings))
+    for _ in range(ticks):
+        L.run_sync(honest.tick(words, 0, False))
+    assert honest.mismatches == 0
+    assert set(honest.bus.sent[0][1]) == {"gyro", "ax", "az", "gyro_x", "ay", "az_roll",
+                                          "lead", "fell"}
+    deaf = PushPort(FakeBus(core(lambda o: (0, 0, int(ACCEL.to_int(1.0))))),
+                    BitTruePushController(settings))
+    for _ in range(ticks):
+        L.run_sync(deaf.tick(words, 0, False))
+    assert deaf.mismatches > 0 and set(deaf.first_mismatch) == {"tick", "goals"}
+    assert deaf.first_mismatch["tick"] >= 2 * settings.gait.ticks_half

@@ -13,7 +13,10 @@ provides
 * ``port(bus, job)``: the port over a bus (:class:`~gaitcore.cosim.loop.hardware.
   AmaranthBus`, :class:`~gaitcore.cosim.loop.cocotb_bus.CocotbBus`,
   :class:`~gaitcore.cosim.loop.verilated_run.VerilatedBus`) that its ``run`` coroutine
-  drives.
+  drives;
+
+and may provide ``build_name(job) -> str``: the build folders' name when the core's ports
+depend on the job (``CORE_NAME`` otherwise).
 """
 
 from __future__ import annotations
@@ -58,7 +61,7 @@ def build_name(module, job: dict) -> str:
     other."""
     name = core_name(module)
     if module is not None and hasattr(module, "core"):
-        return name
+        return module.build_name(job) if hasattr(module, "build_name") else name
     n = _learner_config(module, job).n_states
     if n != LearnerConfig().n_states:
         name += f"_s{n}"

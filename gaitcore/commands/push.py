@@ -52,8 +52,8 @@ def configure(parser) -> None:
                              "paper 000's 0.44)")
     parser.add_argument("--lateral-gain", type=float, default=D.lateral_gain,
                         help="the lateral reflex: waist offset per rad of the torso roll's "
-                             "deviation from the make's nominal roll, m/rad, [0, 0.5]; float "
-                             "and fixed backends (docs/push-recovery.md; default "
+                             "deviation from the make's nominal roll, m/rad, [0, 0.5]; every "
+                             "backend (docs/push-recovery.md; default "
                              f"{D.lateral_gain}: off)")
     parser.add_argument("--backend", choices=BACKENDS, default=D.backend,
                         help="the controller: the float models, the bit-true one (the "

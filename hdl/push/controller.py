@@ -58,7 +58,9 @@ from amaranth.lib.wiring import In, Out
 from gaitcore.golden.balance import BalanceParams
 from gaitcore.golden.balance_bittrue import MAX_CAPACITY, STEP_ERR, STORE_CAPACITY
 from gaitcore.golden.gait_bittrue import POS, TICK_BITS
+from gaitcore.golden.controller import OSC_MIN_TICKS_HALF
 from gaitcore.golden.ik_bittrue import DEFAULT_IK, GOAL, IKConfig
+from gaitcore.golden.lateral_bittrue import LateralCodes
 from gaitcore.golden.lwpr import LwprConfig
 from gaitcore.golden.lwpr_bittrue import X, Y
 from gaitcore.golden.pitch import PitchConfig
@@ -70,13 +72,22 @@ from ..balance import Balance
 from ..fixed import round_shift, saturate, shape
 from ..gait_ik import leg_target, osc_cfg_gate, yaw_to_angle
 from ..ik import LegIK
+from ..lateral import Lateral
 from ..oscillator import SWING_CODES, Oscillator
 from ..pitch import Pitch
 
-__all__ = ["PushController", "OBS_LAYOUT", "CMD_LAYOUT", "settings_words", "default_core"]
+__all__ = ["PushController", "OBS_LAYOUT", "OBS_LAYOUT_LATERAL", "CMD_LAYOUT",
+           "settings_words", "default_core"]
 
 OBS_LAYOUT = data.StructLayout({
     "gyro": shape(GYRO), "ax": shape(ACCEL), "az": shape(ACCEL),
+    "lead": shape(POS), "fell": unsigned(1)})
+
+#: ``obs`` with the lateral reflex: the roll axis's words too (the model's ``gyro_x``,
+#: ``ay``, ``az_roll``).
+OBS_LAYOUT_LATERAL = data.StructLayout({
+    "gyro": shape(GYRO), "ax": shape(ACCEL), "az": shape(ACCEL),
+    "gyro_x": shape(GYRO), "ay": shape(ACCEL), "az_roll": shape(ACCEL),
     "lead": shape(POS), "fell": unsigned(1)})
 
 CMD_LAYOUT = data.StructLayout({
@@ -154,13 +165,13 @@ class _Regs:
     prep_done: int | None = None
 
     @classmethod
-    def create(cls, osc_sample_shape) -> _Regs:
+    def create(cls, osc_sample_shape, obs_layout) -> _Regs:
         return cls(walking=Signal(name="walking_r"), step_open=Signal(name="step_open"),
                    until=Signal(TICK_BITS + 1, name="until"),
                    last_left=Signal(name="last_left"),
                    stride=Signal(shape(POS), name="stride_r"),
                    resp=Signal(CMD_LAYOUT, name="resp"),
-                   obs=Signal(OBS_LAYOUT, name="obs_r"),
+                   obs=Signal(obs_layout, name="obs_r"),
                    theta=Signal(shape(PITCH), name="theta_r"),
                    rate=Signal(shape(GYRO), name="rate_r"),
                    neg_lead=Signal(shape(POS), name="neg_lead"),
@@ -188,11 +199,17 @@ class PushController(wiring.Component):
     ik_arch : str
         The IK's CORDIC and square root (``"iterative"``, ``"pipelined"``: bit-identical).
     ik_config : IKConfig
+    lateral : LateralCodes or None
+        The lateral reflex (:class:`gaitcore.hdl.lateral.Lateral`, between the
+        oscillator's sample and the IK glue), built for these codes (gain, limit, nominal
+        roll, blend ROM; ``osc_cfg`` must then run their gait's ``ticks_half``); None
+        (default): no reflex, ``obs`` without the roll axis's words.
 
     Members
     -------
-    obs : In(stream.Signature(OBS_LAYOUT))
-        One per control tick: ``gyro`` (imu_gyro), ``ax``, ``az`` (imu_accel), ``lead``
+    obs : In(stream.Signature(OBS_LAYOUT or OBS_LAYOUT_LATERAL))
+        One per control tick: ``gyro`` (imu_gyro), ``ax``, ``az`` (imu_accel), with the
+        reflex ``gyro_x`` (imu_gyro), ``ay``, ``az_roll`` (imu_accel), then ``lead``
         (gait_pos: 2 (p_left - p_right) . heading), ``fell``.
     cmd : Out(stream.Signature(CMD_LAYOUT))
         One per obs: twelve goals (left hip yaw .. ankle roll, then right), ``pitch``,
@@ -217,13 +234,23 @@ class PushController(wiring.Component):
 
     def __init__(self, lwpr: LwprConfig, balance: BalanceParams | None = None,
                  capacity: int = STORE_CAPACITY, tick_hz: float = 100.0,
-                 ik_arch: str = "iterative", ik_config: IKConfig = DEFAULT_IK):
+                 ik_arch: str = "iterative", ik_config: IKConfig = DEFAULT_IK,
+                 lateral: LateralCodes | None = None):
         if not isinstance(lwpr, LwprConfig) or lwpr.n_in != 3:
             raise ValueError(f"lwpr must be an LwprConfig with n_in 3 (pitch, rate, S_cmd), "
                              f"got {lwpr!r}")
         if not isinstance(capacity, int) or not 1 <= capacity <= MAX_CAPACITY:
             raise ValueError(f"capacity must be an integer in [1, {MAX_CAPACITY}], "
                              f"got {capacity!r}")
+        if lateral is not None:
+            if not isinstance(lateral, LateralCodes):
+                raise TypeError(f"lateral must be a LateralCodes or None, got {lateral!r}")
+            if lateral.params.tick_rate != tick_hz:
+                raise ValueError(f"lateral: its gait runs at {lateral.params.tick_rate} Hz, "
+                                 f"the core at tick_hz {tick_hz}")
+            if lateral.params.ticks_half < OSC_MIN_TICKS_HALF:
+                raise ValueError(f"lateral: its gait's ticks_half must be at least "
+                                 f"{OSC_MIN_TICKS_HALF}")
         self._k = state_constants(lwpr.norm_in)
         self._ik_cfg = ik_config
         self.pitch = Pitch(PitchConfig(tick_hz=tick_hz))
@@ -233,9 +260,11 @@ class PushController(wiring.Component):
         self.balance = Balance(lwpr, balance, capacity=capacity)
         self.osc = Oscillator()
         self.ik = LegIK(ik_config, arch=ik_arch)
+        self.lateral = None if lateral is None else Lateral(lateral)
+        self._obs_layout = OBS_LAYOUT if lateral is None else OBS_LAYOUT_LATERAL
         bal = self.balance.signature.members
         super().__init__({
-            "obs": In(stream.Signature(OBS_LAYOUT)),
+            "obs": In(stream.Signature(self._obs_layout)),
             "cmd": Out(stream.Signature(CMD_LAYOUT)),
             "start": In(1),
             "osc_cfg": In(self.osc.cfg.signature.flip()),
@@ -257,9 +286,12 @@ class PushController(wiring.Component):
     @classmethod
     def from_settings(cls, settings: PushSettings, capacity: int = STORE_CAPACITY,
                       **kw) -> PushController:
-        """The core of a model's settings (the host-held words: :func:`settings_words`)."""
+        """The core of a model's settings (the host-held words: :func:`settings_words`),
+        with the lateral reflex when ``settings.lateral`` is set."""
+        lateral = (None if settings.lateral is None
+                   else LateralCodes(settings.lateral, settings.gait))
         return cls(settings.lwpr, settings.balance, capacity=capacity,
-                   tick_hz=settings.gait.tick_rate, **kw)
+                   tick_hz=settings.gait.tick_rate, lateral=lateral, **kw)
 
     @property
     def latency(self) -> str:
@@ -319,6 +351,11 @@ class PushController(wiring.Component):
             "osc_cfg_error": {"format": None, "unit": "flag",
                               "meaning": "sticky: an osc_cfg image was refused"},
         }
+        if self.lateral is not None:
+            lat = self.lateral.port_docs()
+            docs.update({"obs.payload.gyro_x": lat["imu.payload.gyro_x"],
+                         "obs.payload.ay": lat["imu.payload.ay"],
+                         "obs.payload.az_roll": lat["imu.payload.az"]})
         for key, doc in self.osc.port_docs().items():
             if key == "cfg" or key.startswith("cfg."):
                 docs["osc_cfg" + key[3:]] = doc
@@ -334,7 +371,11 @@ class PushController(wiring.Component):
         m.submodules.balance = self.balance
         m.submodules.osc = self.osc
         m.submodules.ik = self.ik
-        r = _Regs.create(self.osc.o.payload.shape())
+        if self.lateral is not None:
+            # start resets the reflex too (its estimator and its blend: the model's reset)
+            m.submodules.lateral = ResetInserter(self.start)(self.lateral)
+            wiring.connect(m, self.osc.o, self.lateral.i)
+        r = _Regs.create(self.osc.o.payload.shape(), self._obs_layout)
         ticks_half = self._configuration(m)
         self._held(m, r)
         self._words(m, r)
@@ -351,7 +392,9 @@ class PushController(wiring.Component):
         """``osc_cfg`` through the shared gate; the step length in ticks snooped from the
         image taken; the status outputs.  Returns ``ticks_half``."""
         osc, bal = self.osc, self.balance
-        ok = osc_cfg_gate(m, osc, self.osc_cfg)
+        # with the reflex, only its gait's phase length (its ROMs' and counters')
+        ok = osc_cfg_gate(m, osc, self.osc_cfg, None if self.lateral is None
+                          else self.lateral.codes.params.ticks_half)
         ticks_half = Signal(TICK_BITS - 1)
         with m.If(osc.cfg.valid & osc.cfg.ready):
             m.d.sync += [ticks_half.eq(self.osc_cfg.payload.ticks_half),
@@ -380,6 +423,10 @@ class PushController(wiring.Component):
         pitch, bal = self.pitch, self.balance
         m.d.comb += [pitch.i.payload.gyro.eq(r.obs.gyro), pitch.i.payload.ax.eq(r.obs.ax),
                      pitch.i.payload.az.eq(r.obs.az)]
+        if self.lateral is not None:
+            imu = self.lateral.imu.payload
+            m.d.comb += [imu.gyro_x.eq(r.obs.gyro_x), imu.ay.eq(r.obs.ay),
+                         imu.az.eq(r.obs.az_roll)]
         # State words: the products and their rounding registered (free running) from
         # theta, rate, S_cmd; settled STATE_WORD_CLOCKS after the estimate is taken
         # (DECIDE and LEARN_WAIT come in between).
@@ -419,19 +466,27 @@ class PushController(wiring.Component):
                     m.d.sync += resp.walking.eq(0)
                     m.next = "RESPOND"
 
-        with m.State("PITCH"):
-            m.d.comb += pitch.i.valid.eq(1)
-            with m.If(pitch.i.ready):
-                m.next = "PITCH_WAIT"
+        estimate = [r.theta.eq(pitch.o.payload.pitch), r.rate.eq(pitch.o.payload.rate),
+                    resp.pitch.eq(pitch.o.payload.pitch), resp.rate.eq(pitch.o.payload.rate)]
+        if self.lateral is None:
+            with m.State("PITCH"):
+                m.d.comb += pitch.i.valid.eq(1)
+                with m.If(pitch.i.ready):
+                    m.next = "PITCH_WAIT"
 
-        with m.State("PITCH_WAIT"):
-            m.d.comb += pitch.o.ready.eq(1)
-            with m.If(pitch.o.valid):
-                m.d.sync += [r.theta.eq(pitch.o.payload.pitch),
-                             r.rate.eq(pitch.o.payload.rate),
-                             resp.pitch.eq(pitch.o.payload.pitch),
-                             resp.rate.eq(pitch.o.payload.rate)]
-                m.next = "DECIDE"
+            with m.State("PITCH_WAIT"):
+                m.d.comb += pitch.o.ready.eq(1)
+                with m.If(pitch.o.valid):
+                    m.d.sync += estimate
+                    m.next = "DECIDE"
+        else:
+            # The pitch and the roll, each core's stream on its own (they run in step,
+            # but each transfer is made once): the roll is the reflex's before this
+            # tick's sample reaches it.
+            lat = self.lateral
+            self._both(m, "PITCH", "PITCH_WAIT", (pitch.i, lat.imu), sink=True)
+            self._both(m, "PITCH_WAIT", "DECIDE", (pitch.o, lat.roll), sink=False,
+                       on_transfer=(estimate, []))
 
         with m.State("DECIDE"):
             m.d.sync += [r.s_err.eq(saturate(r.size_err, STEP_ERR)),
@@ -446,6 +501,33 @@ class PushController(wiring.Component):
             with m.Else():
                 # the first tick after a fall's step end waits for its learning too
                 m.next = "LEARN_WAIT"
+
+    @staticmethod
+    def _both(m, state, nxt, ports, sink: bool, on_transfer=None):
+        """State ``state``: one transfer on each of ``ports`` (into them when ``sink``,
+        out of them otherwise), in any order, then ``nxt``; ``on_transfer[k]``: the sync
+        statements of port ``k``'s transfer."""
+        done = [Signal(name=f"{state.lower()}_done{k}") for k in range(len(ports))]
+        with m.State(state):
+            now = []
+            for k, (port, d) in enumerate(zip(ports, done)):
+                if sink:
+                    m.d.comb += port.valid.eq(~d)
+                    now.append(d | port.ready)
+                else:
+                    m.d.comb += port.ready.eq(~d)
+                    now.append(d | port.valid)
+                if on_transfer is not None and on_transfer[k]:
+                    with m.If(~d & (port.ready if sink else port.valid)):
+                        m.d.sync += on_transfer[k]
+            all_done = now[0]
+            for x in now[1:]:
+                all_done = all_done & x
+            with m.If(all_done):
+                m.d.sync += [d.eq(0) for d in done]
+                m.next = nxt
+            with m.Else():
+                m.d.sync += [d.eq(x) for d, x in zip(done, now)]
 
     def _balance_states(self, m, r):
         """The step end (a fall's, or a step start's) and its learning; the state and the
@@ -530,6 +612,8 @@ class PushController(wiring.Component):
         (go, ik_in): ``go(state)`` is the transition that keeps the flags, ``ik_in`` the
         IK input's handshake."""
         osc, ik, resp = self.osc, self.ik, r.resp
+        # the oscillator's sample, through the reflex when it is on
+        src = osc.o if self.lateral is None else self.lateral.o
         overlap = ik.lanes >= 2
         names = ("SAMPLE", "IK_LEFT", "IK_RIGHT", "IK_COLLECT_LEFT", "IK_COLLECT_RIGHT")
         at = {n: Signal(name=f"at_{n.lower()}") for n in names}
@@ -543,8 +627,8 @@ class PushController(wiring.Component):
         ik_in = Signal()
         next_leg = Signal()
         m.d.comb += [
-            osc.o.ready.eq(at["SAMPLE"]),
-            take_sample.eq(at["SAMPLE"] & osc.o.valid),
+            src.ready.eq(at["SAMPLE"]),
+            take_sample.eq(at["SAMPLE"] & src.valid),
             ik.i.valid.eq((at["IK_LEFT"] | at["IK_RIGHT"]) & (r.prep == r.prep_done)),
             ik_in.eq(ik.i.valid & ik.i.ready),
             ik.o.ready.eq(at["IK_COLLECT_LEFT"] | at["IK_COLLECT_RIGHT"]),
@@ -554,8 +638,8 @@ class PushController(wiring.Component):
                         else at["IK_COLLECT_LEFT"] & ik.o.valid),
         ]
         with m.If(take_sample):
-            m.d.sync += [r.sample.eq(osc.o.payload), r.side.eq(0), r.prep.eq(0),
-                         r.last_left.eq(osc.o.payload.swing == SWING_CODES["L"]),
+            m.d.sync += [r.sample.eq(src.payload), r.side.eq(0), r.prep.eq(0),
+                         r.last_left.eq(src.payload.swing == SWING_CODES["L"]),
                          resp.walking.eq(1)]
         with m.Elif(next_leg):
             m.d.sync += [r.side.eq(1), r.prep.eq(0)]
@@ -580,7 +664,7 @@ class PushController(wiring.Component):
             go("SAMPLE")
 
         with m.State("SAMPLE"):
-            with m.If(osc.o.valid):
+            with m.If((osc.o if self.lateral is None else self.lateral.o).valid):
                 go("IK_LEFT")
 
         with m.State("IK_LEFT"):

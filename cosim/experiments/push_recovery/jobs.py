@@ -3,8 +3,8 @@
 (:class:`gaitcore.hdl.push.PushController`).
 
 The loop is :func:`.loop.run_balance_async`, the same coroutine the models run; here its
-controller is :class:`PushPort`, which puts each tick's words (the IMU's, the feet's lead,
-fell) into the core's ``obs`` stream, takes its ``cmd``, and runs the bit-true model
+controller is :class:`PushPort`, which puts each tick's words (the IMU's, with the lateral
+reflex on the roll axis's too, the feet's lead, fell) into the core's ``obs`` stream, takes its ``cmd``, and runs the bit-true model
 (:class:`~gaitcore.golden.push_controller.BitTruePushController`) on the same words beside
 it: every cmd word (the twelve goals, pitch, rate, ``b``, the stride, started, closed) is
 compared with the model's, and the robot walks on the core's goals.  The run's result says
@@ -13,13 +13,15 @@ clocks each tick took.  The balance core does not expose eq. 4's gradient: the s
 gradients come from the model (equal while every ``b`` is).
 
 A job is plain data: ``{"module": this module, "config": <LoopConfig as a dict>, "seed": s,
-"ik_arch": ...}``; :func:`run_on_hardware` runs one on a backend and gives back a
+"ik_arch": ..., "instance": <a RobotInstance as a dict, or None: the default robot>}``; :func:`run_on_hardware` runs one on a backend and gives back a
 :class:`~.loop.BalanceRun`.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -30,13 +32,14 @@ from gaitcore.golden.push_controller import BitTruePushController, PushCmd
 from gaitcore.hdl.lwpr.program import Program
 from gaitcore.hdl.push import PushController, settings_words
 from gaitcore.sim.imu import ImuNoise
+from gaitcore.sim.mechanism import RobotInstance
 
 from .loop import (BalanceRun, LoopConfig, PushModelPort, StepRecord, make_controller,
                    push_settings)
 from .loop import run_balance_async
 
-__all__ = ["CORE_NAME", "job_of", "config_of", "core", "port", "model_port", "run",
-           "run_on_hardware", "PushPort"]
+__all__ = ["CORE_NAME", "build_name", "job_of", "config_of", "core", "lateral_core", "port",
+           "model_port", "run", "run_on_hardware", "PushPort"]
 
 #: Build folders: build/cosim/push_controller/<simulator>.
 CORE_NAME = "push_controller"
@@ -44,14 +47,25 @@ CORE_NAME = "push_controller"
 WORDS = ("pitch", "rate", "b", "stride")
 
 
-def job_of(config: LoopConfig, seed: int, **extra) -> dict:
-    """The job running ``config`` (its backend aside) with ``seed``."""
+def build_name(job: dict) -> str:
+    """The build folders' name: the core with the lateral reflex has other ports."""
+    return CORE_NAME + ("_lateral" if job["config"].get("lateral_gain") else "")
+
+
+def job_of(config: LoopConfig, seed: int, *, instance: RobotInstance | None = None,
+           **extra) -> dict:
+    """The job running ``config`` (its backend aside) with ``seed`` on ``instance`` (None:
+    the default robot)."""
     cfg = dataclasses.asdict(config)
     cfg["push_times"] = list(cfg["push_times"])
     cfg["norm_in"] = list(cfg["norm_in"])
     ticks = round(config.duration / config.gait().dt)
+    # the instance as JSON (its mappings are read-only views)
+    robot = None if instance is None else json.loads(json.dumps(
+        {f.name: (dict(v) if isinstance(v := getattr(instance, f.name), Mapping) else v)
+         for f in dataclasses.fields(instance)}))
     return {"module": __name__, "config": cfg, "seed": int(seed), "progress_total": ticks,
-            **extra}
+            "instance": robot, **extra}
 
 
 def config_of(job: dict) -> LoopConfig:
@@ -66,11 +80,23 @@ def _settings(job: dict):
     return push_settings(config_of(job))
 
 
+def _instance(job: dict) -> RobotInstance | None:
+    robot = job.get("instance")
+    return None if robot is None else RobotInstance(**robot)
+
+
 def core(job: dict):
-    """The push controller's core for the job's settings."""
+    """The push controller's core for the job's settings (with the lateral reflex when
+    ``lateral_gain`` is set)."""
     s = _settings(job)
-    return PushController(s.lwpr, s.balance, capacity=s.capacity,
-                          tick_hz=s.gait.tick_rate, ik_arch=job.get("ik_arch", "iterative"))
+    return PushController.from_settings(s, capacity=s.capacity,
+                                        ik_arch=job.get("ik_arch", "iterative"))
+
+
+def lateral_core() -> PushController:
+    """The closed loop's core with the lateral reflex at the probe's gain, 0.05 m/rad
+    (``LoopConfig(lateral_gain=0.05)``; ``gaitcore verilog push_controller_lateral``)."""
+    return core(job_of(LoopConfig(lateral_gain=0.05), 0))
 
 
 def port(bus, job: dict) -> PushPort:
@@ -155,9 +181,10 @@ class PushPort:
 
     async def tick(self, imu_words, lead, fell: bool) -> PushCmd:
         want = self.shadow.tick(imu_words, lead, fell)
-        gyro, ax, az = (int(v) for v in imu_words)
-        await self.bus.put("obs", {"gyro": gyro, "ax": ax, "az": az, "lead": int(lead),
-                                   "fell": int(bool(fell))})
+        names = ("gyro", "ax", "az") + (("gyro_x", "ay", "az_roll")
+                                        if self.shadow.lateral is not None else ())
+        obs = dict(zip(names, (int(v) for v in imu_words)))
+        await self.bus.put("obs", {**obs, "lead": int(lead), "fell": int(bool(fell))})
         taken = self.bus.now()
         got = await self.bus.get("cmd")
         self.tick_cycles.append(self.bus.now() - taken)
@@ -205,7 +232,7 @@ async def run(port, job: dict) -> dict:
                 f.write(str(k))
 
     result = await run_balance_async(config, int(job["seed"]), port, keep_maps=False,
-                                     on_tick=report)
+                                     on_tick=report, instance=_instance(job))
     out = {"t": result.t, "theta": result.theta, "theta_true": result.theta_true,
            "rate": result.rate, "activation": result.activation, "query": result.query,
            "steps": _steps(result), "falls": list(result.falls),
@@ -224,11 +251,11 @@ async def run(port, job: dict) -> dict:
 def run_on_hardware(config: LoopConfig, seed: int, *, instance=None,
                     ik_arch: str = "iterative") -> BalanceRun:
     """One run of the loop with the core on ``config.backend`` (amaranth, icarus,
-    verilator); the result as a :class:`~.loop.BalanceRun` (no maps), with
-    ``equal_bittrue`` and the core's ``tick_cycles``."""
-    if instance is not None:
-        raise ValueError("the hardware backends run the default robot")
-    res = run_backend(config.backend, job_of(config, seed, ik_arch=ik_arch))
+    verilator) and ``instance`` (None: the default robot); the result as a
+    :class:`~.loop.BalanceRun` (no maps), with ``equal_bittrue`` and the core's
+    ``tick_cycles``."""
+    res = run_backend(config.backend, job_of(config, seed, instance=instance,
+                                             ik_arch=ik_arch))
     run = BalanceRun(config, seed, robot_mass=float(res["robot_mass"]))
     for key in ("t", "theta", "theta_true", "rate", "activation", "query"):
         setattr(run, key, np.asarray(res[key], float))

@@ -125,8 +125,9 @@ class LoopConfig:
         The lateral reflex (:mod:`gaitcore.golden.lateral`): waist offset per
         rad of the torso roll's deviation from the make's nominal roll
         (:func:`.lateral.nominal_roll` of the run's gait), m/rad, [0, 0.5]; 0 (default):
-        off.  The float and fixed backends (the models; no core yet; docs/push-recovery.md,
-        "The lateral reflex").
+        off.  Every backend: the models, and the push controller's core with the reflex's
+        core (:mod:`gaitcore.hdl.lateral`) built for the gain (docs/push-recovery.md, "The
+        lateral reflex").
     backend : {"float", "fixed", "amaranth", "icarus", "verilator"}
         The controller: a model (:mod:`gaitcore.golden.push_controller`), float or bit-true
         (the hardware's codes; g_floor and recent_s unset), or the push controller's core
@@ -180,9 +181,6 @@ class LoopConfig:
         if self.replan_min and self.replan is None:
             raise ValueError("replan_min needs replan set")
         check_range("lateral_gain", self.lateral_gain, 0.0, 0.5, unit="m/rad")
-        if self.lateral_gain and self.backend not in CONTROLLERS:
-            raise ValueError("lateral_gain: the reflex has a float and a bit-true model, no "
-                             "core yet: backend float or fixed only")
         if self.recent_s is not None:
             check_range("recent_s", self.recent_s, 0.0, 1.0, lo_open=True, unit="s")
         if self.period is not None:
