@@ -47,8 +47,8 @@ def gradient_case(name, n, params=BalanceParams()):
                       [{"g": g, "eta_g": eg} for g, eg in outs])
 
 
-@pytest.mark.parametrize("params", [BalanceParams(), BalanceParams(p_theta=2.5, p_s=200.0,
-                                                                   eta=7.3)])
+@pytest.mark.parametrize("params", [BalanceParams(), BalanceParams(eta=0.3),
+                                    BalanceParams(p_theta=2.5, p_s=200.0, eta=7.3)])
 def test_gradient_unit_on_rails_and_random_words(params):
     res = run_amaranth(gradient_case("balance_gradient", 300, params), seed=1, in_stall=0.3,
                        out_stall=0.5)

@@ -108,8 +108,9 @@ class Balance(wiring.Component):
     def latency(self) -> str:
         """The clocks in words (docs/balance.md): they depend on the map."""
         return ("query: the LWPR command in progress (at most one update), then the LWPR "
-                "core's prediction plus 4 clocks; step end: 11 clocks for the gradient, then "
-                "per stored state one LWPR prediction and one update, plus 3 clocks each")
+                f"core's prediction plus 4 clocks; step end: {Gradient.latency} clocks for the "
+                "gradient, then per stored state one LWPR prediction and one update, plus 3 "
+                "clocks each")
 
     @property
     def interval(self) -> str:

@@ -1,15 +1,20 @@
 """Eq. 4's gradient unit: ``(theta_E, S~) -> (G, eta G)``, bit for bit
 :func:`gaitcore.golden.balance_bittrue.gradient_bittrue`.
 
-Eleven clocks from acceptance to the result, one item at a time: ``(theta_E, S~)``
+Thirteen clocks from acceptance to the result, one item at a time: ``(theta_E, S~)``
 registered, ``p_S S~``, then ``u =
 sat(round(p_S S~))``; the tanh table read at ``|u|``'s index (one block RAM of ``(e0, e1 -
 e0)`` entries, as the LWPR kernel's) and its words registered; the slope's product, then
 the interpolation and the sign; ``p_theta t``, then ``G = sat(theta_E - round(p_theta
-t))``; ``eta G``, then its rounding.  The three constants are products by constants, each
-registered before its rounding (for 100 MHz); the input words are registered before the
-first product (the push controller's critical path ran from the step word's register
-outside, across the part, into that product's block and its partial products' sum).
+t))``; ``eta G`` (:data:`gaitcore.hdl.pitch.PRODUCT_CLOCKS` clocks), then its rounding.
+The three constants are products by constants, each registered before its rounding (for
+100 MHz); the input words are registered before the first product (the push controller's
+critical path ran from the step word's register outside, across the part, into that
+product's block and its partial products' sum).  ``eta G`` is a sum of shifted copies of
+``G`` (:func:`gaitcore.hdl.pitch.const_product`, ``"adders"``): ``eta`` is 20 bits wide,
+so a product in multiplier blocks took four of them whenever it is not a power of two
+(the push loop's 0.3; the paper's 2.0 was a shift), two more than the LFE5U-25F had left
+beside the push controller.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from gaitcore.golden.balance_bittrue import (ETA, ETA_G, GRAD, P_S, P_THETA, STE
 from gaitcore.golden.pitch_bittrue import PITCH
 
 from ..fixed import round_shift, saturate, shape
+from ..pitch import PRODUCT_CLOCKS, const_product
 
 __all__ = ["Gradient"]
 
@@ -45,7 +51,7 @@ class Gradient(wiring.Component):
     """
 
     #: Clocks from an input's acceptance to its result's ``valid``.
-    latency = 11
+    latency = 10 + PRODUCT_CLOCKS
 
     def __init__(self, params: BalanceParams = BalanceParams()):
         self._codes = BalanceCodes.of(params)
@@ -81,7 +87,6 @@ class Gradient(wiring.Component):
 
         p_s = Const(codes.p_s, signed(P_S.width + 1))
         p_theta = Const(codes.p_theta, signed(P_THETA.width + 1))
-        eta = Const(codes.eta, signed(ETA.width + 1))
         u_shift = STEP_ERR.frac_bits + P_S.frac_bits - TANH_ARG.frac_bits
         pt_shift = P_THETA.frac_bits + TANH.frac_bits - GRAD.frac_bits
         eta_shift = ETA.frac_bits + GRAD.frac_bits - ETA_G.frac_bits
@@ -98,7 +103,9 @@ class Gradient(wiring.Component):
         de = Signal(shape(TANH))
         de_frac = Signal(signed(TANH.width + TANH_FRAC_BITS + 1), name="de_frac")
         pt_prod = Signal(signed(P_THETA.width + 1 + TANH.width), name="pt_prod")
-        eta_prod = Signal(signed(ETA.width + 1 + GRAD.width), name="eta_prod")
+        # g holds still from GRAD until the next item's: its product is ready
+        # PRODUCT_CLOCKS after
+        eta_prod = const_product(m, g, codes.eta, "eta_g", "adders")
         with m.FSM():
             with m.State("IDLE"):
                 m.d.comb += self.i.ready.eq(~self.o.valid)
@@ -131,10 +138,10 @@ class Gradient(wiring.Component):
             with m.State("GRAD"):
                 m.d.sync += g.eq(saturate((theta << theta_up)
                                           - round_shift(pt_prod, pt_shift), GRAD))
-                m.next = "ETA_PRODUCT"
-            with m.State("ETA_PRODUCT"):
-                m.d.sync += eta_prod.eq(eta * g)
-                m.next = "ETA"
+                m.next = "ETA_PRODUCT0"
+            for k in range(PRODUCT_CLOCKS):
+                with m.State(f"ETA_PRODUCT{k}"):
+                    m.next = f"ETA_PRODUCT{k + 1}" if k + 1 < PRODUCT_CLOCKS else "ETA"
             with m.State("ETA"):
                 m.d.sync += [self.o.payload.g.eq(g),
                              self.o.payload.eta_g.eq(saturate(round_shift(eta_prod, eta_shift),
