@@ -19,10 +19,12 @@ Per control tick:
 3. the sample on ``o``: both ankles' y codes minus the offset, saturated to ``gait_pos``,
    the rest unchanged.
 
-In registered stages: ``o`` is valid :data:`SAMPLE_CLOCKS` (9) clocks after ``i`` takes the
-sample.  The constant products (the estimator's two, ``d * gain``) are sums of shifted
-copies (:func:`gaitcore.hdl.pitch.const_product`, ``"adders"``): the push controller
-beside it uses 26 of the LFE5U-25F's 28 multiplier blocks; the blend's product takes one.
+In registered stages: ``o`` is valid :data:`SAMPLE_CLOCKS` (25) clocks after ``i`` takes the
+sample.  No multiplier block: the constant products (the estimator's two, ``d * gain``)
+are sums of shifted copies (:func:`gaitcore.hdl.pitch.const_product`, ``"adders"``), and
+the blend's ``(to - from) * H[j]`` is shifted and added one of ``H[j]``'s
+:data:`BLEND_BITS` bits a clock (a tick is a million clocks; the push controller beside
+it uses 26 of the LFE5U-25F's 28 multiplier blocks).
 A reset (the model's ``reset()``) restarts the estimator and the blend (offset 0, the next
 sample a phase's first).
 """
@@ -42,14 +44,18 @@ from .fixed import const_code, round_shift, saturate, shape
 from .oscillator import SAMPLE_LAYOUT
 from .pitch import PRODUCT_CLOCKS, Pitch, const_product
 
-__all__ = ["Lateral", "IMU_LAYOUT", "ROLL_LAYOUT", "SAMPLE_CLOCKS"]
+__all__ = ["Lateral", "IMU_LAYOUT", "ROLL_LAYOUT", "SAMPLE_CLOCKS", "BLEND_BITS"]
 
 IMU_LAYOUT = data.StructLayout({"gyro_x": shape(GYRO), "ay": shape(ACCEL),
                                 "az": shape(ACCEL)})
 ROLL_LAYOUT = data.StructLayout({"roll": shape(PITCH), "rate": shape(GYRO)})
 
+#: Bits of a blend ROM word (its last is exactly ``2**BLEND_FRAC``), one a clock in the
+#: blend's product.
+BLEND_BITS = BLEND_FRAC + 1
+
 #: Clocks from a sample taken on ``i`` to ``o`` valid.
-SAMPLE_CLOCKS = 6 + PRODUCT_CLOCKS
+SAMPLE_CLOCKS = 5 + PRODUCT_CLOCKS + BLEND_BITS
 
 
 class Lateral(wiring.Component):
@@ -82,6 +88,8 @@ class Lateral(wiring.Component):
     def __init__(self, codes: LateralCodes, cordic_arch: str = "iterative"):
         if not isinstance(codes, LateralCodes):
             raise TypeError(f"codes must be a LateralCodes, got {codes!r}")
+        if codes.blend[-1] != 1 << BLEND_FRAC:
+            raise ValueError(f"codes.blend must end at 2**{BLEND_FRAC}, got {codes.blend[-1]}")
         self._codes = codes
         self.est = Pitch(PitchConfig(tick_hz=codes.params.tick_rate), cordic_arch,
                          products="adders")
@@ -134,8 +142,7 @@ class Lateral(wiring.Component):
         """Step 2 and 3 of the module docstring, one registered stage a state."""
         c = self._codes
         last = len(c.blend) - 1
-        # The offset, its start and its target lie within +-limit: narrow words (the
-        # blend's product fits one 18 x 18 multiplier at the 0.02 m default).
+        # The offset, its start and its target lie within +-limit: narrow words.
         ow = c.limit.bit_length() + 1
         s = Signal(SAMPLE_LAYOUT, name="lat_sample")
         phase = Signal(3, init=7, name="lat_phase")    # 7: no sample yet (no phase has it)
@@ -147,7 +154,8 @@ class Lateral(wiring.Component):
         frm = Signal(signed(ow), name="lat_from")
         to = Signal(signed(ow), name="lat_to")
         j = Signal(range(last + 1), name="lat_j")
-        h = Signal(range(c.blend[-1] + 1), name="lat_h")
+        h = Signal(BLEND_BITS, name="lat_h")
+        bit = Signal(range(BLEND_BITS), name="lat_bit")
         diff = Signal(signed(ow + 1), name="lat_diff")
         bprod = Signal(signed(ow + 1 + len(h) + 1), name="lat_blend_prod")
         offset = Signal(signed(ow), name="lat_offset")
@@ -191,11 +199,14 @@ class Lateral(wiring.Component):
                                      Mux(half, Mux(odd > last, last, odd), last)))
                 m.next = "BLEND"
             with m.State("BLEND"):
-                m.d.sync += [h.eq(rom[j]), diff.eq(to - frm)]
+                m.d.sync += [h.eq(rom[j]), diff.eq(to - frm), bprod.eq(0), bit.eq(0)]
                 m.next = "BLEND_PRODUCT"
             with m.State("BLEND_PRODUCT"):
-                m.d.sync += bprod.eq(diff * h)
-                m.next = "OFFSET"
+                # diff * h from h's top bit down (Horner): no multiplier block
+                m.d.sync += [bprod.eq((bprod << 1) + Mux(h[-1], diff, 0)), h.eq(h << 1),
+                             bit.eq(bit + 1)]
+                with m.If(bit == BLEND_BITS - 1):
+                    m.next = "OFFSET"
             with m.State("OFFSET"):
                 m.d.sync += offset.eq(frm + round_shift(bprod, BLEND_FRAC))
                 m.next = "OUT"
