@@ -165,3 +165,25 @@ def test_trimmed_actions_take_the_shipped_table_by_index_and_widen_phi_max():
         make_controller(field_settings(actions_deg=[-7, 0, 7]))
     with pytest.raises(ValueError, match="--actions"):
         field_settings(actions_deg=[3, 1])
+
+
+def test_the_core_walks_the_field_as_the_bit_true_model(tmp_path):
+    """The push controller's core (with the lateral reflex) on Verilator in the field walk,
+    phi 0: every cmd word and the map read back equal the bit-true model's, and the
+    episode is the model's (``--backend fixed --no-turning``) to the last digit."""
+    s = {"robot": "knee_error/right_knee_m0045", "turning": False, "max_seconds": 3.0}
+    hw, summary = field_run({**s, "backend": "verilator"}, 1, tmp_path / "hw", progress=False)
+    ref, _ = field_run({**s, "backend": "fixed"}, 1, tmp_path / "ref", progress=False)
+    assert summary["equal_bittrue"] and summary["map_equal"] and summary["ticks"] == 300
+    skip = {"decisions", "epsilon", "wall_s"}        # the model's learner decides, unheard
+    assert {k: v for k, v in hw[0].items() if k not in skip} == \
+        {k: v for k, v in ref[0].items() if k not in skip}
+    assert hw[0]["steps"] > 4 and hw[0]["stride_max_m"] > hw[0]["stride_min_m"]
+
+
+def test_the_core_run_needs_no_turning_and_does_not_resume(tmp_path):
+    with pytest.raises(ValueError, match="--no-turning"):
+        field_settings(backend="icarus")
+    with pytest.raises(ValueError, match="--resume"):
+        field_run({"backend": "icarus", "turning": False}, 1, tmp_path, resume=True,
+                  progress=False)

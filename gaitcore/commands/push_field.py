@@ -8,6 +8,7 @@ import json
 from pathlib import Path
 
 from gaitcore.cosim.experiments.push_recovery.field import DEFAULTS, field_run
+from gaitcore.cosim.loop.ports import BACKENDS
 from gaitcore.files import atomic_write_json
 
 __all__ = ["configure", "run"]
@@ -22,9 +23,12 @@ def configure(parser) -> None:
     parser.add_argument("--robot", default=D["robot"],
                         help="robot instance: a name under sim/humanoid/robots, or a TOML "
                              f"file (default {D['robot']}, a 2.6-degree knee error)")
-    parser.add_argument("--backend", choices=("float", "fixed"), default=D["backend"],
-                        help="the controller models: float, or bit-true (the hardware's "
-                             f"codes) (default {D['backend']})")
+    parser.add_argument("--backend", choices=BACKENDS, default=D["backend"],
+                        help="the controller: the float models, the bit-true ones (the "
+                             "hardware's codes), or the push controller's core on the "
+                             "Amaranth simulator, Icarus or Verilator (with --no-turning: "
+                             "the core has no phi input), every cmd checked against the "
+                             f"bit-true model (default {D['backend']})")
     parser.add_argument("--seed", type=int, default=D["seed"],
                         help=f"run seed (episode seeds, the LFSR) (default {D['seed']})")
     parser.add_argument("--qtable", default=D["qtable"],

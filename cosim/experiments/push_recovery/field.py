@@ -30,6 +30,7 @@ import numpy as np
 from tqdm import tqdm
 
 from gaitcore.cosim.experiments import runfolder
+from gaitcore.cosim.experiments.push_recovery import jobs
 from gaitcore.cosim.experiments.push_recovery.loop import LoopConfig, feet_lead, push_settings
 from gaitcore.cosim.experiments.straight_walk.demo import shipped_qtable, shipped_settings
 from gaitcore.cosim.experiments.straight_walk.episode import run_episode
@@ -38,7 +39,8 @@ from gaitcore.cosim.experiments.straight_walk.settings import (
     LEGACY_SETTINGS, PRESETS, check_settings, controller_config, episode_seed, epsilon_at,
     field_of, read_qtable, robot_instance)
 from gaitcore.cosim.experiments.straight_walk.walk import plot_walks
-from gaitcore.cosim.loop.ports import run_sync
+from gaitcore.cosim.loop.backends import run_backend
+from gaitcore.cosim.loop.ports import HARDWARE_BACKENDS, run_sync
 from gaitcore.files import atomic_write_json, atomic_write_text
 from gaitcore.plots import pyplot, save_png
 from gaitcore.golden.checks import check_int, check_range
@@ -76,10 +78,14 @@ def field_settings(**given) -> dict:
     if unknown:
         raise ValueError(f"unknown settings: {', '.join(sorted(unknown))}")
     s = {**DEFAULTS, **{k: v for k, v in given.items() if v is not None}}
-    if s["backend"] not in FIELD_CONTROLLERS:
-        raise ValueError(f"--backend must be one of {', '.join(FIELD_CONTROLLERS)} (the "
-                         f"models: the push controller's core has no turning learner), got "
+    s["turning"] = bool(s["turning"])
+    if s["backend"] not in (*FIELD_CONTROLLERS, *HARDWARE_BACKENDS):
+        raise ValueError(f"--backend must be one of "
+                         f"{', '.join((*FIELD_CONTROLLERS, *HARDWARE_BACKENDS))}, got "
                          f"{s['backend']!r}")
+    if s["backend"] in HARDWARE_BACKENDS and s["turning"]:
+        raise ValueError(f"--backend {s['backend']}: the push controller's core has no phi "
+                         f"input (no turning learner): give --no-turning")
     robot_instance(s["robot"])
     s["seed"] = check_int("--seed", s["seed"], 0, 2**31 - 1)
     for k in ("epsilon", "epsilon_final"):
@@ -88,7 +94,6 @@ def field_settings(**given) -> dict:
     check_range("--max-seconds", s["max_seconds"], 1.0, 600.0, unit="s")
     check_range("--s-cmd", s["s_cmd"], -0.1, 0.1, unit="m")
     s["learn"] = bool(s["learn"])
-    s["turning"] = bool(s["turning"])
     s["actions_deg"] = list(check_actions(s["actions_deg"], "--actions"))
     if s["qtable"] not in ("shipped", "zero") and not Path(s["qtable"]).is_file():
         raise ValueError(f"--qtable must be 'shipped', 'zero' or a Q-table CSV file, got "
@@ -102,7 +107,8 @@ def loop_config(s: dict) -> LoopConfig:
     """The balance controller's settings as the push loop's configuration."""
     try:
         return LoopConfig(eta=s["eta"], lateral_gain=s["lateral_gain"], init_d=s["init_d"],
-                          learn=s["learn"], backend=s["backend"])
+                          learn=s["learn"], backend=s["backend"] if s["backend"] in
+                          FIELD_CONTROLLERS else "fixed")
     except ValueError as exc:
         name, _, rest = str(exc).partition(" ")
         raise ValueError(f"--{name.replace('_', '-')} {rest}") from None
@@ -218,6 +224,8 @@ def field_run(settings: dict, episodes: int, out: Path, *, resume: bool = False,
     s = field_settings(**settings)
     episodes = check_int("--episodes", episodes, 1, 2000)
     out = Path(out)
+    if s["backend"] in HARDWARE_BACKENDS:
+        return _hardware_run(s, episodes, out, resume)
     resuming = runfolder.prepare(out, s, resume)
     ctl = make_controller(s)
     done, rows, paths = 0, [], []
@@ -239,18 +247,9 @@ def field_run(settings: dict, episodes: int, out: Path, *, resume: bool = False,
             res = run_sync(run_episode(plant, port, ep, port.seed,
                                        max_ticks=int(s["max_seconds"] * WALK_GAIT.tick_rate),
                                        carry_back=walk["carry_back"]))
-            strides = ctl.strides or [0.0]
-            sizes = [st.size for st in ctl.steps] or [0.0]
-            row = res.row()
-            row.update(epsilon=eps, steps=len(ctl.steps),
-                       stride_mean_m=float(np.mean(strides)),
-                       stride_min_m=float(np.min(strides)),
-                       stride_max_m=float(np.max(strides)),
-                       step_size_mean_m=float(np.mean(sizes)),
-                       step_size_sd_m=float(np.std(sizes)),
-                       map_fields=len(ctl.map.fields),
-                       wall_s=round(time.perf_counter() - t0, 3))
-            rows.append(row)
+            rows.append(episode_row(res, eps, ctl.strides, [st.size for st in ctl.steps],
+                                    len(ctl.map.fields), time.perf_counter() - t0))
+            row = rows[-1]
             paths.append(res.path[::5].astype(np.float32))
             _save(out, ctl, ep + 1, rows, paths)
             runfolder.write_rows(out, rows, FIELD_KEYS)
@@ -260,12 +259,59 @@ def field_run(settings: dict, episodes: int, out: Path, *, resume: bool = False,
     finally:
         bar.close()
         plant.close()
-    summary = summarise(rows, s)
+    return rows, _finish(out, rows, paths, s)
+
+
+def _finish(out: Path, rows, paths, s: dict, extra: dict | None = None) -> dict:
+    summary = {**summarise(rows, s), **(extra or {})}
     atomic_write_json(out / "field.json", {"summary": summary, "settings": s})
-    plot_walks(rows, paths, out / "paths.png", s["backend"], field_of(walk))
+    plot_walks(rows, paths, out / "paths.png", s["backend"], field_of(walk_settings(s)))
     _plot_distance(rows, out / "distance.png", s)
     _report(out, rows, summary, s)
-    return rows, summary
+    return summary
+
+
+#: The job module of a run on the push controller's core.
+HARDWARE_JOBS = "gaitcore.cosim.experiments.push_recovery.field_hw"
+
+
+def hardware_job(s: dict, episodes: int) -> dict:
+    """The job of ``episodes`` episodes of settings ``s`` on the push controller's core
+    (:mod:`.field_hw`): plain data."""
+    job = jobs.job_of(loop_config(s), s["seed"])
+    job.update(module=HARDWARE_JOBS, settings=dict(s), episodes=int(episodes),
+               progress_total=int(episodes), progress_unit="episode")
+    return job
+
+
+def _hardware_run(s: dict, episodes: int, out: Path, resume: bool):
+    """The run on the core (:mod:`.field_hw`): its episodes in one job; every cmd word and
+    the map read back checked against the bit-true model (``equal_bittrue``)."""
+    if resume:
+        raise ValueError("--resume: a run on the core does not resume (the core's map cannot "
+                         "be written back): run it again")
+    runfolder.prepare(out, s, False)
+    res = run_backend(s["backend"], hardware_job(s, episodes))
+    rows = res["rows"]
+    paths = [np.asarray(p, np.float32) for p in res["paths"]]
+    runfolder.write_rows(out, rows, FIELD_KEYS)
+    extra = {k: res[k] for k in ("equal_bittrue", "mismatches", "first_mismatch",
+                                 "map_equal", "map_mismatch", "ticks", "mean_tick_cycles")}
+    return rows, _finish(out, rows, paths, s, extra)
+
+
+def episode_row(res, epsilon: float, strides, sizes, map_fields: int, wall_s: float) -> dict:
+    """An episode's row (:data:`FIELD_KEYS`): the straight walk's, with the exploration
+    rate, the strides latched and the step sizes measured (m), the map's fields."""
+    steps = len(sizes)
+    strides, sizes = list(strides) or [0.0], list(sizes) or [0.0]
+    row = res.row()
+    row.update(epsilon=float(epsilon), steps=steps,
+               stride_mean_m=float(np.mean(strides)), stride_min_m=float(np.min(strides)),
+               stride_max_m=float(np.max(strides)), step_size_mean_m=float(np.mean(sizes)),
+               step_size_sd_m=float(np.std(sizes)), map_fields=int(map_fields),
+               wall_s=round(float(wall_s), 3))
+    return row
 
 
 def summarise(rows: list[dict], s: dict | None = None) -> dict:
