@@ -41,8 +41,13 @@ from .loop import feet_lead
 __all__ = ["CORE_NAME", "build_name", "core", "port", "model_port", "run", "CoreFieldPort"]
 
 CORE_NAME = jobs.CORE_NAME
-build_name = jobs.build_name
 core = jobs.core
+
+
+def build_name(job: dict) -> str:
+    """Build folders of their own: the field walk's core has its own eta (a build-time
+    constant), and a core of another eta in the same folder would rebuild each time."""
+    return jobs.build_name(job) + "_field"
 
 
 def _shadow_settings(job: dict):
