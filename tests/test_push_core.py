@@ -291,3 +291,15 @@ def test_bad_settings_are_named_and_the_default_elaborates():
     with pytest.raises(ValueError, match="capacity"):
         PushController(LoopConfig().lwpr(), capacity=0)
     Fragment.get(default_core(), None)
+
+
+def test_a_start_in_the_middle_of_a_step_drops_its_states():
+    """A walk restarted without a fall (the field walk's episode ending at the target or in
+    danger, the step still open): the model's reset() drops the open step's states, so the
+    core's ``start`` must drop them from the balance core's store too; the next step end
+    learns only its own states."""
+    settings = short_settings()
+    ops = synthetic_ops(n_first=13, n_second=14, fall_at=None, ignored=0, seed=7)
+    c, summary, model = case("push_core_midstart", settings, ops)
+    assert ops.count(("start",)) == 2 and summary["falls"] == 0 and summary["learnt"] >= 3
+    run_amaranth(c, seed=4, idle_limit=100_000)

@@ -58,6 +58,10 @@ class Balance(wiring.Component):
         once the previous step's learning is done.
     query : In(stream.Signature(StructLayout{x}))
         A state at which to read the activation (not stored).
+    clear : In(1)
+        Strobe: the running step's stored states are dropped (a walk restarts with its
+        step open: the model's ``BalanceBitTrue._states = []``); a step end already taken
+        is learnt as before.  A state offered in the same clock is the new step's first.
     act : Out(stream.Signature(StructLayout{a, pending}))
         Per query, ``A = B(x)`` (lwpr_y) and the previous step's updates still pending when
         it was read (0: the map had learnt the whole step).
@@ -87,6 +91,7 @@ class Balance(wiring.Component):
             "step": In(stream.Signature(data.StructLayout({
                 "theta_e": shape(PITCH), "s_err": shape(STEP_ERR), "fallen": unsigned(1)}))),
             "query": In(stream.Signature(xs)),
+            "clear": In(1),
             "act": Out(stream.Signature(data.StructLayout({
                 "a": shape(Y), "pending": Shape.cast(range(capacity + 1))}))),
             "learning": Out(1),
@@ -133,6 +138,8 @@ class Balance(wiring.Component):
                 "act.payload.pending": {"format": None, "unit": "count",
                                         "meaning": "updates of the last step still pending"},
                 "learning": {"format": None, "unit": "flag", "meaning": "a step is learnt"},
+                "clear": {"format": None, "unit": "",
+                          "meaning": "strobe: the running step's stored states are dropped"},
                 "dropped": {"format": None, "unit": "count",
                             "meaning": "states dropped past capacity (saturating)"},
                 "n_fields": {"format": None, "unit": "count", "meaning": "fields in use"},
@@ -163,11 +170,17 @@ class Balance(wiring.Component):
         m.d.comb += [self.dropped.eq(dropped), self.state.ready.eq(~self.step.valid),
                      s_wr.addr.eq((rec << ab) | count), s_wr.data.eq(self.state.payload.x)]
         with m.If(self.state.valid & self.state.ready):
-            with m.If(count < cap):
+            with m.If(self.clear):
+                # the new step's first state, at the bank's start
+                m.d.comb += [s_wr.en.eq(1), s_wr.addr.eq(rec << ab)]
+                m.d.sync += count.eq(1)
+            with m.Elif(count < cap):
                 m.d.comb += s_wr.en.eq(1)
                 m.d.sync += count.eq(count + 1)
             with m.Elif(dropped != (1 << DROPPED_WIDTH) - 1):
                 m.d.sync += dropped.eq(dropped + 1)
+        with m.Elif(self.clear):
+            m.d.sync += count.eq(0)
 
         # --- the sequencer
         n = Signal(range(cap + 1))

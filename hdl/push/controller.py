@@ -33,7 +33,7 @@ cmd is thus given with the map the model has after the same tick.  Until the nex
 consumed and answered with the held words, ``walking`` 0, and changes nothing (the model
 refuses such a tick).  ``start`` (the model's ``reset()``): the pitch core is reset (its
 next sample is a first one), the oscillator begins a new walk, the balance core keeps its
-map.
+map and drops the states of a step still open (a walk restarted without a fall).
 
 Configuration: ``osc_cfg`` (the oscillator's register image on the external tick,
 ``tick_div = 0``, as :mod:`gaitcore.hdl.controller` takes it; an image it cannot run is
@@ -413,6 +413,8 @@ class PushController(wiring.Component):
         m.d.comb += [self.walking.eq(r.walking), osc.start.eq(self.start),
                      osc.stride.eq(r.stride), osc.lift.eq(self.lift), osc.phi.eq(0),
                      self.cmd.payload.eq(r.resp)]
+        # start drops the open step's stored states (the model's reset()), the map kept
+        m.d.comb += self.balance.clear.eq(self.start)
         with m.If(self.start):
             m.d.sync += [r.walking.eq(1), r.step_open.eq(0), r.until.eq(0),
                          r.last_left.eq(0)]
