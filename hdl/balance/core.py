@@ -169,18 +169,21 @@ class Balance(wiring.Component):
         dropped = Signal(DROPPED_WIDTH)
         m.d.comb += [self.dropped.eq(dropped), self.state.ready.eq(~self.step.valid),
                      s_wr.addr.eq((rec << ab) | count), s_wr.data.eq(self.state.payload.x)]
-        with m.If(self.state.valid & self.state.ready):
-            with m.If(self.clear):
-                # the new step's first state, at the bank's start
+        # (separate conditions, not one If/Elif chain: the chain's Verilog is a casez whose
+        # patterns overlap, which Verilator's lint refuses)
+        take = Signal()
+        m.d.comb += take.eq(self.state.valid & self.state.ready)
+        with m.If(take & ~self.clear & (count < cap)):
+            m.d.comb += s_wr.en.eq(1)
+            m.d.sync += count.eq(count + 1)
+        with m.If(take & ~self.clear & (count >= cap)
+                  & (dropped != (1 << DROPPED_WIDTH) - 1)):
+            m.d.sync += dropped.eq(dropped + 1)
+        with m.If(self.clear):
+            # a state taken in this clock is the new step's first, at the bank's start
+            m.d.sync += count.eq(take)
+            with m.If(take):
                 m.d.comb += [s_wr.en.eq(1), s_wr.addr.eq(rec << ab)]
-                m.d.sync += count.eq(1)
-            with m.Elif(count < cap):
-                m.d.comb += s_wr.en.eq(1)
-                m.d.sync += count.eq(count + 1)
-            with m.Elif(dropped != (1 << DROPPED_WIDTH) - 1):
-                m.d.sync += dropped.eq(dropped + 1)
-        with m.Elif(self.clear):
-            m.d.sync += count.eq(0)
 
         # --- the sequencer
         n = Signal(range(cap + 1))
