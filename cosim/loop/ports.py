@@ -18,7 +18,7 @@ import numpy as np
 from gaitcore.golden.controller import BitTrueController, ControllerConfig, FloatController
 from gaitcore.golden.learner import Q_FMT, Kind
 
-__all__ = ["BACKENDS", "MODEL_BACKENDS", "HARDWARE_BACKENDS", "ModelPort", "run_sync"]
+__all__ = ["BACKENDS", "MODEL_BACKENDS", "HARDWARE_BACKENDS", "ModelPort", "load_table", "run_sync"]
 
 #: The model behind each model backend.
 MODEL_BACKENDS = {"fixed": BitTrueController, "float": FloatController}
@@ -49,12 +49,7 @@ class ModelPort:
         self.learner.set_params(replace(self.learner.params, epsilon=epsilon))
 
     async def load_table(self, q_codes) -> None:
-        q = np.asarray(q_codes, dtype=np.int64)
-        Q_FMT.check_code(q, "Q-table")
-        if self.kind == "fixed":
-            self.learner.load_table(q)
-        else:
-            self.learner.q = Q_FMT.to_float(q)
+        load_table(self.learner, self.kind, q_codes)
 
     async def dump_table(self) -> np.ndarray:
         return self.q_codes()
@@ -81,6 +76,17 @@ class ModelPort:
         """The Q-table as integer codes (the float model's values are quantised)."""
         q = np.asarray(self.controller.learner.q)
         return q.astype(np.int64) if np.issubdtype(q.dtype, np.integer) else Q_FMT.to_int(q)
+
+
+def load_table(learner, kind: str, q_codes) -> None:
+    """Load a Q-table of codes into a model's learner (``kind`` "fixed": the codes; "float":
+    their values)."""
+    q = np.asarray(q_codes, dtype=np.int64)
+    Q_FMT.check_code(q, "Q-table")
+    if kind == "fixed":
+        learner.load_table(q)
+    else:
+        learner.q = Q_FMT.to_float(q)
 
 
 def run_sync(coro):

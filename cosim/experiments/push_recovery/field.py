@@ -40,11 +40,10 @@ from gaitcore.cosim.experiments.straight_walk.settings import (
     field_of, read_qtable, robot_instance)
 from gaitcore.cosim.experiments.straight_walk.walk import plot_walks
 from gaitcore.cosim.loop.backends import run_backend
-from gaitcore.cosim.loop.ports import HARDWARE_BACKENDS, run_sync
+from gaitcore.cosim.loop.ports import HARDWARE_BACKENDS, load_table, run_sync
 from gaitcore.files import atomic_write_json, atomic_write_text
 from gaitcore.plots import pyplot, save_png
 from gaitcore.golden.checks import check_int, check_range
-from gaitcore.golden.learner import Q_FMT
 from gaitcore.golden.push_field import FIELD_CONTROLLERS
 from gaitcore.golden.shared.actions import ACTION_PHI, check_actions
 from gaitcore.sim.humanoid.walker import WALK_GAIT
@@ -148,12 +147,7 @@ def make_controller(s: dict):
 
 
 def _load_q(ctl, codes) -> None:
-    codes = np.asarray(codes, dtype=np.int64)
-    Q_FMT.check_code(codes, "Q-table")
-    if ctl.kind == "fixed":
-        ctl.learner.load_table(codes)
-    else:
-        ctl.learner.q = Q_FMT.to_float(codes)
+    load_table(ctl.learner, ctl.kind, codes)
 
 
 def _balance(ctl):

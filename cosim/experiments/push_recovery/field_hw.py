@@ -36,7 +36,7 @@ from gaitcore.sim.humanoid.walker import WALK_GAIT
 from gaitcore.sim.imu import Imu, ImuNoise
 
 from . import field, jobs
-from .loop import feet_lead
+from .loop import PushModelPort, feet_lead
 
 __all__ = ["CORE_NAME", "build_name", "core", "port", "model_port", "run", "CoreFieldPort"]
 
@@ -63,30 +63,7 @@ def model_port(backend: str, job: dict):
     """The job on a model: the bit-true push controller behind the same loop (``fixed``)."""
     if backend != "fixed":
         raise ValueError("the core's field job runs on the bit-true model only as 'fixed'")
-    return _ModelPushPort(BitTruePushController(_shadow_settings(job)))
-
-
-class _ModelPushPort:
-    """The bit-true push controller behind :class:`.jobs.PushPort`'s interface."""
-
-    def __init__(self, controller):
-        self.shadow = controller
-        self.kind = "fixed"
-
-    def imu_reading(self, imu, gyro_xyz, acc_xyz):
-        return self.shadow.imu_reading(imu, gyro_xyz, acc_xyz)
-
-    def lead_reading(self, lead: float):
-        return self.shadow.lead_reading(lead)
-
-    async def configure(self) -> None:
-        """Configured when made."""
-
-    async def reset(self) -> None:
-        self.shadow.reset()
-
-    async def tick(self, imu_words, lead, fell: bool):
-        return self.shadow.tick(imu_words, lead, fell)
+    return PushModelPort(BitTruePushController(_shadow_settings(job)))
 
 
 class CoreFieldPort:
@@ -154,7 +131,7 @@ async def run(push_port, job: dict) -> dict:
                                     max_ticks=int(s["max_seconds"] * WALK_GAIT.tick_rate),
                                     carry_back=walk["carry_back"])
             rows.append(field.episode_row(res, 0.0, fp.strides, fp.sizes,
-                                      len(push_port.shadow.map.fields),
+                                      len(push_port.map.fields),
                                       time.perf_counter() - t0))
             paths.append(res.path[::5].astype(np.float32).tolist())
             if progress:
