@@ -19,7 +19,7 @@ Per control tick:
 3. the sample on ``o``: both ankles' y codes minus the offset, saturated to ``gait_pos``,
    the rest unchanged.
 
-In registered stages: ``o`` is valid :data:`SAMPLE_CLOCKS` (25) clocks after ``i`` takes the
+In registered stages: ``o`` is valid :data:`SAMPLE_CLOCKS` (29) clocks after ``i`` takes the
 sample.  No multiplier block: the constant products (the estimator's two, ``d * gain``)
 are sums of shifted copies (:func:`gaitcore.hdl.pitch.const_product`, ``"adders"``), and
 the blend's ``(to - from) * H[j]`` is shifted and added one of ``H[j]``'s
@@ -55,7 +55,7 @@ ROLL_LAYOUT = data.StructLayout({"roll": shape(PITCH), "rate": shape(GYRO)})
 BLEND_BITS = BLEND_FRAC + 1
 
 #: Clocks from a sample taken on ``i`` to ``o`` valid.
-SAMPLE_CLOCKS = 5 + PRODUCT_CLOCKS + BLEND_BITS
+SAMPLE_CLOCKS = 9 + PRODUCT_CLOCKS + BLEND_BITS
 
 
 class Lateral(wiring.Component):
@@ -139,7 +139,8 @@ class Lateral(wiring.Component):
         return m
 
     def _apply(self, m, roll):
-        """Step 2 and 3 of the module docstring, one registered stage a state."""
+        """Step 2 and 3 of the module docstring, one registered stage a state (timing: at
+        most one carry chain and its saturation or clip between two registers)."""
         c = self._codes
         last = len(c.blend) - 1
         # The offset, its start and its target lie within +-limit: narrow words.
@@ -148,6 +149,7 @@ class Lateral(wiring.Component):
         phase = Signal(3, init=7, name="lat_phase")    # 7: no sample yet (no phase has it)
         index = Signal(range(last + 1), name="lat_index")
         new, gait = Signal(name="lat_new"), Signal(name="lat_gait")
+        wide = Signal(signed(PITCH.width + 1), name="lat_dev_wide")
         dev = Signal(shape(PITCH), name="lat_dev")
         prod = const_product(m, dev, c.gain, "lat_gain", "adders")
         wait = Signal(range(PRODUCT_CLOCKS + 1), name="lat_wait")
@@ -158,6 +160,9 @@ class Lateral(wiring.Component):
         bit = Signal(range(BLEND_BITS), name="lat_bit")
         diff = Signal(signed(ow + 1), name="lat_diff")
         bprod = Signal(signed(ow + 1 + len(h) + 1), name="lat_blend_prod")
+        step = Signal(signed(len(bprod) + 1 - BLEND_FRAC), name="lat_step")
+        left_y = Signal(shape(POS), name="lat_left_y")
+        right_y = Signal(shape(POS), name="lat_right_y")
         offset = Signal(signed(ow), name="lat_offset")
         nom3 = const_code(PITCH, c.nominal[0])
         nom4 = const_code(PITCH, c.nominal[c.params.ticks_gait])
@@ -165,7 +170,7 @@ class Lateral(wiring.Component):
         m.d.comb += self.offset.eq(offset)
 
         target = Signal(signed(PITCH.width + 18), name="lat_target")
-        m.d.comb += target.eq(round_shift(prod, PRODUCT_SHIFT))
+        m.d.sync += target.eq(round_shift(prod, PRODUCT_SHIFT))     # free running
         half = (s.phase == 1) | (s.phase == 2) | (s.phase == 5) | (s.phase == 6)
         with m.FSM(name="lateral"):
             with m.State("IDLE"):
@@ -176,16 +181,20 @@ class Lateral(wiring.Component):
             with m.State("PHASE"):
                 is_new = s.phase != phase
                 m.d.sync += [new.eq(is_new), gait.eq((s.phase == 3) | (s.phase == 4)),
-                             dev.eq(saturate(roll - Mux(s.phase == 3, nom3, nom4), PITCH))]
+                             wide.eq(roll - Mux(s.phase == 3, nom3, nom4))]
                 with m.If(is_new):
                     m.d.sync += [phase.eq(s.phase), index.eq(0), frm.eq(offset)]
                 with m.Elif(index != last):
                     m.d.sync += index.eq(index + 1)
+                m.next = "DEVIATION"
+            with m.State("DEVIATION"):
+                m.d.sync += dev.eq(saturate(wide, PITCH))
                 m.next = "PRODUCT"
             with m.State("PRODUCT"):
-                # dev holds still from here: its product is ready PRODUCT_CLOCKS later
+                # dev holds still from here: its product is ready PRODUCT_CLOCKS later,
+                # its target one clock after
                 m.d.sync += wait.eq(wait + 1)
-                with m.If(wait == PRODUCT_CLOCKS - 1):
+                with m.If(wait == PRODUCT_CLOCKS):
                     m.d.sync += wait.eq(0)
                     m.next = "TARGET"
             with m.State("TARGET"):
@@ -206,13 +215,20 @@ class Lateral(wiring.Component):
                 m.d.sync += [bprod.eq((bprod << 1) + Mux(h[-1], diff, 0)), h.eq(h << 1),
                              bit.eq(bit + 1)]
                 with m.If(bit == BLEND_BITS - 1):
-                    m.next = "OFFSET"
+                    m.next = "ROUND"
+            with m.State("ROUND"):
+                m.d.sync += step.eq(round_shift(bprod, BLEND_FRAC))
+                m.next = "OFFSET"
             with m.State("OFFSET"):
-                m.d.sync += offset.eq(frm + round_shift(bprod, BLEND_FRAC))
+                m.d.sync += offset.eq(frm + step)
+                m.next = "MOVE"
+            with m.State("MOVE"):
+                m.d.sync += [left_y.eq(saturate(s.left.y - offset, POS)),
+                             right_y.eq(saturate(s.right.y - offset, POS))]
                 m.next = "OUT"
             with m.State("OUT"):
                 m.d.comb += [self.o.valid.eq(1), self.o.payload.eq(s),
-                             self.o.payload.left.y.eq(saturate(s.left.y - offset, POS)),
-                             self.o.payload.right.y.eq(saturate(s.right.y - offset, POS))]
+                             self.o.payload.left.y.eq(left_y),
+                             self.o.payload.right.y.eq(right_y)]
                 with m.If(self.o.ready):
                     m.next = "IDLE"
