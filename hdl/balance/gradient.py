@@ -1,8 +1,8 @@
 """Eq. 4's gradient unit: ``(theta_E, S~) -> (G, eta G)``, bit for bit
 :func:`gaitcore.golden.balance_bittrue.gradient_bittrue`.
 
-Thirteen clocks from acceptance to the result, one item at a time: ``(theta_E, S~)``
-registered, ``p_S S~``, then ``u =
+Fifteen clocks from acceptance to the result, one item at a time: ``(theta_E, S~)``
+registered, ``p_S S~`` (:data:`gaitcore.hdl.pitch.PRODUCT_CLOCKS` clocks), then ``u =
 sat(round(p_S S~))``; the tanh table read at ``|u|``'s index (one block RAM of ``(e0, e1 -
 e0)`` entries, as the LWPR kernel's) and its words registered; the slope's product, then
 the interpolation and the sign; ``p_theta t``, then ``G = sat(theta_E - round(p_theta
@@ -10,11 +10,13 @@ t))``; ``eta G`` (:data:`gaitcore.hdl.pitch.PRODUCT_CLOCKS` clocks), then its ro
 The three constants are products by constants, each registered before its rounding (for
 100 MHz); the input words are registered before the first product (the push controller's
 critical path ran from the step word's register outside, across the part, into that
-product's block and its partial products' sum).  ``eta G`` is a sum of shifted copies of
-``G`` (:func:`gaitcore.hdl.pitch.const_product`, ``"adders"``): ``eta`` is 20 bits wide,
-so a product in multiplier blocks took four of them whenever it is not a power of two
-(the push loop's 0.3; the paper's 2.0 was a shift), two more than the LFE5U-25F had left
-beside the push controller.
+product's block and its partial products' sum).  ``p_S S~`` and ``eta G`` are sums of
+shifted copies of ``S~`` and ``G`` (:func:`gaitcore.hdl.pitch.const_product`,
+``"adders"``): ``eta`` is 20 bits wide, so its product in multiplier blocks took four of
+them whenever it is not a power of two (the push loop's 0.3; the paper's 2.0 was a
+shift), two more than the LFE5U-25F had left beside the push controller; ``p_S`` (22
+bits) took two, and their output's sum in the same clock was the critical path of the
+push controller with the lateral reflex (10.51 ns, the blocks placed far from the rest).
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ class Gradient(wiring.Component):
     """
 
     #: Clocks from an input's acceptance to its result's ``valid``.
-    latency = 10 + PRODUCT_CLOCKS
+    latency = 9 + 2 * PRODUCT_CLOCKS
 
     def __init__(self, params: BalanceParams = BalanceParams()):
         self._codes = BalanceCodes.of(params)
@@ -85,7 +87,6 @@ class Gradient(wiring.Component):
         m.d.comb += [mag.eq(Mux(u < -mag_max, mag_max, Mux(u < 0, -u, u))),
                      rd.addr.eq(mag >> TANH_FRAC_BITS)]
 
-        p_s = Const(codes.p_s, signed(P_S.width + 1))
         p_theta = Const(codes.p_theta, signed(P_THETA.width + 1))
         u_shift = STEP_ERR.frac_bits + P_S.frac_bits - TANH_ARG.frac_bits
         pt_shift = P_THETA.frac_bits + TANH.frac_bits - GRAD.frac_bits
@@ -98,13 +99,13 @@ class Gradient(wiring.Component):
         # Every product is registered before its rounding and saturation, and the table's
         # words before their product (100 MHz: no block RAM output or DSP feeds an adder
         # in the same clock).
-        ps_prod = Signal(signed(P_S.width + 1 + STEP_ERR.width), name="ps_prod")
+        # s_err holds still from IDLE until the next item's, g from GRAD: each product is
+        # ready PRODUCT_CLOCKS after
+        ps_prod = const_product(m, s_err, codes.p_s, "ps", "adders")
         e0 = Signal(shape(TANH))
         de = Signal(shape(TANH))
         de_frac = Signal(signed(TANH.width + TANH_FRAC_BITS + 1), name="de_frac")
         pt_prod = Signal(signed(P_THETA.width + 1 + TANH.width), name="pt_prod")
-        # g holds still from GRAD until the next item's: its product is ready
-        # PRODUCT_CLOCKS after
         eta_prod = const_product(m, g, codes.eta, "eta_g", "adders")
         with m.FSM():
             with m.State("IDLE"):
@@ -112,10 +113,10 @@ class Gradient(wiring.Component):
                 with m.If(self.i.valid & ~self.o.valid):
                     m.d.sync += [theta.eq(self.i.payload.theta_e),
                                  s_err.eq(self.i.payload.s_err)]
-                    m.next = "PS_PRODUCT"
-            with m.State("PS_PRODUCT"):
-                m.d.sync += ps_prod.eq(p_s * s_err)
-                m.next = "ARG"
+                    m.next = "PS_PRODUCT0"
+            for k in range(PRODUCT_CLOCKS):
+                with m.State(f"PS_PRODUCT{k}"):
+                    m.next = f"PS_PRODUCT{k + 1}" if k + 1 < PRODUCT_CLOCKS else "ARG"
             with m.State("ARG"):
                 m.d.sync += u.eq(saturate(round_shift(ps_prod, u_shift), TANH_ARG))
                 m.next = "READ"
