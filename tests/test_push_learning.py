@@ -151,8 +151,7 @@ def test_bad_settings_are_named(kwargs, name):
                                         (["--eta", "-1"], "eta"),
                                         (["--push-times", "40"], "push_times"),
                                         (["--lateral-gain", "0.7"], "lateral_gain"),
-                                        (["--lateral-gain", "0.05", "--backend", "icarus"],
-                                         "lateral_gain")])
+                                        (["--lateral-gain", "-0.01"], "lateral_gain")])
 def test_the_command_names_bad_inputs(tmp_path, capsys, argv, name):
     assert main(["push", "--out", str(tmp_path / "r"), *argv]) == 2
     assert name in capsys.readouterr().err
