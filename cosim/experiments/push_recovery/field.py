@@ -50,7 +50,7 @@ from gaitcore.sim.humanoid.walker import WALK_GAIT
 from gaitcore.sim.imu import Imu, ImuNoise
 
 __all__ = ["DEFAULTS", "FIELD_KEYS", "field_settings", "field_run", "summarise",
-           "GOAL_CM", "FieldPort"]
+           "GOAL_CM", "FieldPort", "plant_readings", "episode_row", "hardware_job"]
 
 #: The goal's walking distance (issue 15: at least 150 cm of the field).
 GOAL_CM = 150.0
@@ -183,14 +183,20 @@ class FieldPort:
         self.controller.begin_episode()
 
     async def tick(self, state, event):
-        p, ctl = self.plant, self.controller
-        view = p.walker.view
-        words = ctl.imu_reading(self.imu, view.sensor(p.data, "imu_gyro"),
-                                view.sensor(p.data, "imu_acc"))
-        lead = ctl.lead_reading(feet_lead(p.model, p.data, p.walker))
-        fell = (not p.world.operating) and p.platform.end_reason == "fall"
-        ctl.sense(words, lead, fell)
-        return ctl.tick(state, event)
+        self.controller.sense(*plant_readings(self.controller, self.imu, self.plant))
+        return self.controller.tick(state, event)
+
+
+def plant_readings(reader, imu, plant: Plant):
+    """This tick's readings for a push controller (its ``imu_reading`` and
+    ``lead_reading`` give them in its units): the torso IMU's, the feet's lead, and whether
+    the platform ended the episode in a fall."""
+    view = plant.walker.view
+    words = reader.imu_reading(imu, view.sensor(plant.data, "imu_gyro"),
+                               view.sensor(plant.data, "imu_acc"))
+    lead = reader.lead_reading(feet_lead(plant.model, plant.data, plant.walker))
+    fell = (not plant.world.operating) and plant.platform.end_reason == "fall"
+    return words, lead, fell
 
 
 def _save(out: Path, ctl, done: int, rows: list, paths: list) -> None:

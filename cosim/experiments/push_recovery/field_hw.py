@@ -36,7 +36,7 @@ from gaitcore.sim.humanoid.walker import WALK_GAIT
 from gaitcore.sim.imu import Imu, ImuNoise
 
 from . import field, jobs
-from .loop import PushModelPort, feet_lead
+from .loop import PushModelPort
 
 __all__ = ["CORE_NAME", "build_name", "core", "port", "model_port", "run", "CoreFieldPort"]
 
@@ -90,13 +90,9 @@ class CoreFieldPort:
     async def tick(self, state, event) -> TickOut:
         if not self.walking:
             return TickOut(self._goals, False, False, -1, -1, False, False)
-        p = self.plant
-        view = p.walker.view
-        words = self.push.imu_reading(self.imu, view.sensor(p.data, "imu_gyro"),
-                                      view.sensor(p.data, "imu_acc"))
-        lead = self.push.lead_reading(feet_lead(p.model, p.data, p.walker))
+        words, lead, fell = field.plant_readings(self.push, self.imu, self.plant)
         if event != Kind.NORMAL:
-            if (not p.world.operating) and p.platform.end_reason == "fall":
+            if fell:
                 self._note(await self.push.tick(words, lead, True))
             self.walking = False
             return TickOut(self._goals, False, False, -1, -1, False, False)
