@@ -55,7 +55,7 @@ import numpy as np
 from gaitcore.golden.balance import BalanceLearner, BalanceParams, gradient
 from gaitcore.golden.balance_bittrue import (GRAD, STEP_ERR, STORE_CAPACITY, BalanceBitTrue,
                                              gradient_bittrue)
-from gaitcore.golden.controller import float_leg_goals, gait_to_ik_codes
+from gaitcore.golden.controller import float_leg_goals, gait_to_ik_codes, stride_ends
 from gaitcore.golden.fixedpoint import round_shift
 from gaitcore.golden.gait import PHASES, FloatGait, GaitParams
 from gaitcore.golden.lateral import LateralConfig, LateralReflex
@@ -188,6 +188,20 @@ class FloatPushController:
     @property
     def map(self):
         return self.learner.map
+
+    @property
+    def balance_learner(self):
+        """The object that holds the balance map and its settings (what a checkpoint
+        keeps); set it to restore one."""
+        return self.learner
+
+    @balance_learner.setter
+    def balance_learner(self, obj) -> None:
+        self.learner = obj
+
+    def cycle_follows(self) -> bool:
+        """The next tick starts a gait cycle (where a turning learner decides)."""
+        return stride_ends(self.gait._seq)
 
     def reset(self) -> None:
         """The estimator and the gait restart (a walk starts: after a fall, the robot set
@@ -353,6 +367,19 @@ class BitTruePushController(FloatPushController):
     @property
     def map(self):
         return self._view
+
+    @property
+    def balance_learner(self):
+        return self.balance
+
+    @balance_learner.setter
+    def balance_learner(self, obj) -> None:
+        self.balance = obj
+        self._view = FloatMapView(obj.map)
+
+    def cycle_follows(self) -> bool:
+        # a gait step's ticks are made in one block: the cycle starts once it is used up
+        return not self._block and stride_ends(self.gait._seq)
 
     def reset(self) -> None:
         self.est.reset()

@@ -21,14 +21,15 @@ IK:
 
 The map (``B_p``) and the Q-table both carry over between episodes; the estimator, the
 gait and the reflex restart with each episode.  Two models, float and bit-true
-(:data:`FIELD_CONTROLLERS`), on the same sequence; no core yet (docs/push-recovery.md).
+(:data:`FIELD_CONTROLLERS`), on the same sequence; the core is
+:class:`gaitcore.hdl.push.field.FieldController`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .controller import ControllerConfig, TickOut, ControllerBase, stride_ends
+from .controller import ControllerConfig, TickOut, ControllerBase
 from .learner import Kind, LearnerFloat
 from .learner_bittrue import LearnerBitTrue
 from .push_controller import CONTROLLERS, PushCmd, PushSettings
@@ -130,11 +131,7 @@ class FieldPushController(ControllerBase):
         imu_words, lead, _ = self._reading
         cmd = self._push_tick(imu_words, lead, False)
         goals = np.asarray(cmd.goals).reshape(1, 12)
-        return goals, np.zeros(1, dtype=bool), self._at_cycle()
-
-    def _at_cycle(self) -> bool:
-        """The push controller's next tick starts a gait cycle."""
-        return stride_ends(self.push.gait._seq)
+        return goals, np.zeros(1, dtype=bool), self.push.cycle_follows()
 
 
 class FloatFieldController(FieldPushController):
@@ -144,14 +141,9 @@ class FloatFieldController(FieldPushController):
 
 
 class BitTrueFieldController(FieldPushController):
-    """The bit-true models: :class:`LearnerBitTrue` and :class:`BitTruePushController`
-    (which generates a gait step's ticks in one block: the cycle's boundary is where its
-    block is used up)."""
+    """The bit-true models: :class:`LearnerBitTrue` and :class:`BitTruePushController`."""
 
     kind = "fixed"
-
-    def _at_cycle(self) -> bool:
-        return not self.push._block and stride_ends(self.push.gait._seq)
 
 
 #: The field controllers by backend name.

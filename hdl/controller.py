@@ -39,23 +39,23 @@ The sticky flags clear on the ``clear`` strobe and on a ``learner_cfg`` write to
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-from amaranth.hdl import Array, Const, Module, Mux, Signal, unsigned
+from amaranth.hdl import Module, Signal, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from gaitcore.golden.controller import OBS_EVENT_BITS, ControllerError, obs_state_bits
+from gaitcore.golden.controller import OBS_EVENT_BITS, obs_state_bits
 from gaitcore.golden.gait_bittrue import PHI, POS, TICK_BITS
 from gaitcore.golden.ik_bittrue import DEFAULT_IK, GOAL, IKConfig
-from gaitcore.golden.learner import Algorithm, Kind, LearnerConfig
+from gaitcore.golden.learner import LearnerConfig
 from gaitcore.golden.shared.actions import ACTION_PHI, check_actions
 from gaitcore.golden.shared.geometry import JOINTS
 
+from .episode import (ERROR_BITS, Episode, decision_states, error_flags, phi_rom,
+                      snoop_algorithm, start_episode)
 from .fixed import shape
 from .gait_ik import leg_target, osc_cfg_gate, yaw_to_angle
 from .ik import LegIK
-from .learner import Learner, Reg
+from .learner import Learner
 from .oscillator import Oscillator
 
 __all__ = ["Controller", "OBS_LAYOUT", "obs_layout", "cmd_layout", "default_core",
@@ -72,8 +72,6 @@ def obs_layout(config: LearnerConfig) -> data.StructLayout:
 
 #: The ``obs`` word of paper 000's 60 states (a 6-bit state).
 OBS_LAYOUT = obs_layout(LearnerConfig())
-#: Width of the ``error`` output (every :class:`ControllerError` flag).
-ERROR_BITS = max(ControllerError).bit_length()
 
 
 def cmd_layout(config: LearnerConfig) -> data.StructLayout:
@@ -86,25 +84,6 @@ def cmd_layout(config: LearnerConfig) -> data.StructLayout:
         "explored": unsigned(1),
         "unreachable": unsigned(1),
     })
-
-
-@dataclass(frozen=True)
-class _Episode:
-    """What the controller keeps of the episode between ticks."""
-    walking: Signal
-    have_prev: Signal    # a decision was made this episode: its experience is due
-    s_prev: Signal
-    a_prev: Signal
-    until: Signal        # ticks until the next stride boundary
-    obs_s: Signal
-
-    @classmethod
-    def create(cls, lc: LearnerConfig) -> _Episode:
-        return cls(walking=Signal(name="walking"), have_prev=Signal(name="have_prev"),
-                   s_prev=Signal(lc.state_bits, name="s_prev"),
-                   a_prev=Signal(lc.action_bits, name="a_prev"),
-                   until=Signal(TICK_BITS + 2, name="until"),
-                   obs_s=Signal(obs_state_bits(lc), name="obs_s"))
 
 
 class Controller(wiring.Component):
@@ -264,11 +243,10 @@ class Controller(wiring.Component):
         bad_obs = self._error_flags(m, osc_ok)
 
         ticks_half, act_first = self._snoop_config(m)
-        ep = _Episode.create(self._lc)
+        ep = Episode.create(self._lc)
         m.d.comb += self.walking.eq(ep.walking)
         m.d.comb += osc.start.eq(self.start)
-        with m.If(self.start):
-            m.d.sync += [ep.walking.eq(1), ep.have_prev.eq(0), ep.until.eq(ticks_half << 1)]
+        start_episode(m, self.start, ep, ticks_half)
 
         # Decision and response registers.
         phi = Signal(shape(PHI))
@@ -286,13 +264,7 @@ class Controller(wiring.Component):
         ]
 
         exp = Signal(learner.exp.payload.shape())
-        m.d.comb += [
-            self.cmd.payload.eq(resp),
-            # The experience is a register image (its constant fields stay registers at
-            # their reset value, not constant logic).
-            learner.exp.payload.eq(exp),
-            learner.action_req.payload.s.eq(ep.obs_s),
-        ]
+        m.d.comb += self.cmd.payload.eq(resp)
 
         with m.FSM():
             self._decide(m, ep, exp, resp, phi, ticks_half, act_first, bad_obs)
@@ -305,36 +277,18 @@ class Controller(wiring.Component):
         return osc_cfg_gate(m, self.osc, self.osc_cfg)
 
     def _error_flags(self, m, osc_ok):
-        """The controller's sticky flags beside the learner's: set by a bad image (here) or
-        a bad ``obs`` (the returned strobe, driven in IDLE), cleared with the learner's
-        (``clear``, a ``learner_cfg`` write to ``ERROR_CLEAR``)."""
-        own = Signal(ERROR_BITS, name="ctl_error")
-        bad_obs = Signal(name="bad_obs")
-        bad_osc = Signal(name="bad_osc_cfg")
-        cfg = self.learner_cfg
-        m.d.comb += [bad_osc.eq(self.osc_cfg.valid & ~osc_ok),
-                     self.error.eq(self.learner.error | own)]
-        with m.If(self.clear | (cfg.valid & cfg.ready & (cfg.payload.addr == Reg.ERROR_CLEAR))):
-            m.d.sync += own.eq(0)
-        with m.Else():
-            m.d.sync += own.eq(own | Mux(bad_obs, int(ControllerError.OBS), 0)
-                               | Mux(bad_osc, int(ControllerError.OSC_CONFIG), 0))
-        return bad_obs
+        """The controller's sticky flags beside the learner's (:func:`.episode.
+        error_flags`): a bad image (here) or a bad ``obs`` (the returned strobe)."""
+        return error_flags(m, self.learner, self.learner_cfg, self.clear, self.error,
+                           self.osc_cfg.valid & ~osc_ok)
 
     def _snoop_config(self, m):
-        """The stride length in ticks and whether the algorithm acts first (the order of
-        action request and experience depends on it), snooped from the configuration the
-        cores take."""
+        """The stride length in ticks and whether the algorithm acts first, snooped from
+        the configuration the cores take."""
         ticks_half = Signal(TICK_BITS - 1)
         with m.If(self.osc.cfg.valid & self.osc.cfg.ready):
             m.d.sync += ticks_half.eq(self.osc_cfg.payload.ticks_half)
-        act_first = Signal()
-        with m.If(self.learner_cfg.valid & self.learner_cfg.ready
-                  & (self.learner_cfg.payload.addr == Reg.ALGORITHM)):
-            alg = self.learner_cfg.payload.data
-            with m.If(alg <= max(Algorithm)):
-                m.d.sync += act_first.eq(alg != Algorithm.Q)
-        return ticks_half, act_first
+        return ticks_half, snoop_algorithm(m, self.learner_cfg)
 
     # --- from the sample to the IK's input ---------------------------------------------------
     # The glue is shared with the push controller (hdl/gait_ik.py): registered stages that
@@ -348,88 +302,11 @@ class Controller(wiring.Component):
 
     # --- the control tick ------------------------------------------------------------------
     def _decide(self, m, ep, exp, resp, phi, ticks_half, act_first, bad_obs):
-        """FSM states from taking ``obs`` to the oscillator's phi: the terminal experience,
-        or at a stride boundary the learner's experience and action (in the algorithm's
-        order); every other tick goes straight to TICK.  An ``obs`` out of range raises
-        ``bad_obs`` and goes straight to RESPOND with the held goals."""
-        learner = self.learner
-        phi_rom = Array(Const(PHI.to_int(float(p)), shape(PHI)) for p in self._actions)
-        obs_ok = Signal(name="obs_ok")
-        m.d.comb += obs_ok.eq((self.obs.payload.state < self._lc.n_states)
-                              & (self.obs.payload.event <= Kind.DANGER))
-        with m.State("IDLE"):
-            m.d.comb += self.obs.ready.eq(1)
-            with m.If(self.obs.valid & ~obs_ok):
-                m.d.comb += bad_obs.eq(1)
-                m.d.sync += [resp.walking.eq(ep.walking), resp.decided.eq(0),
-                             resp.explored.eq(0), resp.state.eq(0), resp.action.eq(0),
-                             resp.unreachable.eq(0)]
-                m.next = "RESPOND"
-            with m.Elif(self.obs.valid):
-                m.d.sync += [ep.obs_s.eq(self.obs.payload.state),
-                             exp.s.eq(ep.s_prev), exp.a.eq(ep.a_prev),
-                             exp.s_next.eq(self.obs.payload.state),
-                             exp.kind.eq(self.obs.payload.event),
-                             exp.a_next.eq(0),
-                             resp.decided.eq(0), resp.explored.eq(0),
-                             resp.state.eq(0), resp.action.eq(0)]
-                with m.If(~ep.walking):
-                    m.d.sync += resp.walking.eq(0)
-                    m.next = "RESPOND"
-                with m.Else():
-                    m.d.comb += learner.tick.eq(1)
-                    with m.If(self.obs.payload.event != Kind.NORMAL):
-                        m.next = "TERMINAL"
-                    with m.Elif(ep.until == 0):
-                        m.d.sync += ep.until.eq((ticks_half << 2) - 1)
-                        with m.If(act_first):
-                            m.next = "ACT"
-                        with m.Elif(ep.have_prev):
-                            m.next = "LEARN"
-                        with m.Else():
-                            m.next = "ACT"
-                    with m.Else():
-                        m.d.sync += ep.until.eq(ep.until - 1)
-                        m.next = "TICK"
-
-        with m.State("TERMINAL"):
-            with m.If(ep.have_prev):
-                m.d.comb += learner.exp.valid.eq(1)
-            with m.If(~ep.have_prev | learner.exp.ready):
-                m.d.sync += [ep.walking.eq(0), resp.walking.eq(0), resp.unreachable.eq(0)]
-                m.next = "RESPOND"
-
-        with m.State("LEARN"):
-            # The previous decision's experience, r = 0 (not terminal); a_next is the
-            # action just chosen when the algorithm acts first, else 0.
-            m.d.comb += learner.exp.valid.eq(1)
-            with m.If(learner.exp.ready):
-                with m.If(act_first):
-                    m.next = "SET_PHI"
-                with m.Else():
-                    m.next = "ACT"
-
-        with m.State("ACT"):
-            m.d.comb += learner.action_req.valid.eq(1)
-            with m.If(learner.action_req.ready):
-                m.next = "ACT_WAIT"
-
-        with m.State("ACT_WAIT"):
-            m.d.comb += learner.action.ready.eq(1)
-            with m.If(learner.action.valid):
-                m.d.sync += [resp.action.eq(learner.action.payload.a),
-                             resp.explored.eq(learner.action.payload.explored),
-                             resp.decided.eq(1), resp.state.eq(ep.obs_s),
-                             exp.a_next.eq(learner.action.payload.a)]
-                with m.If(act_first & ep.have_prev):
-                    m.next = "LEARN"
-                with m.Else():
-                    m.next = "SET_PHI"
-
-        with m.State("SET_PHI"):
-            m.d.sync += [phi.eq(phi_rom[resp.action]), ep.have_prev.eq(1),
-                         ep.s_prev.eq(ep.obs_s), ep.a_prev.eq(resp.action)]
-            m.next = "TICK"
+        """FSM states from taking ``obs`` to the oscillator's phi (:func:`.episode.
+        decision_states`), then TICK."""
+        decision_states(m, obs=self.obs, n_states=self._lc.n_states, learner=self.learner,
+                        ep=ep, exp=exp, resp=resp, phi=phi, rom=phi_rom(self._actions),
+                        ticks_half=ticks_half, act_first=act_first, bad_obs=bad_obs)
 
     def _sample_and_solve(self, m, resp, sample, side, prep, prep_done):
         """FSM states from the oscillator's tick to ``cmd``: take the sample, solve the left

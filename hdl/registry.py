@@ -34,6 +34,7 @@ CORES: dict[str, str] = {
     "balance": "gaitcore.hdl.balance:default_core",
     "push_controller": "gaitcore.hdl.push:default_core",
     "push_controller_lateral": "gaitcore.cosim.experiments.push_recovery.jobs:lateral_core",
+    "field_controller": "gaitcore.cosim.experiments.push_recovery.field_hw:default_core",
 }
 
 

@@ -55,6 +55,34 @@ def test_gradient_unit_on_rails_and_random_words(params):
     assert res.stats["out_backpressure"] > 0
 
 
+def test_gradient_unit_answers_after_its_latency():
+    """One item: its result is valid on the ``Gradient.latency``-th clock edge counting the
+    one that took it (24: the slope's product is serial, one of frac's bits a clock)."""
+    dut = Gradient()
+    sim = Simulator(dut)
+    sim.add_clock(1e-8)
+    seen = {}
+
+    async def bench(ctx):
+        ctx.set(dut.i.payload.theta_e, 1234)
+        ctx.set(dut.i.payload.s_err, -4321)
+        ctx.set(dut.i.valid, 1)
+        await ctx.tick().until(dut.i.ready)
+        ctx.set(dut.i.valid, 0)
+        n = 1
+        while not ctx.get(dut.o.valid):
+            await ctx.tick()
+            n += 1
+        seen["clocks"] = n
+        seen["g"] = ctx.get(dut.o.payload.g)
+
+    sim.add_testbench(bench)
+    sim.run()
+    codes = BalanceCodes.of(BalanceParams())
+    assert seen["clocks"] == Gradient.latency == 24
+    assert seen["g"] == gradient_bittrue(1234, -4321, codes)[0]
+
+
 def test_gradient_unit_on_icarus_and_verilator():
     run_backends(gradient_case("balance_gradient_backends", 60), seed=2, out_stall=0.4)
 

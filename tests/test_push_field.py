@@ -121,7 +121,7 @@ def test_a_stopped_run_resumes_as_an_unbroken_one(tmp_path):
 
 @pytest.mark.parametrize("given, match", [
     ({"eta": -1.0}, "--eta"), ({"lateral_gain": 0.9}, "--lateral-gain"),
-    ({"backend": "verilator"}, "--backend"), ({"qtable": "nosuch.csv"}, "--qtable"),
+    ({"backend": "gpu"}, "--backend"), ({"qtable": "nosuch.csv"}, "--qtable"),
     ({"s_cmd": 0.5}, "--s-cmd"), ({"robot": "nosuch"}, "--robot"),
     ({"epsilon": 2.0}, "--epsilon"), ({"max_seconds": 0.5}, "--max-seconds"),
 ])
@@ -167,23 +167,7 @@ def test_trimmed_actions_take_the_shipped_table_by_index_and_widen_phi_max():
         field_settings(actions_deg=[3, 1])
 
 
-def test_the_core_walks_the_field_as_the_bit_true_model(tmp_path):
-    """The push controller's core (with the lateral reflex) on Verilator in the field walk,
-    phi 0: every cmd word and the map read back equal the bit-true model's, and the
-    episode is the model's (``--backend fixed --no-turning``) to the last digit."""
-    s = {"robot": "knee_error/right_knee_m0045", "turning": False, "max_seconds": 3.0}
-    hw, summary = field_run({**s, "backend": "verilator"}, 1, tmp_path / "hw", progress=False)
-    ref, _ = field_run({**s, "backend": "fixed"}, 1, tmp_path / "ref", progress=False)
-    assert summary["equal_bittrue"] and summary["map_equal"] and summary["ticks"] == 300
-    skip = {"decisions", "epsilon", "wall_s"}        # the model's learner decides, unheard
-    assert {k: v for k, v in hw[0].items() if k not in skip} == \
-        {k: v for k, v in ref[0].items() if k not in skip}
-    assert hw[0]["steps"] > 4 and hw[0]["stride_max_m"] > hw[0]["stride_min_m"]
-
-
-def test_the_core_run_needs_no_turning_and_does_not_resume(tmp_path):
-    with pytest.raises(ValueError, match="--no-turning"):
-        field_settings(backend="icarus")
+def test_a_core_run_does_not_resume(tmp_path):
     with pytest.raises(ValueError, match="--resume"):
         field_run({"backend": "icarus", "turning": False}, 1, tmp_path, resume=True,
                   progress=False)

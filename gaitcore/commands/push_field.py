@@ -25,10 +25,10 @@ def configure(parser) -> None:
                              f"file (default {D['robot']}, a 2.6-degree knee error)")
     parser.add_argument("--backend", choices=BACKENDS, default=D["backend"],
                         help="the controller: the float models, the bit-true ones (the "
-                             "hardware's codes), or the push controller's core on the "
-                             "Amaranth simulator, Icarus or Verilator (with --no-turning: "
-                             "the core has no phi input), every cmd checked against the "
-                             f"bit-true model (default {D['backend']})")
+                             "hardware's codes), or the field core (the turning learner "
+                             "over the push controller) on the Amaranth simulator, Icarus "
+                             "or Verilator, every cmd, the Q-table and the map checked "
+                             f"against the bit-true model (default {D['backend']})")
     parser.add_argument("--seed", type=int, default=D["seed"],
                         help=f"run seed (episode seeds, the LFSR) (default {D['seed']})")
     parser.add_argument("--qtable", default=D["qtable"],

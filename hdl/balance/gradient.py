@@ -1,11 +1,13 @@
 """Eq. 4's gradient unit: ``(theta_E, S~) -> (G, eta G)``, bit for bit
 :func:`gaitcore.golden.balance_bittrue.gradient_bittrue`.
 
-Fifteen clocks from acceptance to the result, one item at a time: ``(theta_E, S~)``
+Twenty-four clocks from acceptance to the result, one item at a time: ``(theta_E, S~)``
 registered, ``p_S S~`` (:data:`gaitcore.hdl.pitch.PRODUCT_CLOCKS` clocks), then ``u =
 sat(round(p_S S~))``; the tanh table read at ``|u|``'s index (one block RAM of ``(e0, e1 -
-e0)`` entries, as the LWPR kernel's) and its words registered; the slope's product, then
-the interpolation and the sign; ``p_theta t``, then ``G = sat(theta_E - round(p_theta
+e0)`` entries, as the LWPR kernel's) and its words registered; the slope's product
+``(e1 - e0) frac`` by shift and add, one of frac's ``TANH_FRAC_BITS`` (10) bits a clock (in
+a multiplier block in one clock it was the critical path of the push controller with the
+lateral reflex, 10.42 ns, 5.97 of it routing), then the interpolation and the sign; ``p_theta t``, then ``G = sat(theta_E - round(p_theta
 t))``; ``eta G`` (:data:`gaitcore.hdl.pitch.PRODUCT_CLOCKS` clocks), then its rounding.
 The three constants are products by constants, each registered before its rounding (for
 100 MHz); the input words are registered before the first product (the push controller's
@@ -53,7 +55,7 @@ class Gradient(wiring.Component):
     """
 
     #: Clocks from an input's acceptance to its result's ``valid``.
-    latency = 9 + 2 * PRODUCT_CLOCKS
+    latency = 8 + TANH_FRAC_BITS + 2 * PRODUCT_CLOCKS
 
     def __init__(self, params: BalanceParams = BalanceParams()):
         self._codes = BalanceCodes.of(params)
@@ -103,8 +105,11 @@ class Gradient(wiring.Component):
         # ready PRODUCT_CLOCKS after
         ps_prod = const_product(m, s_err, codes.p_s, "ps", "adders")
         e0 = Signal(shape(TANH))
-        de = Signal(shape(TANH))
         de_frac = Signal(signed(TANH.width + TANH_FRAC_BITS + 1), name="de_frac")
+        # the slope's product, one bit of frac a clock: de shifted up, frac shifted down
+        de_sh = Signal(signed(TANH.width + TANH_FRAC_BITS + 1), name="de_shifted")
+        bits = Signal(TANH_FRAC_BITS, name="frac_bits")
+        left = Signal(range(TANH_FRAC_BITS + 1), name="slope_left")
         pt_prod = Signal(signed(P_THETA.width + 1 + TANH.width), name="pt_prod")
         eta_prod = const_product(m, g, codes.eta, "eta_g", "adders")
         with m.FSM():
@@ -124,11 +129,16 @@ class Gradient(wiring.Component):
                 m.d.sync += [frac.eq(mag[:TANH_FRAC_BITS]), neg.eq(u < 0)]
                 m.next = "TABLE"
             with m.State("TABLE"):
-                m.d.sync += [e0.eq(rd.data.e0), de.eq(rd.data.de)]
+                m.d.sync += [e0.eq(rd.data.e0), de_sh.eq(rd.data.de), bits.eq(frac),
+                             de_frac.eq(0), left.eq(TANH_FRAC_BITS)]
                 m.next = "SLOPE"
             with m.State("SLOPE"):
-                m.d.sync += de_frac.eq(de * frac)
-                m.next = "TANH"
+                # de * frac as TANH_FRAC_BITS shift-and-add clocks (no multiplier block:
+                # its product in one clock was the critical path, 10.42 ns)
+                m.d.sync += [de_frac.eq(de_frac + Mux(bits[0], de_sh, 0)),
+                             de_sh.eq(de_sh << 1), bits.eq(bits >> 1), left.eq(left - 1)]
+                with m.If(left == 1):
+                    m.next = "TANH"
             with m.State("TANH"):
                 t_mag = e0 + round_shift(de_frac, TANH_FRAC_BITS)
                 m.d.sync += t.eq(Mux(neg, -t_mag, t_mag))

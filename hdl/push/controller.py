@@ -57,7 +57,7 @@ from amaranth.lib.wiring import In, Out
 
 from gaitcore.golden.balance import BalanceParams
 from gaitcore.golden.balance_bittrue import MAX_CAPACITY, STEP_ERR, STORE_CAPACITY
-from gaitcore.golden.gait_bittrue import POS, TICK_BITS
+from gaitcore.golden.gait_bittrue import PHI, POS, TICK_BITS
 from gaitcore.golden.controller import OSC_MIN_TICKS_HALF
 from gaitcore.golden.ik_bittrue import DEFAULT_IK, GOAL, IKConfig
 from gaitcore.golden.lateral_bittrue import LateralCodes
@@ -204,6 +204,10 @@ class PushController(wiring.Component):
         oscillator's sample and the IK glue), built for these codes (gain, limit, nominal
         roll, blend ROM; ``osc_cfg`` must then run their gait's ``ticks_half``); None
         (default): no reflex, ``obs`` without the roll axis's words.
+    phi_input : bool
+        With a ``phi`` input (gait_phi, held by the host or a turning learner; the
+        oscillator latches it at each step as it latches the stride); False (default):
+        phi is 0 and there is no such port.
 
     Members
     -------
@@ -235,7 +239,7 @@ class PushController(wiring.Component):
     def __init__(self, lwpr: LwprConfig, balance: BalanceParams | None = None,
                  capacity: int = STORE_CAPACITY, tick_hz: float = 100.0,
                  ik_arch: str = "iterative", ik_config: IKConfig = DEFAULT_IK,
-                 lateral: LateralCodes | None = None):
+                 lateral: LateralCodes | None = None, phi_input: bool = False):
         if not isinstance(lwpr, LwprConfig) or lwpr.n_in != 3:
             raise ValueError(f"lwpr must be an LwprConfig with n_in 3 (pitch, rate, S_cmd), "
                              f"got {lwpr!r}")
@@ -262,7 +266,9 @@ class PushController(wiring.Component):
         self.ik = LegIK(ik_config, arch=ik_arch)
         self.lateral = None if lateral is None else Lateral(lateral)
         self._obs_layout = OBS_LAYOUT if lateral is None else OBS_LAYOUT_LATERAL
+        self._phi_input = bool(phi_input)
         bal = self.balance.signature.members
+        phi = {"phi": In(shape(PHI))} if self._phi_input else {}
         super().__init__({
             "obs": In(stream.Signature(self._obs_layout)),
             "cmd": Out(stream.Signature(CMD_LAYOUT)),
@@ -281,6 +287,7 @@ class PushController(wiring.Component):
             "dropped": Out(bal["dropped"].shape),
             "dump_req": In(bal["dump_req"].signature.flip()),
             "dump": Out(bal["dump"].signature),
+            **phi,
         })
 
     @classmethod
@@ -351,6 +358,9 @@ class PushController(wiring.Component):
             "osc_cfg_error": {"format": None, "unit": "flag",
                               "meaning": "sticky: an osc_cfg image was refused"},
         }
+        if self._phi_input:
+            docs["phi"] = {"format": PHI, "unit": "deg",
+                           "meaning": "turning direction phi, latched at each step"}
         if self.lateral is not None:
             lat = self.lateral.port_docs()
             docs.update({"obs.payload.gyro_x": lat["imu.payload.gyro_x"],
@@ -411,7 +421,8 @@ class PushController(wiring.Component):
         """What the controller keeps between ticks, and the oscillator's held inputs."""
         osc = self.osc
         m.d.comb += [self.walking.eq(r.walking), osc.start.eq(self.start),
-                     osc.stride.eq(r.stride), osc.lift.eq(self.lift), osc.phi.eq(0),
+                     osc.stride.eq(r.stride), osc.lift.eq(self.lift),
+                     osc.phi.eq(self.phi if self._phi_input else 0),
                      self.cmd.payload.eq(r.resp)]
         # start drops the open step's stored states (the model's reset()), the map kept
         m.d.comb += self.balance.clear.eq(self.start)

@@ -15,8 +15,10 @@ learner's LFSR and timer, the balance map, the rows), ``episodes.csv``/``.json``
 run resumes after its last finished episode and equals an unbroken one: an episode is a
 function of the checkpoint and its own seed.
 
-Models only (float, fixed): the push controller's core has no turning learner
-(docs/push-recovery.md).
+The models (float, fixed) run here; on ``amaranth``, ``icarus`` and ``verilator`` the field
+core (:class:`gaitcore.hdl.push.field.FieldController`: the turning learner over the push
+controller) walks the same episodes, checked word for word against the bit-true model
+(:mod:`.field_hw`).
 """
 
 from __future__ import annotations
@@ -82,9 +84,6 @@ def field_settings(**given) -> dict:
         raise ValueError(f"--backend must be one of "
                          f"{', '.join((*FIELD_CONTROLLERS, *HARDWARE_BACKENDS))}, got "
                          f"{s['backend']!r}")
-    if s["backend"] in HARDWARE_BACKENDS and s["turning"]:
-        raise ValueError(f"--backend {s['backend']}: the push controller's core has no phi "
-                         f"input (no turning learner): give --no-turning")
     robot_instance(s["robot"])
     s["seed"] = check_int("--seed", s["seed"], 0, 2**31 - 1)
     for k in ("epsilon", "epsilon_final"):
@@ -152,15 +151,11 @@ def _load_q(ctl, codes) -> None:
 
 def _balance(ctl):
     """The balance learner object the checkpoint keeps (the map and its settings)."""
-    return ctl.push.balance if ctl.kind == "fixed" else ctl.push.learner
+    return ctl.push.balance_learner
 
 
 def _set_balance(ctl, obj) -> None:
-    if ctl.kind == "fixed":
-        ctl.push.balance = obj
-        ctl.push._view = type(ctl.push._view)(obj.map)
-    else:
-        ctl.push.learner = obj
+    ctl.push.balance_learner = obj
 
 
 class FieldPort:
@@ -271,12 +266,12 @@ def _finish(out: Path, rows, paths, s: dict, extra: dict | None = None) -> dict:
     return summary
 
 
-#: The job module of a run on the push controller's core.
+#: The job module of a run on the field core.
 HARDWARE_JOBS = "gaitcore.cosim.experiments.push_recovery.field_hw"
 
 
 def hardware_job(s: dict, episodes: int) -> dict:
-    """The job of ``episodes`` episodes of settings ``s`` on the push controller's core
+    """The job of ``episodes`` episodes of settings ``s`` on the field core
     (:mod:`.field_hw`): plain data."""
     job = jobs.job_of(loop_config(s), s["seed"])
     job.update(module=HARDWARE_JOBS, settings=dict(s), episodes=int(episodes),
@@ -285,8 +280,8 @@ def hardware_job(s: dict, episodes: int) -> dict:
 
 
 def _hardware_run(s: dict, episodes: int, out: Path, resume: bool):
-    """The run on the core (:mod:`.field_hw`): its episodes in one job; every cmd word and
-    the map read back checked against the bit-true model (``equal_bittrue``)."""
+    """The run on the core (:mod:`.field_hw`): its episodes in one job; every cmd word, the
+    Q-table and the map read back checked against the bit-true model (``equal_bittrue``)."""
     if resume:
         raise ValueError("--resume: a run on the core does not resume (the core's map cannot "
                          "be written back): run it again")
@@ -295,7 +290,7 @@ def _hardware_run(s: dict, episodes: int, out: Path, resume: bool):
     rows = res["rows"]
     paths = [np.asarray(p, np.float32) for p in res["paths"]]
     runfolder.write_rows(out, rows, FIELD_KEYS)
-    extra = {k: res[k] for k in ("equal_bittrue", "mismatches", "first_mismatch",
+    extra = {k: res[k] for k in ("equal_bittrue", "mismatches", "first_mismatch", "q_equal",
                                  "map_equal", "map_mismatch", "ticks", "mean_tick_cycles")}
     return rows, _finish(out, rows, paths, s, extra)
 

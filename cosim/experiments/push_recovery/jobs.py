@@ -39,7 +39,7 @@ from .loop import (BalanceRun, LoopConfig, PushModelPort, StepRecord, make_contr
 from .loop import run_balance_async
 
 __all__ = ["CORE_NAME", "build_name", "job_of", "config_of", "core", "lateral_core", "port",
-           "model_port", "run", "run_on_hardware", "PushPort"]
+           "model_port", "run", "run_on_hardware", "PushPort", "dump_map", "map_mismatch"]
 
 #: Build folders: build/cosim/push_controller/<simulator>.
 CORE_NAME = "push_controller"
@@ -139,38 +139,13 @@ class PushPort:
         await self.bus.put("osc_cfg", osc_image(self.shadow.settings.gait))
 
     async def dump_map(self) -> list[dict[int, int]]:
-        """The core's map through its read-out port (``dump_req``/``dump``): per field in
-        use (the core's ``n_fields``), slot -> stored word for every slot of the model's
-        state (:meth:`Program.field_image`'s slots)."""
-        prog = Program(self.shadow.settings.lwpr)
-        n = int(await self.bus.read("n_fields"))
-        slots = sorted(prog.field_image(FieldCodes.new([0] * prog.n, 0)))
-        out = []
-        for k in range(n):
-            words = {}
-            for slot in slots:
-                await self.bus.put("dump_req", {"field": k, "slot": slot})
-                words[slot] = int((await self.bus.get("dump"))["word"])
-            out.append(words)
-        return out
+        """The core's map through its read-out port (:func:`dump_map`)."""
+        return await dump_map(self.bus, self.shadow)
 
     async def check_map(self) -> bool:
         """The core's map (:meth:`dump_map`) against the model's, word for word; the first
         difference is kept in ``map_mismatch``."""
-        prog = Program(self.shadow.settings.lwpr)
-        want = [prog.field_image(fc) for fc in self.shadow.balance.map.fields]
-        got = await self.dump_map()
-        self.map_mismatch = None
-        if len(got) != len(want):
-            self.map_mismatch = {"n_fields": [len(got), len(want)]}
-        else:
-            names = prog.slot_names
-            for k, (g, w) in enumerate(zip(got, want)):
-                bad = [slot for slot in w if g[slot] != w[slot]]
-                if bad:
-                    self.map_mismatch = {"field": k, "slot": names[bad[0]],
-                                         "words": [g[bad[0]], w[bad[0]]]}
-                    break
+        self.map_mismatch = map_mismatch(await self.dump_map(), self.shadow)
         self.map_equal = self.map_mismatch is None
         return self.map_equal
 
@@ -210,6 +185,39 @@ class PushPort:
             if self.first_mismatch is None:
                 self.first_mismatch = {"tick": self.ticks, **{k: list(v) for k, v in
                                                               diff.items()}}
+
+
+async def dump_map(bus, shadow: BitTruePushController, req: str = "dump_req",
+                   dump: str = "dump") -> list[dict[int, int]]:
+    """A core's balance map through its read-out port (``req``/``dump``: one stored word
+    of a field per request): per field in use (the core's ``n_fields``), slot -> stored
+    word for every slot of the model's state (:meth:`Program.field_image`'s slots)."""
+    prog = Program(shadow.settings.lwpr)
+    n = int(await bus.read("n_fields"))
+    slots = sorted(prog.field_image(FieldCodes.new([0] * prog.n, 0)))
+    out = []
+    for k in range(n):
+        words = {}
+        for slot in slots:
+            await bus.put(req, {"field": k, "slot": slot})
+            words[slot] = int((await bus.get(dump))["word"])
+        out.append(words)
+    return out
+
+
+def map_mismatch(got: list[dict[int, int]], shadow: BitTruePushController) -> dict | None:
+    """The first difference between a dumped map (:func:`dump_map`) and the model's, or
+    None when they are equal word for word."""
+    prog = Program(shadow.settings.lwpr)
+    want = [prog.field_image(fc) for fc in shadow.balance.map.fields]
+    if len(got) != len(want):
+        return {"n_fields": [len(got), len(want)]}
+    names = prog.slot_names
+    for k, (g, w) in enumerate(zip(got, want)):
+        bad = [slot for slot in w if g[slot] != w[slot]]
+        if bad:
+            return {"field": k, "slot": names[bad[0]], "words": [g[bad[0]], w[bad[0]]]}
+    return None
 
 
 def _steps(run: BalanceRun) -> list[dict]:
