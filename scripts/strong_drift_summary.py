@@ -13,7 +13,8 @@ and writes ``--out/summary.json``: per robot the final stage's figures and wheth
 the three goals (walking distance >= 195 cm, lateral offset <= 5 cm, >= 90 % at the
 target), and the share over the robots run: ``strong_drift_share_meeting_goals_paper_state``
 for runs of the paper's state, ``strong_drift_share_meeting_goals`` for runs of the extended
-state (``--state cell-heading``); runs with an action table of their own (``--actions``,
+state (``--state cell-heading``), ``strong_drift_share_meeting_goals_row_heading`` for runs
+of the row and the heading (``--state row-heading``); runs with an action table of their own (``--actions``,
 e.g. the trim's of ``gaitcore trim``) add ``_trimmed_actions`` to the key and list each
 robot's table.  A run that has not finished its episodes is listed as unfinished and left
 out of the share.
@@ -40,7 +41,9 @@ COPY = ("report.md", "stages.json", "episodes.csv", "paths_by_stage.png", "setti
 STATES = {"cell": ("paper 000 (the robot's cell, 60 states)",
                    "strong_drift_share_meeting_goals_paper_state"),
           "cell-heading": ("extended (the cell and the camera's heading bin)",
-                           "strong_drift_share_meeting_goals")}
+                           "strong_drift_share_meeting_goals"),
+          "row-heading": ("extended, rows (the cell's row and the camera's heading bin)",
+                          "strong_drift_share_meeting_goals_row_heading")}
 
 
 def meets_goals(final: dict) -> bool:

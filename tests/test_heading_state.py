@@ -19,12 +19,15 @@ from episodes import assert_same_episodes, episode_rows
 from gaitcore.cli import main
 from gaitcore.cosim.experiments.straight_walk.config import read_config, resolve
 from gaitcore.cosim.experiments.straight_walk.report import bin_labels, plot_qtable
+from gaitcore.cosim.experiments.straight_walk.plant import Plant
 from gaitcore.cosim.experiments.straight_walk.settings import (PRESETS, check_settings,
                                                                controller_config,
                                                                heading_camera, n_states_of,
-                                                               read_qtable, write_qtable)
+                                                               read_qtable, robot_instance,
+                                                               rows_only, write_qtable)
 from gaitcore.cosim.experiments.straight_walk.sweep import check, point_job
 from gaitcore.golden.learner import LearnerConfig
+from gaitcore.sim.humanoid.walker import WALK_GAIT
 from gaitcore.sim.platform.heading import HeadingCamera
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -185,3 +188,34 @@ def test_walk_takes_the_tables_own_state_and_refuses_a_mismatch(tmp_path, capsys
     assert main(["walk", "--backend", "fixed", "--qtable", str(run / "qtable.csv"),
                  "--out", str(tmp_path / "w4"), "--heading-noise", "99"]) == 2
     assert "--heading-noise must be in [0, 30]" in capsys.readouterr().err
+
+
+def test_row_heading_is_the_cells_row_and_the_heading_bin(tmp_path):
+    """``--state row-heading``: the state is the cell's row (0..4) plus 5 times the heading's
+    bin, 15 states with the default edges; the plant composes it from the same cell and the
+    same camera reading as ``cell-heading`` (noise 0: the torso's true yaw), a run trains
+    and reports a 15-row table, and a row state without a camera is refused."""
+    rows = dict(PRESETS["results"], state="row-heading")
+    assert n_states_of(rows) == 15 and n_states_of(dict(rows, heading_edges_deg=[0])) == 10
+    assert controller_config(rows, 0.1).learner_config.n_states == 15
+    assert rows_only(rows) and not rows_only(HEADING) and not rows_only(PRESETS["results"])
+    for edges in ((-8, 8), (0,)):
+        cam = HeadingCamera(edges_deg=edges, noise_deg=0.0)
+        plants = [Plant(robot_instance("default"), WALK_GAIT, heading=cam, rows_only=r)
+                  for r in (True, False)]
+        try:
+            for seed in (4, 5, 6):
+                a, b = (p.start_episode(seed, carry_back=False) for p in plants)
+                cell, k = b.state % 60, b.state // 60
+                assert k == cam.bin_of(np.degrees(plants[1].walker.torso_yaw()))
+                assert a.state == cell // 12 + 5 * k and cell // 12 == 2    # the start row
+        finally:
+            for p in plants:
+                p.close()
+    with pytest.raises(ValueError, match="rows_only needs a heading camera"):
+        Plant(robot_instance("default"), WALK_GAIT, rows_only=True)
+    out = tmp_path / "run"
+    assert main(["train", "--episodes", "1", "--out", str(out), "--state", "row-heading",
+                 *SHORT]) == 0
+    assert read_qtable(out / "qtable.csv", 15).shape == (15, 9)
+    assert "State: row dy + 5 * heading bin, 15 states" in (out / "report.md").read_text()

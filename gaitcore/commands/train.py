@@ -142,17 +142,18 @@ def configure(parser):
                              f"start cell)")
     parser.add_argument("--state", choices=STATES,
                         help="what the learner's state sees: cell, the robot's cell (paper "
-                             "000's 60 states), or cell-heading, the cell and the bin of the "
+                             "000's 60 states); cell-heading, the cell and the bin of the "
                              "heading the platform's overhead camera reads (60 states per "
-                             "bin: cell + 60 * bin; docs/learner.md) "
+                             "bin: cell + 60 * bin); or row-heading, the cell's row and the "
+                             "heading's bin (5 states per bin: row + 5 * bin; docs/learner.md) "
                              f"({_default('state')})")
     parser.add_argument("--heading-edges", nargs="+", action=Degrees, metavar="DEG",
-                        help="with --state cell-heading: the heading bins' edges in "
+                        help="with --state cell-heading or row-heading: the heading bins' edges in "
                              "degrees, strictly increasing, in (-180, 180), as -8 8 or "
                              "=-8,8 (a first edge below 0 needs one of these two forms) "
                              f"({_default('heading_edges_deg')}: three bins)")
     parser.add_argument("--heading-noise", type=float, metavar="DEG",
-                        help="with --state cell-heading: the camera heading's noise, one "
+                        help="with --state cell-heading or row-heading: the camera heading's noise, one "
                              f"standard deviation in degrees, {_range('heading_noise_deg')} "
                              f"({_default('heading_noise_deg')})")
     parser.add_argument("--actions", nargs="+", action=Degrees, metavar="DEG",

@@ -50,7 +50,7 @@ async def run(port, job: dict) -> dict:
     plant = Plant(run_settings.robot_instance(job["settings"]["robot"]), WALK_GAIT,
                   render_size=(480, 640) if video else None,
                   field=run_settings.field_of(job["settings"]),
-                  heading=run_settings.heading_camera(job["settings"]))
+                  **run_settings.plant_state(job["settings"]))
     recorder = VideoRecorder(plant, video, label=job.get("label", "")) if video else None
     rows, actions, goals, paths, tables = [], [], [], [], []
     progress = job.get("progress")

@@ -65,10 +65,15 @@ class Plant:
         The camera's heading in the state (``cell + n_cells * bin``); None (default): the
         cell alone, paper 000's state.  Its noise has a generator of its own, seeded from
         the episode's seed (:data:`HEADING_STREAM`), so the other streams are untouched.
+    rows_only : bool
+        With ``heading``: the state is the cell's row and the bin (``dy + n_rows * bin``,
+        ``--state row-heading``) instead of the cell and the bin.
     """
 
     def __init__(self, instance, gait, tracking: str = "ideal", render_size=None, field=None,
-                 heading: HeadingCamera | None = None):
+                 heading: HeadingCamera | None = None, rows_only: bool = False):
+        if rows_only and heading is None:
+            raise ValueError("rows_only needs a heading camera (the row and the heading's bin)")
         self.env = StraightWalkEnv(instance=instance, gait=gait, tracking=tracking,
                                    field=DEFAULT_FIELD if field is None else field,
                                    reset_mode="place",
@@ -81,6 +86,7 @@ class Plant:
         self.model, self.data = self.world.model, self.world.data
         self._rng = np.random.default_rng(0)
         self.heading = heading
+        self.rows_only = bool(rows_only)
         self._heading_rng = np.random.default_rng([0, HEADING_STREAM])
         self.trace = EpisodeTrace()
         self.on_tick = None
@@ -110,7 +116,11 @@ class Plant:
         state = self.world.state() - 1
         if self.heading is not None:
             deg = self.heading.read(self.walker.torso_yaw(), self._heading_rng)
-            state += self.field.n_states * self.heading.bin_of(deg)
+            if self.rows_only:
+                state = (state // self.field.n_states_x
+                         + self.field.n_states_y * self.heading.bin_of(deg))
+            else:
+                state += self.field.n_states * self.heading.bin_of(deg)
         if self.world.operating:
             return Observation(state, Kind.NORMAL, "")
         reason = self.platform.end_reason or "danger"

@@ -139,9 +139,10 @@ def bin_labels(edges) -> list[str]:
             + [f"heading >= {edges[-1]:g}"])
 
 
-def _greedy_grid(ax, fig, q, title: str, actions=ACTION_PHI) -> None:
-    """The greedy phi of each of the 60 cells of ``q`` (60 rows) on ``ax``."""
-    nx, ny = DEFAULT_FIELD.n_states_x, DEFAULT_FIELD.n_states_y
+def _greedy_grid(ax, fig, q, title: str, actions=ACTION_PHI, rows_only: bool = False) -> None:
+    """The greedy phi of each of the 60 cells of ``q`` (60 rows) on ``ax``; ``rows_only``:
+    of each of the field's 5 rows (5 rows of ``q``, one column)."""
+    nx, ny = (1 if rows_only else DEFAULT_FIELD.n_states_x), DEFAULT_FIELD.n_states_y
     greedy = np.argmax(q, axis=1).reshape(ny, nx)
     best = q.max(axis=1).reshape(ny, nx)
     visited = np.any(q != 0, axis=1).reshape(ny, nx)
@@ -153,21 +154,25 @@ def _greedy_grid(ax, fig, q, title: str, actions=ACTION_PHI) -> None:
                 ax.text(dx + 1, dy + 1, f"{actions[greedy[dy, dx]]:+d}", ha="center",
                         va="center", color="w", fontsize=9)
     ax.set_ylabel("row dy + 1")
+    if rows_only:
+        ax.set_xticks([])
     ax.set_title(title, fontsize=10)
     fig.colorbar(im, ax=ax, shrink=0.6)
 
 
-def plot_qtable(q_codes, path: Path, edges=(), actions=ACTION_PHI) -> None:
+def plot_qtable(q_codes, path: Path, edges=(), actions=ACTION_PHI,
+                rows_only: bool = False) -> None:
     """Q(s, a) of every state (as Table 7) and the greedy phi per cell: one field of cells
     per heading bin (``edges``, degrees; none: paper 000's 60 states, one field), one
-    column per action (``actions``, phi in degrees)."""
+    column per action (``actions``, phi in degrees); ``rows_only``: per bin the field's
+    rows (``--state row-heading``)."""
     plt = pyplot()
     q = Q_FMT.to_float(np.asarray(q_codes))
-    cells = DEFAULT_FIELD.n_states
+    cells = DEFAULT_FIELD.n_states_y if rows_only else DEFAULT_FIELD.n_states
     bins = len(edges) + 1
     if q.shape[0] != cells * bins:
         raise ValueError(f"a Q-table of {q.shape[0]} states is not {bins} heading bins of "
-                         f"{cells} cells")
+                         f"{cells} {'rows' if rows_only else 'cells'}")
     if q.shape[1] != len(actions):
         raise ValueError(f"a Q-table of {q.shape[1]} actions is not the {len(actions)} "
                          f"of {list(actions)}")
@@ -177,11 +182,12 @@ def plot_qtable(q_codes, path: Path, edges=(), actions=ACTION_PHI) -> None:
     lim = max(1e-6, float(np.abs(q).max()))
     im = a0.imshow(q, aspect="auto", cmap="RdBu", vmin=-lim, vmax=lim)
     a0.set_xticks(range(len(actions)), [f"{p:+d}" for p in actions])
-    step = 5 * bins
+    step = bins if rows_only else 5 * bins
     a0.set_yticks(range(0, q.shape[0], step), [str(s + 1) for s in range(0, q.shape[0], step)])
     a0.set_xlabel("action phi (deg)")
     a0.set_ylabel("state s (paper numbering, 1..60)" if bins == 1 else
-                  f"state s + 1 (1..{q.shape[0]}: cell + 60 * heading bin)")
+                  f"state s + 1 (1..{q.shape[0]}: "
+                  f"{'row + 5' if rows_only else 'cell + 60'} * heading bin)")
     a0.set_title("Q(s, a) (as Table 7)")
     for b in range(1, bins):
         a0.axhline(b * cells - 0.5, color="k", lw=0.8)
@@ -190,9 +196,11 @@ def plot_qtable(q_codes, path: Path, edges=(), actions=ACTION_PHI) -> None:
     for b, label in enumerate(bin_labels(edges)):
         ax = fig.add_subplot(grid[b, 1])
         _greedy_grid(ax, fig, q[b * cells:(b + 1) * cells],
-                     title if bins == 1 else f"heading bin {b}: {label} deg", actions)
+                     title if bins == 1 else f"heading bin {b}: {label} deg", actions,
+                     rows_only)
         if b == bins - 1:
-            ax.set_xlabel("column dx + 1 (the start cell is column 1, row 3)")
+            ax.set_xlabel("every column (the row alone)" if rows_only else
+                          "column dx + 1 (the start cell is column 1, row 3)")
     if bins > 1:
         fig.suptitle(title[0].upper() + title[1:] + ", one field per heading bin", fontsize=10)
     fig.tight_layout()
@@ -206,11 +214,14 @@ def write_report(out: Path, rows, paths, q_codes, settings: dict) -> None:
     plot_curves(rows, out / "learning_curves.png")
     camera = heading_camera(settings)
     actions = actions_of(settings)
+    rows_only = settings.get("state") == "row-heading"
     plot_qtable(q_codes, out / "qtable_heatmap.png",
-                edges=() if camera is None else camera.edges_deg, actions=actions)
+                edges=() if camera is None else camera.edges_deg, actions=actions,
+                rows_only=rows_only)
     table = stage_table(rows)
     state = [] if camera is None else [
-        f"State: cell + 60 * heading bin, {q_codes.shape[0]} states; the bins "
+        f"State: {'row dy + 5' if rows_only else 'cell + 60'} * heading bin, "
+        f"{q_codes.shape[0]} states; the bins "
         f"({', '.join(f'{b} {lab}' for b, lab in enumerate(bin_labels(camera.edges_deg)))}"
         f", degrees) of the overhead camera's heading, noise {camera.noise_deg:g} degrees "
         f"(one standard deviation).", ""]

@@ -35,6 +35,7 @@ from gaitcore.sim.platform.field import (DEFAULT_FIELD, START_X, START_Y, TARGET
 __all__ = ["ALGORITHMS", "LEGACY_TARGET_BAND_CM", "LEGACY_SETTINGS", "TARGET_LINE_CM",
            "START_CM", "PRESETS", "DEFAULT_PRESET", "MAX_EPISODES", "TRACKINGS", "RANGES",
            "STATES", "option_name", "check_settings", "heading_camera", "n_states_of",
+           "rows_only", "plant_state",
            "robot_instance", "field_of", "controller_config", "epsilon_at", "episode_seed",
            "algorithm_of", "write_qtable", "read_qtable", "ACTION_SETTINGS", "actions_of",
            "gait_for"]
@@ -49,8 +50,9 @@ TARGET_LINE_CM = round(TARGET_LINE_X * 100, 6)
 START_CM = [round(START_X * 100, 6), round(START_Y * 100, 6)]
 #: The field's state cells: the states of paper 000, and the states of one heading bin.
 _CELLS = DEFAULT_FIELD.n_states
-#: ``--state`` names: the cell alone (paper 000) or the cell and the heading's bin.
-STATES = ("cell", "cell-heading")
+#: ``--state`` names: the cell alone (paper 000), the cell and the heading's bin, or the
+#: cell's row and the heading's bin (the column dropped: 5 rows a bin).
+STATES = ("cell", "cell-heading", "row-heading")
 #: The state settings of paper 000 (and their defaults): the cell alone; the heading's bins
 #: and noise are those of ``--state cell-heading``.
 STATE_SETTINGS = {"state": "cell", "heading_edges_deg": list(DEFAULT_EDGES_DEG),
@@ -156,9 +158,23 @@ def heading_camera(settings: dict) -> HeadingCamera | None:
 
 
 def n_states_of(settings: dict) -> int:
-    """The states of the run's Q-table: the field's 60 cells, times the heading's bins."""
+    """The states of the run's Q-table: the field's 60 cells (its 5 rows with ``--state
+    row-heading``), times the heading's bins."""
     camera = heading_camera(settings)
-    return _CELLS * (1 if camera is None else camera.n_bins)
+    if camera is None:
+        return _CELLS
+    return (DEFAULT_FIELD.n_states_y if rows_only(settings) else _CELLS) * camera.n_bins
+
+
+def rows_only(settings: dict) -> bool:
+    """The state drops the cell's column (``--state row-heading``)."""
+    return {**STATE_SETTINGS, **settings}["state"] == "row-heading"
+
+
+def plant_state(settings: dict) -> dict:
+    """The plant's state options of the run (:class:`.plant.Plant`'s ``heading`` and
+    ``rows_only``)."""
+    return {"heading": heading_camera(settings), "rows_only": rows_only(settings)}
 
 
 def algorithm_of(settings: dict) -> Algorithm:

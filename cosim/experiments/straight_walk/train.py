@@ -33,7 +33,7 @@ from gaitcore.cosim.experiments.straight_walk.plant import Plant
 from gaitcore.cosim.experiments.straight_walk.report import write_report
 from gaitcore.cosim.experiments.straight_walk.settings import (
     LEGACY_SETTINGS, MAX_EPISODES, check_settings, episode_seed, epsilon_at, field_of,
-    actions_of, heading_camera, robot_instance, write_qtable)
+    actions_of, plant_state, robot_instance, write_qtable)
 from gaitcore.cosim.experiments.straight_walk.settings import \
     controller_config as run_controller
 from gaitcore.cosim.loop.backends import run_backend
@@ -116,7 +116,7 @@ async def run(port, job: dict) -> dict:
         else:
             await learning.load_table(z["q"].astype(np.int64))
     plant = Plant(robot_instance(settings["robot"]), WALK_GAIT, tracking=settings["tracking"],
-                  field=field_of(settings), heading=heading_camera(settings))
+                  field=field_of(settings), **plant_state(settings))
     reporter = _Progress(job, done, out.name)
     try:
         for ep in range(done, int(job["episodes"])):
