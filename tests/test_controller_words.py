@@ -174,7 +174,7 @@ def test_the_obs_state_field_is_derived_from_the_table(n_states, bits):
     assert OBS_LAYOUT == obs_layout(LearnerConfig()) and OBS_STATE_BITS == 6
 
 
-@pytest.mark.parametrize("n_states", [60, 180])
+@pytest.mark.parametrize("n_states", [60, 180, 15])
 def test_edge_words_of_the_obs_field_on_the_model(n_states):
     ops = edge_ops(n_states)
     got = words_on("fixed", job(ops, n_states=n_states))
@@ -192,11 +192,14 @@ def test_edge_words_of_the_obs_field_on_the_model(n_states):
         model.tick(top + 1)
 
 
-@pytest.mark.parametrize("backend", ["amaranth", "verilator"])
-def test_edge_words_of_the_180_state_obs_field_core_equals_model(backend):
-    ops = edge_ops(180)
-    ref = words_on("fixed", job(ops, n_states=180))
-    got = words_on(backend, job(ops, n_states=180))
+@pytest.mark.parametrize("backend,n_states", [("amaranth", 180), ("verilator", 180),
+                                              ("amaranth", 15)])
+def test_edge_words_of_a_larger_or_smaller_obs_field_core_equals_model(backend, n_states):
+    """180 states (the cell and three heading bins) and 15 (``--state row-heading``: the
+    row and three bins, the paper's 6-bit word with 15..63 refused)."""
+    ops = edge_ops(n_states)
+    ref = words_on("fixed", job(ops, n_states=n_states))
+    got = words_on(backend, job(ops, n_states=n_states))
     for key in ("goals", "fields", "errors", "q"):
         np.testing.assert_array_equal(got[key], ref[key], err_msg=f"{backend} {key}")
 
