@@ -50,8 +50,8 @@ from gaitcore.golden.learner import LearnerConfig
 from gaitcore.golden.shared.actions import ACTION_PHI, check_actions
 from gaitcore.golden.shared.geometry import JOINTS
 
-from .episode import (ERROR_BITS, Episode, decision_states, error_flags, phi_rom,
-                      snoop_algorithm, start_episode)
+from .episode import (ERROR_BITS, Episode, decision_docs, decision_states, error_flags,
+                      phi_rom, snoop_algorithm, start_episode)
 from .fixed import shape
 from .gait_ik import leg_target, osc_cfg_gate, yaw_to_angle
 from .ik import LegIK
@@ -214,16 +214,7 @@ class Controller(wiring.Component):
                 "format": GOAL, "unit": "tick",
                 "meaning": f"servo goal position, {('left', 'right')[k // 6]} "
                            f"{JOINTS[k % 6]}"} for k in range(12)},
-            "cmd.payload.walking": {"format": None, "unit": "",
-                                    "meaning": "1 while the episode goes on"},
-            "cmd.payload.decided": {"format": None, "unit": "",
-                                    "meaning": "a decision was made at this tick"},
-            "cmd.payload.state": {"format": None, "unit": "state",
-                                  "meaning": "state of the decision"},
-            "cmd.payload.action": {"format": None, "unit": "action",
-                                   "meaning": f"action index; phi = {self._actions} deg"},
-            "cmd.payload.explored": {"format": None, "unit": "",
-                                     "meaning": "the action was an epsilon (random) one"},
+            **decision_docs(self._actions),
             "cmd.payload.unreachable": {"format": None, "unit": "",
                                         "meaning": "an IK target was saturated to reach"},
         }

@@ -30,7 +30,7 @@ from .fixed import shape
 from .learner import Reg
 
 __all__ = ["Episode", "ERROR_BITS", "error_flags", "snoop_algorithm", "phi_rom",
-           "start_episode", "decision_states"]
+           "start_episode", "decision_states", "decision_docs"]
 
 #: Width of the ``error`` output (every :class:`ControllerError` flag).
 ERROR_BITS = max(ControllerError).bit_length()
@@ -82,6 +82,23 @@ def snoop_algorithm(m, learner_cfg):
         with m.If(alg <= max(Algorithm)):
             m.d.sync += act_first.eq(alg != Algorithm.Q)
     return act_first
+
+
+def decision_docs(actions) -> dict:
+    """The port documentation of the decision's ``cmd`` words (``walking``, ``decided``,
+    ``state``, ``action``, ``explored``) for a table of ``actions``."""
+    return {
+        "cmd.payload.walking": {"format": None, "unit": "",
+                                "meaning": "1 while the episode goes on"},
+        "cmd.payload.decided": {"format": None, "unit": "",
+                                "meaning": "a decision was made at this tick"},
+        "cmd.payload.state": {"format": None, "unit": "state",
+                              "meaning": "state of the decision"},
+        "cmd.payload.action": {"format": None, "unit": "action",
+                               "meaning": f"action index; phi = {actions} deg"},
+        "cmd.payload.explored": {"format": None, "unit": "",
+                                 "meaning": "the action was an epsilon (random) one"},
+    }
 
 
 def phi_rom(actions):

@@ -44,8 +44,8 @@ from gaitcore.golden.gait_bittrue import PHI
 from gaitcore.golden.learner import LearnerConfig
 from gaitcore.golden.shared.actions import ACTION_PHI, check_actions
 
-from ..episode import (ERROR_BITS, Episode, decision_states, error_flags, phi_rom,
-                       snoop_algorithm, start_episode)
+from ..episode import (ERROR_BITS, Episode, decision_docs, decision_states, error_flags,
+                       phi_rom, snoop_algorithm, start_episode)
 from ..fixed import shape
 from ..learner import Learner
 from .controller import CMD_LAYOUT, PushController
@@ -207,16 +207,7 @@ class FieldController(wiring.Component):
             "obs.payload.event": {"format": None, "unit": "",
                                   "meaning": "0 normal, 1 target, 2 danger (or fall); "
                                              "3: ignored, error 8"},
-            "cmd.payload.walking": {"format": None, "unit": "",
-                                    "meaning": "1 while the episode goes on"},
-            "cmd.payload.decided": {"format": None, "unit": "",
-                                    "meaning": "a decision was made at this tick"},
-            "cmd.payload.state": {"format": None, "unit": "state",
-                                  "meaning": "state of the decision"},
-            "cmd.payload.action": {"format": None, "unit": "action",
-                                   "meaning": f"action index; phi = {self._actions} deg"},
-            "cmd.payload.explored": {"format": None, "unit": "",
-                                     "meaning": "the action was an epsilon (random) one"},
+            **decision_docs(self._actions),
             "cmd.payload.unreachable": {"format": None, "unit": "",
                                         "meaning": "0 (the push controller's IK saturates)"},
         }
