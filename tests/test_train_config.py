@@ -84,7 +84,9 @@ DOCUMENTED = {"runs/default": "default", "runs/seed1": "seed1",
               "runs/q3": "first_protocol/default", "runs/q3_seed1": "first_protocol/seed1",
               "runs/v300": "default", "runs/f300": "default",
               "runs/heading/s13": "strong_drift/heading_trial/s13_cell_heading.json",
-              "runs/trim/s13": "strong_drift/trim/s13"}
+              "runs/trim/s13": "strong_drift/trim/s13",
+              "runs/rh/s28": "strong_drift/row_heading/s28",
+              "runs/rht/s11": "strong_drift/row_heading_trim/s11"}
 
 
 def test_the_commands_of_docs_results_run_what_they_report():
