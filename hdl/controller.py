@@ -50,8 +50,8 @@ from gaitcore.golden.learner import LearnerConfig
 from gaitcore.golden.shared.actions import ACTION_PHI, check_actions
 from gaitcore.golden.shared.geometry import JOINTS
 
-from .episode import (ERROR_BITS, Episode, decision_docs, decision_states, error_flags,
-                      phi_rom, snoop_algorithm, start_episode)
+from .episode import (ERROR_BITS, LEARNER_PORTS, Episode, decision_docs, decision_states,
+                      error_flags, forwarded_docs, phi_rom, snoop_algorithm, start_episode)
 from .fixed import shape
 from .gait_ik import leg_target, osc_cfg_gate, yaw_to_angle
 from .ik import LegIK
@@ -191,14 +191,9 @@ class Controller(wiring.Component):
                                  "clear or learner_cfg ERROR_CLEAR clears"},
         }
         # The forwarded configuration and table ports keep their cores' documentation.
-        for ours, core, theirs in (("osc_cfg", self.osc, "cfg"),
-                                   ("learner_cfg", self.learner, "cfg"),
-                                   ("load", self.learner, "load"),
-                                   ("dump_req", self.learner, "dump_req"),
-                                   ("dump", self.learner, "dump")):
-            for key, doc in core.port_docs().items():
-                if key == theirs or key.startswith(theirs + "."):
-                    docs[ours + key[len(theirs):]] = doc
+        docs |= forwarded_docs([("osc_cfg", self.osc, "cfg"),
+                                *((ours, self.learner, theirs)
+                                  for ours, theirs in LEARNER_PORTS)])
         n, top = self._lc.n_states, (1 << obs_state_bits(self._lc)) - 1
         return docs | {
             "obs.payload.state": {"format": None, "unit": "state",

@@ -30,7 +30,8 @@ from .fixed import shape
 from .learner import Reg
 
 __all__ = ["Episode", "ERROR_BITS", "error_flags", "snoop_algorithm", "phi_rom",
-           "start_episode", "decision_states", "decision_docs"]
+           "start_episode", "decision_states", "decision_docs", "forwarded_docs",
+           "LEARNER_PORTS"]
 
 #: Width of the ``error`` output (every :class:`ControllerError` flag).
 ERROR_BITS = max(ControllerError).bit_length()
@@ -99,6 +100,24 @@ def decision_docs(actions) -> dict:
         "cmd.payload.explored": {"format": None, "unit": "",
                                  "meaning": "the action was an epsilon (random) one"},
     }
+
+
+def forwarded_docs(forwards) -> dict:
+    """The documentation of ports a top forwards from its sub-cores, under the top's
+    names: ``forwards`` holds ``(ours, core, theirs)``, ``core``'s port ``theirs`` and its
+    fields becoming ``ours``."""
+    docs = {}
+    for ours, core, theirs in forwards:
+        for key, doc in core.port_docs().items():
+            if key == theirs or key.startswith(theirs + "."):
+                docs[ours + key[len(theirs):]] = doc
+    return docs
+
+
+#: The learner's configuration and table ports as the controller tops forward them:
+#: (the top's name, the learner's).
+LEARNER_PORTS = (("learner_cfg", "cfg"), ("load", "load"), ("dump_req", "dump_req"),
+                 ("dump", "dump"))
 
 
 def phi_rom(actions):

@@ -44,8 +44,8 @@ from gaitcore.golden.gait_bittrue import PHI
 from gaitcore.golden.learner import LearnerConfig
 from gaitcore.golden.shared.actions import ACTION_PHI, check_actions
 
-from ..episode import (ERROR_BITS, Episode, decision_docs, decision_states, error_flags,
-                       phi_rom, snoop_algorithm, start_episode)
+from ..episode import (ERROR_BITS, LEARNER_PORTS, Episode, decision_docs, decision_states,
+                       error_flags, forwarded_docs, phi_rom, snoop_algorithm, start_episode)
 from ..fixed import shape
 from ..learner import Learner
 from .controller import CMD_LAYOUT, PushController
@@ -183,11 +183,7 @@ class FieldController(wiring.Component):
             elif key.startswith("cmd.payload.") and key[12:].split(".")[0] in (
                     "goals", *PUSH_WORDS):
                 docs[key] = doc
-        for ours, theirs in (("learner_cfg", "cfg"), ("load", "load"),
-                             ("dump_req", "dump_req"), ("dump", "dump")):
-            for key, doc in self.learner.port_docs().items():
-                if key == theirs or key.startswith(theirs + "."):
-                    docs[ours + key[len(theirs):]] = doc
+        docs |= forwarded_docs((ours, self.learner, theirs) for ours, theirs in LEARNER_PORTS)
         n = self._lc.n_states
         return docs | {
             "start": {"format": None, "unit": "",
